@@ -1,0 +1,72 @@
+//! Criterion benchmarks of the LBM kernels.
+//!
+//! * `collide_kernel`: the SIMD collision kernel and its scalar twin on one
+//!   in-cache run (compute cost only);
+//! * `stream_collide`: full steps on a periodic box at 1 and 2 threads
+//!   (throughput in cell updates). The lattice here is kept small so criterion
+//!   finishes quickly; the memory-bound figure against the roofline is
+//!   `detailflow bench --case lbm_fluid` on a 1.27 GB lattice.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use detailflow::lbm::collide::{collide_run, collide_run_scalar, Collision, Force};
+use detailflow::lbm::d3q19::{Q, W};
+use detailflow::lbm::{LbmConfig, LbmSolver};
+use detailflow::par::Par;
+
+fn kernel(c: &mut Criterion) {
+    let n = 1024;
+    let mut planes: Vec<Vec<f32>> = (0..Q)
+        .map(|i| {
+            (0..n)
+                .map(|k| 1e-3 * W[i] * ((k * 7 + i) % 13) as f32)
+                .collect()
+        })
+        .collect();
+    let mut g = c.benchmark_group("collide_kernel");
+    g.throughput(Throughput::Elements(n as u64));
+    for (name, coll) in [
+        ("bgk", Collision::bgk(0.6)),
+        ("trt", Collision::trt(0.6)),
+        ("trt_les", Collision::trt(0.6).with_les(0.1)),
+    ] {
+        let k = coll.params();
+        g.bench_function(BenchmarkId::new("simd", name), |b| {
+            b.iter(|| {
+                let mut it = planes.iter_mut();
+                let mut f: [&mut [f32]; Q] =
+                    core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                collide_run::<true>(&mut f, Force::None, &k);
+            })
+        });
+        g.bench_function(BenchmarkId::new("scalar", name), |b| {
+            b.iter(|| {
+                let mut it = planes.iter_mut();
+                let mut f: [&mut [f32]; Q] =
+                    core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                collide_run_scalar::<true>(&mut f, Force::None, &k);
+            })
+        });
+    }
+    g.finish();
+}
+
+fn steps(c: &mut Criterion) {
+    let n = 96;
+    let mut g = c.benchmark_group("stream_collide");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(2 * (n * n * n) as u64));
+    for threads in [1, 2] {
+        let par = Par::threads(threads).unwrap();
+        let mut s = LbmSolver::new(LbmConfig::periodic([n, n, n], 0.6)).unwrap();
+        g.bench_function(BenchmarkId::new("periodic_96", threads), |b| {
+            b.iter(|| {
+                s.step(&par);
+                s.step(&par);
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, kernel, steps);
+criterion_main!(benches);

@@ -1,0 +1,100 @@
+//! `lbm_fluid`: fused stream–collide on a periodic box (fluid-only fast path,
+//! BGK, no force), against the memory roofline measured in the same run.
+
+use super::membw::{self, Buffers};
+use crate::io::json::Json;
+use crate::lbm::{LbmConfig, LbmSolver};
+use crate::par::Par;
+use std::time::Instant;
+
+/// Bytes moved per cell update by the in-place AA sweep in f32: 19 reads + 19 writes.
+pub const BYTES_PER_CELL_UPDATE: usize = 19 * 4 * 2;
+
+/// Edge of the benchmark cube: 256³ cells hold 1.27 GB of distributions
+/// (past the 480 MiB L3); `quick` uses 64³ (in cache, indicative only).
+pub fn edge(quick: bool) -> usize {
+    if quick {
+        64
+    } else {
+        256
+    }
+}
+
+/// Run the case for each thread count.
+///
+/// # Errors
+/// A failure to build a thread pool or the lattice.
+pub fn fluid(
+    quick: bool,
+    threads: &[usize],
+    log: &mut dyn FnMut(&str),
+) -> anyhow::Result<Vec<Json>> {
+    let n = edge(quick);
+    let mut solver = LbmSolver::new(LbmConfig::periodic([n, n, n], 0.6))?;
+    // A gentle shear wave so the kernel works on non-trivial data.
+    solver.initialise(|_, y, _| {
+        (
+            1.0,
+            [
+                0.05 * (y as f32 * std::f32::consts::TAU / n as f32).sin(),
+                0.0,
+                0.0,
+            ],
+        )
+    });
+    let cells = solver.fluid_cells();
+    let lattice_bytes = solver.lattice().raw().len() * 4;
+    let bw_bytes = if quick { 64 << 20 } else { 1 << 30 };
+    log(&format!(
+        "lbm_fluid: {n}^3 lattice ({:.2} GB of distributions), bandwidth buffers 2 x {} MiB",
+        lattice_bytes as f64 / 1e9,
+        bw_bytes >> 20
+    ));
+    let mut buffers = Buffers::new(bw_bytes);
+    let min_time = if quick { 0.3 } else { 2.0 };
+    let mut out = Vec::new();
+    for &t in threads {
+        let par = Par::threads(t)?;
+        let bw = membw::measure(&mut buffers, &par, if quick { 3 } else { 5 });
+        // warm-up: one even and one odd step
+        solver.step(&par);
+        solver.step(&par);
+        let t0 = Instant::now();
+        let mut steps = 0u64;
+        while steps < 4 || t0.elapsed().as_secs_f64() < min_time {
+            solver.step(&par);
+            solver.step(&par);
+            steps += 2;
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        let mlups = cells as f64 * steps as f64 / secs / 1e6;
+        let roofline = mlups * 1e6 * BYTES_PER_CELL_UPDATE as f64 / (bw.best() * 1e9);
+        log(&format!(
+            "  {t} thread(s): {mlups:.1} MLUPS, memory {:.2} GB/s (copy {:.2}, update {:.2}) -> {:.1}% of roofline",
+            bw.best(),
+            bw.copy_gbs,
+            bw.update_gbs,
+            100.0 * roofline
+        ));
+        out.push(
+            Json::obj()
+                .with("case", "lbm_fluid")
+                .with("threads", t)
+                .with("mlups", mlups)
+                .with("bytes_per_cell", BYTES_PER_CELL_UPDATE)
+                .with("bandwidth_gbs", bw.best())
+                .with("roofline", roofline)
+                .with("bandwidth_copy_gbs", bw.copy_gbs)
+                .with("bandwidth_update_gbs", bw.update_gbs)
+                .with("cells", cells)
+                .with("lattice_bytes", lattice_bytes)
+                .with("steps", steps)
+                .with("seconds", secs)
+                .with("quick", quick),
+        );
+    }
+    if solver.first_non_finite().is_some() {
+        anyhow::bail!("lbm_fluid benchmark state diverged; figures are void");
+    }
+    Ok(out)
+}

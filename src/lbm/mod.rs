@@ -1,0 +1,25 @@
+//! Single-phase D3Q19 lattice-Boltzmann solver (paper §2, eqs. 2–3).
+//!
+//! | file | role |
+//! |---|---|
+//! | [`d3q19`] | velocity set, weights, direction numbering |
+//! | [`lattice`] | SoA storage: 19 aligned planes + flag plane, padded index order |
+//! | [`collide`] | BGK / TRT (+ Smagorinsky LES) kernels, velocity-shift (eq. 8) and Guo forcing; SIMD + scalar twin |
+//! | [`stream`] | in-place AA-pattern stream–collide sweep over fluid runs, threaded |
+//! | [`boundary`] | bounce-back, moving walls, periodic ghosts, inlet/outlet as passes |
+//! | [`units`] | physical ↔ lattice units and the stability checks |
+//! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
+
+pub mod boundary;
+pub mod collide;
+pub mod d3q19;
+pub mod lattice;
+pub mod solver;
+pub mod stream;
+pub mod units;
+
+pub use boundary::Face;
+pub use collide::{Collision, ForcingScheme, Model};
+pub use lattice::Dims;
+pub use solver::{LbmConfig, LbmError, LbmSolver, Moments};
+pub use units::{LatticeUnits, Limits, PhysicalParams, UnitsError};

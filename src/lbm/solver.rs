@@ -1,0 +1,453 @@
+//! The single-phase LBM solver: a lattice, its boundary lists, its fluid runs
+//! and one collision operator, advanced by [`LbmSolver::step`].
+//!
+//! One step is: fluid sweep (stream + collide, [`super::stream`]) → boundary
+//! passes that complete the state for the next parity ([`super::boundary`]).
+//! Between steps the state is always complete, so the macroscopic fields can
+//! be read at any step:
+//! `f_i(x, t) = A[i][x]` for even `t` and `A[ī][x − c_i]` for odd `t`.
+
+use super::boundary::{shifted_equilibrium, Boundaries, Face};
+use super::collide::{Collision, ForcingScheme, KernelParams};
+use super::d3q19::{C, OPP, Q};
+use super::lattice::{cell, Dims, Lattice};
+use super::stream::{sweep, ForcePlanes, Sweep};
+use crate::mem::AlignedBuf;
+use crate::par::Par;
+use thiserror::Error;
+
+/// Everything that fixes the lattice and its operator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LbmConfig {
+    /// Interior cells `[nx, ny, nz]`.
+    pub size: [usize; 3],
+    /// `faces[axis] = [min face, max face]`.
+    pub faces: [[Face; 2]; 3],
+    pub collision: Collision,
+    /// Uniform body force per cell (lattice units), e.g. gravity.
+    pub body_force: [f32; 3],
+    /// Allocate a per-cell force field (control forces write into it).
+    pub force_field: bool,
+}
+
+impl LbmConfig {
+    /// A fully periodic box with a BGK operator.
+    pub fn periodic(size: [usize; 3], tau: f32) -> Self {
+        Self {
+            size,
+            faces: [[Face::Periodic; 2]; 3],
+            collision: Collision::bgk(tau),
+            body_force: [0.0; 3],
+            force_field: false,
+        }
+    }
+}
+
+/// A configuration the solver cannot run.
+#[derive(Debug, Error, PartialEq)]
+pub enum LbmError {
+    #[error("lattice size {size:?} has a zero extent: every axis needs at least one cell")]
+    EmptyAxis { size: [usize; 3] },
+    #[error(
+        "axis {axis} is periodic on one face only: make both faces of the axis periodic or neither"
+    )]
+    HalfPeriodic { axis: char },
+    #[error("relaxation time tau = {tau} must be above 0.5 (tau = 3 nu + 0.5, nu > 0)")]
+    TauTooSmall { tau: f32 },
+    #[error("more than 15 moving walls or inflows with distinct velocities; merge faces with equal velocity")]
+    TooManyBoundaryIds,
+    #[error("Smagorinsky constant {cs} must be positive and finite")]
+    BadSmagorinsky { cs: f32 },
+}
+
+/// Density and velocity of one cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moments {
+    pub rho: f32,
+    pub u: [f32; 3],
+}
+
+/// The solver.
+pub struct LbmSolver {
+    config: LbmConfig,
+    lattice: Lattice,
+    bounds: Boundaries,
+    sweep: Sweep,
+    params: KernelParams,
+    force_field: Option<[AlignedBuf; 3]>,
+    velocities: Vec<[f32; 3]>,
+    time: u64,
+}
+
+impl LbmSolver {
+    /// Build a lattice at rest (ρ = 1, u = 0) with the configured faces.
+    ///
+    /// # Errors
+    /// [`LbmError`] for a configuration that cannot run.
+    pub fn new(config: LbmConfig) -> Result<Self, LbmError> {
+        let [nx, ny, nz] = config.size;
+        if nx == 0 || ny == 0 || nz == 0 {
+            return Err(LbmError::EmptyAxis { size: config.size });
+        }
+        for (a, f) in config.faces.iter().enumerate() {
+            if (f[0] == Face::Periodic) != (f[1] == Face::Periodic) {
+                return Err(LbmError::HalfPeriodic {
+                    axis: ['x', 'y', 'z'][a],
+                });
+            }
+        }
+        if !(config.collision.tau > 0.5) || !config.collision.tau.is_finite() {
+            return Err(LbmError::TauTooSmall {
+                tau: config.collision.tau,
+            });
+        }
+        if let Some(cs) = config.collision.smagorinsky {
+            if !(cs > 0.0 && cs.is_finite()) {
+                return Err(LbmError::BadSmagorinsky { cs });
+            }
+        }
+        let dims = Dims::new(nx, ny, nz);
+        let mut lattice = Lattice::new(dims);
+        let mut velocities = Vec::new();
+        paint_halo(&mut lattice, &config.faces, &mut velocities)?;
+        let force_field = config.force_field.then(|| {
+            let n = dims.padded_cells();
+            [
+                AlignedBuf::zeroed(n),
+                AlignedBuf::zeroed(n),
+                AlignedBuf::zeroed(n),
+            ]
+        });
+        let params = config.collision.params();
+        let mut s = Self {
+            bounds: Boundaries::default(),
+            sweep: Sweep::build(&lattice),
+            config,
+            lattice,
+            params,
+            force_field,
+            velocities,
+            time: 0,
+        };
+        s.rebuild();
+        s.initialise(|_, _, _| (1.0, [0.0; 3]));
+        Ok(s)
+    }
+
+    /// Mark interior cells (0-based interior coordinates) as no-slip obstacles.
+    pub fn add_obstacle(&mut self, inside: impl Fn(usize, usize, usize) -> bool) {
+        let d = self.lattice.dims;
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    if inside(x, y, z) {
+                        let i = d.interior(x, y, z);
+                        self.lattice.flags[i] = cell::SOLID;
+                    }
+                }
+            }
+        }
+        // Periodic ghosts mirror their image's type.
+        let mut v = std::mem::take(&mut self.velocities);
+        paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
+        self.velocities = v;
+        self.rebuild();
+    }
+
+    fn rebuild(&mut self) {
+        self.sweep = Sweep::build(&self.lattice);
+        self.bounds = Boundaries::build(&self.lattice, &self.velocities);
+    }
+
+    /// Set every fluid cell to equilibrium with `(ρ, u) = state(x, y, z)`
+    /// (0-based interior coordinates) and restart the step count.
+    pub fn initialise(&mut self, state: impl Fn(usize, usize, usize) -> (f32, [f32; 3])) {
+        let d = self.lattice.dims;
+        let st = self.lattice.stride();
+        let (df, flags) = self.lattice.split_mut();
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    let idx = d.interior(x, y, z);
+                    if cell::kind(flags[idx]) != cell::FLUID {
+                        continue;
+                    }
+                    let (rho, u) = state(x, y, z);
+                    for i in 0..Q {
+                        df[i * st + idx] = shifted_equilibrium(i, rho, u);
+                    }
+                }
+            }
+        }
+        self.time = 0;
+        // An even step reads locally; boundaries fill what they emit into fluid cells.
+        self.bounds.after_odd(&mut self.lattice);
+    }
+
+    /// Advance one time step: [`stream_collide`](Self::stream_collide) then
+    /// [`complete_boundaries`](Self::complete_boundaries).
+    pub fn step(&mut self, par: &Par) {
+        self.stream_collide(par);
+        self.complete_boundaries();
+    }
+
+    /// The fluid sweep of one step (the state is incomplete until
+    /// [`complete_boundaries`](Self::complete_boundaries) runs).
+    pub fn stream_collide(&mut self, par: &Par) {
+        let odd = self.time % 2 == 1;
+        let force = match &self.force_field {
+            Some([x, y, z]) => ForcePlanes::Field([x.as_slice(), y.as_slice(), z.as_slice()]),
+            None if self.config.body_force != [0.0; 3] => {
+                ForcePlanes::Uniform(self.config.body_force)
+            }
+            None => ForcePlanes::None,
+        };
+        sweep(
+            &mut self.lattice,
+            &self.sweep,
+            odd,
+            force,
+            &self.params,
+            par,
+        );
+    }
+
+    /// The boundary passes that complete a step and advance the step count.
+    pub fn complete_boundaries(&mut self) {
+        if self.time % 2 == 1 {
+            self.bounds.after_odd(&mut self.lattice);
+        } else {
+            self.bounds.after_even(&mut self.lattice);
+        }
+        self.time += 1;
+    }
+
+    /// Steps taken since the last [`initialise`](Self::initialise).
+    pub fn time(&self) -> u64 {
+        self.time
+    }
+
+    pub fn dims(&self) -> Dims {
+        self.lattice.dims
+    }
+
+    pub fn config(&self) -> &LbmConfig {
+        &self.config
+    }
+
+    pub fn lattice(&self) -> &Lattice {
+        &self.lattice
+    }
+
+    /// Fluid cells updated per step.
+    pub fn fluid_cells(&self) -> usize {
+        self.sweep.cells()
+    }
+
+    /// Bytes allocated by the solver's arrays (distributions, flags, force
+    /// field if any, boundary lists, run lists).
+    pub fn bytes_allocated(&self) -> usize {
+        self.lattice.bytes()
+            + self
+                .force_field
+                .as_ref()
+                .map_or(0, |f| f.iter().map(AlignedBuf::bytes).sum())
+            + self.bounds.bytes()
+            + std::mem::size_of_val(self.sweep.runs())
+    }
+
+    /// Per-cell force field (padded layout), present when configured.
+    pub fn force_field_mut(&mut self) -> Option<[&mut [f32]; 3]> {
+        self.force_field
+            .as_mut()
+            .map(|[x, y, z]| [x.as_mut_slice(), y.as_mut_slice(), z.as_mut_slice()])
+    }
+
+    /// True when `(x, y, z)` (0-based interior) is a fluid cell.
+    pub fn is_fluid(&self, x: usize, y: usize, z: usize) -> bool {
+        self.lattice.kind(self.lattice.dims.interior(x, y, z)) == cell::FLUID
+    }
+
+    /// Pre-collision population `f_i − w_i` of a fluid cell at the current step.
+    #[inline]
+    fn population(&self, idx: usize, i: usize) -> f32 {
+        let st = self.lattice.stride();
+        let df = self.lattice.raw();
+        if self.time % 2 == 0 {
+            df[i * st + idx]
+        } else {
+            let off = self.lattice.dims.offsets();
+            df[OPP[i] * st + (idx as isize - off[i]) as usize]
+        }
+    }
+
+    /// Density and velocity of a fluid cell (0-based interior coordinates).
+    /// The velocity includes half the body force, `u = (Σ c f + F/2)/ρ`,
+    /// which is the physical velocity under both forcing schemes.
+    pub fn moments(&self, x: usize, y: usize, z: usize) -> Moments {
+        let idx = self.lattice.dims.interior(x, y, z);
+        let mut rho = 1.0f32;
+        let mut j = [0.0f32; 3];
+        for i in 0..Q {
+            let g = self.population(idx, i);
+            rho += g;
+            for a in 0..3 {
+                j[a] += C[i][a] as f32 * g;
+            }
+        }
+        let f = self.cell_force(idx);
+        Moments {
+            rho,
+            u: core::array::from_fn(|a| (j[a] + 0.5 * f[a]) / rho),
+        }
+    }
+
+    fn cell_force(&self, idx: usize) -> [f32; 3] {
+        match &self.force_field {
+            Some(ff) => [
+                ff[0].as_slice()[idx],
+                ff[1].as_slice()[idx],
+                ff[2].as_slice()[idx],
+            ],
+            None => self.config.body_force,
+        }
+    }
+
+    /// Total mass Σρ over fluid cells, summed in f64.
+    pub fn total_mass(&self) -> f64 {
+        let d = self.lattice.dims;
+        let mut m = 0.0f64;
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    let idx = d.interior(x, y, z);
+                    if self.lattice.kind(idx) == cell::FLUID {
+                        m += 1.0 + (0..Q).map(|i| self.population(idx, i) as f64).sum::<f64>();
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// Largest speed |u| over fluid cells.
+    pub fn max_speed(&self) -> f32 {
+        let d = self.lattice.dims;
+        let mut m = 0.0f32;
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    if self.is_fluid(x, y, z) {
+                        let u = self.moments(x, y, z).u;
+                        m = m.max((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt());
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// First fluid cell (0-based interior coordinates) whose slots hold a
+    /// non-finite value, or `None` when the whole fluid state is finite.
+    pub fn first_non_finite(&self) -> Option<[usize; 3]> {
+        let d = self.lattice.dims;
+        for r in self.sweep.runs() {
+            let (start, len) = (r.start as usize, r.len as usize);
+            for i in 0..Q {
+                if let Some(k) = self.lattice.plane(i)[start..start + len]
+                    .iter()
+                    .position(|v| !v.is_finite())
+                {
+                    let p = d.coords(start + k);
+                    return Some([p[0] - 1, p[1] - 1, p[2] - 1]);
+                }
+            }
+        }
+        None
+    }
+
+    /// The forcing scheme in use.
+    pub fn forcing(&self) -> ForcingScheme {
+        self.config.collision.forcing
+    }
+}
+
+/// Flag the halo layer from the face settings, registering boundary
+/// velocities. Where faces meet, walls win over moving walls over inflows over
+/// outflows; a halo cell beyond periodic faces only becomes a ghost, or takes
+/// its image's type when the image is not fluid.
+fn paint_halo(
+    lattice: &mut Lattice,
+    faces: &[[Face; 2]; 3],
+    velocities: &mut Vec<[f32; 3]>,
+) -> Result<(), LbmError> {
+    let d = lattice.dims;
+    let [sx, sy, sz] = d.padded();
+    let n = [d.nx, d.ny, d.nz];
+    let id_of = |v: [f32; 3], velocities: &mut Vec<[f32; 3]>| -> Result<usize, LbmError> {
+        if let Some(i) = velocities.iter().position(|&w| w == v) {
+            return Ok(i);
+        }
+        if velocities.len() >= 15 {
+            return Err(LbmError::TooManyBoundaryIds);
+        }
+        velocities.push(v);
+        Ok(velocities.len() - 1)
+    };
+    let rank = |f: &Face| match f {
+        Face::Wall => 4,
+        Face::MovingWall(_) => 3,
+        Face::Inflow(_) => 2,
+        Face::Outflow => 1,
+        Face::Periodic => 0,
+    };
+    for z in 0..sz {
+        for y in 0..sy {
+            for x in 0..sx {
+                let p = [x, y, z];
+                if d.is_interior(p) {
+                    continue;
+                }
+                let mut best: Option<Face> = None;
+                for a in 0..3 {
+                    let side = if p[a] == 0 {
+                        0
+                    } else if p[a] == n[a] + 1 {
+                        1
+                    } else {
+                        continue;
+                    };
+                    let f = faces[a][side];
+                    if best.is_none_or(|b| rank(&f) > rank(&b)) {
+                        best = Some(f);
+                    }
+                }
+                let flag = match best.expect("halo cell lies beyond some face") {
+                    Face::Wall => cell::SOLID,
+                    Face::MovingWall(v) => cell::make(cell::MOVING_WALL, id_of(v, velocities)?),
+                    Face::Inflow(v) => cell::make(cell::INFLOW, id_of(v, velocities)?),
+                    Face::Outflow => cell::OUTFLOW,
+                    Face::Periodic => {
+                        let wrap = |c: usize, n: usize| {
+                            if c == 0 {
+                                n
+                            } else if c == n + 1 {
+                                1
+                            } else {
+                                c
+                            }
+                        };
+                        let image = d.index(wrap(x, d.nx), wrap(y, d.ny), wrap(z, d.nz));
+                        match lattice.kind(image) {
+                            cell::FLUID => cell::GHOST,
+                            _ => lattice.flags[image],
+                        }
+                    }
+                };
+                let idx = d.index(x, y, z);
+                lattice.flags[idx] = flag;
+            }
+        }
+    }
+    Ok(())
+}

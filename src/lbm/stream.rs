@@ -1,0 +1,245 @@
+//! Fused stream–collide sweep with the in-place **AA pattern**.
+//!
+//! ## Why AA
+//! D3Q19 in f32 must read 19 and write 19 populations per cell update. With
+//! two grids (read A, write B) the writes to B first pull B's lines into cache
+//! (write-allocate): 76 + 76 + 76 = 228 B per cell update. The AA pattern
+//! (Bailey et al. 2009) keeps a single grid and reads and writes the same
+//! memory locations within each step, so each cache line is loaded once and
+//! written back once: **152 B per cell update**, and half the memory of two
+//! grids. Esoteric pull has the same budget; AA is simpler to combine with
+//! row-wise SIMD because every access of a row is a contiguous, unit-stride
+//! slice.
+//!
+//! ## The two steps
+//! * **even** step: cell `x` reads `f_i` from `A[i][x]`, collides, and writes
+//!   `f*_i` to `A[ī][x]` — purely local;
+//! * **odd** step: cell `x` reads `f_i` from `A[ī][x − c_i]` (what its
+//!   neighbour wrote last step), collides, and writes `f*_i` to
+//!   `A[i][x + c_i]` — where the next even step expects it.
+//!
+//! For each plane `p` the cells a row touches are the row itself (even) or the
+//! row shifted by `c_p` (odd), read and then written at the same place, so the
+//! collision kernel ([`super::collide`]) gets 19 disjoint contiguous slices.
+//! Different rows touch disjoint locations in every plane, so any partition of
+//! the rows over threads is race-free.
+//!
+//! Only runs of fluid cells are swept; everything that is not fluid is a
+//! boundary whose slots the passes in [`super::boundary`] fill or empty.
+//!
+//! ## Threads
+//! Runs are grouped into coarse chunks of about equal cell count (slabs of
+//! consecutive rows); the chunks go to the caller's [`Par`]. Nothing is
+//! allocated during a sweep.
+
+use super::collide::{collide_run_simd, force_kind, Force, KernelParams};
+use super::d3q19::Q;
+use super::lattice::{cell, Lattice};
+use crate::par::Par;
+use pulp::Simd;
+
+/// A run of consecutive fluid cells along x: `start .. start + len` (padded indices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Run {
+    pub start: u32,
+    pub len: u32,
+}
+
+/// Runs of fluid cells and their split into chunks for threads.
+pub struct Sweep {
+    runs: Vec<Run>,
+    /// `chunks[c]..chunks[c + 1]` are the runs of chunk `c`.
+    chunks: Vec<usize>,
+    cells: usize,
+}
+
+/// Cells per chunk below which a lattice is not split further.
+const MIN_CHUNK_CELLS: usize = 16 * 1024;
+/// Upper bound on chunks (coarse work items for 1–2 threads, a few per thread
+/// so that an uneven chunk still balances).
+const MAX_CHUNKS: usize = 64;
+
+impl Sweep {
+    /// Collect the runs of interior fluid cells of `lattice`.
+    pub fn build(lattice: &Lattice) -> Self {
+        let d = lattice.dims;
+        let mut runs = Vec::new();
+        let mut cells = 0;
+        for z in 1..=d.nz {
+            for y in 1..=d.ny {
+                let mut x = 1;
+                while x <= d.nx {
+                    if lattice.kind(d.index(x, y, z)) != cell::FLUID {
+                        x += 1;
+                        continue;
+                    }
+                    let start = x;
+                    while x <= d.nx && lattice.kind(d.index(x, y, z)) == cell::FLUID {
+                        x += 1;
+                    }
+                    runs.push(Run {
+                        start: d.index(start, y, z) as u32,
+                        len: (x - start) as u32,
+                    });
+                    cells += x - start;
+                }
+            }
+        }
+        let n_chunks = (cells / MIN_CHUNK_CELLS).clamp(1, MAX_CHUNKS);
+        let mut chunks = vec![0];
+        let mut acc = 0;
+        for (r, run) in runs.iter().enumerate() {
+            acc += run.len as usize;
+            if acc * n_chunks >= cells * chunks.len() && chunks.len() < n_chunks {
+                chunks.push(r + 1);
+            }
+        }
+        if *chunks.last().unwrap() != runs.len() {
+            chunks.push(runs.len());
+        }
+        Self {
+            runs,
+            chunks,
+            cells,
+        }
+    }
+
+    /// Fluid cells swept per step.
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// Number of runs.
+    pub fn runs(&self) -> &[Run] {
+        &self.runs
+    }
+
+    /// Number of chunks handed to threads.
+    pub fn chunk_count(&self) -> usize {
+        self.chunks.len() - 1
+    }
+}
+
+/// Body force over the padded lattice.
+#[derive(Clone, Copy, Debug)]
+pub enum ForcePlanes<'a> {
+    None,
+    Uniform([f32; 3]),
+    /// One padded plane per component.
+    Field([&'a [f32]; 3]),
+}
+
+impl ForcePlanes<'_> {
+    fn kind(&self) -> u8 {
+        match self {
+            ForcePlanes::None => force_kind::NONE,
+            ForcePlanes::Uniform(_) => force_kind::UNIFORM,
+            ForcePlanes::Field(_) => force_kind::FIELD,
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Shared {
+    base: *mut f32,
+    stride: usize,
+    offsets: [isize; Q],
+}
+// SAFETY: the pointer is only used to build the disjoint per-run slices
+// described in the module docs; see `run_chunk`.
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
+/// One stream–collide step over all fluid runs.
+pub fn sweep(
+    lattice: &mut Lattice,
+    sweep: &Sweep,
+    odd: bool,
+    force: ForcePlanes<'_>,
+    k: &KernelParams,
+    par: &Par,
+) {
+    let shared = Shared {
+        base: lattice.raw_mut().as_mut_ptr(),
+        stride: lattice.stride(),
+        offsets: lattice.dims.offsets(),
+    };
+    let chunk = |c: usize| {
+        let runs = &sweep.runs[sweep.chunks[c]..sweep.chunks[c + 1]];
+        pulp::Arch::new().dispatch(ChunkOp {
+            shared,
+            runs,
+            odd,
+            force,
+            k,
+        });
+    };
+    par.for_each(sweep.chunk_count(), chunk);
+}
+
+struct ChunkOp<'a> {
+    shared: Shared,
+    runs: &'a [Run],
+    odd: bool,
+    force: ForcePlanes<'a>,
+    k: &'a KernelParams,
+}
+
+impl pulp::WithSimd for ChunkOp<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        use force_kind::*;
+        let Self {
+            shared,
+            runs,
+            odd,
+            force,
+            k,
+        } = self;
+        match (odd, force.kind()) {
+            (false, NONE) => run_chunk::<S, false, NONE>(simd, shared, runs, force, k),
+            (false, UNIFORM) => run_chunk::<S, false, UNIFORM>(simd, shared, runs, force, k),
+            (false, _) => run_chunk::<S, false, FIELD>(simd, shared, runs, force, k),
+            (true, NONE) => run_chunk::<S, true, NONE>(simd, shared, runs, force, k),
+            (true, UNIFORM) => run_chunk::<S, true, UNIFORM>(simd, shared, runs, force, k),
+            (true, _) => run_chunk::<S, true, FIELD>(simd, shared, runs, force, k),
+        }
+    }
+}
+
+#[inline(always)]
+fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
+    simd: S,
+    sh: Shared,
+    runs: &[Run],
+    force: ForcePlanes<'_>,
+    k: &KernelParams,
+) {
+    for r in runs {
+        let start = r.start as usize;
+        let len = r.len as usize;
+        // SAFETY: plane p of this run covers `start + o .. start + o + len`
+        // with o = 0 (even) or o = offset[p] (odd). Runs are interior cells,
+        // so with one halo layer these ranges stay inside plane p. By the AA
+        // argument in the module docs, the ranges of different runs in one
+        // plane are disjoint, and different planes never overlap, so the 19
+        // slices are disjoint from each other and from every other run's
+        // slices, including those of runs on other threads.
+        let mut f: [&mut [f32]; Q] = core::array::from_fn(|p| unsafe {
+            let o = if ODD { sh.offsets[p] } else { 0 };
+            let first = (p * sh.stride) as isize + start as isize + o;
+            std::slice::from_raw_parts_mut(sh.base.offset(first), len)
+        });
+        let fr = match force {
+            ForcePlanes::None => Force::None,
+            ForcePlanes::Uniform(g) => Force::Uniform(g),
+            ForcePlanes::Field([x, y, z]) => Force::Field([
+                &x[start..start + len],
+                &y[start..start + len],
+                &z[start..start + len],
+            ]),
+        };
+        collide_run_simd::<S, ODD, FORCE>(simd, &mut f, fr, k);
+    }
+}

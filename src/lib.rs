@@ -1,0 +1,37 @@
+//! # detailflow
+//!
+//! Detail-preserving fluid control (Thürey, Keiser, Pauly, Rüde 2006) on a
+//! data-oriented, SIMD and multithreaded engine.
+//!
+//! The crate is organised by subsystem:
+//!
+//! * [`lbm`] — free-surface-ready D3Q19 lattice-Boltzmann solver (paper §2);
+//! * [`metrics`] — stage timers and error norms;
+//! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
+//! * [`par`] — the caller-chosen parallelism every parallel stage takes;
+//! * [`mem`] — 64-byte aligned structure-of-arrays storage.
+//!
+//! The SPH solver, the control layer (paper §3), scene files and frame dumps
+//! have their own modules as they land; see `ARCHITECTURE.md`.
+//!
+//! ```
+//! use detailflow::lbm::{LbmConfig, LbmSolver};
+//! use detailflow::par::Par;
+//!
+//! // A periodic 16³ box at rest stays at rest.
+//! let mut solver = LbmSolver::new(LbmConfig::periodic([16, 16, 16], 0.8)).unwrap();
+//! let par = Par::threads(1).unwrap();
+//! for _ in 0..10 {
+//!     solver.step(&par);
+//! }
+//! assert!(solver.max_speed() < 1e-6);
+//! ```
+
+pub mod bench;
+pub mod io;
+pub mod lbm;
+pub mod mem;
+pub mod metrics;
+pub mod par;
+pub mod scene;
+pub mod world;

@@ -1,0 +1,92 @@
+//! The orchestrator. [`World::step`] reads like the algorithm of one time
+//! step; each stage is timed ([`crate::metrics::StageTimers`]):
+//!
+//! 1. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
+//! 2. **boundaries** — walls, moving walls, periodic ghosts, inlets/outlets;
+//! 3. **stability check** — every `check_interval` steps, stop on the first
+//!    non-finite value or a lattice speed past the stable range.
+//!
+//! The control update (paper §3, every k steps) slots in between 2 and 3
+//! when a scene has control particles; a scene without them has no such stage.
+
+use crate::lbm::LbmSolver;
+use crate::metrics::{Stage, StageTimers};
+use crate::par::Par;
+use thiserror::Error;
+
+/// Lattice speed past which results are no longer meaningful (the lattice
+/// speed of sound is 1/√3 ≈ 0.577; errors grow as u²).
+pub const MAX_LATTICE_SPEED: f32 = 0.35;
+
+/// Why a run stopped early.
+#[derive(Debug, Error, PartialEq)]
+pub enum Unstable {
+    #[error(
+        "non-finite value in cell {cell:?} at step {step}: the run diverged; lower the flow speed (lid/inflow \
+         velocity or `dt`), raise `tau` (viscosity) or turn LES on"
+    )]
+    NonFinite { step: u64, cell: [usize; 3] },
+    #[error(
+        "lattice speed {speed:.3} at step {step} exceeds {limit}: results are no longer meaningful; lower the flow \
+         speed or `dt`, or raise the resolution"
+    )]
+    TooFast { step: u64, speed: f32, limit: f32 },
+}
+
+/// A simulation and the resources it runs with.
+pub struct World {
+    pub lbm: LbmSolver,
+    par: Par,
+    pub timers: StageTimers,
+    /// Steps between stability checks (0: never).
+    pub check_interval: u64,
+}
+
+impl World {
+    pub fn new(lbm: LbmSolver, par: Par) -> Self {
+        Self {
+            lbm,
+            par,
+            timers: StageTimers::default(),
+            check_interval: 100,
+        }
+    }
+
+    /// One time step.
+    ///
+    /// # Errors
+    /// [`Unstable`] when the stability check finds a diverged or meaningless state;
+    /// the state is then not to be written out.
+    pub fn step(&mut self) -> Result<(), Unstable> {
+        let (lbm, par, timers) = (&mut self.lbm, &self.par, &mut self.timers);
+        timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
+        timers.time(Stage::Boundaries, || lbm.complete_boundaries());
+        if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {
+            timers.time(Stage::StabilityCheck, || check(lbm))?;
+        }
+        Ok(())
+    }
+
+    pub fn par(&self) -> &Par {
+        &self.par
+    }
+}
+
+/// Scan the fluid state; see [`Unstable`].
+pub fn check(lbm: &LbmSolver) -> Result<(), Unstable> {
+    if let Some(cell) = lbm.first_non_finite() {
+        return Err(Unstable::NonFinite {
+            step: lbm.time(),
+            cell,
+        });
+    }
+    let speed = lbm.max_speed();
+    if speed > MAX_LATTICE_SPEED {
+        return Err(Unstable::TooFast {
+            step: lbm.time(),
+            speed,
+            limit: MAX_LATTICE_SPEED,
+        });
+    }
+    Ok(())
+}
