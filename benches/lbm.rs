@@ -16,11 +16,7 @@ use detailflow::par::Par;
 fn kernel(c: &mut Criterion) {
     let n = 1024;
     let mut planes: Vec<Vec<f32>> = (0..Q)
-        .map(|i| {
-            (0..n)
-                .map(|k| 1e-3 * W[i] * ((k * 7 + i) % 13) as f32)
-                .collect()
-        })
+        .map(|i| (0..n).map(|k| 1e-3 * W[i] * ((k * 7 + i) % 13) as f32).collect())
         .collect();
     let mut g = c.benchmark_group("collide_kernel");
     g.throughput(Throughput::Elements(n as u64));
@@ -33,16 +29,14 @@ fn kernel(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("simd", name), |b| {
             b.iter(|| {
                 let mut it = planes.iter_mut();
-                let mut f: [&mut [f32]; Q] =
-                    core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                let mut f: [&mut [f32]; Q] = core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
                 collide_run::<true>(&mut f, Force::None, &k);
             })
         });
         g.bench_function(BenchmarkId::new("scalar", name), |b| {
             b.iter(|| {
                 let mut it = planes.iter_mut();
-                let mut f: [&mut [f32]; Q] =
-                    core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                let mut f: [&mut [f32]; Q] = core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
                 collide_run_scalar::<true>(&mut f, Force::None, &k);
             })
         });

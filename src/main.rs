@@ -82,11 +82,7 @@ fn main() -> Result<()> {
 }
 
 fn bench(case: Option<String>, quick: bool, threads: Option<usize>, json: bool) -> Result<()> {
-    let opts = detailflow::bench::Options {
-        case,
-        quick,
-        threads,
-    };
+    let opts = detailflow::bench::Options { case, quick, threads };
     let records = detailflow::bench::run(&opts, &mut |line| eprintln!("{line}"))?;
     if json {
         println!("{}", Json::Arr(records));
@@ -129,15 +125,11 @@ fn run(
         cavity.duration = t;
     }
     if let Some(dir) = &out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create output folder {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
     }
     let units = cavity.units().context("scene `cavity`")?;
     let steps = cavity.steps()?;
-    let solver = cavity
-        .solver()
-        .map_err(anyhow::Error::msg)
-        .context("scene `cavity`")?;
+    let solver = cavity.solver().map_err(anyhow::Error::msg).context("scene `cavity`")?;
     let par = Par::threads(threads).context("cannot start worker threads")?;
     let cells = solver.fluid_cells();
     println!(
@@ -219,8 +211,7 @@ fn run(
             .with("mass_drift", mass_drift)
             .with("outcome", outcome.as_str());
         let path = dir.join("summary.json");
-        std::fs::write(&path, format!("{summary}\n"))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote          {}", path.display());
     }
     if outcome != "completed" {
@@ -266,11 +257,7 @@ impl Progress {
         let eta = el / step as f64 * (self.total - step) as f64;
         let mlups = cells as f64 * step as f64 / el.max(1e-9) / 1e6;
         let filled = (pct / 5) as usize;
-        let bar = format!(
-            "[{}{}]",
-            "#".repeat(filled),
-            "-".repeat(20 - filled.min(20))
-        );
+        let bar = format!("[{}{}]", "#".repeat(filled), "-".repeat(20 - filled.min(20)));
         let line = format!(
             "{bar} {pct:>3}% step {step}/{} t={sim_time:.3} s {mlups:.1} MLUPS ETA {eta:.0} s",
             self.total

@@ -55,4 +55,17 @@ impl Par {
             }),
         }
     }
+
+    /// Run `f` on consecutive chunks of `data` of `chunk` items each.
+    pub fn for_each_chunk_mut<T: Send>(&self, data: &mut [T], chunk: usize, f: impl Fn(&mut [T]) + Sync + Send) {
+        let chunk = chunk.max(1);
+        match self {
+            Par::Seq => data.chunks_mut(chunk).for_each(f),
+            Par::Rayon(_) if data.len() <= chunk => f(data),
+            Par::Rayon(pool) => pool.install(|| {
+                use rayon::prelude::*;
+                data.par_chunks_mut(chunk).for_each(f)
+            }),
+        }
+    }
 }

@@ -60,7 +60,7 @@ impl World {
     pub fn step(&mut self) -> Result<(), Unstable> {
         let (lbm, par, timers) = (&mut self.lbm, &self.par, &mut self.timers);
         timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
-        timers.time(Stage::Boundaries, || lbm.complete_boundaries());
+        timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));
         if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {
             timers.time(Stage::StabilityCheck, || check(lbm))?;
         }
@@ -75,10 +75,7 @@ impl World {
 /// Scan the fluid state; see [`Unstable`].
 pub fn check(lbm: &LbmSolver) -> Result<(), Unstable> {
     if let Some(cell) = lbm.first_non_finite() {
-        return Err(Unstable::NonFinite {
-            step: lbm.time(),
-            cell,
-        });
+        return Err(Unstable::NonFinite { step: lbm.time(), cell });
     }
     let speed = lbm.max_speed();
     if speed > MAX_LATTICE_SPEED {

@@ -4,6 +4,7 @@
 use super::membw::{self, Buffers};
 use crate::io::json::Json;
 use crate::lbm::{LbmConfig, LbmSolver};
+use crate::metrics::{Stage, StageTimers};
 use crate::par::Par;
 use std::time::Instant;
 
@@ -24,22 +25,14 @@ pub fn edge(quick: bool) -> usize {
 ///
 /// # Errors
 /// A failure to build a thread pool or the lattice.
-pub fn fluid(
-    quick: bool,
-    threads: &[usize],
-    log: &mut dyn FnMut(&str),
-) -> anyhow::Result<Vec<Json>> {
+pub fn fluid(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
     let n = edge(quick);
     let mut solver = LbmSolver::new(LbmConfig::periodic([n, n, n], 0.6))?;
     // A gentle shear wave so the kernel works on non-trivial data.
     solver.initialise(|_, y, _| {
         (
             1.0,
-            [
-                0.05 * (y as f32 * std::f32::consts::TAU / n as f32).sin(),
-                0.0,
-                0.0,
-            ],
+            [0.05 * (y as f32 * std::f32::consts::TAU / n as f32).sin(), 0.0, 0.0],
         )
     });
     let cells = solver.fluid_cells();
@@ -59,22 +52,28 @@ pub fn fluid(
         // warm-up: one even and one odd step
         solver.step(&par);
         solver.step(&par);
+        let mut timers = StageTimers::default();
         let t0 = Instant::now();
         let mut steps = 0u64;
         while steps < 4 || t0.elapsed().as_secs_f64() < min_time {
-            solver.step(&par);
-            solver.step(&par);
+            for _ in 0..2 {
+                timers.time(Stage::StreamCollide, || solver.stream_collide(&par));
+                timers.time(Stage::Boundaries, || solver.complete_boundaries(&par));
+            }
             steps += 2;
         }
         let secs = t0.elapsed().as_secs_f64();
+        let boundary_share = timers.share(Stage::Boundaries);
         let mlups = cells as f64 * steps as f64 / secs / 1e6;
         let roofline = mlups * 1e6 * BYTES_PER_CELL_UPDATE as f64 / (bw.best() * 1e9);
         log(&format!(
-            "  {t} thread(s): {mlups:.1} MLUPS, memory {:.2} GB/s (copy {:.2}, update {:.2}) -> {:.1}% of roofline",
+            "  {t} thread(s): {mlups:.1} MLUPS, memory {:.2} GB/s (copy {:.2}, update {:.2}) -> {:.1}% of roofline; \
+             boundary passes {:.1}% of step time",
             bw.best(),
             bw.copy_gbs,
             bw.update_gbs,
-            100.0 * roofline
+            100.0 * roofline,
+            100.0 * boundary_share
         ));
         out.push(
             Json::obj()
@@ -88,6 +87,7 @@ pub fn fluid(
                 .with("bandwidth_update_gbs", bw.update_gbs)
                 .with("cells", cells)
                 .with("lattice_bytes", lattice_bytes)
+                .with("boundary_share", boundary_share)
                 .with("steps", steps)
                 .with("seconds", secs)
                 .with("quick", quick),

@@ -23,10 +23,12 @@
 //!
 //! All lists are built once from the flag plane ([`Boundaries::build`]); a
 //! domain with no walls, inlets or outlets has empty lists and its passes cost
-//! nothing.
+//! nothing. Ghost copies are merged into spans of consecutive cells, and long
+//! lists are split over the caller's threads.
 
 use super::d3q19::{C, OPP, Q, W};
 use super::lattice::{cell, Lattice};
+use crate::par::Par;
 
 /// What lies beyond one face of the domain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,16 +49,20 @@ pub enum Face {
 #[derive(Clone, Copy, Debug)]
 struct Link {
     x: u32,
+    /// The wall cell `x + c_i` (wrapped along a periodic x axis).
+    n: u32,
     i: u8,
     /// Moving-wall momentum correction `−6 w_i c_i·u_w` (0 for a still wall).
     delta: f32,
 }
 
-/// Copy between a periodic ghost and its image, for the slots in `mask`.
+/// Copy between `len` consecutive periodic ghosts and their (consecutive)
+/// images, for the slots in `mask`.
 #[derive(Clone, Copy, Debug)]
 struct Ghost {
     halo: u32,
     image: u32,
+    len: u32,
     mask: u32,
 }
 
@@ -91,7 +97,6 @@ impl Boundaries {
     /// of moving-wall and inflow cells with boundary id `id`.
     pub fn build(lattice: &Lattice, velocities: &[[f32; 3]]) -> Self {
         let dims = lattice.dims;
-        let off = dims.offsets();
         let [sx, sy, sz] = dims.padded();
         let mut b = Boundaries::default();
         for z in 0..sz {
@@ -103,26 +108,32 @@ impl Boundaries {
                     match cell::kind(flag) {
                         cell::FLUID if interior => {
                             for i in 1..Q {
-                                let n = (idx as isize + off[i]) as usize;
+                                let n = lattice.neighbour(idx, i);
                                 let nf = lattice.flags[n];
                                 let delta = match cell::kind(nf) {
                                     cell::SOLID => 0.0,
                                     cell::MOVING_WALL => {
                                         let uw = velocities[cell::id(nf)];
-                                        let cu = C[i][0] as f32 * uw[0]
-                                            + C[i][1] as f32 * uw[1]
-                                            + C[i][2] as f32 * uw[2];
+                                        let cu =
+                                            C[i][0] as f32 * uw[0] + C[i][1] as f32 * uw[1] + C[i][2] as f32 * uw[2];
                                         -6.0 * W[i] * cu
                                     }
                                     _ => continue,
                                 };
                                 b.links.push(Link {
                                     x: idx as u32,
+                                    n: n as u32,
                                     i: i as u8,
                                     delta,
                                 });
                             }
                         }
+                        // Along a periodic x axis the x halo of interior rows is kept by the sweep itself.
+                        cell::GHOST
+                            if lattice.periodic_x
+                                && (x == 0 || x == sx - 1)
+                                && (1..=dims.ny).contains(&y)
+                                && (1..=dims.nz).contains(&z) => {}
                         cell::GHOST => {
                             let wrap = |c: usize, n: usize| {
                                 if c == 0 {
@@ -133,10 +144,10 @@ impl Boundaries {
                                     c
                                 }
                             };
-                            let image =
-                                dims.index(wrap(x, dims.nx), wrap(y, dims.ny), wrap(z, dims.nz));
+                            let image = dims.index(wrap(x, dims.nx), wrap(y, dims.ny), wrap(z, dims.nz));
                             let mut mask = 0u32;
                             for j in 0..Q {
+                                // the cell r with neighbour(r, j) == this ghost reads and writes its slot j
                                 let p = [
                                     x as isize - C[j][0] as isize,
                                     y as isize - C[j][1] as isize,
@@ -146,18 +157,23 @@ impl Boundaries {
                                     continue;
                                 }
                                 let p = [p[0] as usize, p[1] as usize, p[2] as usize];
-                                if dims.is_interior(p)
-                                    && lattice.kind(dims.index(p[0], p[1], p[2])) == cell::FLUID
-                                {
+                                if dims.is_interior(p) && lattice.kind(dims.index(p[0], p[1], p[2])) == cell::FLUID {
                                     mask |= 1 << j;
                                 }
                             }
                             if mask != 0 {
-                                b.ghosts.push(Ghost {
-                                    halo: idx as u32,
-                                    image: image as u32,
-                                    mask,
-                                });
+                                let (halo, image) = (idx as u32, image as u32);
+                                match b.ghosts.last_mut() {
+                                    Some(g) if g.mask == mask && g.halo + g.len == halo && g.image + g.len == image => {
+                                        g.len += 1
+                                    }
+                                    _ => b.ghosts.push(Ghost {
+                                        halo,
+                                        image,
+                                        len: 1,
+                                        mask,
+                                    }),
+                                }
                             }
                         }
                         cell::INFLOW => b.eq_cells.push(EqCell {
@@ -168,8 +184,7 @@ impl Boundaries {
                         cell::OUTFLOW => {
                             let cl = |c: usize, n: usize| c.clamp(1, n);
                             let n = dims.index(cl(x, dims.nx), cl(y, dims.ny), cl(z, dims.nz));
-                            let inward =
-                                (n != idx && lattice.kind(n) == cell::FLUID).then_some(n as u32);
+                            let inward = (n != idx && lattice.kind(n) == cell::FLUID).then_some(n as u32);
                             b.eq_cells.push(EqCell {
                                 cell: idx as u32,
                                 inward,
@@ -197,72 +212,166 @@ impl Boundaries {
     }
 
     /// Complete the lattice after an even sweep so the odd sweep can pull.
-    pub fn after_even(&mut self, lattice: &mut Lattice) {
+    pub fn after_even(&mut self, lattice: &mut Lattice, par: &Par) {
         let st = lattice.stride();
-        let off = lattice.dims.offsets();
-        let df = lattice.raw_mut();
+        let df = SharedDf::new(lattice.raw_mut());
         // 1. outlet velocities from the post-collision state of the inward cell: f*_i(n) = A[ī][n]
-        for e in self.eq_cells.iter_mut() {
-            if let Some(n) = e.inward {
-                e.u = moments_of(|i| df[OPP[i] * st + n as usize]);
+        //    (reads only; the writes below come after)
+        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
+            for e in cells.iter_mut() {
+                if let Some(n) = e.inward {
+                    e.u = moments_of(|i| df.get(OPP[i] * st + n as usize));
+                }
             }
-        }
+        });
         // 2. equilibrium cells emit into their own slots: A[ī][e] = f_eq_i
-        for e in &self.eq_cells {
-            for i in 0..Q {
-                df[OPP[i] * st + e.cell as usize] = shifted_equilibrium(i, 1.0, e.u);
+        par_chunks(par, &self.eq_cells, |cells| {
+            for e in cells {
+                for i in 0..Q {
+                    df.set(OPP[i] * st + e.cell as usize, shifted_equilibrium(i, 1.0, e.u));
+                }
             }
-        }
+        });
         // 3. bounce-back: A[i][x + c_i] = A[ī][x] + δ
-        for l in &self.links {
-            let (x, i) = (l.x as usize, l.i as usize);
-            let n = (x as isize + off[i]) as usize;
-            df[i * st + n] = df[OPP[i] * st + x] + l.delta;
-        }
-        // 4. periodic ghosts pull their image's slots
-        for g in &self.ghosts {
-            let mut m = g.mask;
-            while m != 0 {
-                let j = m.trailing_zeros() as usize;
-                m &= m - 1;
-                df[j * st + g.halo as usize] = df[j * st + g.image as usize];
+        par_chunks(par, &self.links, |links| {
+            for l in links {
+                let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+                df.set(i * st + n, df.get(OPP[i] * st + x) + l.delta);
             }
-        }
+        });
+        // 4. periodic ghosts pull their image's slots
+        par_chunks(par, &self.ghosts, |ghosts| {
+            for g in ghosts {
+                for_each_bit(g.mask, |j| {
+                    df.copy(j * st + g.image as usize, j * st + g.halo as usize, g.len as usize)
+                });
+            }
+        });
     }
 
-    /// Complete the lattice after an odd sweep so the even sweep reads locally.
-    pub fn after_odd(&mut self, lattice: &mut Lattice) {
+    /// Equilibrium cells write what they emit into the slots their fluid
+    /// neighbours read in an even sweep: `A[i][e + c_i] = f_eq_i`. This is all
+    /// a freshly initialised lattice needs before its first (even) step.
+    pub fn emit_for_even(&self, lattice: &mut Lattice, par: &Par) {
         let st = lattice.stride();
         let off = lattice.dims.offsets();
         let (df, flags) = lattice.split_mut();
-        // 1. outlet velocities: after the odd sweep f*_i(n) = A[i][n + c_i]
-        for e in self.eq_cells.iter_mut() {
-            if let Some(n) = e.inward {
-                e.u = moments_of(|i| df[i * st + (n as isize + off[i]) as usize]);
-            }
-        }
-        // 2. equilibrium cells push into their fluid neighbours: A[i][e + c_i] = f_eq_i
-        for e in &self.eq_cells {
-            for i in 0..Q {
-                let n = (e.cell as isize + off[i]) as usize;
-                if n < flags.len() && cell::kind(flags[n]) == cell::FLUID {
-                    df[i * st + n] = shifted_equilibrium(i, 1.0, e.u);
+        let df = SharedDf::new(df);
+        par_chunks(par, &self.eq_cells, |cells| {
+            for e in cells {
+                for i in 0..Q {
+                    let n = e.cell as isize + off[i];
+                    if (0..flags.len() as isize).contains(&n) && cell::kind(flags[n as usize]) == cell::FLUID {
+                        df.set(i * st + n as usize, shifted_equilibrium(i, 1.0, e.u));
+                    }
                 }
             }
-        }
+        });
+    }
+
+    /// Complete the lattice after an odd sweep so the even sweep reads locally.
+    pub fn after_odd(&mut self, lattice: &mut Lattice, par: &Par) {
+        let st = lattice.stride();
+        let off = lattice.dims.offsets();
+        let df = SharedDf::new(lattice.raw_mut());
+        // 1. outlet velocities: after the odd sweep f*_i(n) = A[i][n + c_i]
+        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
+            for e in cells.iter_mut() {
+                if let Some(n) = e.inward {
+                    e.u = moments_of(|i| df.get(i * st + (n as isize + off[i]) as usize));
+                }
+            }
+        });
+        // 2. equilibrium cells push into their fluid neighbours
+        self.emit_for_even(lattice, par);
+        let df = SharedDf::new(lattice.raw_mut());
         // 3. bounce-back: A[ī][x] = A[i][x + c_i] + δ
-        for l in &self.links {
-            let (x, i) = (l.x as usize, l.i as usize);
-            let n = (x as isize + off[i]) as usize;
-            df[OPP[i] * st + x] = df[i * st + n] + l.delta;
-        }
+        par_chunks(par, &self.links, |links| {
+            for l in links {
+                let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+                df.set(OPP[i] * st + x, df.get(i * st + n) + l.delta);
+            }
+        });
         // 4. what was pushed into a ghost goes to its image
-        for g in &self.ghosts {
-            let mut m = g.mask;
-            while m != 0 {
-                let j = m.trailing_zeros() as usize;
-                m &= m - 1;
-                df[j * st + g.image as usize] = df[j * st + g.halo as usize];
+        par_chunks(par, &self.ghosts, |ghosts| {
+            for g in ghosts {
+                for_each_bit(g.mask, |j| {
+                    df.copy(j * st + g.halo as usize, j * st + g.image as usize, g.len as usize)
+                });
+            }
+        });
+    }
+}
+
+/// List entries per parallel work item; shorter lists run on the caller.
+const CHUNK: usize = 2048;
+
+fn par_chunks<T: Sync>(par: &Par, items: &[T], f: impl Fn(&[T]) + Sync + Send) {
+    let n = items.len().div_ceil(CHUNK);
+    if n <= 1 {
+        f(items);
+    } else {
+        par.for_each(n, |c| f(&items[c * CHUNK..((c + 1) * CHUNK).min(items.len())]));
+    }
+}
+
+#[inline(always)]
+fn for_each_bit(mut mask: u32, mut f: impl FnMut(usize)) {
+    while mask != 0 {
+        f(mask.trailing_zeros() as usize);
+        mask &= mask - 1;
+    }
+}
+
+/// The distributions shared by the entries of one boundary sub-pass.
+///
+/// Within a sub-pass every entry writes slots no other entry reads or writes
+/// (each slot belongs to exactly one non-fluid cell's AA set, see the module
+/// docs), so entries may run on different threads.
+#[derive(Clone, Copy)]
+struct SharedDf {
+    ptr: *mut f32,
+    len: usize,
+}
+// SAFETY: see the type docs; every access is bounds-checked.
+unsafe impl Send for SharedDf {}
+unsafe impl Sync for SharedDf {}
+
+impl SharedDf {
+    fn new(df: &mut [f32]) -> Self {
+        Self {
+            ptr: df.as_mut_ptr(),
+            len: df.len(),
+        }
+    }
+
+    #[inline(always)]
+    fn get(&self, i: usize) -> f32 {
+        assert!(i < self.len);
+        // SAFETY: in bounds; no entry of the running sub-pass writes a slot another reads.
+        unsafe { *self.ptr.add(i) }
+    }
+
+    #[inline(always)]
+    fn set(&self, i: usize, v: f32) {
+        assert!(i < self.len);
+        // SAFETY: in bounds; each slot has exactly one writer per sub-pass.
+        unsafe { *self.ptr.add(i) = v }
+    }
+
+    /// Copy `len` floats from `src..` to `dst..` (non-overlapping ranges).
+    #[inline(always)]
+    fn copy(&self, src: usize, dst: usize, len: usize) {
+        assert!(src + len <= self.len && dst + len <= self.len && (src + len <= dst || dst + len <= src));
+        // SAFETY: in bounds and non-overlapping; `dst` has no other writer.
+        unsafe {
+            if len < 16 {
+                // x-face ghosts are single cells: a library memcpy call would dominate
+                for k in 0..len {
+                    *self.ptr.add(dst + k) = *self.ptr.add(src + k);
+                }
+            } else {
+                std::ptr::copy_nonoverlapping(self.ptr.add(src), self.ptr.add(dst), len)
             }
         }
     }

@@ -86,9 +86,7 @@ impl Collision {
     /// TRT with the magic parameter Λ = 3/16.
     pub fn trt(tau: f32) -> Self {
         Self {
-            model: Model::Trt {
-                lambda: MAGIC_LAMBDA,
-            },
+            model: Model::Trt { lambda: MAGIC_LAMBDA },
             ..Self::bgk(tau)
         }
     }
@@ -201,15 +199,11 @@ pub fn collide_run<const ODD: bool>(f: &mut [&mut [f32]; Q], force: Force<'_>, k
         #[inline(always)]
         fn with_simd<S: Simd>(self, simd: S) {
             match self.force.kind() {
-                force_kind::NONE => collide_run_simd::<S, ODD, { force_kind::NONE }>(
-                    simd, self.f, self.force, self.k,
-                ),
-                force_kind::UNIFORM => collide_run_simd::<S, ODD, { force_kind::UNIFORM }>(
-                    simd, self.f, self.force, self.k,
-                ),
-                _ => collide_run_simd::<S, ODD, { force_kind::FIELD }>(
-                    simd, self.f, self.force, self.k,
-                ),
+                force_kind::NONE => collide_run_simd::<S, ODD, { force_kind::NONE }>(simd, self.f, self.force, self.k),
+                force_kind::UNIFORM => {
+                    collide_run_simd::<S, ODD, { force_kind::UNIFORM }>(simd, self.f, self.force, self.k)
+                }
+                _ => collide_run_simd::<S, ODD, { force_kind::FIELD }>(simd, self.f, self.force, self.k),
             }
         }
     }
@@ -234,11 +228,7 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
     let nb = n / lanes;
 
     let (fxh, fyh, fzh): (&[S::f32s], &[S::f32s], &[S::f32s]) = match force {
-        Force::Field([x, y, z]) => (
-            S::as_simd_f32s(x).0,
-            S::as_simd_f32s(y).0,
-            S::as_simd_f32s(z).0,
-        ),
+        Force::Field([x, y, z]) => (S::as_simd_f32s(x).0, S::as_simd_f32s(y).0, S::as_simd_f32s(z).0),
         _ => (&[], &[], &[]),
     };
     let uniform = match force {
@@ -247,7 +237,13 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
     };
 
     {
-        let heads = f.each_mut().map(|s| S::as_mut_simd_f32s(s).0);
+        // Raw row pointers: every head holds exactly `nb` vectors, so the
+        // accesses below need no per-plane bounds checks.
+        let heads: [*mut S::f32s; Q] = f.each_mut().map(|s| {
+            let h = S::as_mut_simd_f32s(s).0;
+            debug_assert_eq!(h.len(), nb);
+            h.as_mut_ptr()
+        });
         let add = |a, b| simd.add_f32s(a, b);
         let sub = |a, b| simd.sub_f32s(a, b);
         let mul = |a, b| simd.mul_f32s(a, b);
@@ -261,12 +257,10 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
         let omega_m0 = splat(k.omega_m);
 
         for b in 0..nb {
-            let v: [S::f32s; Q] = core::array::from_fn(|p| heads[p][b]);
-            let fi: [S::f32s; Q] = if ODD {
-                core::array::from_fn(|i| v[OPP[i]])
-            } else {
-                v
-            };
+            // SAFETY: b < nb and each head holds nb vectors (see above); the 19
+            // heads come from 19 disjoint slices.
+            let v: [S::f32s; Q] = core::array::from_fn(|p| unsafe { *heads[p].add(b) });
+            let fi: [S::f32s; Q] = if ODD { core::array::from_fn(|i| v[OPP[i]]) } else { v };
 
             let mut s = [splat(0.0); PAIRS];
             let mut d = [splat(0.0); PAIRS];
@@ -305,18 +299,9 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
                 let ruy = mul(rho, uy);
                 let ruz = mul(rho, uz);
                 let iso = mul(rho_p, third);
-                let pxx = sub(
-                    add(add(s[0], s[3]), add(add(s[4], s[5]), s[6])),
-                    fma(rux, ux, iso),
-                );
-                let pyy = sub(
-                    add(add(s[1], s[3]), add(add(s[4], s[7]), s[8])),
-                    fma(ruy, uy, iso),
-                );
-                let pzz = sub(
-                    add(add(s[2], s[5]), add(add(s[6], s[7]), s[8])),
-                    fma(ruz, uz, iso),
-                );
+                let pxx = sub(add(add(s[0], s[3]), add(add(s[4], s[5]), s[6])), fma(rux, ux, iso));
+                let pyy = sub(add(add(s[1], s[3]), add(add(s[4], s[7]), s[8])), fma(ruy, uy, iso));
+                let pzz = sub(add(add(s[2], s[5]), add(add(s[6], s[7]), s[8])), fma(ruz, uz, iso));
                 let pxy = sub(sub(s[3], s[4]), mul(rux, uy));
                 let pxz = sub(sub(s[5], s[6]), mul(rux, uz));
                 let pyz = sub(sub(s[7], s[8]), mul(ruy, uz));
@@ -333,10 +318,7 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
                 );
                 let op = simd.div_f32s(one, tau);
                 let om = if k.trt {
-                    simd.div_f32s(
-                        one,
-                        add(half, simd.div_f32s(splat(k.lambda), sub(tau, half))),
-                    )
+                    simd.div_f32s(one, add(half, simd.div_f32s(splat(k.lambda), sub(tau, half))))
                 } else {
                     op
                 };
@@ -367,42 +349,45 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
                 (splat(0.0), splat(0.0), splat(0.0))
             };
 
-            let mut out = [splat(0.0); Q];
+            // Post-collision values from pair sums s and differences d:
+            // f*_i = P + M, f*_ī = P − M with
+            // P = ½(1−ω⁺) s + ω⁺ w (ρ' − 3/2 ρu² + 9/2 ρ (c·u)²),  M = ½(1−ω⁻) d + 3 ω⁻ w ρ (c·u).
+            let hp1 = sub(half, hp_w);
+            let hm1 = sub(half, hm_w);
             let w0 = splat(W[0]);
-            let mut o0 = sub(fi[0], mul(omega_p, sub(fi[0], mul(w0, base))));
+            let ws = splat(W[1]);
+            let wd = splat(W[7]);
+            let opw = [mul(omega_p, ws), mul(omega_p, wd)];
+            let om3r = mul(omega_m, rho3);
+            let omw = [mul(om3r, ws), mul(om3r, wd)];
+            let mut o0 = fma(sub(one, omega_p), fi[0], mul(mul(omega_p, w0), base));
             if FORCE != force_kind::NONE && k.guo {
                 o0 = fma(gp, mul(w0, mul(splat(-3.0), uf)), o0);
             }
-            out[0] = o0;
+            let store = |i: usize, x: S::f32s| {
+                let slot = if ODD { i } else { OPP[i] };
+                // SAFETY: as for the loads.
+                unsafe { *heads[slot].add(b) = x };
+            };
+            store(0, o0);
             for p in 0..PAIRS {
                 let i = 2 * p + 1;
-                let w = splat(W[i]);
+                let class = usize::from(p >= 3);
                 let cu = pair_dot(p, ux, uy, uz, add, sub);
-                let seq = mul(add(w, w), fma(mul(rho45, cu), cu, base));
-                let deq = mul(add(w, w), mul(rho3, cu));
-                let hp = mul(hp_w, sub(s[p], seq));
-                let hm = mul(hm_w, sub(d[p], deq));
-                let mut a = sub(sub(fi[i], hp), hm);
-                let mut bb = add(sub(fi[i + 1], hp), hm);
+                let pe = mul(opw[class], fma(mul(rho45, cu), cu, base));
+                let me = mul(omw[class], cu);
+                let mut pp = fma(hp1, s[p], pe);
+                let mut mm = fma(hm1, d[p], me);
                 if FORCE != force_kind::NONE && k.guo {
+                    let w = if class == 0 { ws } else { wd };
                     let cf = pair_dot(p, fx, fy, fz, add, sub);
                     // S⁺ = w (9 cu cF − 3 u·F), S⁻ = 3 w cF
                     let sp = mul(w, sub(mul(splat(9.0), mul(cu, cf)), mul(splat(3.0), uf)));
-                    let sm = mul(gm, mul(w, mul(splat(3.0), cf)));
-                    let spp = mul(gp, sp);
-                    a = add(a, add(spp, sm));
-                    bb = add(bb, sub(spp, sm));
+                    pp = fma(gp, sp, pp);
+                    mm = fma(gm, mul(w, mul(splat(3.0), cf)), mm);
                 }
-                out[i] = a;
-                out[i + 1] = bb;
-            }
-
-            for i in 0..Q {
-                if ODD {
-                    heads[i][b] = out[i];
-                } else {
-                    heads[OPP[i]][b] = out[i];
-                }
+                store(i, add(pp, mm));
+                store(i + 1, sub(pp, mm));
             }
         }
     }
@@ -420,11 +405,7 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
 
 /// Scalar twin of [`collide_run_simd`], written directly from the equations
 /// in the module docs (full 19-direction equilibrium, TRT from pair means).
-pub fn collide_run_scalar<const ODD: bool>(
-    f: &mut [&mut [f32]; Q],
-    force: Force<'_>,
-    k: &KernelParams,
-) {
+pub fn collide_run_scalar<const ODD: bool>(f: &mut [&mut [f32]; Q], force: Force<'_>, k: &KernelParams) {
     let n = f[0].len();
     for cell in 0..n {
         let fi: [f32; Q] = core::array::from_fn(|i| if ODD { f[OPP[i]][cell] } else { f[i][cell] });
@@ -482,9 +463,7 @@ pub fn collide_run_scalar<const ODD: bool>(
         }
         let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
         let uf = u[0] * fv[0] + u[1] * fv[1] + u[2] * fv[2];
-        let cdot = |i: usize, v: [f32; 3]| {
-            C[i][0] as f32 * v[0] + C[i][1] as f32 * v[1] + C[i][2] as f32 * v[2]
-        };
+        let cdot = |i: usize, v: [f32; 3]| C[i][0] as f32 * v[0] + C[i][1] as f32 * v[1] + C[i][2] as f32 * v[2];
         let geq: [f32; Q] = core::array::from_fn(|i| {
             let cu = cdot(i, u);
             W[i] * (rho_p + rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq))
@@ -506,9 +485,7 @@ pub fn collide_run_scalar<const ODD: bool>(
             let em = 0.5 * (geq[i] - geq[o]);
             let sp = 0.5 * (src[i] + src[o]);
             let sm = 0.5 * (src[i] - src[o]);
-            fi[i] - omega_p * (fp - ep) - omega_m * (fm - em)
-                + (1.0 - 0.5 * omega_p) * sp
-                + (1.0 - 0.5 * omega_m) * sm
+            fi[i] - omega_p * (fp - ep) - omega_m * (fm - em) + (1.0 - 0.5 * omega_p) * sp + (1.0 - 0.5 * omega_m) * sm
         });
         for i in 0..Q {
             if ODD {
@@ -635,9 +612,7 @@ mod tests {
                     assert!((m0 - m1).abs() < 1e-6, "mass {m0} -> {m1}");
                     for a in 0..3 {
                         let j0: f64 = (0..Q).map(|i| C[i][a] as f64 * before[i][c] as f64).sum();
-                        let j1: f64 = (0..Q)
-                            .map(|i| C[i][a] as f64 * after[OPP[i]][c] as f64)
-                            .sum();
+                        let j1: f64 = (0..Q).map(|i| C[i][a] as f64 * after[OPP[i]][c] as f64).sum();
                         // momentum gained per step equals F Δt (within f32 rounding)
                         assert!(
                             (j1 - j0 - g[a] as f64).abs() < 2e-6,

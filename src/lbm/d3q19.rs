@@ -58,9 +58,7 @@ pub const W: [f32; Q] = [
 ];
 
 /// Index of the opposite direction: `C[OPP[i]] == -C[i]`.
-pub const OPP: [usize; Q] = [
-    0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17,
-];
+pub const OPP: [usize; Q] = [0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17];
 
 /// Squared lattice speed of sound, `c_s² = 1/3`.
 pub const CS2: f32 = 1.0 / 3.0;
@@ -68,14 +66,7 @@ pub const CS2: f32 = 1.0 / 3.0;
 /// `c_i · u` for the first member of each pair, written out so the kernels
 /// never multiply by a zero component.
 #[inline(always)]
-pub fn pair_dot<T>(
-    p: usize,
-    x: T,
-    y: T,
-    z: T,
-    add: impl Fn(T, T) -> T,
-    sub: impl Fn(T, T) -> T,
-) -> T
+pub fn pair_dot<T>(p: usize, x: T, y: T, z: T, add: impl Fn(T, T) -> T, sub: impl Fn(T, T) -> T) -> T
 where
     T: Copy,
 {

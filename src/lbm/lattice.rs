@@ -111,23 +111,25 @@ impl Dims {
     /// True for padded coordinates inside the interior.
     #[inline(always)]
     pub fn is_interior(&self, p: [usize; 3]) -> bool {
-        (1..=self.nx).contains(&p[0])
-            && (1..=self.ny).contains(&p[1])
-            && (1..=self.nz).contains(&p[2])
+        (1..=self.nx).contains(&p[0]) && (1..=self.ny).contains(&p[1]) && (1..=self.nz).contains(&p[2])
     }
 
     /// Index offset of each lattice direction: `index(x + c_i) = index(x) + offset[i]`.
     pub fn offsets(&self) -> [isize; Q] {
         let [sx, sy, _] = self.padded();
-        core::array::from_fn(|i| {
-            C[i][0] as isize + sx as isize * (C[i][1] as isize + sy as isize * C[i][2] as isize)
-        })
+        core::array::from_fn(|i| C[i][0] as isize + sx as isize * (C[i][1] as isize + sy as isize * C[i][2] as isize))
     }
 }
 
 /// The distribution planes and the flag plane.
 pub struct Lattice {
     pub dims: Dims,
+    /// x wraps around. A periodic x axis is closed inside the sweep (each row
+    /// copies its own end cells to and from its x halo, see
+    /// [`super::stream`]), so no strided ghost pass over the x faces runs;
+    /// y and z wrap through ghost slabs, which copy as contiguous rows.
+    pub periodic_x: bool,
+    offsets: [isize; Q],
     stride: usize,
     df: AlignedBuf,
     /// One flag byte per padded cell, see [`cell`].
@@ -136,12 +138,14 @@ pub struct Lattice {
 
 impl Lattice {
     /// A lattice at rest (all shifted populations zero: ρ = 1, u = 0),
-    /// every cell flagged fluid.
-    pub fn new(dims: Dims) -> Self {
+    /// every cell flagged fluid; `periodic_x` closes the x axis in the sweep.
+    pub fn new(dims: Dims, periodic_x: bool) -> Self {
         let n = dims.padded_cells();
         let stride = round_to_line(n);
         Self {
             dims,
+            periodic_x,
+            offsets: dims.offsets(),
             stride,
             df: AlignedBuf::zeroed(stride * Q),
             flags: vec![cell::FLUID; n],
@@ -183,6 +187,18 @@ impl Lattice {
     /// Mutable distributions beside the (shared) flag plane.
     pub fn split_mut(&mut self) -> (&mut [f32], &[u8]) {
         (self.df.as_mut_slice(), &self.flags)
+    }
+
+    /// Index of the neighbour of `idx` in direction `i` (within the padded box).
+    #[inline(always)]
+    pub fn neighbour(&self, idx: usize, i: usize) -> usize {
+        (idx as isize + self.offsets[i]) as usize
+    }
+
+    /// Index offset of direction `i`.
+    #[inline(always)]
+    pub fn offset(&self, i: usize) -> isize {
+        self.offsets[i]
     }
 
     /// Cell type at an index.

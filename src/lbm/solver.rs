@@ -48,9 +48,7 @@ impl LbmConfig {
 pub enum LbmError {
     #[error("lattice size {size:?} has a zero extent: every axis needs at least one cell")]
     EmptyAxis { size: [usize; 3] },
-    #[error(
-        "axis {axis} is periodic on one face only: make both faces of the axis periodic or neither"
-    )]
+    #[error("axis {axis} is periodic on one face only: make both faces of the axis periodic or neither")]
     HalfPeriodic { axis: char },
     #[error("relaxation time tau = {tau} must be above 0.5 (tau = 3 nu + 0.5, nu > 0)")]
     TauTooSmall { tau: f32 },
@@ -107,16 +105,12 @@ impl LbmSolver {
             }
         }
         let dims = Dims::new(nx, ny, nz);
-        let mut lattice = Lattice::new(dims);
+        let mut lattice = Lattice::new(dims, config.faces[0][0] == Face::Periodic);
         let mut velocities = Vec::new();
         paint_halo(&mut lattice, &config.faces, &mut velocities)?;
         let force_field = config.force_field.then(|| {
             let n = dims.padded_cells();
-            [
-                AlignedBuf::zeroed(n),
-                AlignedBuf::zeroed(n),
-                AlignedBuf::zeroed(n),
-            ]
+            [AlignedBuf::zeroed(n), AlignedBuf::zeroed(n), AlignedBuf::zeroed(n)]
         });
         let params = config.collision.params();
         let mut s = Self {
@@ -181,14 +175,14 @@ impl LbmSolver {
         }
         self.time = 0;
         // An even step reads locally; boundaries fill what they emit into fluid cells.
-        self.bounds.after_odd(&mut self.lattice);
+        self.bounds.emit_for_even(&mut self.lattice, &Par::Seq);
     }
 
     /// Advance one time step: [`stream_collide`](Self::stream_collide) then
     /// [`complete_boundaries`](Self::complete_boundaries).
     pub fn step(&mut self, par: &Par) {
         self.stream_collide(par);
-        self.complete_boundaries();
+        self.complete_boundaries(par);
     }
 
     /// The fluid sweep of one step (the state is incomplete until
@@ -197,27 +191,18 @@ impl LbmSolver {
         let odd = self.time % 2 == 1;
         let force = match &self.force_field {
             Some([x, y, z]) => ForcePlanes::Field([x.as_slice(), y.as_slice(), z.as_slice()]),
-            None if self.config.body_force != [0.0; 3] => {
-                ForcePlanes::Uniform(self.config.body_force)
-            }
+            None if self.config.body_force != [0.0; 3] => ForcePlanes::Uniform(self.config.body_force),
             None => ForcePlanes::None,
         };
-        sweep(
-            &mut self.lattice,
-            &self.sweep,
-            odd,
-            force,
-            &self.params,
-            par,
-        );
+        sweep(&mut self.lattice, &self.sweep, odd, force, &self.params, par);
     }
 
     /// The boundary passes that complete a step and advance the step count.
-    pub fn complete_boundaries(&mut self) {
+    pub fn complete_boundaries(&mut self, par: &Par) {
         if self.time % 2 == 1 {
-            self.bounds.after_odd(&mut self.lattice);
+            self.bounds.after_odd(&mut self.lattice, par);
         } else {
-            self.bounds.after_even(&mut self.lattice);
+            self.bounds.after_even(&mut self.lattice, par);
         }
         self.time += 1;
     }
@@ -276,8 +261,7 @@ impl LbmSolver {
         if self.time % 2 == 0 {
             df[i * st + idx]
         } else {
-            let off = self.lattice.dims.offsets();
-            df[OPP[i] * st + (idx as isize - off[i]) as usize]
+            df[OPP[i] * st + self.lattice.neighbour(idx, OPP[i])]
         }
     }
 
@@ -304,11 +288,7 @@ impl LbmSolver {
 
     fn cell_force(&self, idx: usize) -> [f32; 3] {
         match &self.force_field {
-            Some(ff) => [
-                ff[0].as_slice()[idx],
-                ff[1].as_slice()[idx],
-                ff[2].as_slice()[idx],
-            ],
+            Some(ff) => [ff[0].as_slice()[idx], ff[1].as_slice()[idx], ff[2].as_slice()[idx]],
             None => self.config.body_force,
         }
     }
@@ -376,11 +356,7 @@ impl LbmSolver {
 /// velocities. Where faces meet, walls win over moving walls over inflows over
 /// outflows; a halo cell beyond periodic faces only becomes a ghost, or takes
 /// its image's type when the image is not fluid.
-fn paint_halo(
-    lattice: &mut Lattice,
-    faces: &[[Face; 2]; 3],
-    velocities: &mut Vec<[f32; 3]>,
-) -> Result<(), LbmError> {
+fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Vec<[f32; 3]>) -> Result<(), LbmError> {
     let d = lattice.dims;
     let [sx, sy, sz] = d.padded();
     let n = [d.nx, d.ny, d.nz];

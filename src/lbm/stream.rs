@@ -33,7 +33,7 @@
 //! allocated during a sweep.
 
 use super::collide::{collide_run_simd, force_kind, Force, KernelParams};
-use super::d3q19::Q;
+use super::d3q19::{C, Q};
 use super::lattice::{cell, Lattice};
 use crate::par::Par;
 use pulp::Simd;
@@ -43,6 +43,9 @@ use pulp::Simd;
 pub struct Run {
     pub start: u32,
     pub len: u32,
+    /// Along a periodic x axis: bit 0 set when the run starts at the first
+    /// cell of its row, bit 1 when it ends at the last (see [`wrap_x`]).
+    pub wrap: u8,
 }
 
 /// Runs of fluid cells and their split into chunks for threads.
@@ -77,9 +80,12 @@ impl Sweep {
                     while x <= d.nx && lattice.kind(d.index(x, y, z)) == cell::FLUID {
                         x += 1;
                     }
+                    let px = lattice.periodic_x;
+                    let wrap = u8::from(px && start == 1) | (u8::from(px && x == d.nx + 1) << 1);
                     runs.push(Run {
                         start: d.index(start, y, z) as u32,
                         len: (x - start) as u32,
+                        wrap,
                     });
                     cells += x - start;
                 }
@@ -97,11 +103,7 @@ impl Sweep {
         if *chunks.last().unwrap() != runs.len() {
             chunks.push(runs.len());
         }
-        Self {
-            runs,
-            chunks,
-            cells,
-        }
+        Self { runs, chunks, cells }
     }
 
     /// Fluid cells swept per step.
@@ -144,6 +146,10 @@ struct Shared {
     base: *mut f32,
     stride: usize,
     offsets: [isize; Q],
+    padded: [usize; 3],
+    nx: isize,
+    ny: isize,
+    nz: isize,
 }
 // SAFETY: the pointer is only used to build the disjoint per-run slices
 // described in the module docs; see `run_chunk`.
@@ -151,18 +157,15 @@ unsafe impl Send for Shared {}
 unsafe impl Sync for Shared {}
 
 /// One stream–collide step over all fluid runs.
-pub fn sweep(
-    lattice: &mut Lattice,
-    sweep: &Sweep,
-    odd: bool,
-    force: ForcePlanes<'_>,
-    k: &KernelParams,
-    par: &Par,
-) {
+pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes<'_>, k: &KernelParams, par: &Par) {
     let shared = Shared {
         base: lattice.raw_mut().as_mut_ptr(),
         stride: lattice.stride(),
         offsets: lattice.dims.offsets(),
+        padded: lattice.dims.padded(),
+        nx: lattice.dims.nx as isize,
+        ny: lattice.dims.ny as isize,
+        nz: lattice.dims.nz as isize,
     };
     let chunk = |c: usize| {
         let runs = &sweep.runs[sweep.chunks[c]..sweep.chunks[c + 1]];
@@ -234,12 +237,63 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
         let fr = match force {
             ForcePlanes::None => Force::None,
             ForcePlanes::Uniform(g) => Force::Uniform(g),
-            ForcePlanes::Field([x, y, z]) => Force::Field([
-                &x[start..start + len],
-                &y[start..start + len],
-                &z[start..start + len],
-            ]),
+            ForcePlanes::Field([x, y, z]) => {
+                Force::Field([&x[start..start + len], &y[start..start + len], &z[start..start + len]])
+            }
         };
         collide_run_simd::<S, ODD, FORCE>(simd, &mut f, fr, k);
+        if r.wrap != 0 {
+            wrap_x::<ODD>(sh, r);
+        }
+    }
+}
+
+/// Periodic x, kept by the rows themselves.
+///
+/// * After an **even** run, the end cells copy the populations their wrapped
+///   neighbours will pull in the odd step into the x-halo slot of their own
+///   row: `A[j][(nx+1, y, z)] ← A[j][(1, y, z)]` for `c_jx = +1` and
+///   `A[j][(0, y, z)] ← A[j][(nx, y, z)]` for `c_jx = −1`.
+/// * After an **odd** run, what the end cells pushed across the x face into
+///   the halo of a neighbouring interior row is moved to its wrapped place:
+///   `A[i][(nx, y', z')] ← A[i][(0, y', z')]` for `c_ix = −1` and
+///   `A[i][(1, y', z')] ← A[i][(nx+1, y', z')]` for `c_ix = +1`.
+///
+/// Every slot touched belongs to the AA set of the run's own end cells, so
+/// rows on different threads never share one, and the lines touched are the
+/// ones the run has just streamed through (a few cached copies per row instead
+/// of a strided ghost pass over two halo faces). The x halo of the y/z halo
+/// rows (edges and corners) is left to the ghost pass of [`super::boundary`].
+#[inline(always)]
+fn wrap_x<const ODD: bool>(sh: Shared, r: &Run) {
+    let first = r.start as isize;
+    let last = first + r.len as isize - 1;
+    let [sx, sy, _] = sh.padded;
+    let row = r.start as usize / sx;
+    let (y, z) = ((row % sy) as isize, (row / sy) as isize);
+    for i in 1..Q {
+        let cx = C[i][0];
+        // even: slot i of the first cell (c_ix = +1) or the last (c_ix = −1) goes to the row's halo;
+        // odd: the first cell pushed f*_i across x = 0 (c_ix = −1), the last across x = nx + 1 (c_ix = +1)
+        let uses_first = if ODD { cx == -1 } else { cx == 1 };
+        if cx == 0 || (uses_first && r.wrap & 1 == 0) || (!uses_first && r.wrap & 2 == 0) {
+            continue;
+        }
+        let base = (i * sh.stride) as isize;
+        // SAFETY: all locations lie inside plane i of the padded box and belong to
+        // the AA set of this run's end cells (see above).
+        unsafe {
+            if !ODD {
+                let cell = if uses_first { first } else { last };
+                *sh.base.offset(base + cell + cx as isize * sh.nx) = *sh.base.offset(base + cell);
+            } else {
+                let cell = if uses_first { first } else { last };
+                let (ty, tz) = (y + C[i][1] as isize, z + C[i][2] as isize);
+                if (1..=sh.ny).contains(&ty) && (1..=sh.nz).contains(&tz) {
+                    let halo = cell + sh.offsets[i];
+                    *sh.base.offset(base + halo - cx as isize * sh.nx) = *sh.base.offset(base + halo);
+                }
+            }
+        }
     }
 }

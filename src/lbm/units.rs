@@ -123,8 +123,7 @@ fn positive(name: &'static str, value: f64) -> Result<f64, UnitsError> {
 /// The time step chosen when none is given: the target lattice speed, and
 /// gravity at half its limit.
 fn auto_dt(dx: f64, umax: f64, g: f64, limits: &Limits) -> f64 {
-    (limits.target_lattice_speed * dx / umax)
-        .min((0.5 * limits.max_force * dx / g.max(1e-300)).sqrt())
+    (limits.target_lattice_speed * dx / umax).min((0.5 * limits.max_force * dx / g.max(1e-300)).sqrt())
 }
 
 impl LatticeUnits {
@@ -300,8 +299,7 @@ mod tests {
         let mut p = water_box();
         p.gravity = [0.0, -1000.0, 0.0];
         p.dt = Some(1e-3);
-        let Err(UnitsError::ForceTooLarge { dt_ok, .. }) = LatticeUnits::from_physical(&p, &lim)
-        else {
+        let Err(UnitsError::ForceTooLarge { dt_ok, .. }) = LatticeUnits::from_physical(&p, &lim) else {
             panic!()
         };
         p.dt = Some(dt_ok * 0.99);
@@ -314,10 +312,7 @@ mod tests {
         p.viscosity = f64::NAN;
         assert!(matches!(
             LatticeUnits::from_physical(&p, &lim),
-            Err(UnitsError::NotPositive {
-                name: "viscosity",
-                ..
-            })
+            Err(UnitsError::NotPositive { name: "viscosity", .. })
         ));
     }
 }

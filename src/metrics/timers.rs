@@ -18,11 +18,7 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const ALL: [Stage; 3] = [
-        Stage::StreamCollide,
-        Stage::Boundaries,
-        Stage::StabilityCheck,
-    ];
+    pub const ALL: [Stage; 3] = [Stage::StreamCollide, Stage::Boundaries, Stage::StabilityCheck];
 
     /// Stable name used in summaries and JSON.
     pub fn name(self) -> &'static str {

@@ -1,8 +1,6 @@
 //! Built-in scenes, runnable without a scene file.
 
-use crate::lbm::{
-    Collision, Face, LatticeUnits, LbmConfig, LbmSolver, Limits, PhysicalParams, UnitsError,
-};
+use crate::lbm::{Collision, Face, LatticeUnits, LbmConfig, LbmSolver, Limits, PhysicalParams, UnitsError};
 
 /// Names accepted by `detailflow run`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,11 +101,7 @@ impl Cavity {
         };
         Ok(LbmConfig {
             size: [self.resolution, self.resolution, self.depth],
-            faces: [
-                [Face::Wall; 2],
-                [Face::Wall, Face::MovingWall([lid, 0.0, 0.0])],
-                z,
-            ],
+            faces: [[Face::Wall; 2], [Face::Wall, Face::MovingWall([lid, 0.0, 0.0])], z],
             collision: if self.trt {
                 Collision::trt(tau)
             } else {
