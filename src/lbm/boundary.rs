@@ -18,8 +18,9 @@
 //!   writer or reader `h − c_j` is an interior fluid cell.
 //! * **velocity inlet** and **pressure outlet**: equilibrium cells. They emit
 //!   `f_eq(ρ_b, u_b)` into the slots their fluid neighbours pull; an inlet
-//!   uses ρ_b = 1 and its prescribed velocity, an outlet ρ_b = 1 and the
-//!   velocity of the nearest interior cell (zero-gradient outflow).
+//!   uses its prescribed velocity and the density of the nearest interior
+//!   cell, an outlet ρ_b = 1 and the velocity of the nearest interior cell
+//!   (zero-gradient outflow).
 //!
 //! All lists are built once from the flag plane ([`Boundaries::build`]); a
 //! domain with no walls, inlets or outlets has empty lists and its passes cost
@@ -70,10 +71,34 @@ struct Ghost {
 #[derive(Clone, Copy, Debug)]
 struct EqCell {
     cell: u32,
-    /// For an outlet: the interior cell whose velocity is extrapolated.
+    /// The nearest interior fluid cell, whose density (inlet) or velocity
+    /// (outlet) is extrapolated.
     inward: Option<u32>,
-    /// Prescribed velocity (inlet) or last extrapolated velocity (outlet).
+    /// Prescribed velocity of an inlet; `None` for an outlet.
+    inflow: Option<[f32; 3]>,
+    /// Density and velocity emitted at the last pass.
+    rho: f32,
     u: [f32; 3],
+}
+
+impl EqCell {
+    /// Update the emitted state from the inward cell's `(ρ, u)`: an inlet
+    /// keeps its velocity and takes the inner density (so the mass flux is
+    /// ρ u_in whatever the pressure drop downstream); an outlet keeps ρ = 1
+    /// and takes the inner velocity (zero-gradient outflow).
+    #[inline]
+    fn extrapolate(&mut self, inner: (f32, [f32; 3])) {
+        match self.inflow {
+            Some(u) => {
+                self.rho = inner.0;
+                self.u = u;
+            }
+            None => {
+                self.rho = 1.0;
+                self.u = inner.1;
+            }
+        }
+    }
 }
 
 /// The boundary lists of one lattice.
@@ -176,19 +201,17 @@ impl Boundaries {
                                 }
                             }
                         }
-                        cell::INFLOW => b.eq_cells.push(EqCell {
-                            cell: idx as u32,
-                            inward: None,
-                            u: velocities[cell::id(flag)],
-                        }),
-                        cell::OUTFLOW => {
+                        cell::INFLOW | cell::OUTFLOW => {
                             let cl = |c: usize, n: usize| c.clamp(1, n);
                             let n = dims.index(cl(x, dims.nx), cl(y, dims.ny), cl(z, dims.nz));
                             let inward = (n != idx && lattice.kind(n) == cell::FLUID).then_some(n as u32);
+                            let inflow = (cell::kind(flag) == cell::INFLOW).then(|| velocities[cell::id(flag)]);
                             b.eq_cells.push(EqCell {
                                 cell: idx as u32,
                                 inward,
-                                u: [0.0; 3],
+                                inflow,
+                                rho: 1.0,
+                                u: inflow.unwrap_or_default(),
                             })
                         }
                         _ => {}
@@ -220,7 +243,7 @@ impl Boundaries {
         par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
-                    e.u = moments_of(|i| df.get(OPP[i] * st + n as usize));
+                    e.extrapolate(moments_of(|i| df.get(OPP[i] * st + n as usize)));
                 }
             }
         });
@@ -228,7 +251,7 @@ impl Boundaries {
         par_chunks(par, &self.eq_cells, |cells| {
             for e in cells {
                 for i in 0..Q {
-                    df.set(OPP[i] * st + e.cell as usize, shifted_equilibrium(i, 1.0, e.u));
+                    df.set(OPP[i] * st + e.cell as usize, shifted_equilibrium(i, e.rho, e.u));
                 }
             }
         });
@@ -262,7 +285,7 @@ impl Boundaries {
                 for i in 0..Q {
                     let n = e.cell as isize + off[i];
                     if (0..flags.len() as isize).contains(&n) && cell::kind(flags[n as usize]) == cell::FLUID {
-                        df.set(i * st + n as usize, shifted_equilibrium(i, 1.0, e.u));
+                        df.set(i * st + n as usize, shifted_equilibrium(i, e.rho, e.u));
                     }
                 }
             }
@@ -278,7 +301,7 @@ impl Boundaries {
         par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
-                    e.u = moments_of(|i| df.get(i * st + (n as isize + off[i]) as usize));
+                    e.extrapolate(moments_of(|i| df.get(i * st + (n as isize + off[i]) as usize)));
                 }
             }
         });
@@ -377,9 +400,9 @@ impl SharedDf {
     }
 }
 
-/// Velocity `j/ρ` from shifted populations given by `g(i)`.
+/// Density and velocity `j/ρ` from shifted populations given by `g(i)`.
 #[inline]
-fn moments_of(g: impl Fn(usize) -> f32) -> [f32; 3] {
+fn moments_of(g: impl Fn(usize) -> f32) -> (f32, [f32; 3]) {
     let mut rho = 1.0f32;
     let mut j = [0.0f32; 3];
     for i in 0..Q {
@@ -389,5 +412,5 @@ fn moments_of(g: impl Fn(usize) -> f32) -> [f32; 3] {
             j[a] += C[i][a] as f32 * v;
         }
     }
-    j.map(|x| x / rho)
+    (rho, j.map(|x| x / rho))
 }
