@@ -293,51 +293,69 @@ impl LbmSolver {
         }
     }
 
+    /// The pre-collision populations of each fluid run at the current step,
+    /// as 19 unit-stride slices (`f_i` of the run's cells is `slices[i]`).
+    fn run_populations(&self) -> impl Iterator<Item = (usize, [&[f32]; Q])> + '_ {
+        let odd = self.time % 2 == 1;
+        self.sweep.runs().iter().map(move |r| {
+            let (start, len) = (r.start as usize, r.len as usize);
+            let slices = core::array::from_fn(|i| {
+                if odd {
+                    let from = self.lattice.neighbour(start, OPP[i]);
+                    &self.lattice.plane(OPP[i])[from..from + len]
+                } else {
+                    &self.lattice.plane(i)[start..start + len]
+                }
+            });
+            (start, slices)
+        })
+    }
+
     /// Total mass Σρ over fluid cells, summed in f64.
     pub fn total_mass(&self) -> f64 {
-        let d = self.lattice.dims;
         let mut m = 0.0f64;
-        for z in 0..d.nz {
-            for y in 0..d.ny {
-                for x in 0..d.nx {
-                    let idx = d.interior(x, y, z);
-                    if self.lattice.kind(idx) == cell::FLUID {
-                        m += 1.0 + (0..Q).map(|i| self.population(idx, i) as f64).sum::<f64>();
-                    }
-                }
+        for (_, f) in self.run_populations() {
+            m += f[0].len() as f64;
+            for plane in f {
+                m += plane.iter().map(|&g| g as f64).sum::<f64>();
             }
         }
         m
     }
 
-    /// Largest speed |u| over fluid cells.
+    /// Largest speed |u| over fluid cells (u as in [`moments`](Self::moments)).
+    /// Non-finite cells are not seen here; [`first_non_finite`](Self::first_non_finite) finds them.
     pub fn max_speed(&self) -> f32 {
-        let d = self.lattice.dims;
-        let mut m = 0.0f32;
-        for z in 0..d.nz {
-            for y in 0..d.ny {
-                for x in 0..d.nx {
-                    if self.is_fluid(x, y, z) {
-                        let u = self.moments(x, y, z).u;
-                        m = m.max((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt());
-                    }
+        let mut m2 = 0.0f32;
+        for (start, f) in self.run_populations() {
+            let len = f[0].len();
+            m2 = m2.max(match &self.force_field {
+                Some([x, y, z]) => {
+                    let (x, y, z) = (
+                        &x.as_slice()[start..start + len],
+                        &y.as_slice()[start..],
+                        &z.as_slice()[start..],
+                    );
+                    run_max_speed2(f, |k| [x[k], y[k], z[k]])
                 }
-            }
+                None => run_max_speed2(f, |_| self.config.body_force),
+            });
         }
-        m
+        m2.sqrt()
     }
 
     /// First fluid cell (0-based interior coordinates) whose slots hold a
     /// non-finite value, or `None` when the whole fluid state is finite.
     pub fn first_non_finite(&self) -> Option<[usize; 3]> {
         let d = self.lattice.dims;
+        let bad = |v: &f32| v.to_bits() & 0x7f80_0000 == 0x7f80_0000;
         for r in self.sweep.runs() {
             let (start, len) = (r.start as usize, r.len as usize);
             for i in 0..Q {
-                if let Some(k) = self.lattice.plane(i)[start..start + len]
-                    .iter()
-                    .position(|v| !v.is_finite())
-                {
+                let slots = &self.lattice.plane(i)[start..start + len];
+                // branch-free scan (vectorises); locate only when something is found
+                if slots.iter().fold(false, |acc, v| acc | bad(v)) {
+                    let k = slots.iter().position(bad).expect("found above");
                     let p = d.coords(start + k);
                     return Some([p[0] - 1, p[1] - 1, p[2] - 1]);
                 }
@@ -350,6 +368,32 @@ impl LbmSolver {
     pub fn forcing(&self) -> ForcingScheme {
         self.config.collision.forcing
     }
+}
+
+/// Largest |u|² over one run given its populations and the force per cell.
+#[inline]
+fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
+    let len = f[0].len();
+    // equal, known lengths let the cell loop run without bounds checks and vectorise
+    let f: [&[f32]; Q] = f.map(|p| &p[..len]);
+    let mut m2 = 0.0f32;
+    for k in 0..len {
+        let g: [f32; Q] = core::array::from_fn(|i| f[i][k]);
+        let rho = 1.0 + g.iter().sum::<f32>();
+        // j = Σ c_i g_i over the opposite pairs (2p−1, 2p), see d3q19
+        let d: [f32; 9] = core::array::from_fn(|p| g[2 * p + 1] - g[2 * p + 2]);
+        let jx = d[0] + d[3] + d[4] + d[5] + d[6];
+        let jy = d[1] + d[3] - d[4] + d[7] + d[8];
+        let jz = d[2] + d[5] - d[6] + d[7] - d[8];
+        let fo = force(k);
+        let (ux, uy, uz) = (
+            (jx + 0.5 * fo[0]) / rho,
+            (jy + 0.5 * fo[1]) / rho,
+            (jz + 0.5 * fo[2]) / rho,
+        );
+        m2 = m2.max(ux * ux + uy * uy + uz * uz);
+    }
+    m2
 }
 
 /// Flag the halo layer from the face settings, registering boundary
