@@ -1,0 +1,94 @@
+//! The command line: the main job, its machine-readable summary, the bench
+//! contract and clear refusals of bad input.
+
+use std::process::Command;
+
+fn detailflow(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+#[test]
+fn run_writes_a_summary_with_the_contract_fields() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-{}", std::process::id()));
+    let out = detailflow(&[
+        "run",
+        "cavity",
+        "--resolution",
+        "12",
+        "--until",
+        "0.5",
+        "--threads",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("outcome        completed"), "{stdout}");
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    for key in [
+        "\"stages\"",
+        "\"control_share\"",
+        "\"bytes_allocated\"",
+        "\"mass_drift\"",
+        "\"outcome\":\"completed\"",
+        "\"mlups\"",
+    ] {
+        assert!(summary.contains(key), "summary.json lacks {key}: {summary}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_is_refused_with_a_message_naming_it() {
+    let cases: [(&[&str], &str); 4] = [
+        (&["run", "nosuchscene"], "unknown scene `nosuchscene`"),
+        (&["run", "--until=-1"], "--until must be a positive time"),
+        (&["run", "--resolution", "2"], "--resolution 2 is too small"),
+        (&["bench", "--case", "nope", "--quick"], "unknown benchmark case `nope`"),
+    ];
+    for (args, msg) in cases {
+        let out = detailflow(args);
+        assert!(!out.status.success(), "{args:?} should fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(msg), "{args:?}: expected `{msg}` in: {err}");
+    }
+}
+
+#[test]
+fn an_unstable_set_up_is_refused_before_running() {
+    // Re = 1e6 on 16 cells: tau would sit within 1e-3 of 0.5 without LES.
+    let out = detailflow(&["run", "--resolution", "16", "--reynolds", "1000000"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("relaxation time tau") && err.contains("les = true"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bench_json_follows_the_contract() {
+    let out = detailflow(&["bench", "--case", "lbm_fluid", "--quick", "--threads", "1", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json = String::from_utf8_lossy(&out.stdout);
+    let json = json.trim();
+    assert!(json.starts_with('[') && json.ends_with(']'), "{json}");
+    for key in [
+        "\"case\":\"lbm_fluid\"",
+        "\"threads\":1",
+        "\"mlups\":",
+        "\"bytes_per_cell\":152",
+        "\"bandwidth_gbs\":",
+        "\"roofline\":",
+    ] {
+        assert!(json.contains(key), "bench record lacks {key}: {json}");
+    }
+}
