@@ -160,16 +160,7 @@ impl Boundaries {
                                 && (1..=dims.ny).contains(&y)
                                 && (1..=dims.nz).contains(&z) => {}
                         cell::GHOST => {
-                            let wrap = |c: usize, n: usize| {
-                                if c == 0 {
-                                    n
-                                } else if c == n + 1 {
-                                    1
-                                } else {
-                                    c
-                                }
-                            };
-                            let image = dims.index(wrap(x, dims.nx), wrap(y, dims.ny), wrap(z, dims.nz));
+                            let image = dims.periodic_image([x, y, z]);
                             let mut mask = 0u32;
                             for j in 0..Q {
                                 // the cell r with neighbour(r, j) == this ghost reads and writes its slot j

@@ -114,6 +114,21 @@ impl Dims {
         (1..=self.nx).contains(&p[0]) && (1..=self.ny).contains(&p[1]) && (1..=self.nz).contains(&p[2])
     }
 
+    /// Index of the interior cell a halo cell at padded coordinates `p` is the
+    /// periodic image of (every coordinate wrapped; interior coordinates stay).
+    pub fn periodic_image(&self, p: [usize; 3]) -> usize {
+        let wrap = |c: usize, n: usize| {
+            if c == 0 {
+                n
+            } else if c == n + 1 {
+                1
+            } else {
+                c
+            }
+        };
+        self.index(wrap(p[0], self.nx), wrap(p[1], self.ny), wrap(p[2], self.nz))
+    }
+
     /// Index offset of each lattice direction: `index(x + c_i) = index(x) + offset[i]`.
     pub fn offsets(&self) -> [isize; Q] {
         let [sx, sy, _] = self.padded();

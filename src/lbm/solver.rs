@@ -448,16 +448,7 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
                     Face::Inflow(v) => cell::make(cell::INFLOW, id_of(v, velocities)?),
                     Face::Outflow => cell::OUTFLOW,
                     Face::Periodic => {
-                        let wrap = |c: usize, n: usize| {
-                            if c == 0 {
-                                n
-                            } else if c == n + 1 {
-                                1
-                            } else {
-                                c
-                            }
-                        };
-                        let image = d.index(wrap(x, d.nx), wrap(y, d.ny), wrap(z, d.nz));
+                        let image = d.periodic_image([x, y, z]);
                         match lattice.kind(image) {
                             cell::FLUID => cell::GHOST,
                             _ => lattice.flags[image],
