@@ -144,14 +144,17 @@ fn run(
     let mut world = World::new(solver, par);
     let mut progress = Progress::new(steps);
     let t0 = Instant::now();
-    let mut outcome = "completed".to_string();
-    for s in 1..=steps {
-        if let Err(e) = world.step() {
-            outcome = format!("stopped: {e}");
-            break;
+    // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
+    let pool = world.par().clone();
+    let mut outcome = pool.install(|| {
+        for s in 1..=steps {
+            if let Err(e) = world.step() {
+                return format!("stopped: {e}");
+            }
+            progress.update(s, s as f64 * units.dt, cells);
         }
-        progress.update(s, s as f64 * units.dt, cells);
-    }
+        "completed".to_string()
+    });
     progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     // Final state is checked before anything is reported as a result.

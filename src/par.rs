@@ -42,6 +42,17 @@ impl Par {
         }
     }
 
+    /// Run `f` with the pool entered once: parallel stages called inside it
+    /// start without handing a job to the pool from outside. A loop of steps
+    /// run this way allocates nothing per step (entering the pool from
+    /// outside costs rayon one small queue block per ~63 entries).
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match self {
+            Par::Seq => f(),
+            Par::Rayon(pool) => pool.install(f),
+        }
+    }
+
     /// Run `f(0..n)`, spreading the indices over the pool.
     ///
     /// Indices are coarse work items (z-slabs, blocks of runs); rayon takes
