@@ -10,7 +10,8 @@
 //!   (bounce-back with the momentum correction `−6 w_i ρ₀ c_i·u_w`, ρ₀ = 1):
 //!   one [`Link`] per fluid cell `x` and direction `i` with a wall at
 //!   `n = x + c_i`. After an even sweep: `A[i][n] ← A[ī][x] + δ`; after an odd
-//!   sweep: `A[ī][x] ← A[i][n] + δ`.
+//!   sweep: `A[ī][x] ← A[i][n] + δ`. Links across a non-periodic x face are
+//!   kept by the sweep itself (`stream::x_walls`), where they are cache hits.
 //! * **periodic** faces: halo cells are ghosts of their periodic image `g`;
 //!   after an even sweep the slots the odd sweep will pull are copied in
 //!   (`A[j][h] ← A[j][g]`), after an odd sweep what was pushed into the
@@ -29,6 +30,7 @@
 
 use super::d3q19::{C, OPP, Q, W};
 use super::lattice::{cell, Lattice};
+use super::stream::x_face_link;
 use crate::par::Par;
 
 /// What lies beyond one face of the domain.
@@ -109,6 +111,21 @@ pub struct Boundaries {
     eq_cells: Vec<EqCell>,
 }
 
+/// Bounce-back correction of a link in direction `i` towards a cell with flag
+/// `flag`: `Some(0)` for a still wall, `Some(−6 w_i c_i·u_w)` for a moving
+/// wall, `None` when the cell is no wall.
+#[inline]
+pub fn wall_delta(i: usize, flag: u8, velocities: &[[f32; 3]]) -> Option<f32> {
+    match cell::kind(flag) {
+        cell::SOLID => Some(0.0),
+        cell::MOVING_WALL => {
+            let uw = velocities[cell::id(flag)];
+            Some(-6.0 * W[i] * (C[i][0] as f32 * uw[0] + C[i][1] as f32 * uw[1] + C[i][2] as f32 * uw[2]))
+        }
+        _ => None,
+    }
+}
+
 /// Shifted equilibrium `f_eq_i(ρ, u) − w_i`.
 #[inline(always)]
 pub fn shifted_equilibrium(i: usize, rho: f32, u: [f32; 3]) -> f32 {
@@ -134,17 +151,12 @@ impl Boundaries {
                         cell::FLUID if interior => {
                             for i in 1..Q {
                                 let n = lattice.neighbour(idx, i);
-                                let nf = lattice.flags[n];
-                                let delta = match cell::kind(nf) {
-                                    cell::SOLID => 0.0,
-                                    cell::MOVING_WALL => {
-                                        let uw = velocities[cell::id(nf)];
-                                        let cu =
-                                            C[i][0] as f32 * uw[0] + C[i][1] as f32 * uw[1] + C[i][2] as f32 * uw[2];
-                                        -6.0 * W[i] * cu
-                                    }
-                                    _ => continue,
+                                let Some(delta) = wall_delta(i, lattice.flags[n], velocities) else {
+                                    continue;
                                 };
+                                if x_face_link(lattice, x, i) {
+                                    continue; // kept by the sweep, see stream::x_walls
+                                }
                                 b.links.push(Link {
                                     x: idx as u32,
                                     n: n as u32,

@@ -115,7 +115,7 @@ impl LbmSolver {
         let params = config.collision.params();
         let mut s = Self {
             bounds: Boundaries::default(),
-            sweep: Sweep::build(&lattice),
+            sweep: Sweep::build(&lattice, &velocities),
             config,
             lattice,
             params,
@@ -149,7 +149,7 @@ impl LbmSolver {
     }
 
     fn rebuild(&mut self) {
-        self.sweep = Sweep::build(&self.lattice);
+        self.sweep = Sweep::build(&self.lattice, &self.velocities);
         self.bounds = Boundaries::build(&self.lattice, &self.velocities);
     }
 

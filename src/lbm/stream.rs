@@ -32,8 +32,9 @@
 //! consecutive rows); the chunks go to the caller's [`Par`]. Nothing is
 //! allocated during a sweep.
 
+use super::boundary::wall_delta;
 use super::collide::{collide_run_simd, force_kind, Force, KernelParams};
-use super::d3q19::{C, Q};
+use super::d3q19::{C, OPP, Q};
 use super::lattice::{cell, Lattice};
 use crate::par::Par;
 use pulp::Simd;
@@ -46,11 +47,37 @@ pub struct Run {
     /// Along a periodic x axis: bit 0 set when the run starts at the first
     /// cell of its row, bit 1 when it ends at the last (see [`wrap_x`]).
     pub wrap: u8,
+    /// Index into [`Sweep`]'s x-wall table when an end cell of the run touches
+    /// an x-face wall (see [`x_walls`]), `u32::MAX` otherwise.
+    pub walls: u32,
+}
+
+/// Bounce-back of a run's end cells against x-face walls, kept by the sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EndWalls {
+    /// Moving-wall corrections δ of the first cell's links in the directions
+    /// [`X_NEG`], `NaN` where the neighbour is not a wall.
+    pub first: [f32; 5],
+    /// The same for the last cell and [`X_POS`].
+    pub last: [f32; 5],
+}
+
+/// Directions with `c_x = −1` and `c_x = +1`.
+pub const X_NEG: [usize; 5] = [2, 8, 10, 12, 14];
+pub const X_POS: [usize; 5] = [1, 7, 9, 11, 13];
+
+/// True when the link from the fluid cell at padded x coordinate `x` in
+/// direction `i` crosses an x face that the sweep closes itself (a non-periodic
+/// x axis): such wall links are handled by [`x_walls`], not by the link list.
+#[inline]
+pub fn x_face_link(lattice: &Lattice, x: usize, i: usize) -> bool {
+    !lattice.periodic_x && ((x == 1 && C[i][0] == -1) || (x == lattice.dims.nx && C[i][0] == 1))
 }
 
 /// Runs of fluid cells and their split into chunks for threads.
 pub struct Sweep {
     runs: Vec<Run>,
+    walls: Vec<EndWalls>,
     /// `chunks[c]..chunks[c + 1]` are the runs of chunk `c`.
     chunks: Vec<usize>,
     cells: usize,
@@ -63,10 +90,12 @@ const MIN_CHUNK_CELLS: usize = 16 * 1024;
 const MAX_CHUNKS: usize = 64;
 
 impl Sweep {
-    /// Collect the runs of interior fluid cells of `lattice`.
-    pub fn build(lattice: &Lattice) -> Self {
+    /// Collect the runs of interior fluid cells of `lattice`; `velocities`
+    /// are the moving-wall velocities by boundary id.
+    pub fn build(lattice: &Lattice, velocities: &[[f32; 3]]) -> Self {
         let d = lattice.dims;
         let mut runs = Vec::new();
+        let mut walls = Vec::new();
         let mut cells = 0;
         for z in 1..=d.nz {
             for y in 1..=d.ny {
@@ -82,10 +111,32 @@ impl Sweep {
                     }
                     let px = lattice.periodic_x;
                     let wrap = u8::from(px && start == 1) | (u8::from(px && x == d.nx + 1) << 1);
+                    let (first, last) = (d.index(start, y, z), d.index(x - 1, y, z));
+                    let ends = |cell: usize, xc: usize, dirs: [usize; 5]| {
+                        dirs.map(|i| {
+                            let n = lattice.neighbour(cell, i);
+                            match wall_delta(i, lattice.flags[n], velocities) {
+                                Some(delta) if x_face_link(lattice, xc, i) => delta,
+                                _ => f32::NAN,
+                            }
+                        })
+                    };
+                    let end = EndWalls {
+                        first: ends(first, start, X_NEG),
+                        last: ends(last, x - 1, X_POS),
+                    };
+                    let has_walls = end.first.iter().chain(&end.last).any(|d| !d.is_nan());
+                    let walls_at = if has_walls {
+                        walls.push(end);
+                        (walls.len() - 1) as u32
+                    } else {
+                        u32::MAX
+                    };
                     runs.push(Run {
-                        start: d.index(start, y, z) as u32,
+                        start: first as u32,
                         len: (x - start) as u32,
                         wrap,
+                        walls: walls_at,
                     });
                     cells += x - start;
                 }
@@ -103,7 +154,12 @@ impl Sweep {
         if *chunks.last().unwrap() != runs.len() {
             chunks.push(runs.len());
         }
-        Self { runs, chunks, cells }
+        Self {
+            runs,
+            walls,
+            chunks,
+            cells,
+        }
     }
 
     /// Fluid cells swept per step.
@@ -142,7 +198,8 @@ impl ForcePlanes<'_> {
 }
 
 #[derive(Clone, Copy)]
-struct Shared {
+struct Shared<'a> {
+    walls: &'a [EndWalls],
     base: *mut f32,
     stride: usize,
     offsets: [isize; Q],
@@ -153,12 +210,13 @@ struct Shared {
 }
 // SAFETY: the pointer is only used to build the disjoint per-run slices
 // described in the module docs; see `run_chunk`.
-unsafe impl Send for Shared {}
-unsafe impl Sync for Shared {}
+unsafe impl Send for Shared<'_> {}
+unsafe impl Sync for Shared<'_> {}
 
 /// One stream–collide step over all fluid runs.
 pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes<'_>, k: &KernelParams, par: &Par) {
     let shared = Shared {
+        walls: &sweep.walls,
         base: lattice.raw_mut().as_mut_ptr(),
         stride: lattice.stride(),
         offsets: lattice.dims.offsets(),
@@ -181,7 +239,7 @@ pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes
 }
 
 struct ChunkOp<'a> {
-    shared: Shared,
+    shared: Shared<'a>,
     runs: &'a [Run],
     odd: bool,
     force: ForcePlanes<'a>,
@@ -214,7 +272,7 @@ impl pulp::WithSimd for ChunkOp<'_> {
 #[inline(always)]
 fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
     simd: S,
-    sh: Shared,
+    sh: Shared<'_>,
     runs: &[Run],
     force: ForcePlanes<'_>,
     k: &KernelParams,
@@ -245,6 +303,9 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
         if r.wrap != 0 {
             wrap_x::<ODD>(sh, r);
         }
+        if r.walls != u32::MAX {
+            x_walls::<ODD>(sh, r);
+        }
     }
 }
 
@@ -265,7 +326,7 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
 /// of a strided ghost pass over two halo faces). The x halo of the y/z halo
 /// rows (edges and corners) is left to the ghost pass of [`super::boundary`].
 #[inline(always)]
-fn wrap_x<const ODD: bool>(sh: Shared, r: &Run) {
+fn wrap_x<const ODD: bool>(sh: Shared<'_>, r: &Run) {
     let first = r.start as isize;
     let last = first + r.len as isize - 1;
     let [sx, sy, _] = sh.padded;
@@ -292,6 +353,40 @@ fn wrap_x<const ODD: bool>(sh: Shared, r: &Run) {
                 if (1..=sh.ny).contains(&ty) && (1..=sh.nz).contains(&tz) {
                     let halo = cell + sh.offsets[i];
                     *sh.base.offset(base + halo - cx as isize * sh.nx) = *sh.base.offset(base + halo);
+                }
+            }
+        }
+    }
+}
+
+/// Bounce-back against x-face walls, kept by the rows themselves.
+///
+/// The same links as in [`super::boundary`] (`A[i][n] ← A[ī][x] + δ` after an
+/// even run, `A[ī][x] ← A[i][n] + δ` after an odd one, `n = x + c_i` a wall),
+/// for the end cells of a run next to an x face. Done here, right after the
+/// run, both slots sit in lines the run has just streamed; done in a pass over
+/// a list they would be strided one line per cell. Both slots belong to the
+/// AA set of the run's end cell, so rows on different threads never share one.
+#[inline(always)]
+fn x_walls<const ODD: bool>(sh: Shared<'_>, r: &Run) {
+    let w = &sh.walls[r.walls as usize];
+    let first = r.start as isize;
+    let last = first + r.len as isize - 1;
+    for (cell, dirs, deltas) in [(first, X_NEG, &w.first), (last, X_POS, &w.last)] {
+        for (k, &i) in dirs.iter().enumerate() {
+            let delta = deltas[k];
+            if delta.is_nan() {
+                continue;
+            }
+            let n = cell + sh.offsets[i];
+            let (a, b) = ((i * sh.stride) as isize + n, (OPP[i] * sh.stride) as isize + cell);
+            // SAFETY: both slots lie inside the buffer (n is in the padded box)
+            // and belong to the AA set of this end cell (see above).
+            unsafe {
+                if ODD {
+                    *sh.base.offset(b) = *sh.base.offset(a) + delta;
+                } else {
+                    *sh.base.offset(a) = *sh.base.offset(b) + delta;
                 }
             }
         }
