@@ -105,18 +105,11 @@ fn moving_lid_conserves_mass() {
 /// the y = max lid sliding along +x), all other faces still. Every wall
 /// velocity is tangential, so the continuum conserves mass exactly.
 ///
-/// Ignored: the engine fails this. Where faces meet, the halo edge cell takes
-/// the type of one face only ("walls win over moving walls", and between two
-/// moving walls the x face wins), so an edge fluid cell sees the moving-wall
-/// correction `−6 w_i c_i·u_w` on only one link of a tangential ±c pair. Each
-/// such edge cell gains or loses `6 w_d |u_w|` (= |u_w|/6) of mass per step.
-/// In a box whose moving walls are each flanked by still walls on both sides
-/// (the lid-driven cavity) the gains and losses of the two ends cancel in
-/// the total (see `moving_lid_conserves_mass`) though not locally; here they
-/// do not cancel, and the total mass grows by about 1.7e-3 of the total per
-/// 100 steps (measured at step 100 with the walls below).
+/// An edge cell moves with the sum of its faces' velocities, so each edge
+/// fluid cell's moving-wall corrections `−6 w_i c_i·u_w` cancel in ±c pairs.
+/// (When an edge took one face's type only, each such cell gained or lost
+/// |u_w|/6 of mass per step: 1.7e-3 of the total per 100 steps here.)
 #[test]
-#[ignore = "engine: moving-wall correction is not mass-conserving at edges where a moving wall meets another wall"]
 fn adjacent_moving_walls_conserve_mass() {
     let mut faces = [[Face::Wall; 2]; 3];
     faces[1][1] = Face::MovingWall([0.08, 0.0, 0.05]);

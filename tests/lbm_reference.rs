@@ -296,11 +296,13 @@ impl Reference {
     }
 
     /// Classify the (possibly out-of-box) lattice point `p`: periodic axes
-    /// wrap; beyond a non-periodic face lies that face's wall, and where
-    /// several walls meet a still wall wins over a moving one.
+    /// wrap; beyond non-periodic faces lies a wall whose velocity is the sum
+    /// of the velocities of the faces it lies beyond (a still wall counts as
+    /// zero), which keeps the moving-wall corrections of an edge cell's links
+    /// cancelling in pairs.
     fn source(&self, p: [i64; 3]) -> Source {
         let mut q = [0usize; 3];
-        let mut beyond: Option<Source> = None;
+        let mut beyond: Option<[f64; 3]> = None;
         for a in 0..3 {
             let n = self.n[a] as i64;
             if (0..n).contains(&p[a]) {
@@ -308,19 +310,21 @@ impl Reference {
             } else if self.faces[a][0] == Face::Periodic {
                 q[a] = p[a].rem_euclid(n) as usize;
             } else {
-                let face = self.faces[a][usize::from(p[a] >= n)];
-                beyond = match (beyond, face) {
-                    (_, Face::Wall) | (Some(Source::Wall), _) => Some(Source::Wall),
-                    (Some(Source::MovingWall(_)), Face::MovingWall(_)) => {
-                        panic!("two moving walls meet: no precedence defined")
-                    }
-                    (_, Face::MovingWall(u)) => Some(Source::MovingWall(u.map(|c| c as f64))),
+                let u = match self.faces[a][usize::from(p[a] >= n)] {
+                    Face::Wall => [0.0; 3],
+                    Face::MovingWall(u) => u.map(|c| c as f64),
                     _ => unreachable!("checked in new"),
                 };
+                let acc = beyond.unwrap_or([0.0; 3]);
+                beyond = Some([acc[0] + u[0], acc[1] + u[1], acc[2] + u[2]]);
             }
         }
-        if let Some(b) = beyond {
-            return b;
+        if let Some(u) = beyond {
+            return if u == [0.0; 3] {
+                Source::Wall
+            } else {
+                Source::MovingWall(u)
+            };
         }
         let k = self.index(q[0], q[1], q[2]);
         if self.solid[k] {
@@ -648,8 +652,8 @@ fn lid_driven_cavity_matches_reference() {
 }
 
 /// Moving walls on both x faces, with velocity components along y and z,
-/// meeting still walls on y and z: where a still wall and a moving wall
-/// meet, the still wall wins. 20 steps. Tolerance: 1e-5.
+/// meeting still walls on y and z: an edge cell moves with the sum of its
+/// faces' velocities. 20 steps. Tolerance: 1e-5.
 #[test]
 fn moving_walls_meeting_walls_match_reference() {
     let par = Par::threads(1).unwrap();

@@ -397,9 +397,13 @@ fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
 }
 
 /// Flag the halo layer from the face settings, registering boundary
-/// velocities. Where faces meet, walls win over moving walls over inflows over
-/// outflows; a halo cell beyond periodic faces only becomes a ghost, or takes
-/// its image's type when the image is not fluid.
+/// velocities. Where faces meet, walls win over inflows over outflows, and a
+/// wall cell beyond several wall faces moves with the sum of their velocities
+/// (a still wall counts as zero): with tangential wall velocities, the
+/// moving-wall corrections of an edge cell's links then cancel in pairs, so
+/// edges neither make nor lose mass (a lid's corners move with the lid). A
+/// halo cell beyond periodic faces only becomes a ghost, or takes its image's
+/// type when the image is not fluid.
 fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Vec<[f32; 3]>) -> Result<(), LbmError> {
     let d = lattice.dims;
     let [sx, sy, sz] = d.padded();
@@ -415,8 +419,7 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
         Ok(velocities.len() - 1)
     };
     let rank = |f: &Face| match f {
-        Face::Wall => 4,
-        Face::MovingWall(_) => 3,
+        Face::Wall | Face::MovingWall(_) => 3,
         Face::Inflow(_) => 2,
         Face::Outflow => 1,
         Face::Periodic => 0,
@@ -429,6 +432,8 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
                     continue;
                 }
                 let mut best: Option<Face> = None;
+                // velocity of a wall cell: the sum over the wall faces it lies beyond
+                let mut wall_u = [0.0f32; 3];
                 for a in 0..3 {
                     let side = if p[a] == 0 {
                         0
@@ -438,13 +443,16 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
                         continue;
                     };
                     let f = faces[a][side];
+                    if let Face::MovingWall(v) = f {
+                        wall_u = [wall_u[0] + v[0], wall_u[1] + v[1], wall_u[2] + v[2]];
+                    }
                     if best.is_none_or(|b| rank(&f) > rank(&b)) {
                         best = Some(f);
                     }
                 }
                 let flag = match best.expect("halo cell lies beyond some face") {
-                    Face::Wall => cell::SOLID,
-                    Face::MovingWall(v) => cell::make(cell::MOVING_WALL, id_of(v, velocities)?),
+                    Face::Wall | Face::MovingWall(_) if wall_u == [0.0; 3] => cell::SOLID,
+                    Face::Wall | Face::MovingWall(_) => cell::make(cell::MOVING_WALL, id_of(wall_u, velocities)?),
                     Face::Inflow(v) => cell::make(cell::INFLOW, id_of(v, velocities)?),
                     Face::Outflow => cell::OUTFLOW,
                     Face::Periodic => {
