@@ -1,6 +1,8 @@
 //! The orchestrator. [`World::step`] reads like the algorithm of one time
 //! step; each stage is timed ([`crate::metrics::StageTimers`]):
 //!
+//! 0. **free surface** (scenes with one) — mass exchange, reconstruction,
+//!    conversions (`lbm::free_surface`);
 //! 1. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
 //! 2. **boundaries** — walls, moving walls, periodic ghosts, inlets/outlets;
 //! 3. **stability check** — every `check_interval` steps, stop on the first
@@ -59,6 +61,9 @@ impl World {
     /// the state is then not to be written out.
     pub fn step(&mut self) -> Result<(), Unstable> {
         let (lbm, par, timers) = (&mut self.lbm, &self.par, &mut self.timers);
+        if lbm.free_surface().is_some() {
+            timers.time(Stage::FreeSurface, || lbm.move_surface());
+        }
         timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
         timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));
         if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {

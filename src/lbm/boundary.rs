@@ -148,7 +148,7 @@ impl Boundaries {
                     let flag = lattice.flags[idx];
                     let interior = dims.is_interior([x, y, z]);
                     match cell::kind(flag) {
-                        cell::FLUID if interior => {
+                        k if interior && cell::is_open(k) => {
                             for i in 1..Q {
                                 let n = lattice.neighbour(idx, i);
                                 let Some(delta) = wall_delta(i, lattice.flags[n], velocities) else {
@@ -185,7 +185,7 @@ impl Boundaries {
                                     continue;
                                 }
                                 let p = [p[0] as usize, p[1] as usize, p[2] as usize];
-                                if dims.is_interior(p) && lattice.kind(dims.index(p[0], p[1], p[2])) == cell::FLUID {
+                                if dims.is_interior(p) && cell::is_open(lattice.kind(dims.index(p[0], p[1], p[2]))) {
                                     mask |= 1 << j;
                                 }
                             }
@@ -207,7 +207,7 @@ impl Boundaries {
                         cell::INFLOW | cell::OUTFLOW => {
                             let cl = |c: usize, n: usize| c.clamp(1, n);
                             let n = dims.index(cl(x, dims.nx), cl(y, dims.ny), cl(z, dims.nz));
-                            let inward = (n != idx && lattice.kind(n) == cell::FLUID).then_some(n as u32);
+                            let inward = (n != idx && cell::is_liquid(lattice.kind(n))).then_some(n as u32);
                             let inflow = (cell::kind(flag) == cell::INFLOW).then(|| velocities[cell::id(flag)]);
                             b.eq_cells.push(EqCell {
                                 cell: idx as u32,
@@ -287,7 +287,7 @@ impl Boundaries {
             for e in cells {
                 for i in 0..Q {
                     let n = e.cell as isize + off[i];
-                    if (0..flags.len() as isize).contains(&n) && cell::kind(flags[n as usize]) == cell::FLUID {
+                    if (0..flags.len() as isize).contains(&n) && cell::is_open(cell::kind(flags[n as usize])) {
                         df.set(i * st + n as usize, shifted_equilibrium(i, e.rho, e.u));
                     }
                 }

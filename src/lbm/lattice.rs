@@ -38,6 +38,20 @@ pub mod cell {
     /// Free-surface gas (reserved for the free-surface solver).
     pub const GAS: u8 = 7;
 
+    /// Liquid cells: the ones the sweep updates (fluid and free-surface interface).
+    #[inline(always)]
+    pub fn is_liquid(kind: u8) -> bool {
+        kind == FLUID || kind == INTERFACE
+    }
+
+    /// Open cells: liquid or gas, i.e. any cell that is not a boundary or a
+    /// ghost. Boundary lists are built for all of them, so they stay valid
+    /// while the free surface moves.
+    #[inline(always)]
+    pub fn is_open(kind: u8) -> bool {
+        kind == FLUID || kind == INTERFACE || kind == GAS
+    }
+
     /// Cell type of a flag byte.
     #[inline(always)]
     pub fn kind(flag: u8) -> u8 {
@@ -208,6 +222,19 @@ impl Lattice {
     #[inline(always)]
     pub fn neighbour(&self, idx: usize, i: usize) -> usize {
         (idx as isize + self.offsets[i]) as usize
+    }
+
+    /// Flat index (into [`raw`](Self::raw)) of the slot that holds the
+    /// pre-collision population `f_i` of cell `idx` between steps, at a step
+    /// count of parity `odd` (see [`super::stream`]).
+    #[inline(always)]
+    pub fn pre_slot(&self, odd: bool, idx: usize, i: usize) -> usize {
+        use super::d3q19::OPP;
+        if odd {
+            OPP[i] * self.stride + self.neighbour(idx, OPP[i])
+        } else {
+            i * self.stride + idx
+        }
     }
 
     /// Index offset of direction `i`.

@@ -7,12 +7,14 @@
 //! | [`collide`] | BGK / TRT (+ Smagorinsky LES) kernels, velocity-shift (eq. 8) and Guo forcing; SIMD + scalar twin |
 //! | [`stream`] | in-place AA-pattern stream–collide sweep over fluid runs, threaded |
 //! | [`boundary`] | bounce-back, moving walls, periodic ghosts, inlet/outlet as passes |
+//! | [`free_surface`] | free-surface passes: mass exchange, reconstruction, conversions, fix-up, excess mass |
 //! | [`units`] | physical ↔ lattice units and the stability checks |
 //! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
 
 pub mod boundary;
 pub mod collide;
 pub mod d3q19;
+pub mod free_surface;
 pub mod lattice;
 pub mod solver;
 pub mod stream;
@@ -20,6 +22,7 @@ pub mod units;
 
 pub use boundary::Face;
 pub use collide::{Collision, ForcingScheme, Model};
+pub use free_surface::{FreeSurfaceConfig, Phase};
 pub use lattice::Dims;
 pub use solver::{LbmConfig, LbmError, LbmSolver, Moments};
 pub use units::{LatticeUnits, Limits, PhysicalParams, UnitsError};

@@ -10,6 +10,7 @@
 use super::boundary::{shifted_equilibrium, Boundaries, Face};
 use super::collide::{Collision, ForcingScheme, KernelParams};
 use super::d3q19::{C, OPP, Q};
+use super::free_surface::{FreeSurface, FreeSurfaceConfig, Phase};
 use super::lattice::{cell, Dims, Lattice};
 use super::stream::{sweep, ForcePlanes, Sweep};
 use crate::mem::AlignedBuf;
@@ -73,6 +74,7 @@ pub struct LbmSolver {
     sweep: Sweep,
     params: KernelParams,
     force_field: Option<[AlignedBuf; 3]>,
+    free_surface: Option<FreeSurface>,
     velocities: Vec<[f32; 3]>,
     time: u64,
 }
@@ -120,6 +122,7 @@ impl LbmSolver {
             lattice,
             params,
             force_field,
+            free_surface: None,
             velocities,
             time: 0,
         };
@@ -148,6 +151,36 @@ impl LbmSolver {
         self.rebuild();
     }
 
+    /// Turn the lattice into a free-surface liquid: open cells become liquid
+    /// or gas by `phase(x, y, z)` (0-based interior coordinates), the
+    /// surface layer becomes interface cells, and the lattice is set to rest
+    /// (call [`initialise`](Self::initialise) afterwards for another state).
+    /// Without this call no free-surface memory exists and no surface pass runs.
+    pub fn enable_free_surface(&mut self, config: FreeSurfaceConfig, phase: impl Fn(usize, usize, usize) -> Phase) {
+        self.free_surface = Some(FreeSurface::new(&mut self.lattice, config, phase));
+        let mut v = std::mem::take(&mut self.velocities);
+        paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
+        self.velocities = v;
+        self.rebuild();
+        self.initialise(|_, _, _| (1.0, [0.0; 3]));
+    }
+
+    /// The free surface, when enabled.
+    pub fn free_surface(&self) -> Option<&FreeSurface> {
+        self.free_surface.as_ref()
+    }
+
+    /// Fill fraction of a cell (0-based interior coordinates): 1 for fluid,
+    /// m/ρ for interface, 0 for gas and walls; 1 for every liquid cell when
+    /// there is no free surface.
+    pub fn fill(&self, x: usize, y: usize, z: usize) -> f32 {
+        let idx = self.lattice.dims.interior(x, y, z);
+        match &self.free_surface {
+            Some(fs) => fs.fill(&self.lattice, idx),
+            None => f32::from(u8::from(cell::is_liquid(self.lattice.kind(idx)))),
+        }
+    }
+
     fn rebuild(&mut self) {
         self.sweep = Sweep::build(&self.lattice, &self.velocities);
         self.bounds = Boundaries::build(&self.lattice, &self.velocities);
@@ -163,7 +196,7 @@ impl LbmSolver {
             for y in 0..d.ny {
                 for x in 0..d.nx {
                     let idx = d.interior(x, y, z);
-                    if cell::kind(flags[idx]) != cell::FLUID {
+                    if !cell::is_open(cell::kind(flags[idx])) {
                         continue;
                     }
                     let (rho, u) = state(x, y, z);
@@ -176,13 +209,28 @@ impl LbmSolver {
         self.time = 0;
         // An even step reads locally; boundaries fill what they emit into fluid cells.
         self.bounds.emit_for_even(&mut self.lattice, &Par::Seq);
+        if let Some(fs) = &mut self.free_surface {
+            fs.sync_mass(&self.lattice, false);
+        }
     }
 
     /// Advance one time step: [`stream_collide`](Self::stream_collide) then
     /// [`complete_boundaries`](Self::complete_boundaries).
     pub fn step(&mut self, par: &Par) {
+        self.move_surface();
         self.stream_collide(par);
         self.complete_boundaries(par);
+    }
+
+    /// The free-surface passes of one step (nothing without a free surface):
+    /// mass exchange, reconstruction, conversions, fix-up, excess mass; the
+    /// sweep's runs follow the cells that changed.
+    pub fn move_surface(&mut self) {
+        if let Some(fs) = &mut self.free_surface {
+            if fs.advance(&mut self.lattice, self.time % 2 == 1) {
+                self.sweep.rebuild(&self.lattice, &self.velocities);
+            }
+        }
     }
 
     /// The fluid sweep of one step (the state is incomplete until
@@ -238,6 +286,7 @@ impl LbmSolver {
                 .as_ref()
                 .map_or(0, |f| f.iter().map(AlignedBuf::bytes).sum())
             + self.bounds.bytes()
+            + self.free_surface.as_ref().map_or(0, FreeSurface::bytes)
             + std::mem::size_of_val(self.sweep.runs())
     }
 
@@ -250,19 +299,13 @@ impl LbmSolver {
 
     /// True when `(x, y, z)` (0-based interior) is a fluid cell.
     pub fn is_fluid(&self, x: usize, y: usize, z: usize) -> bool {
-        self.lattice.kind(self.lattice.dims.interior(x, y, z)) == cell::FLUID
+        cell::is_liquid(self.lattice.kind(self.lattice.dims.interior(x, y, z)))
     }
 
     /// Pre-collision population `f_i − w_i` of a fluid cell at the current step.
     #[inline]
     fn population(&self, idx: usize, i: usize) -> f32 {
-        let st = self.lattice.stride();
-        let df = self.lattice.raw();
-        if self.time % 2 == 0 {
-            df[i * st + idx]
-        } else {
-            df[OPP[i] * st + self.lattice.neighbour(idx, OPP[i])]
-        }
+        self.lattice.raw()[self.lattice.pre_slot(self.time % 2 == 1, idx, i)]
     }
 
     /// Density and velocity of a fluid cell (0-based interior coordinates).
@@ -311,8 +354,12 @@ impl LbmSolver {
         })
     }
 
-    /// Total mass Σρ over fluid cells, summed in f64.
+    /// Total liquid mass, summed in f64: Σρ over fluid cells, plus Σm over
+    /// interface cells with a free surface.
     pub fn total_mass(&self) -> f64 {
+        if let Some(fs) = &self.free_surface {
+            return fs.total_mass(&self.lattice, self.time % 2 == 1);
+        }
         let mut m = 0.0f64;
         for (_, f) in self.run_populations() {
             m += f[0].len() as f64;
@@ -458,7 +505,7 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
                     Face::Periodic => {
                         let image = d.periodic_image([x, y, z]);
                         match lattice.kind(image) {
-                            cell::FLUID => cell::GHOST,
+                            k if cell::is_open(k) => cell::GHOST,
                             _ => lattice.flags[image],
                         }
                     }

@@ -90,23 +90,38 @@ const MIN_CHUNK_CELLS: usize = 16 * 1024;
 const MAX_CHUNKS: usize = 64;
 
 impl Sweep {
-    /// Collect the runs of interior fluid cells of `lattice`; `velocities`
+    /// Collect the runs of interior liquid cells of `lattice`; `velocities`
     /// are the moving-wall velocities by boundary id.
     pub fn build(lattice: &Lattice, velocities: &[[f32; 3]]) -> Self {
+        let mut s = Self {
+            runs: Vec::new(),
+            walls: Vec::new(),
+            chunks: Vec::new(),
+            cells: 0,
+        };
+        s.rebuild(lattice, velocities);
+        s
+    }
+
+    /// Collect the runs again after cells changed type, reusing the buffers
+    /// (no allocation once they have grown to the lattice's needs).
+    pub fn rebuild(&mut self, lattice: &Lattice, velocities: &[[f32; 3]]) {
         let d = lattice.dims;
-        let mut runs = Vec::new();
-        let mut walls = Vec::new();
+        let runs = &mut self.runs;
+        let walls = &mut self.walls;
+        runs.clear();
+        walls.clear();
         let mut cells = 0;
         for z in 1..=d.nz {
             for y in 1..=d.ny {
                 let mut x = 1;
                 while x <= d.nx {
-                    if lattice.kind(d.index(x, y, z)) != cell::FLUID {
+                    if !cell::is_liquid(lattice.kind(d.index(x, y, z))) {
                         x += 1;
                         continue;
                     }
                     let start = x;
-                    while x <= d.nx && lattice.kind(d.index(x, y, z)) == cell::FLUID {
+                    while x <= d.nx && cell::is_liquid(lattice.kind(d.index(x, y, z))) {
                         x += 1;
                     }
                     let px = lattice.periodic_x;
@@ -143,7 +158,9 @@ impl Sweep {
             }
         }
         let n_chunks = (cells / MIN_CHUNK_CELLS).clamp(1, MAX_CHUNKS);
-        let mut chunks = vec![0];
+        let chunks = &mut self.chunks;
+        chunks.clear();
+        chunks.push(0);
         let mut acc = 0;
         for (r, run) in runs.iter().enumerate() {
             acc += run.len as usize;
@@ -154,12 +171,7 @@ impl Sweep {
         if *chunks.last().unwrap() != runs.len() {
             chunks.push(runs.len());
         }
-        Self {
-            runs,
-            walls,
-            chunks,
-            cells,
-        }
+        self.cells = cells;
     }
 
     /// Fluid cells swept per step.

@@ -9,6 +9,8 @@ use std::time::{Duration, Instant};
 /// The stages of one step, in the order they run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// Free-surface passes before the sweep.
+    FreeSurface,
     /// Fused stream + collide sweep over fluid cells.
     StreamCollide,
     /// Boundary passes (walls, periodic ghosts, inlets/outlets).
@@ -18,11 +20,17 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const ALL: [Stage; 3] = [Stage::StreamCollide, Stage::Boundaries, Stage::StabilityCheck];
+    pub const ALL: [Stage; 4] = [
+        Stage::FreeSurface,
+        Stage::StreamCollide,
+        Stage::Boundaries,
+        Stage::StabilityCheck,
+    ];
 
     /// Stable name used in summaries and JSON.
     pub fn name(self) -> &'static str {
         match self {
+            Stage::FreeSurface => "free_surface",
             Stage::StreamCollide => "stream_collide",
             Stage::Boundaries => "boundaries",
             Stage::StabilityCheck => "stability_check",
