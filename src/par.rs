@@ -67,15 +67,18 @@ impl Par {
         }
     }
 
-    /// Run `f` on consecutive chunks of `data` of `chunk` items each.
-    pub fn for_each_chunk_mut<T: Send>(&self, data: &mut [T], chunk: usize, f: impl Fn(&mut [T]) + Sync + Send) {
+    /// Run `f(first, items)` on consecutive chunks of `data` of `chunk` items
+    /// each; `first` is the index of the chunk's first item in `data`.
+    pub fn for_each_chunk_mut<T: Send>(&self, data: &mut [T], chunk: usize, f: impl Fn(usize, &mut [T]) + Sync + Send) {
         let chunk = chunk.max(1);
         match self {
-            Par::Seq => data.chunks_mut(chunk).for_each(f),
-            Par::Rayon(_) if data.len() <= chunk => f(data),
+            Par::Seq => data.chunks_mut(chunk).enumerate().for_each(|(c, d)| f(c * chunk, d)),
+            Par::Rayon(_) if data.len() <= chunk => f(0, data),
             Par::Rayon(pool) => pool.install(|| {
                 use rayon::prelude::*;
-                data.par_chunks_mut(chunk).for_each(f)
+                data.par_chunks_mut(chunk)
+                    .enumerate()
+                    .for_each(|(c, d)| f(c * chunk, d))
             }),
         }
     }

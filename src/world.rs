@@ -62,7 +62,7 @@ impl World {
     pub fn step(&mut self) -> Result<(), Unstable> {
         let (lbm, par, timers) = (&mut self.lbm, &self.par, &mut self.timers);
         if lbm.free_surface().is_some() {
-            timers.time(Stage::FreeSurface, || lbm.move_surface());
+            timers.time(Stage::FreeSurface, || lbm.move_surface(par));
         }
         timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
         timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));

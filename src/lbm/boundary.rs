@@ -243,7 +243,7 @@ impl Boundaries {
         let df = SharedDf::new(lattice.raw_mut());
         // 1. outlet velocities from the post-collision state of the inward cell: f*_i(n) = A[ī][n]
         //    (reads only; the writes below come after)
-        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
+        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |_, cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
                     e.extrapolate(moments_of(|i| df.get(OPP[i] * st + n as usize)));
@@ -301,7 +301,7 @@ impl Boundaries {
         let off = lattice.dims.offsets();
         let df = SharedDf::new(lattice.raw_mut());
         // 1. outlet velocities: after the odd sweep f*_i(n) = A[i][n + c_i]
-        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |cells| {
+        par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |_, cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
                     e.extrapolate(moments_of(|i| df.get(i * st + (n as isize + off[i]) as usize)));

@@ -40,6 +40,7 @@ use super::boundary::shifted_equilibrium;
 use super::d3q19::{C, OPP, Q};
 use super::lattice::{cell, Lattice};
 use crate::mem::AlignedBuf;
+use crate::par::Par;
 
 /// Free-surface settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,14 +72,16 @@ pub struct FreeSurface {
     phi: AlignedBuf,
     /// Interface cells (padded indices).
     interface: Vec<u32>,
-    /// Per interface cell: density after reconstruction.
-    rho: Vec<f32>,
-    /// Reconstructed populations waiting to be written: (slot, value).
-    rebuilt: Vec<(u32, f32)>,
+    /// Per interface cell: its mass change in this step.
+    dm: Vec<f32>,
+    /// Per interface cell: rebuilt populations and the density after them.
+    recon: Vec<Rebuilt>,
     filled: Vec<u32>,
     emptied: Vec<u32>,
     /// Gas cells turning into interface cells in this step.
     fresh: Vec<u32>,
+    /// Fluid cells turning into interface cells in this step.
+    exposed: Vec<u32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
     lost: f64,
@@ -105,11 +108,12 @@ impl FreeSurface {
             mass: AlignedBuf::zeroed(n),
             phi: AlignedBuf::zeroed(n),
             interface: Vec::new(),
-            rho: Vec::new(),
-            rebuilt: Vec::new(),
+            dm: Vec::new(),
+            recon: Vec::new(),
             filled: Vec::new(),
             emptied: Vec::new(),
             fresh: Vec::new(),
+            exposed: Vec::new(),
             excess: Vec::new(),
             lost: 0.0,
             conversions: 0,
@@ -129,7 +133,7 @@ impl FreeSurface {
         }
         let liquid: Vec<usize> = (0..n).filter(|&i| lattice.kind(i) == cell::FLUID).collect();
         for idx in liquid {
-            if (1..Q).any(|i| fs.kind_at(lattice, lattice.neighbour(idx, i)).1 == cell::GAS) {
+            if (1..Q).any(|i| resolve(lattice, lattice.neighbour(idx, i)).1 == cell::GAS) {
                 lattice.flags[idx] = cell::INTERFACE;
             }
             fs.phi.as_mut_slice()[idx] = 1.0;
@@ -201,9 +205,9 @@ impl FreeSurface {
     /// Run the surface passes on the complete state at a step of parity
     /// `odd`, before the sweep. Returns true when cells changed type (the
     /// sweep's runs must then be rebuilt).
-    pub fn advance(&mut self, lattice: &mut Lattice, odd: bool) -> bool {
-        self.exchange_mass(lattice, odd);
-        self.reconstruct(lattice, odd);
+    pub fn advance(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) -> bool {
+        self.exchange_mass(lattice, odd, par);
+        self.reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
             self.update_fill(lattice, odd, true);
@@ -211,120 +215,69 @@ impl FreeSurface {
         }
         self.convert(lattice, odd);
         self.share_excess(lattice);
-        self.collect_interface(lattice);
+        self.update_interface_list(lattice);
         self.update_fill(lattice, odd, false);
         true
     }
 
-    /// Kind of a neighbour, looking through periodic ghosts to their image.
-    #[inline]
-    fn kind_at(&self, lattice: &Lattice, n: usize) -> (usize, u8) {
-        let k = lattice.kind(n);
-        if k == cell::GHOST {
-            let img = lattice.dims.periodic_image(lattice.dims.coords(n));
-            (img, lattice.kind(img))
-        } else {
-            (n, k)
-        }
-    }
-
     /// 1. Mass exchange across the links of every interface cell.
-    fn exchange_mass(&mut self, lattice: &Lattice, odd: bool) {
-        let df = lattice.raw();
+    fn exchange_mass(&mut self, lattice: &Lattice, odd: bool, par: &Par) {
         let phi = self.phi.as_slice();
-        let mut dm_all = std::mem::take(&mut self.rho);
-        dm_all.clear();
-        for &x in &self.interface {
-            let x = x as usize;
-            let mut dm = 0.0f32;
-            for i in 1..Q {
-                let (n, k) = self.kind_at(lattice, lattice.neighbour(x, i));
-                let weight = match k {
-                    cell::FLUID => 1.0,
-                    cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
-                    _ => continue,
-                };
-                let inflow = df[lattice.pre_slot(odd, x, OPP[i])];
-                let outflow = df[lattice.pre_slot(odd, n, i)];
-                dm += weight * (inflow - outflow);
+        let interface = &self.interface;
+        self.dm.resize(interface.len(), 0.0);
+        par.for_each_chunk_mut(&mut self.dm, CHUNK, |first, dm| {
+            let df = lattice.raw();
+            for (k, out) in dm.iter_mut().enumerate() {
+                let x = interface[first + k] as usize;
+                let mut sum = 0.0f32;
+                for i in 1..Q {
+                    let (n, kind) = resolve(lattice, lattice.neighbour(x, i));
+                    let weight = match kind {
+                        cell::FLUID => 1.0,
+                        cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
+                        _ => continue,
+                    };
+                    // in: f_ī(x), sent by n; out: f_i(n), sent by x
+                    sum += weight * (df[lattice.pre_slot(odd, x, OPP[i])] - df[lattice.pre_slot(odd, n, i)]);
+                }
+                *out = sum;
             }
-            dm_all.push(dm);
-        }
+        });
         let mass = self.mass.as_mut_slice();
-        for (k, &x) in self.interface.iter().enumerate() {
-            mass[x as usize] += dm_all[k];
+        for (&x, &dm) in self.interface.iter().zip(&self.dm) {
+            mass[x as usize] += dm;
         }
-        self.rho = dm_all;
     }
 
     /// 2. Rebuild the populations an interface cell receives from the gas side.
-    fn reconstruct(&mut self, lattice: &mut Lattice, odd: bool) {
-        self.rebuilt.clear();
-        self.rho.clear();
+    fn reconstruct(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) {
         let phi = self.phi.as_slice();
-        {
-            let df = lattice.raw();
-            for &x in &self.interface {
-                let x = x as usize;
-                // surface normal n = −∇φ (central differences), pointing into the gas
-                let mut normal = [0.0f32; 3];
-                for a in 0..3 {
-                    let plus = self.kind_at(lattice, lattice.neighbour(x, 2 * a + 1)).0;
-                    let minus = self.kind_at(lattice, lattice.neighbour(x, 2 * a + 2)).0;
-                    normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
-                }
-                // which incoming populations come from the gas side
-                let mut g = [0.0f32; Q];
-                let mut rebuild = [false; Q];
-                for i in 0..Q {
-                    g[i] = df[lattice.pre_slot(odd, x, i)];
-                    if i == 0 {
-                        continue;
-                    }
-                    let (s, k) = self.kind_at(lattice, lattice.neighbour(x, OPP[i]));
-                    let from_gas = k == cell::GAS;
-                    let gas_side = self.config.normal_reconstruction
-                        && cell::is_liquid(k)
-                        && normal[0] * C[OPP[i]][0] as f32
-                            + normal[1] * C[OPP[i]][1] as f32
-                            + normal[2] * C[OPP[i]][2] as f32
-                            > 0.0;
-                    if from_gas || gas_side {
-                        rebuild[i] = true;
-                        // x's own outgoing f*_ī of the last step, which streamed into the source cell s
-                        g[i] = df[lattice.pre_slot(odd, s, OPP[i])];
-                    }
-                }
-                // the cell's velocity after its last collision, from all it sent out: f*_i(x) = f_i(x + c_i)
-                let mut rho_out = 1.0f32;
-                let mut j = [0.0f32; 3];
-                for i in 0..Q {
-                    let n = self.kind_at(lattice, lattice.neighbour(x, i)).0;
-                    let out = df[lattice.pre_slot(odd, n, i)];
-                    rho_out += out;
-                    for a in 0..3 {
-                        j[a] += C[i][a] as f32 * out;
-                    }
-                }
-                let u = j.map(|v| v / rho_out);
-                let mut rho_new = 1.0f32;
-                for i in 0..Q {
-                    let gi = if rebuild[i] {
-                        // g*_ī(x) is in g[i] now; f_i = f_eq_i + f_eq_ī − f*_ī (weights cancel when shifted)
-                        let v = shifted_equilibrium(i, 1.0, u) + shifted_equilibrium(OPP[i], 1.0, u) - g[i];
-                        self.rebuilt.push((lattice.pre_slot(odd, x, i) as u32, v));
-                        v
-                    } else {
-                        g[i]
-                    };
-                    rho_new += gi;
-                }
-                self.rho.push(rho_new);
+        let interface = &self.interface;
+        let normal_reconstruction = self.config.normal_reconstruction;
+        self.recon.resize(interface.len(), Rebuilt::default());
+        let (stride, offsets) = (lattice.stride(), lattice.dims.offsets());
+        let view: &Lattice = lattice;
+        par.for_each_chunk_mut(&mut self.recon, CHUNK, |first, out| {
+            for (k, r) in out.iter_mut().enumerate() {
+                *r = rebuild_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
             }
-        }
+        });
+        // each interface cell writes only its own incoming slots
         let df = lattice.raw_mut();
-        for &(slot, v) in &self.rebuilt {
-            df[slot as usize] = v;
+        let view_slots = |x: usize, i: usize| {
+            if odd {
+                OPP[i] * stride + (x as isize + offsets[OPP[i]]) as usize
+            } else {
+                i * stride + x
+            }
+        };
+        for (&x, r) in self.interface.iter().zip(&self.recon) {
+            let mut m = r.mask;
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                df[view_slots(x as usize, i)] = r.values[i];
+            }
         }
     }
 
@@ -335,7 +288,7 @@ impl FreeSurface {
         let kappa = self.config.kappa;
         let mass = self.mass.as_slice();
         for (k, &x) in self.interface.iter().enumerate() {
-            let rho = self.rho[k];
+            let rho = self.recon[k].rho;
             let m = mass[x as usize];
             if m > (1.0 + kappa) * rho {
                 self.filled.push(x);
@@ -343,8 +296,7 @@ impl FreeSurface {
                 self.emptied.push(x);
             } else {
                 // an interface cell with no liquid left around it is a stray droplet: empty it
-                let lonely =
-                    (1..Q).all(|i| !cell::is_liquid(self.kind_at(lattice, lattice.neighbour(x as usize, i)).1));
+                let lonely = (1..Q).all(|i| !cell::is_liquid(resolve(lattice, lattice.neighbour(x as usize, i)).1));
                 if lonely {
                     self.emptied.push(x);
                 }
@@ -356,6 +308,7 @@ impl FreeSurface {
     fn convert(&mut self, lattice: &mut Lattice, odd: bool) {
         self.excess.clear();
         self.fresh.clear();
+        self.exposed.clear();
         // filled cells become fluid
         for &x in &self.filled {
             let x = x as usize;
@@ -368,7 +321,7 @@ impl FreeSurface {
         // their gas neighbours will become interface cells (marked, still gas, while their state is averaged)
         for &x in &self.filled {
             for i in 1..Q {
-                let (n, k) = self.kind_at(lattice, lattice.neighbour(x as usize, i));
+                let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
                 if k == cell::GAS && lattice.flags[n] == cell::GAS {
                     lattice.flags[n] = cell::make(cell::GAS, 1);
                     self.fresh.push(n as u32);
@@ -389,7 +342,7 @@ impl FreeSurface {
             let n = n as usize;
             let (mut rho, mut u, mut count) = (0.0f32, [0.0f32; 3], 0);
             for i in 1..Q {
-                let (m, k) = self.kind_at(lattice, lattice.neighbour(n, i));
+                let (m, k) = resolve(lattice, lattice.neighbour(n, i));
                 if cell::is_liquid(k) {
                     let (r, v) = moments(lattice, odd, m);
                     rho += r;
@@ -420,10 +373,11 @@ impl FreeSurface {
         }
         for &x in &self.emptied {
             for i in 1..Q {
-                let (n, k) = self.kind_at(lattice, lattice.neighbour(x as usize, i));
+                let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
                 if k == cell::FLUID {
                     lattice.flags[n] = cell::INTERFACE;
                     self.mass.as_mut_slice()[n] = density(lattice, odd, n);
+                    self.exposed.push(n as u32);
                 }
             }
         }
@@ -458,6 +412,14 @@ impl FreeSurface {
         }
     }
 
+    /// The interface list after conversions: the old cells still interface,
+    /// then the gas cells that joined and the fluid cells that were exposed.
+    fn update_interface_list(&mut self, lattice: &Lattice) {
+        self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
+        self.interface.extend_from_slice(&self.fresh);
+        self.interface.extend_from_slice(&self.exposed);
+    }
+
     fn collect_interface(&mut self, lattice: &Lattice) {
         self.interface.clear();
         let n = lattice.dims.padded_cells();
@@ -475,12 +437,84 @@ impl FreeSurface {
         for (k, &x) in self.interface.iter().enumerate() {
             let x = x as usize;
             let rho = if rho_known {
-                self.rho[k]
+                self.recon[k].rho
             } else {
                 density(lattice, odd, x)
             };
             phi[x] = (mass[x] / rho).clamp(0.0, 1.0);
         }
+    }
+}
+
+/// Interface cells per parallel work item.
+const CHUNK: usize = 1024;
+
+/// The reconstruction of one interface cell: which incoming populations are
+/// rebuilt (`mask`), their values, and the cell's density after them.
+#[derive(Clone, Copy, Debug, Default)]
+struct Rebuilt {
+    rho: f32,
+    mask: u32,
+    values: [f32; Q],
+}
+
+/// Reconstruction of interface cell `x` (pass 2), reading only.
+fn rebuild_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
+    let df = lattice.raw();
+    // surface normal n = −∇φ (central differences), pointing into the gas
+    let mut normal = [0.0f32; 3];
+    if normal_reconstruction {
+        for a in 0..3 {
+            let plus = resolve(lattice, lattice.neighbour(x, 2 * a + 1)).0;
+            let minus = resolve(lattice, lattice.neighbour(x, 2 * a + 2)).0;
+            normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
+        }
+    }
+    // the cell's velocity after its last collision, from all it sent out: f*_i(x) = f_i(x + c_i)
+    let mut rho_out = 1.0f32;
+    let mut j = [0.0f32; 3];
+    let mut sent = [0.0f32; Q];
+    for i in 0..Q {
+        let n = resolve(lattice, lattice.neighbour(x, i)).0;
+        sent[i] = df[lattice.pre_slot(odd, n, i)];
+        rho_out += sent[i];
+        for a in 0..3 {
+            j[a] += C[i][a] as f32 * sent[i];
+        }
+    }
+    let u = j.map(|v| v / rho_out);
+    let mut r = Rebuilt {
+        rho: 1.0,
+        ..Rebuilt::default()
+    };
+    for i in 0..Q {
+        let mut g = df[lattice.pre_slot(odd, x, i)];
+        if i > 0 {
+            let k = resolve(lattice, lattice.neighbour(x, OPP[i])).1;
+            let towards_gas = normal_reconstruction
+                && cell::is_liquid(k)
+                && (0..3).map(|a| normal[a] * C[OPP[i]][a] as f32).sum::<f32>() > 0.0;
+            if k == cell::GAS || towards_gas {
+                // f_i = f_eq_i + f_eq_ī − f*_ī with f*_ī = sent[ī] (the weights cancel when shifted)
+                g = shifted_equilibrium(i, 1.0, u) + shifted_equilibrium(OPP[i], 1.0, u) - sent[OPP[i]];
+                r.mask |= 1 << i;
+                r.values[i] = g;
+            }
+        }
+        r.rho += g;
+    }
+    r
+}
+
+/// A neighbour's index and kind, looking through periodic ghosts to their image.
+#[inline]
+fn resolve(lattice: &Lattice, n: usize) -> (usize, u8) {
+    let k = lattice.kind(n);
+    if k == cell::GHOST {
+        let img = lattice.dims.periodic_image(lattice.dims.coords(n));
+        (img, lattice.kind(img))
+    } else {
+        (n, k)
     }
 }
 

@@ -217,7 +217,7 @@ impl LbmSolver {
     /// Advance one time step: [`stream_collide`](Self::stream_collide) then
     /// [`complete_boundaries`](Self::complete_boundaries).
     pub fn step(&mut self, par: &Par) {
-        self.move_surface();
+        self.move_surface(par);
         self.stream_collide(par);
         self.complete_boundaries(par);
     }
@@ -225,9 +225,9 @@ impl LbmSolver {
     /// The free-surface passes of one step (nothing without a free surface):
     /// mass exchange, reconstruction, conversions, fix-up, excess mass; the
     /// sweep's runs follow the cells that changed.
-    pub fn move_surface(&mut self) {
+    pub fn move_surface(&mut self, par: &Par) {
         if let Some(fs) = &mut self.free_surface {
-            if fs.advance(&mut self.lattice, self.time % 2 == 1) {
+            if fs.advance(&mut self.lattice, self.time % 2 == 1, par) {
                 self.sweep.rebuild(&self.lattice, &self.velocities);
             }
         }
