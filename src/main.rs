@@ -5,7 +5,8 @@ use clap::{Parser, Subcommand};
 use detailflow::io::json::Json;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
-use detailflow::scene::{BuiltinScene, Cavity};
+use detailflow::scene::builtin::Prepared;
+use detailflow::scene::BuiltinScene;
 use detailflow::world::World;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -26,7 +27,7 @@ struct Cli {
 enum Command {
     /// Run a scene and print a summary (`--out DIR` also writes DIR/summary.json).
     Run {
-        /// Built-in scene name (scene files come later). Available: cavity.
+        /// Built-in scene name (scene files come later). Available: cavity, dam_break.
         #[arg(default_value = "cavity")]
         scene: String,
         /// Output folder for summary.json.
@@ -38,9 +39,10 @@ enum Command {
         /// Simulated time to stop at, in s (default: the scene's duration).
         #[arg(long)]
         until: Option<f64>,
-        /// Cells along each edge of the cavity.
-        #[arg(long, default_value_t = 64)]
-        resolution: usize,
+        /// Cells along each edge of the cavity, or across the dam-break column
+        /// (default: 64 for the cavity, 24 for the dam break).
+        #[arg(long)]
+        resolution: Option<usize>,
         /// Reynolds number of the cavity.
         #[arg(long, default_value_t = 100.0)]
         reynolds: f64,
@@ -97,47 +99,26 @@ fn run(
     out: Option<PathBuf>,
     threads: usize,
     until: Option<f64>,
-    resolution: usize,
+    resolution: Option<usize>,
     reynolds: f64,
 ) -> Result<()> {
-    let Some(BuiltinScene::Cavity) = BuiltinScene::parse(scene) else {
+    let Some(kind) = BuiltinScene::parse(scene) else {
         bail!(
             "unknown scene `{scene}`; built-in scenes: {}",
             BuiltinScene::NAMES.join(", ")
         );
     };
-    if resolution < 4 {
-        bail!("--resolution {resolution} is too small: use at least 4 cells");
-    }
-    if !(reynolds.is_finite() && reynolds > 0.0) {
-        bail!("--reynolds must be a positive number, got {reynolds}");
-    }
-    let mut cavity = Cavity {
-        resolution,
-        depth: resolution,
-        reynolds,
-        ..Cavity::default()
-    };
-    if let Some(t) = until {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("--until must be a positive time in s, got {t}");
-        }
-        cavity.duration = t;
-    }
+    let prepared = Prepared::new(kind, resolution, until, reynolds).map_err(anyhow::Error::msg)?;
     if let Some(dir) = &out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
     }
-    let units = cavity.units().context("scene `cavity`")?;
-    let steps = cavity.steps()?;
-    let solver = cavity.solver().map_err(anyhow::Error::msg).context("scene `cavity`")?;
+    let units = prepared.units().map_err(anyhow::Error::msg)?;
+    let steps = prepared.steps().map_err(anyhow::Error::msg)?;
+    let solver = prepared.solver().map_err(anyhow::Error::msg)?;
     let par = Par::threads(threads).context("cannot start worker threads")?;
-    let cells = solver.fluid_cells();
     println!(
-        "cavity: {}^3 cells, Re {reynolds}, tau {:.4}, lid {:.3} (lattice), dt {:.3e} s, {steps} steps, {} thread(s)",
-        resolution,
-        units.tau,
-        units.max_speed,
-        units.dt,
+        "{}, {steps} steps, {} thread(s)",
+        prepared.describe(&units),
         par.thread_count()
     );
     let mass0 = solver.total_mass();
@@ -146,12 +127,14 @@ fn run(
     let t0 = Instant::now();
     // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
     let pool = world.par().clone();
+    let mut cell_updates = 0u64;
     let mut outcome = pool.install(|| {
         for s in 1..=steps {
+            cell_updates += world.lbm.fluid_cells() as u64;
             if let Err(e) = world.step() {
                 return format!("stopped: {e}");
             }
-            progress.update(s, s as f64 * units.dt, cells);
+            progress.update(s, s as f64 * units.dt, cell_updates);
         }
         "completed".to_string()
     });
@@ -164,26 +147,26 @@ fn run(
         }
     }
     let done = world.lbm.time();
+    let cells = world.lbm.fluid_cells();
     let mass1 = world.lbm.total_mass();
     let mass_drift = (mass1 - mass0) / mass0;
-    let mlups = cells as f64 * done as f64 / wall / 1e6;
+    let mlups = cell_updates as f64 / wall / 1e6;
     let bytes = world.lbm.bytes_allocated();
-    let n = resolution;
-    let centre: Vec<f32> = (0..n)
-        .map(|y| world.lbm.moments(n / 2, y, n / 2).u[0] / units.max_speed as f32)
-        .collect();
-    let umin = centre.iter().cloned().fold(f32::INFINITY, f32::min);
+    let lattice_cells = world.lbm.dims().cells();
+    let results = prepared.report(&world.lbm, &units);
 
     println!("outcome        {outcome}");
-    println!("steps          {done} in {wall:.2} s ({mlups:.1} MLUPS)");
+    println!("steps          {done} in {wall:.2} s ({mlups:.1} MLUPS per liquid cell)");
     println!(
-        "memory         {:.1} MB ({:.1} B per cell)",
+        "memory         {:.1} MB ({:.1} B per lattice cell)",
         bytes as f64 / 1e6,
-        bytes as f64 / cells as f64
+        bytes as f64 / lattice_cells as f64
     );
     println!("mass drift     {mass_drift:.3e} (relative)");
     println!("max speed      {:.4} (lattice)", world.lbm.max_speed());
-    println!("centre line    min u/U = {umin:.4} on the vertical centre line");
+    for (k, v) in &results {
+        println!("{k:<14} {v:.4}");
+    }
     println!("stage          seconds   share");
     for (stage, secs, _) in world.timers.rows() {
         println!(
@@ -199,20 +182,24 @@ fn run(
                 .map(|&s| (s.name().to_string(), Json::from(world.timers.seconds(s))))
                 .collect(),
         );
-        let summary = Json::obj()
-            .with("scene", "cavity")
+        let mut summary = Json::obj()
+            .with("scene", prepared.name())
             .with("solver", "lbm")
-            .with("cells", cells)
+            .with("cells", lattice_cells)
+            .with("liquid_cells", cells)
             .with("steps", done)
             .with("threads", world.par().thread_count())
             .with("wall_seconds", wall)
             .with("mlups", mlups)
             .with("bytes_allocated", bytes)
-            .with("bytes_per_cell", bytes as f64 / cells as f64)
+            .with("bytes_per_cell", bytes as f64 / lattice_cells as f64)
             .with("stages", stages)
             .with("control_share", 0.0)
             .with("mass_drift", mass_drift)
             .with("outcome", outcome.as_str());
+        for (k, v) in results {
+            summary.set(k, v);
+        }
         let path = dir.join("summary.json");
         std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote          {}", path.display());
@@ -244,7 +231,7 @@ impl Progress {
         }
     }
 
-    fn update(&mut self, step: u64, sim_time: f64, cells: usize) {
+    fn update(&mut self, step: u64, sim_time: f64, cell_updates: u64) {
         let pct = step * 100 / self.total;
         let now = Instant::now();
         let due = if self.tty {
@@ -258,7 +245,7 @@ impl Progress {
         self.last = now;
         let el = now.duration_since(self.start).as_secs_f64();
         let eta = el / step as f64 * (self.total - step) as f64;
-        let mlups = cells as f64 * step as f64 / el.max(1e-9) / 1e6;
+        let mlups = cell_updates as f64 / el.max(1e-9) / 1e6;
         let filled = (pct / 5) as usize;
         let bar = format!("[{}{}]", "#".repeat(filled), "-".repeat(20 - filled.min(20)));
         let line = format!(

@@ -244,163 +244,192 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
             debug_assert_eq!(h.len(), nb);
             h.as_mut_ptr()
         });
-        let add = |a, b| simd.add_f32s(a, b);
-        let sub = |a, b| simd.sub_f32s(a, b);
-        let mul = |a, b| simd.mul_f32s(a, b);
-        let fma = |a, b, c| simd.mul_add_f32s(a, b, c);
-        let splat = |x: f32| simd.splat_f32s(x);
-
-        let one = splat(1.0);
-        let half = splat(0.5);
-        let third = splat(1.0 / 3.0);
-        let omega_p0 = splat(k.omega_p);
-        let omega_m0 = splat(k.omega_m);
-
+        let zero = simd.splat_f32s(0.0);
+        let force_at = |b: usize| match FORCE {
+            force_kind::UNIFORM => (
+                simd.splat_f32s(uniform[0]),
+                simd.splat_f32s(uniform[1]),
+                simd.splat_f32s(uniform[2]),
+            ),
+            force_kind::FIELD => (fxh[b], fyh[b], fzh[b]),
+            _ => (zero, zero, zero),
+        };
         for b in 0..nb {
             // SAFETY: b < nb and each head holds nb vectors (see above); the 19
             // heads come from 19 disjoint slices.
             let v: [S::f32s; Q] = core::array::from_fn(|p| unsafe { *heads[p].add(b) });
-            let fi: [S::f32s; Q] = if ODD { core::array::from_fn(|i| v[OPP[i]]) } else { v };
-
-            let mut s = [splat(0.0); PAIRS];
-            let mut d = [splat(0.0); PAIRS];
-            for p in 0..PAIRS {
-                s[p] = add(fi[2 * p + 1], fi[2 * p + 2]);
-                d[p] = sub(fi[2 * p + 1], fi[2 * p + 2]);
-            }
-            // ρ' = ρ − 1 (shifted storage)
-            let rho_p = add(
-                add(add(fi[0], s[0]), add(s[1], s[2])),
-                add(add(add(s[3], s[4]), add(s[5], s[6])), add(s[7], s[8])),
-            );
-            let rho = add(one, rho_p);
-            let inv_rho = simd.div_f32s(one, rho);
-            let jx = add(add(d[0], d[3]), add(add(d[4], d[5]), d[6]));
-            let jy = add(add(d[1], d[3]), add(sub(d[7], d[4]), d[8]));
-            let jz = add(add(d[2], d[5]), sub(sub(d[7], d[6]), d[8]));
-            let mut ux = mul(jx, inv_rho);
-            let mut uy = mul(jy, inv_rho);
-            let mut uz = mul(jz, inv_rho);
-
-            let (fx, fy, fz) = match FORCE {
-                force_kind::UNIFORM => (splat(uniform[0]), splat(uniform[1]), splat(uniform[2])),
-                force_kind::FIELD => (fxh[b], fyh[b], fzh[b]),
-                _ => (splat(0.0), splat(0.0), splat(0.0)),
-            };
-            if FORCE != force_kind::NONE && k.guo {
-                let hr = mul(half, inv_rho);
-                ux = fma(fx, hr, ux);
-                uy = fma(fy, hr, uy);
-                uz = fma(fz, hr, uz);
-            }
-
-            let (omega_p, omega_m) = if k.les {
-                let rux = mul(rho, ux);
-                let ruy = mul(rho, uy);
-                let ruz = mul(rho, uz);
-                let iso = mul(rho_p, third);
-                let pxx = sub(add(add(s[0], s[3]), add(add(s[4], s[5]), s[6])), fma(rux, ux, iso));
-                let pyy = sub(add(add(s[1], s[3]), add(add(s[4], s[7]), s[8])), fma(ruy, uy, iso));
-                let pzz = sub(add(add(s[2], s[5]), add(add(s[6], s[7]), s[8])), fma(ruz, uz, iso));
-                let pxy = sub(sub(s[3], s[4]), mul(rux, uy));
-                let pxz = sub(sub(s[5], s[6]), mul(rux, uz));
-                let pyz = sub(sub(s[7], s[8]), mul(ruy, uz));
-                let off = fma(pxy, pxy, fma(pxz, pxz, mul(pyz, pyz)));
-                let q2 = fma(pxx, pxx, fma(pyy, pyy, fma(pzz, pzz, add(off, off))));
-                let q = simd.sqrt_f32s(q2);
-                let tau0 = splat(k.tau0);
-                let tau = mul(
-                    half,
-                    add(
-                        tau0,
-                        simd.sqrt_f32s(fma(mul(splat(k.les_c), q), inv_rho, mul(tau0, tau0))),
-                    ),
-                );
-                let op = simd.div_f32s(one, tau);
-                let om = if k.trt {
-                    simd.div_f32s(one, add(half, simd.div_f32s(splat(k.lambda), sub(tau, half))))
-                } else {
-                    op
-                };
-                (op, om)
-            } else {
-                (omega_p0, omega_m0)
-            };
-
-            if FORCE != force_kind::NONE && !k.guo {
-                let sr = simd.div_f32s(inv_rho, omega_m);
-                ux = fma(fx, sr, ux);
-                uy = fma(fy, sr, uy);
-                uz = fma(fz, sr, uz);
-            }
-
-            let usq = fma(ux, ux, fma(uy, uy, mul(uz, uz)));
-            // base = ρ' − 3/2 ρ u²
-            let base = sub(rho_p, mul(splat(1.5), mul(rho, usq)));
-            let rho45 = mul(splat(4.5), rho);
-            let rho3 = mul(splat(3.0), rho);
-            let hp_w = mul(half, omega_p);
-            let hm_w = mul(half, omega_m);
-
-            let (gp, gm, uf) = if FORCE != force_kind::NONE && k.guo {
-                let uf = fma(ux, fx, fma(uy, fy, mul(uz, fz)));
-                (sub(one, hp_w), sub(one, hm_w), uf)
-            } else {
-                (splat(0.0), splat(0.0), splat(0.0))
-            };
-
-            // Post-collision values from pair sums s and differences d:
-            // f*_i = P + M, f*_ī = P − M with
-            // P = ½(1−ω⁺) s + ω⁺ w (ρ' − 3/2 ρu² + 9/2 ρ (c·u)²),  M = ½(1−ω⁻) d + 3 ω⁻ w ρ (c·u).
-            let hp1 = sub(half, hp_w);
-            let hm1 = sub(half, hm_w);
-            let w0 = splat(W[0]);
-            let ws = splat(W[1]);
-            let wd = splat(W[7]);
-            let opw = [mul(omega_p, ws), mul(omega_p, wd)];
-            let om3r = mul(omega_m, rho3);
-            let omw = [mul(om3r, ws), mul(om3r, wd)];
-            let mut o0 = fma(sub(one, omega_p), fi[0], mul(mul(omega_p, w0), base));
-            if FORCE != force_kind::NONE && k.guo {
-                o0 = fma(gp, mul(w0, mul(splat(-3.0), uf)), o0);
-            }
-            let store = |i: usize, x: S::f32s| {
-                let slot = if ODD { i } else { OPP[i] };
+            let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force_at(b));
+            for (p, o) in out.into_iter().enumerate() {
                 // SAFETY: as for the loads.
-                unsafe { *heads[slot].add(b) = x };
-            };
-            store(0, o0);
-            for p in 0..PAIRS {
-                let i = 2 * p + 1;
-                let class = usize::from(p >= 3);
-                let cu = pair_dot(p, ux, uy, uz, add, sub);
-                let pe = mul(opw[class], fma(mul(rho45, cu), cu, base));
-                let me = mul(omw[class], cu);
-                let mut pp = fma(hp1, s[p], pe);
-                let mut mm = fma(hm1, d[p], me);
-                if FORCE != force_kind::NONE && k.guo {
-                    let w = if class == 0 { ws } else { wd };
-                    let cf = pair_dot(p, fx, fy, fz, add, sub);
-                    // S⁺ = w (9 cu cF − 3 u·F), S⁻ = 3 w cF
-                    let sp = mul(w, sub(mul(splat(9.0), mul(cu, cf)), mul(splat(3.0), uf)));
-                    pp = fma(gp, sp, pp);
-                    mm = fma(gm, mul(w, mul(splat(3.0), cf)), mm);
-                }
-                store(i, add(pp, mm));
-                store(i + 1, sub(pp, mm));
+                unsafe { *heads[p].add(b) = o };
             }
         }
     }
 
+    // The remainder (< one vector) with partial loads and stores: the unused
+    // lanes read zeros (a cell at rest) and are never written back.
     let done = nb * lanes;
     if done < n {
-        let mut tails = f.each_mut().map(|s| &mut s[done..]);
-        let tail_force = match force {
-            Force::Field([x, y, z]) => Force::Field([&x[done..], &y[done..], &z[done..]]),
-            other => other,
+        let v: [S::f32s; Q] = core::array::from_fn(|p| simd.partial_load_f32s(&f[p][done..]));
+        let zero = simd.splat_f32s(0.0);
+        let force = match force {
+            Force::Uniform(g) => (simd.splat_f32s(g[0]), simd.splat_f32s(g[1]), simd.splat_f32s(g[2])),
+            Force::Field([x, y, z]) => (
+                simd.partial_load_f32s(&x[done..]),
+                simd.partial_load_f32s(&y[done..]),
+                simd.partial_load_f32s(&z[done..]),
+            ),
+            Force::None => (zero, zero, zero),
         };
-        collide_run_scalar::<ODD>(&mut tails, tail_force, k);
+        let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force);
+        for (p, o) in out.into_iter().enumerate() {
+            simd.partial_store_f32s(&mut f[p][done..], o);
+        }
     }
+}
+
+/// The collision of one vector of cells: `v[p]` is what slot `p` holds,
+/// `force` the body force per lane; returns what each slot must hold after.
+#[inline(always)]
+fn collide_vector<S: Simd, const ODD: bool, const FORCE: u8>(
+    simd: S,
+    k: &KernelParams,
+    v: [S::f32s; Q],
+    force: (S::f32s, S::f32s, S::f32s),
+) -> [S::f32s; Q] {
+    let add = |a, b| simd.add_f32s(a, b);
+    let sub = |a, b| simd.sub_f32s(a, b);
+    let mul = |a, b| simd.mul_f32s(a, b);
+    let fma = |a, b, c| simd.mul_add_f32s(a, b, c);
+    let splat = |x: f32| simd.splat_f32s(x);
+    let one = splat(1.0);
+    let half = splat(0.5);
+    let third = splat(1.0 / 3.0);
+    let omega_p0 = splat(k.omega_p);
+    let omega_m0 = splat(k.omega_m);
+    let fi: [S::f32s; Q] = if ODD { core::array::from_fn(|i| v[OPP[i]]) } else { v };
+
+    let mut s = [splat(0.0); PAIRS];
+    let mut d = [splat(0.0); PAIRS];
+    for p in 0..PAIRS {
+        s[p] = add(fi[2 * p + 1], fi[2 * p + 2]);
+        d[p] = sub(fi[2 * p + 1], fi[2 * p + 2]);
+    }
+    // ρ' = ρ − 1 (shifted storage)
+    let rho_p = add(
+        add(add(fi[0], s[0]), add(s[1], s[2])),
+        add(add(add(s[3], s[4]), add(s[5], s[6])), add(s[7], s[8])),
+    );
+    let rho = add(one, rho_p);
+    let inv_rho = simd.div_f32s(one, rho);
+    let jx = add(add(d[0], d[3]), add(add(d[4], d[5]), d[6]));
+    let jy = add(add(d[1], d[3]), add(sub(d[7], d[4]), d[8]));
+    let jz = add(add(d[2], d[5]), sub(sub(d[7], d[6]), d[8]));
+    let mut ux = mul(jx, inv_rho);
+    let mut uy = mul(jy, inv_rho);
+    let mut uz = mul(jz, inv_rho);
+
+    let (fx, fy, fz) = force;
+    if FORCE != force_kind::NONE && k.guo {
+        let hr = mul(half, inv_rho);
+        ux = fma(fx, hr, ux);
+        uy = fma(fy, hr, uy);
+        uz = fma(fz, hr, uz);
+    }
+
+    let (omega_p, omega_m) = if k.les {
+        let rux = mul(rho, ux);
+        let ruy = mul(rho, uy);
+        let ruz = mul(rho, uz);
+        let iso = mul(rho_p, third);
+        let pxx = sub(add(add(s[0], s[3]), add(add(s[4], s[5]), s[6])), fma(rux, ux, iso));
+        let pyy = sub(add(add(s[1], s[3]), add(add(s[4], s[7]), s[8])), fma(ruy, uy, iso));
+        let pzz = sub(add(add(s[2], s[5]), add(add(s[6], s[7]), s[8])), fma(ruz, uz, iso));
+        let pxy = sub(sub(s[3], s[4]), mul(rux, uy));
+        let pxz = sub(sub(s[5], s[6]), mul(rux, uz));
+        let pyz = sub(sub(s[7], s[8]), mul(ruy, uz));
+        let off = fma(pxy, pxy, fma(pxz, pxz, mul(pyz, pyz)));
+        let q2 = fma(pxx, pxx, fma(pyy, pyy, fma(pzz, pzz, add(off, off))));
+        let q = simd.sqrt_f32s(q2);
+        let tau0 = splat(k.tau0);
+        let tau = mul(
+            half,
+            add(
+                tau0,
+                simd.sqrt_f32s(fma(mul(splat(k.les_c), q), inv_rho, mul(tau0, tau0))),
+            ),
+        );
+        let op = simd.div_f32s(one, tau);
+        let om = if k.trt {
+            simd.div_f32s(one, add(half, simd.div_f32s(splat(k.lambda), sub(tau, half))))
+        } else {
+            op
+        };
+        (op, om)
+    } else {
+        (omega_p0, omega_m0)
+    };
+
+    if FORCE != force_kind::NONE && !k.guo {
+        let sr = simd.div_f32s(inv_rho, omega_m);
+        ux = fma(fx, sr, ux);
+        uy = fma(fy, sr, uy);
+        uz = fma(fz, sr, uz);
+    }
+
+    let usq = fma(ux, ux, fma(uy, uy, mul(uz, uz)));
+    // base = ρ' − 3/2 ρ u²
+    let base = sub(rho_p, mul(splat(1.5), mul(rho, usq)));
+    let rho45 = mul(splat(4.5), rho);
+    let rho3 = mul(splat(3.0), rho);
+    let hp_w = mul(half, omega_p);
+    let hm_w = mul(half, omega_m);
+
+    let (gp, gm, uf) = if FORCE != force_kind::NONE && k.guo {
+        let uf = fma(ux, fx, fma(uy, fy, mul(uz, fz)));
+        (sub(one, hp_w), sub(one, hm_w), uf)
+    } else {
+        (splat(0.0), splat(0.0), splat(0.0))
+    };
+
+    // Post-collision values from pair sums s and differences d:
+    // f*_i = P + M, f*_ī = P − M with
+    // P = ½(1−ω⁺) s + ω⁺ w (ρ' − 3/2 ρu² + 9/2 ρ (c·u)²),  M = ½(1−ω⁻) d + 3 ω⁻ w ρ (c·u).
+    let hp1 = sub(half, hp_w);
+    let hm1 = sub(half, hm_w);
+    let w0 = splat(W[0]);
+    let ws = splat(W[1]);
+    let wd = splat(W[7]);
+    let opw = [mul(omega_p, ws), mul(omega_p, wd)];
+    let om3r = mul(omega_m, rho3);
+    let omw = [mul(om3r, ws), mul(om3r, wd)];
+    let mut o0 = fma(sub(one, omega_p), fi[0], mul(mul(omega_p, w0), base));
+    if FORCE != force_kind::NONE && k.guo {
+        o0 = fma(gp, mul(w0, mul(splat(-3.0), uf)), o0);
+    }
+    let mut out = [splat(0.0); Q];
+    let mut store = |i: usize, x: S::f32s| out[if ODD { i } else { OPP[i] }] = x;
+    store(0, o0);
+    for p in 0..PAIRS {
+        let i = 2 * p + 1;
+        let class = usize::from(p >= 3);
+        let cu = pair_dot(p, ux, uy, uz, add, sub);
+        let pe = mul(opw[class], fma(mul(rho45, cu), cu, base));
+        let me = mul(omw[class], cu);
+        let mut pp = fma(hp1, s[p], pe);
+        let mut mm = fma(hm1, d[p], me);
+        if FORCE != force_kind::NONE && k.guo {
+            let w = if class == 0 { ws } else { wd };
+            let cf = pair_dot(p, fx, fy, fz, add, sub);
+            // S⁺ = w (9 cu cF − 3 u·F), S⁻ = 3 w cF
+            let sp = mul(w, sub(mul(splat(9.0), mul(cu, cf)), mul(splat(3.0), uf)));
+            pp = fma(gp, sp, pp);
+            mm = fma(gm, mul(w, mul(splat(3.0), cf)), mm);
+        }
+        store(i, add(pp, mm));
+        store(i + 1, sub(pp, mm));
+    }
+    out
 }
 
 /// Scalar twin of [`collide_run_simd`], written directly from the equations

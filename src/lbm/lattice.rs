@@ -85,6 +85,11 @@ impl Dims {
         Self { nx, ny, nz }
     }
 
+    /// Interior extents `[nx, ny, nz]`.
+    pub fn size(&self) -> [usize; 3] {
+        [self.nx, self.ny, self.nz]
+    }
+
     /// Padded extents `(sx, sy, sz)`.
     #[inline(always)]
     pub fn padded(&self) -> [usize; 3] {

@@ -7,14 +7,17 @@ use crate::lbm::{Collision, Face, LatticeUnits, LbmConfig, LbmSolver, Limits, Ph
 pub enum BuiltinScene {
     /// Lid-driven cubic cavity (the default).
     Cavity,
+    /// Free-surface dam break (Martin & Moyce 1952).
+    DamBreak,
 }
 
 impl BuiltinScene {
-    pub const NAMES: [&'static str; 1] = ["cavity"];
+    pub const NAMES: [&'static str; 2] = ["cavity", "dam_break"];
 
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "cavity" => Some(BuiltinScene::Cavity),
+            "dam_break" => Some(BuiltinScene::DamBreak),
             _ => None,
         }
     }
@@ -127,5 +130,151 @@ impl Cavity {
     /// As [`Cavity::units`].
     pub fn steps(&self) -> Result<u64, UnitsError> {
         Ok(self.units()?.steps_for(self.duration))
+    }
+}
+
+/// A built-in scene ready to run: its solver, units, length and how to report it.
+pub enum Prepared {
+    Cavity(Cavity),
+    DamBreak(super::DamBreak),
+}
+
+impl Prepared {
+    /// Set up `scene` with `resolution` cells (across the cavity, or across the
+    /// dam-break column; `None`: the scene's default), optional end time and
+    /// the cavity's Reynolds number.
+    ///
+    /// # Errors
+    /// A message naming the parameter to change.
+    pub fn new(
+        scene: BuiltinScene,
+        resolution: Option<usize>,
+        until: Option<f64>,
+        reynolds: f64,
+    ) -> Result<Self, String> {
+        if let Some(r) = resolution {
+            if r < 4 {
+                return Err(format!("--resolution {r} is too small: use at least 4 cells"));
+            }
+        }
+        if let Some(t) = until {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(format!("--until must be a positive time in s, got {t}"));
+            }
+        }
+        if !(reynolds.is_finite() && reynolds > 0.0) {
+            return Err(format!("--reynolds must be a positive number, got {reynolds}"));
+        }
+        Ok(match scene {
+            BuiltinScene::Cavity => {
+                let mut c = Cavity {
+                    reynolds,
+                    ..Cavity::default()
+                };
+                if let Some(r) = resolution {
+                    c.resolution = r;
+                    c.depth = r;
+                }
+                if let Some(t) = until {
+                    c.duration = t;
+                }
+                Prepared::Cavity(c)
+            }
+            BuiltinScene::DamBreak => {
+                let mut d = super::DamBreak::default();
+                if let Some(r) = resolution {
+                    d.resolution = r;
+                    d.depth = r;
+                }
+                if let Some(t) = until {
+                    d.duration = t;
+                }
+                Prepared::DamBreak(d)
+            }
+        })
+    }
+
+    /// Scene name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Prepared::Cavity(_) => "cavity",
+            Prepared::DamBreak(_) => "dam_break",
+        }
+    }
+
+    /// Lattice units.
+    ///
+    /// # Errors
+    /// A units error, as text.
+    pub fn units(&self) -> Result<LatticeUnits, String> {
+        match self {
+            Prepared::Cavity(c) => c.units(),
+            Prepared::DamBreak(d) => d.units(),
+        }
+        .map_err(|e| format!("scene `{}`: {e}", self.name()))
+    }
+
+    /// Steps to run.
+    ///
+    /// # Errors
+    /// A units error, as text.
+    pub fn steps(&self) -> Result<u64, String> {
+        Ok(self.units()?.steps_for(match self {
+            Prepared::Cavity(c) => c.duration,
+            Prepared::DamBreak(d) => d.duration,
+        }))
+    }
+
+    /// A solver at the initial state.
+    ///
+    /// # Errors
+    /// A units or configuration error, as text.
+    pub fn solver(&self) -> Result<LbmSolver, String> {
+        match self {
+            Prepared::Cavity(c) => c.solver(),
+            Prepared::DamBreak(d) => d.solver(),
+        }
+        .map_err(|e| format!("scene `{}`: {e}", self.name()))
+    }
+
+    /// One line describing the set-up.
+    pub fn describe(&self, units: &LatticeUnits) -> String {
+        match self {
+            Prepared::Cavity(c) => format!(
+                "cavity: {}x{}x{} cells, Re {}, tau {:.4}, lid {:.3} (lattice), dt {:.3e} s",
+                c.resolution, c.resolution, c.depth, c.reynolds, units.tau, units.max_speed, units.dt
+            ),
+            Prepared::DamBreak(d) => {
+                let [nx, ny, nz] = d.size();
+                format!(
+                    "dam_break: {nx}x{ny}x{nz} cells, column {} cells wide (a = {:.4} m), tau {:.5} + LES, dt {:.3e} s",
+                    d.resolution, d.width, units.tau, units.dt
+                )
+            }
+        }
+    }
+
+    /// Scene-specific results: (label, value) pairs for the summary.
+    pub fn report(&self, s: &LbmSolver, units: &LatticeUnits) -> Vec<(&'static str, f64)> {
+        match self {
+            Prepared::Cavity(c) => {
+                let n = c.resolution;
+                let lid = units.max_speed as f32;
+                let umin = (0..n)
+                    .map(|y| s.moments(n / 2, y, c.depth / 2).u[0] / lid)
+                    .fold(f32::INFINITY, f32::min);
+                vec![("centre_line_min_u", umin as f64)]
+            }
+            Prepared::DamBreak(d) => {
+                let t = s.time() as f64 * units.dt;
+                let tt = d.dimensionless_time(t);
+                let z = d.front(s);
+                let mut v = vec![("time_T", tt), ("front_Z", z)];
+                if let Some(mm) = super::dam_break::martin_moyce(2.25, tt) {
+                    v.push(("martin_moyce_Z", mm));
+                }
+                v
+            }
+        }
     }
 }

@@ -2,5 +2,7 @@
 //! built in ([`builtin`]).
 
 pub mod builtin;
+pub mod dam_break;
 
 pub use builtin::{BuiltinScene, Cavity};
+pub use dam_break::DamBreak;
