@@ -98,3 +98,98 @@ pub fn fluid(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyho
     }
     Ok(out)
 }
+
+/// `lbm_free_surface`: the 3D dam break on the free-surface LBM, MLUPS counted
+/// per liquid (fluid + interface) cell, beside the fluid-only MLUPS of the same
+/// tank completely full, measured in the same run.
+///
+/// # Errors
+/// A failure to build a thread pool or the lattice.
+pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
+    use crate::lbm::{Collision, Face, FreeSurfaceConfig, Phase};
+    let a = if quick { 16 } else { 48 };
+    let size = [4 * a, 5 * a / 2, 2 * a];
+    let g = 0.0025 / a as f32;
+    let cfg = LbmConfig {
+        size,
+        faces: [[Face::Wall; 2]; 3],
+        collision: Collision::bgk(0.51).with_les(0.1),
+        body_force: [0.0, -g, 0.0],
+        force_field: false,
+    };
+    log(&format!(
+        "lbm_free_surface: dam break {}x{}x{} cells, column {a} cells wide",
+        size[0], size[1], size[2]
+    ));
+    let mut out = Vec::new();
+    for &t in threads {
+        let par = Par::threads(t)?;
+        // fluid-only reference: the same tank, full
+        let mut full = LbmSolver::new(cfg.clone())?;
+        full.step(&par);
+        full.step(&par);
+        let t0 = Instant::now();
+        let mut n = 0u64;
+        while n < 4 || t0.elapsed().as_secs_f64() < if quick { 0.2 } else { 1.0 } {
+            full.step(&par);
+            full.step(&par);
+            n += 2;
+        }
+        let fluid_mlups = full.fluid_cells() as f64 * n as f64 / t0.elapsed().as_secs_f64() / 1e6;
+        drop(full);
+        // the dam break, timed after the column has started to fall
+        let mut s = LbmSolver::new(cfg.clone())?;
+        s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, _| {
+            if x < a && y < 2 * a {
+                Phase::Liquid
+            } else {
+                Phase::Gas
+            }
+        });
+        let warm = (0.5 * (a as f32 / (2.0 * g)).sqrt()) as usize; // T = 0.5
+        for _ in 0..warm {
+            s.step(&par);
+        }
+        let mut timers = StageTimers::default();
+        let mut updates = 0u64;
+        let steps = if quick { 40 } else { 100 };
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            updates += s.fluid_cells() as u64;
+            timers.time(Stage::FreeSurface, || s.move_surface(&par));
+            timers.time(Stage::StreamCollide, || s.stream_collide(&par));
+            timers.time(Stage::Boundaries, || s.complete_boundaries(&par));
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        let mlups = updates as f64 / secs / 1e6;
+        let fs = s.free_surface().expect("enabled above");
+        log(&format!(
+            "  {t} thread(s): {mlups:.1} MLUPS per liquid cell vs {fluid_mlups:.1} fluid-only ({:.0} %); per step: surface {:.2} ms, sweep {:.2} ms, boundaries {:.2} ms; {} liquid, {} interface cells",
+            100.0 * mlups / fluid_mlups,
+            1e3 * timers.seconds(Stage::FreeSurface) / steps as f64,
+            1e3 * timers.seconds(Stage::StreamCollide) / steps as f64,
+            1e3 * timers.seconds(Stage::Boundaries) / steps as f64,
+            s.fluid_cells(),
+            fs.interface_cells()
+        ));
+        out.push(
+            Json::obj()
+                .with("case", "lbm_free_surface")
+                .with("threads", t)
+                .with("mlups", mlups)
+                .with("fluid_only_mlups", fluid_mlups)
+                .with("fluid_only_ratio", mlups / fluid_mlups)
+                .with("free_surface_share", timers.share(Stage::FreeSurface))
+                .with("liquid_cells", s.fluid_cells())
+                .with("interface_cells", fs.interface_cells())
+                .with("cells", s.dims().cells())
+                .with("steps", steps)
+                .with("seconds", secs)
+                .with("quick", quick),
+        );
+        if s.first_non_finite().is_some() {
+            anyhow::bail!("lbm_free_surface benchmark state diverged; figures are void");
+        }
+    }
+    Ok(out)
+}

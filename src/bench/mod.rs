@@ -5,7 +5,10 @@
 //! each with `case`, `threads` and the figures that apply — for `lbm_fluid`:
 //! `mlups`, `bytes_per_cell`, `bandwidth_gbs`, `roofline` (fraction of the
 //! measured memory roofline), plus `cells`, `lattice_bytes`, `steps`,
-//! `seconds`, `bandwidth_copy_gbs`, `bandwidth_update_gbs`, `quick`.
+//! `seconds`, `bandwidth_copy_gbs`, `bandwidth_update_gbs`, `quick`; for
+//! `lbm_free_surface`: `mlups` (per liquid cell), `fluid_only_mlups` and
+//! `fluid_only_ratio` (the same tank full, same run), `free_surface_share`,
+//! `liquid_cells`, `interface_cells`.
 
 pub mod lbm;
 pub mod membw;
@@ -13,7 +16,7 @@ pub mod membw;
 use crate::io::json::Json;
 
 /// Benchmark cases this build can run.
-pub const CASES: [&str; 1] = ["lbm_fluid"];
+pub const CASES: [&str; 2] = ["lbm_fluid", "lbm_free_surface"];
 
 /// What to run.
 #[derive(Clone, Debug, Default)]
@@ -49,6 +52,7 @@ pub fn run(opts: &Options, log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json
     for case in cases {
         match case {
             "lbm_fluid" => out.extend(lbm::fluid(opts.quick, &threads, log)?),
+            "lbm_free_surface" => out.extend(lbm::free_surface(opts.quick, &threads, log)?),
             _ => unreachable!("listed in CASES"),
         }
     }

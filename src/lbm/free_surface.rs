@@ -72,8 +72,6 @@ pub struct FreeSurface {
     phi: AlignedBuf,
     /// Interface cells (padded indices).
     interface: Vec<u32>,
-    /// Per interface cell: its mass change in this step.
-    dm: Vec<f32>,
     /// Per interface cell: rebuilt populations and the density after them.
     recon: Vec<Rebuilt>,
     filled: Vec<u32>,
@@ -82,6 +80,9 @@ pub struct FreeSurface {
     fresh: Vec<u32>,
     /// Fluid cells turning into interface cells in this step.
     exposed: Vec<u32>,
+    /// Densities the fresh and exposed cells start from.
+    fresh_rho: Vec<f32>,
+    exposed_rho: Vec<f32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
     lost: f64,
@@ -108,12 +109,13 @@ impl FreeSurface {
             mass: AlignedBuf::zeroed(n),
             phi: AlignedBuf::zeroed(n),
             interface: Vec::new(),
-            dm: Vec::new(),
             recon: Vec::new(),
             filled: Vec::new(),
             emptied: Vec::new(),
             fresh: Vec::new(),
             exposed: Vec::new(),
+            fresh_rho: Vec::new(),
+            exposed_rho: Vec::new(),
             excess: Vec::new(),
             lost: 0.0,
             conversions: 0,
@@ -206,77 +208,52 @@ impl FreeSurface {
     /// `odd`, before the sweep. Returns true when cells changed type (the
     /// sweep's runs must then be rebuilt).
     pub fn advance(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) -> bool {
-        self.exchange_mass(lattice, odd, par);
-        self.reconstruct(lattice, odd, par);
+        self.exchange_and_reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
-            self.update_fill(lattice, odd, true);
+            self.update_fill();
             return false;
         }
         self.convert(lattice, odd);
         self.share_excess(lattice);
+        self.update_fill();
         self.update_interface_list(lattice);
-        self.update_fill(lattice, odd, false);
         true
     }
 
-    /// 1. Mass exchange across the links of every interface cell.
-    fn exchange_mass(&mut self, lattice: &Lattice, odd: bool, par: &Par) {
-        let phi = self.phi.as_slice();
-        let interface = &self.interface;
-        self.dm.resize(interface.len(), 0.0);
-        par.for_each_chunk_mut(&mut self.dm, CHUNK, |first, dm| {
-            let df = lattice.raw();
-            for (k, out) in dm.iter_mut().enumerate() {
-                let x = interface[first + k] as usize;
-                let mut sum = 0.0f32;
-                for i in 1..Q {
-                    let (n, kind) = resolve(lattice, lattice.neighbour(x, i));
-                    let weight = match kind {
-                        cell::FLUID => 1.0,
-                        cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
-                        _ => continue,
-                    };
-                    // in: f_ī(x), sent by n; out: f_i(n), sent by x
-                    sum += weight * (df[lattice.pre_slot(odd, x, OPP[i])] - df[lattice.pre_slot(odd, n, i)]);
-                }
-                *out = sum;
-            }
-        });
-        let mass = self.mass.as_mut_slice();
-        for (&x, &dm) in self.interface.iter().zip(&self.dm) {
-            mass[x as usize] += dm;
-        }
-    }
-
-    /// 2. Rebuild the populations an interface cell receives from the gas side.
-    fn reconstruct(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) {
+    /// 1.–2. Mass exchange and reconstruction. Both read the same populations
+    /// of each interface cell and its neighbours, so one parallel pass
+    /// computes the mass change and the rebuilt populations of every cell
+    /// ([`survey_cell`]); then masses are updated and the rebuilt populations
+    /// written (each cell writes only its own incoming slots).
+    fn exchange_and_reconstruct(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) {
         let phi = self.phi.as_slice();
         let interface = &self.interface;
         let normal_reconstruction = self.config.normal_reconstruction;
         self.recon.resize(interface.len(), Rebuilt::default());
-        let (stride, offsets) = (lattice.stride(), lattice.dims.offsets());
         let view: &Lattice = lattice;
         par.for_each_chunk_mut(&mut self.recon, CHUNK, |first, out| {
             for (k, r) in out.iter_mut().enumerate() {
-                *r = rebuild_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
+                *r = survey_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
             }
         });
-        // each interface cell writes only its own incoming slots
-        let df = lattice.raw_mut();
-        let view_slots = |x: usize, i: usize| {
+        let mass = self.mass.as_mut_slice();
+        let (stride, offsets) = (lattice.stride(), lattice.dims.offsets());
+        let slot = |x: usize, i: usize| {
             if odd {
                 OPP[i] * stride + (x as isize + offsets[OPP[i]]) as usize
             } else {
                 i * stride + x
             }
         };
+        let df = lattice.raw_mut();
         for (&x, r) in self.interface.iter().zip(&self.recon) {
+            mass[x as usize] += r.dm;
             let mut m = r.mask;
             while m != 0 {
                 let i = m.trailing_zeros() as usize;
                 m &= m - 1;
-                df[view_slots(x as usize, i)] = r.values[i];
+                df[slot(x as usize, i)] = r.values[i];
             }
         }
     }
@@ -308,7 +285,9 @@ impl FreeSurface {
     fn convert(&mut self, lattice: &mut Lattice, odd: bool) {
         self.excess.clear();
         self.fresh.clear();
+        self.fresh_rho.clear();
         self.exposed.clear();
+        self.exposed_rho.clear();
         // filled cells become fluid
         for &x in &self.filled {
             let x = x as usize;
@@ -360,6 +339,7 @@ impl FreeSurface {
                 lattice.raw_mut()[slot] = shifted_equilibrium(i, rho, u);
             }
             self.mass.as_mut_slice()[n] = 0.0;
+            self.fresh_rho.push(rho);
         }
         for &n in &self.fresh {
             lattice.flags[n as usize] = cell::INTERFACE;
@@ -376,8 +356,10 @@ impl FreeSurface {
                 let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
                 if k == cell::FLUID {
                     lattice.flags[n] = cell::INTERFACE;
-                    self.mass.as_mut_slice()[n] = density(lattice, odd, n);
+                    let rho = density(lattice, odd, n);
+                    self.mass.as_mut_slice()[n] = rho;
                     self.exposed.push(n as u32);
+                    self.exposed_rho.push(rho);
                 }
             }
         }
@@ -429,19 +411,23 @@ impl FreeSurface {
 
     /// Fill fractions after the passes: φ = m/ρ on interface cells, clamped
     /// to [0, 1] (only the neighbour weights and normals read φ; mass is
-    /// tracked in `m`). `rho_known`: the densities of [`reconstruct`] are
-    /// still those of the interface list.
-    fn update_fill(&mut self, lattice: &Lattice, odd: bool, rho_known: bool) {
+    /// tracked in `m`), with ρ the density after reconstruction, or the one a
+    /// cell joined the surface with in this step. Runs before the interface
+    /// list is updated, while it still matches the reconstruction.
+    fn update_fill(&mut self) {
         let phi = self.phi.as_mut_slice();
         let mass = self.mass.as_slice();
-        for (k, &x) in self.interface.iter().enumerate() {
-            let x = x as usize;
-            let rho = if rho_known {
-                self.recon[k].rho
-            } else {
-                density(lattice, odd, x)
-            };
-            phi[x] = (mass[x] / rho).clamp(0.0, 1.0);
+        for (&x, r) in self.interface.iter().zip(&self.recon) {
+            phi[x as usize] = (mass[x as usize] / r.rho).clamp(0.0, 1.0);
+        }
+        // cells that joined the surface in this step, with the densities they started from
+        for (&x, &rho) in self
+            .fresh
+            .iter()
+            .zip(&self.fresh_rho)
+            .chain(self.exposed.iter().zip(&self.exposed_rho))
+        {
+            phi[x as usize] = (mass[x as usize] / rho).clamp(0.0, 1.0);
         }
     }
 }
@@ -449,53 +435,78 @@ impl FreeSurface {
 /// Interface cells per parallel work item.
 const CHUNK: usize = 1024;
 
-/// The reconstruction of one interface cell: which incoming populations are
-/// rebuilt (`mask`), their values, and the cell's density after them.
+/// What the surface passes 1–2 find for one interface cell: its mass change,
+/// which incoming populations are rebuilt (`mask`) with their values, and the
+/// cell's density after the rebuild.
 #[derive(Clone, Copy, Debug, Default)]
 struct Rebuilt {
+    dm: f32,
     rho: f32,
     mask: u32,
     values: [f32; Q],
 }
 
-/// Reconstruction of interface cell `x` (pass 2), reading only.
-fn rebuild_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
+/// Passes 1–2 for interface cell `x`, reading only.
+fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
     let df = lattice.raw();
-    // surface normal n = −∇φ (central differences), pointing into the gas
-    let mut normal = [0.0f32; 3];
-    if normal_reconstruction {
-        for a in 0..3 {
-            let plus = resolve(lattice, lattice.neighbour(x, 2 * a + 1)).0;
-            let minus = resolve(lattice, lattice.neighbour(x, 2 * a + 2)).0;
-            normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
-        }
+    // neighbours through ghosts, what x sent to each after its last collision
+    // (f*_i(x) = f_i(x + c_i)), and what it received (f_i(x), from x − c_i)
+    let mut nb = [(0usize, 0u8); Q];
+    let mut sent = [0.0f32; Q];
+    let mut received = [0.0f32; Q];
+    for i in 0..Q {
+        nb[i] = if i == 0 {
+            (x, cell::INTERFACE)
+        } else {
+            resolve(lattice, lattice.neighbour(x, i))
+        };
+        sent[i] = df[lattice.pre_slot(odd, nb[i].0, i)];
+        received[i] = df[lattice.pre_slot(odd, x, i)];
     }
-    // the cell's velocity after its last collision, from all it sent out: f*_i(x) = f_i(x + c_i)
+    // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
+    let mut dm = 0.0f32;
+    for i in 1..Q {
+        let (n, k) = nb[i];
+        let weight = match k {
+            cell::FLUID => 1.0,
+            cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
+            _ => continue,
+        };
+        dm += weight * (received[OPP[i]] - sent[i]);
+    }
+    // 2. reconstruction at the velocity after the last collision
     let mut rho_out = 1.0f32;
     let mut j = [0.0f32; 3];
-    let mut sent = [0.0f32; Q];
     for i in 0..Q {
-        let n = resolve(lattice, lattice.neighbour(x, i)).0;
-        sent[i] = df[lattice.pre_slot(odd, n, i)];
         rho_out += sent[i];
         for a in 0..3 {
             j[a] += C[i][a] as f32 * sent[i];
         }
     }
     let u = j.map(|v| v / rho_out);
+    // surface normal n = −∇φ (central differences), pointing into the gas
+    let mut normal = [0.0f32; 3];
+    if normal_reconstruction {
+        for a in 0..3 {
+            let (plus, minus) = (nb[2 * a + 1].0, nb[2 * a + 2].0);
+            normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
+        }
+    }
     let mut r = Rebuilt {
+        dm,
         rho: 1.0,
         ..Rebuilt::default()
     };
     for i in 0..Q {
-        let mut g = df[lattice.pre_slot(odd, x, i)];
+        let mut g = received[i];
         if i > 0 {
-            let k = resolve(lattice, lattice.neighbour(x, OPP[i])).1;
+            // f_i comes from the source x − c_i = the neighbour in direction ī
+            let k = nb[OPP[i]].1;
             let towards_gas = normal_reconstruction
                 && cell::is_liquid(k)
                 && (0..3).map(|a| normal[a] * C[OPP[i]][a] as f32).sum::<f32>() > 0.0;
             if k == cell::GAS || towards_gas {
-                // f_i = f_eq_i + f_eq_ī − f*_ī with f*_ī = sent[ī] (the weights cancel when shifted)
+                // f_i = f_eq_i + f_eq_ī − f*_ī (the weights cancel when shifted)
                 g = shifted_equilibrium(i, 1.0, u) + shifted_equilibrium(OPP[i], 1.0, u) - sent[OPP[i]];
                 r.mask |= 1 << i;
                 r.values[i] = g;

@@ -289,7 +289,10 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
     force: ForcePlanes<'_>,
     k: &KernelParams,
 ) {
-    for r in runs {
+    for (ri, r) in runs.iter().enumerate() {
+        if let Some(next) = runs.get(ri + 1) {
+            prefetch_run::<ODD>(sh, next);
+        }
         let start = r.start as usize;
         let len = r.len as usize;
         // SAFETY: plane p of this run covers `start + o .. start + o + len`
@@ -317,6 +320,27 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
         }
         if r.walls != u32::MAX {
             x_walls::<ODD>(sh, r);
+        }
+    }
+}
+
+/// Ask for the first lines of the next run in all 19 planes while this one
+/// is swept. Long runs stream well on the hardware prefetchers alone; short
+/// ones (free surfaces, obstacles) would otherwise start every row with 19
+/// cold misses in a row.
+#[inline(always)]
+fn prefetch_run<const ODD: bool>(sh: Shared<'_>, r: &Run) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let lines = (r.len as usize).div_ceil(16).min(4) as isize;
+        for p in 0..Q {
+            let o = if ODD { sh.offsets[p] } else { 0 };
+            let first = (p * sh.stride) as isize + r.start as isize + o;
+            for l in 0..lines {
+                // SAFETY: a prefetch never faults; the address is inside the buffer anyway.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(sh.base.offset(first + 16 * l) as *const i8) };
+            }
         }
     }
 }
