@@ -8,6 +8,7 @@
 //! | [`stream`] | in-place AA-pattern stream–collide sweep over fluid runs, threaded |
 //! | [`boundary`] | bounce-back, moving walls, periodic ghosts, inlet/outlet as passes |
 //! | [`free_surface`] | free-surface passes: mass exchange, reconstruction, conversions, fix-up, excess mass |
+//! | [`tracers`] | massless particles advected with the interpolated lattice velocity |
 //! | [`units`] | physical ↔ lattice units and the stability checks |
 //! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
 
@@ -18,6 +19,7 @@ pub mod free_surface;
 pub mod lattice;
 pub mod solver;
 pub mod stream;
+pub mod tracers;
 pub mod units;
 
 pub use boundary::Face;
@@ -25,4 +27,5 @@ pub use collide::{Collision, ForcingScheme, Model};
 pub use free_surface::{FreeSurfaceConfig, Phase};
 pub use lattice::Dims;
 pub use solver::{LbmConfig, LbmError, LbmSolver, Moments};
+pub use tracers::Tracers;
 pub use units::{LatticeUnits, Limits, PhysicalParams, UnitsError};
