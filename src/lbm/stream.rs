@@ -114,14 +114,22 @@ impl Sweep {
         let mut cells = 0;
         for z in 1..=d.nz {
             for y in 1..=d.ny {
+                // the row's flags, x = 1..=nx at row[1..=nx]; rows without liquid are skipped
+                // with one branch-free (vectorised) test
+                let row0 = d.index(0, y, z);
+                let row = &lattice.flags[row0..row0 + d.nx + 2];
+                let liquid = |f: u8| cell::is_liquid(cell::kind(f));
+                if !row[1..=d.nx].iter().fold(false, |acc, &f| acc | liquid(f)) {
+                    continue;
+                }
                 let mut x = 1;
                 while x <= d.nx {
-                    if !cell::is_liquid(lattice.kind(d.index(x, y, z))) {
+                    if !liquid(row[x]) {
                         x += 1;
                         continue;
                     }
                     let start = x;
-                    while x <= d.nx && cell::is_liquid(lattice.kind(d.index(x, y, z))) {
+                    while x <= d.nx && liquid(row[x]) {
                         x += 1;
                     }
                     let px = lattice.periodic_x;
