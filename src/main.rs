@@ -1,4 +1,4 @@
-//! `detailflow` command line: run a scene, benchmark the kernels.
+//! `detailflow` command line: run a scene, benchmark the kernels, inspect a frame dump.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -60,6 +60,50 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// List a frame dump's frames and fields with per-field min/max/mean,
+    /// or print one field of one frame (`--frame N --field NAME`).
+    Inspect {
+        /// The dump (`run.dfd`).
+        dump: PathBuf,
+        /// One frame (default: all).
+        #[arg(long)]
+        frame: Option<u64>,
+        /// One field (default: all); with --frame, print its values.
+        #[arg(long)]
+        field: Option<String>,
+        /// Print JSON.
+        #[arg(long, conflicts_with = "csv")]
+        json: bool,
+        /// Print CSV.
+        #[arg(long)]
+        csv: bool,
+    },
+    /// Developer tools (used by the test suite).
+    #[command(hide = true)]
+    Debug {
+        #[command(subcommand)]
+        tool: DebugTool,
+    },
+}
+
+#[derive(Subcommand)]
+enum DebugTool {
+    /// Write a synthetic dump frame by frame, printing `frame K` after each.
+    WriteDump {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        frames: u64,
+        /// Pause after each frame, in ms.
+        #[arg(long, default_value_t = 0)]
+        delay_ms: u64,
+        /// Cells per frame.
+        #[arg(long, default_value_t = 4096)]
+        cells: u32,
+        /// Make every N-th frame a checkpoint (synced to disk).
+        #[arg(long)]
+        checkpoint_every: Option<u64>,
+    },
 }
 
 fn main() -> Result<()> {
@@ -78,7 +122,53 @@ fn main() -> Result<()> {
             threads,
             json,
         } => bench(case, quick, threads, json),
+        Command::Inspect {
+            dump,
+            frame,
+            field,
+            json,
+            csv,
+        } => inspect(dump, frame, field, json, csv),
+        Command::Debug {
+            tool:
+                DebugTool::WriteDump {
+                    out,
+                    frames,
+                    delay_ms,
+                    cells,
+                    checkpoint_every,
+                },
+        } => {
+            let mut stdout = std::io::stdout();
+            detailflow::io::dump::demo::write_demo(
+                &out,
+                frames,
+                cells,
+                std::time::Duration::from_millis(delay_ms),
+                checkpoint_every,
+                &mut |k| {
+                    let _ = writeln!(stdout, "frame {k}");
+                    let _ = stdout.flush();
+                },
+            )?;
+            Ok(())
+        }
     }
+}
+
+fn inspect(dump: PathBuf, frame: Option<u64>, field: Option<String>, json: bool, csv: bool) -> Result<()> {
+    use detailflow::io::dump::inspect::{OutputFormat, Query};
+    let format = match (json, csv) {
+        (true, _) => OutputFormat::Json,
+        (_, true) => OutputFormat::Csv,
+        _ => OutputFormat::Text,
+    };
+    let q = Query { frame, field, format };
+    let damage = detailflow::io::dump::inspect::inspect(&dump, &q, &mut std::io::stdout().lock())?;
+    if let Some(d) = damage {
+        bail!("{d}");
+    }
+    Ok(())
 }
 
 fn bench(case: Option<String>, quick: bool, threads: Option<usize>, json: bool) -> Result<()> {
