@@ -104,8 +104,8 @@ pub struct FrameInfo {
     pub len: u64,
 }
 
-/// Smallest growth of the file (it is sparse until written, so this costs no disk).
-const GROW_MIN: u64 = 256 << 20;
+/// Default growth of the file (it is sparse until written, so this costs no disk).
+pub const DEFAULT_GROW: u64 = 256 << 20;
 /// Bytes copied and hashed per step, small enough to stay in L1/L2 between the two.
 const COPY_BLOCK: usize = 32 << 10;
 
@@ -135,6 +135,7 @@ pub struct FrameWriter {
     end: u64,
     file_len: u64,
     frames: u64,
+    grow: u64,
     closed: bool,
 }
 
@@ -183,8 +184,15 @@ impl FrameWriter {
             end: header_len as u64,
             file_len: header_len as u64,
             frames: 0,
+            grow: DEFAULT_GROW,
             closed: false,
         })
+    }
+
+    /// Grow the file by at least `bytes` (at least 1 MiB) whenever a frame does not fit
+    /// (default [`DEFAULT_GROW`]); each growth maps a new chunk.
+    pub fn set_grow_chunk(&mut self, bytes: u64) {
+        self.grow = bytes.max(1 << 20);
     }
 
     /// The file being written.
@@ -370,7 +378,7 @@ impl FrameWriter {
         }
         let frame_len = need - self.end;
         if need > self.file_len {
-            let grow = GROW_MIN.max(2 * frame_len);
+            let grow = self.grow.max(2 * frame_len);
             let new_len = align_up(need + grow).next_multiple_of(1 << 20);
             self.file
                 .set_len(new_len)

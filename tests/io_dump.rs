@@ -1,0 +1,562 @@
+//! Frame dumps: bit-exact round trips, truncation at every byte of the last
+//! frame, a flipped byte anywhere, foreign and newer files, writer refusals,
+//! and the `inspect` command's JSON and CSV.
+
+use detailflow::io::dump::demo::{demo_frame, demo_spec, demo_step, demo_time, write_demo};
+use detailflow::io::dump::{
+    DumpError, DumpSpec, ElemType, FieldData, FieldSpec, FrameReader, FrameWriter, Plane, SolverKind,
+};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("detailflow-io-dump-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// f32 bit patterns a lossy path would change: NaN payloads, signed zero, subnormals, infinities.
+fn odd_f32(n: usize, seed: u32) -> Vec<f32> {
+    let special = [
+        f32::from_bits(0x7FC0_0001),
+        f32::from_bits(0xFFA0_1234),
+        -0.0,
+        f32::from_bits(1),
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::MAX,
+        f32::MIN_POSITIVE,
+    ];
+    (0..n)
+        .map(|i| {
+            let h = (i as u32 ^ seed).wrapping_mul(0x9E37_79B9).rotate_left(13);
+            if i % 5 == 0 {
+                special[(h as usize) % special.len()]
+            } else {
+                f32::from_bits(h)
+            }
+        })
+        .collect()
+}
+
+fn bits(s: &[f32]) -> Vec<u32> {
+    s.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn every_field_type_round_trips_bit_exact() {
+    let path = temp("roundtrip.dfd");
+    let cells = 37; // not a multiple of 16: planes need padding
+    let spec = DumpSpec::lbm(0x0123_4567_89AB_CDEF, [37, 1, 1])
+        .with(FieldSpec::fixed("density", ElemType::F32, 1, cells))
+        .with(FieldSpec::fixed("velocity", ElemType::F32, 3, cells))
+        .with(FieldSpec::fixed("flags", ElemType::U8, 1, cells))
+        .with(FieldSpec::fixed("ids", ElemType::U32, 1, cells))
+        .with(FieldSpec::per_frame("tracers", ElemType::F32, 3))
+        .with(FieldSpec::per_frame("tracer_tags", ElemType::U8, 1));
+    let mut w = FrameWriter::create(&path, spec.clone()).unwrap();
+    w.set_grow_chunk(1); // the smallest chunk: frames cross chunk (and mapping) boundaries
+    let n = cells as usize;
+    let mut expect = Vec::new();
+    for k in 0..6u32 {
+        let rho = odd_f32(n, k);
+        let u = odd_f32(3 * n, 100 + k);
+        let flags: Vec<u8> = (0..n).map(|i| (i as u32 * 31 + k) as u8).collect();
+        let ids: Vec<u32> = (0..n).map(|i| (i as u32).wrapping_mul(0x0101_0101) ^ k).collect();
+        let m = [0usize, 1, 17, 64, 5, 0][k as usize];
+        let tr = odd_f32(3 * m, 200 + k);
+        let tags: Vec<u8> = (0..m).map(|i| i as u8 ^ 0xA5).collect();
+        let planes = [&u[..n], &u[n..2 * n], &u[2 * n..]];
+        let fields = [
+            FieldData::F32(&rho),
+            if k % 2 == 0 {
+                FieldData::F32(&u)
+            } else {
+                FieldData::F32x3(planes)
+            },
+            FieldData::U8(&flags),
+            FieldData::U32(&ids),
+            FieldData::F32(&tr),
+            FieldData::U8(&tags),
+        ];
+        let info = if k == 3 {
+            w.append_checkpoint(0.04 * k as f64, 48 * k as u64, &fields).unwrap()
+        } else {
+            w.append(0.04 * k as f64, 48 * k as u64, &fields).unwrap()
+        };
+        assert_eq!(info.index, k as u64);
+        assert_eq!(info.offset % 64, 0);
+        expect.push((rho, u, flags, ids, tr, tags));
+    }
+    assert_eq!(w.finish().unwrap(), 6);
+
+    let r = FrameReader::open(&path).unwrap();
+    assert_eq!(r.spec(), &spec);
+    assert_eq!(r.spec().solver, SolverKind::Lbm);
+    assert_eq!(r.header().frames_hint, 6);
+    assert_eq!(r.frames().len(), 6);
+    for (k, (rho, u, flags, ids, tr, tags)) in expect.iter().enumerate() {
+        let k64 = k as u64;
+        let e = r.frame(k64).unwrap();
+        assert_eq!((e.time, e.step), (0.04 * k as f64, 48 * k64));
+        assert_eq!(e.is_checkpoint(), k == 3);
+        assert_eq!(bits(r.f32(k64, "density", 0).unwrap()), bits(rho));
+        for c in 0..3 {
+            assert_eq!(bits(r.f32(k64, "velocity", c).unwrap()), bits(&u[c * n..(c + 1) * n]));
+            let m = tr.len() / 3;
+            assert_eq!(bits(r.f32(k64, "tracers", c).unwrap()), bits(&tr[c * m..(c + 1) * m]));
+        }
+        assert_eq!(r.plane(k64, 2, 0).unwrap(), Plane::U8(flags));
+        assert_eq!(r.plane(k64, 3, 0).unwrap(), Plane::U32(ids));
+        assert_eq!(r.plane(k64, 5, 0).unwrap(), Plane::U8(tags));
+        // Zero-copy planes are 64-byte aligned in memory.
+        assert_eq!(r.f32(k64, "velocity", 1).unwrap().as_ptr() as usize % 64, 0);
+    }
+    assert!(matches!(r.frame(6), Err(DumpError::NoSuchFrame { .. })));
+    let e = r.f32(0, "nope", 0).unwrap_err().to_string();
+    assert!(e.contains("no field `nope`") && e.contains("density, velocity"), "{e}");
+    assert!(r.f32(0, "flags", 0).is_err());
+}
+
+#[test]
+fn sph_dump_with_changing_particle_counts() {
+    let path = temp("sph.dfd");
+    let spec = DumpSpec::sph(7, 3)
+        .with(FieldSpec::per_frame("position", ElemType::F32, 3))
+        .with(FieldSpec::per_frame("id", ElemType::U32, 1));
+    let mut w = FrameWriter::create(&path, spec).unwrap();
+    for m in [3usize, 5, 0, 2] {
+        let pos: Vec<f32> = (0..3 * m).map(|i| i as f32 * 0.5).collect();
+        let id: Vec<u32> = (0..m as u32).collect();
+        w.append(m as f64, m as u64, &[FieldData::F32(&pos), FieldData::U32(&id)])
+            .unwrap();
+    }
+    drop(w); // dropping without finish trims the file and leaves it readable
+    let r = FrameReader::open(&path).unwrap();
+    assert_eq!(r.spec().solver, SolverKind::Sph);
+    assert_eq!(r.spec().particles, 3);
+    let counts: Vec<u64> = r.frames().iter().map(|e| e.counts[0]).collect();
+    assert_eq!(counts, [3, 5, 0, 2]);
+    // Component planes follow each other: z of particle i is element 2·5 + i.
+    assert_eq!(r.f32(1, "position", 2).unwrap(), &[5.0, 5.5, 6.0, 6.5, 7.0]);
+}
+
+fn demo(path: &Path, frames: u64, cells: u32) -> Vec<u8> {
+    write_demo(path, frames, cells, Duration::ZERO, None, &mut |_| {}).unwrap();
+    std::fs::read(path).unwrap()
+}
+
+fn check_demo_frames(r: &FrameReader, frames: u64, cells: usize) {
+    assert_eq!(r.frames().len() as u64, frames);
+    for k in 0..frames {
+        let f = demo_frame(k, cells);
+        let e = r.frame(k).unwrap();
+        assert_eq!((e.time, e.step), (demo_time(k), demo_step(k)));
+        assert_eq!(r.f32(k, "density", 0).unwrap(), &f.density[..]);
+        assert_eq!(r.f32(k, "velocity", 2).unwrap(), &f.velocity[2 * cells..]);
+        assert_eq!(r.plane(k, 2, 0).unwrap(), Plane::U8(&f.flags));
+        assert_eq!(r.plane(k, 3, 0).unwrap(), Plane::U32(&f.tracer_ids));
+    }
+}
+
+#[test]
+fn truncation_at_every_byte_of_the_last_frame_keeps_the_earlier_frames() {
+    let path = temp("trunc-src.dfd");
+    let cells = 5;
+    let bytes = demo(&path, 3, cells);
+    let full = FrameReader::open(&path).unwrap();
+    let last = full.frame(2).unwrap().clone();
+    assert_eq!(last.offset + last.len, bytes.len() as u64);
+    let cut_path = temp("trunc.dfd");
+    for cut in last.offset..last.offset + last.len {
+        std::fs::write(&cut_path, &bytes[..cut as usize]).unwrap();
+        let err = FrameReader::open(&cut_path)
+            .err()
+            .unwrap_or_else(|| panic!("cut at {cut} opened"));
+        let msg = err.to_string();
+        assert!(msg.contains("trunc.dfd"), "{msg}");
+        assert!(msg.contains("frames 0–1 are intact"), "cut {cut}: {msg}");
+        if cut == last.offset {
+            // Nothing of frame 2 is left: only the header's frame count tells.
+            assert!(
+                matches!(err, DumpError::MissingFrames { hint: 3, found: 2, .. }),
+                "{msg}"
+            );
+        } else {
+            assert!(
+                msg.contains(&format!("frame 2 is truncated (ends at byte {cut} of")),
+                "cut {cut}: {msg}"
+            );
+            assert_eq!(err.intact_frames(), Some(2));
+        }
+        let r = FrameReader::recover(&cut_path).unwrap();
+        assert!(r.damage().is_some());
+        check_demo_frames(&r, 2, cells as usize);
+    }
+}
+
+#[test]
+fn a_flipped_byte_anywhere_in_a_frame_is_caught() {
+    let path = temp("flip-src.dfd");
+    let cells = 6;
+    let bytes = demo(&path, 3, cells);
+    let mid = FrameReader::open(&path).unwrap().frame(1).unwrap().clone();
+    let bad = temp("flip.dfd");
+    for at in mid.offset..mid.offset + mid.len {
+        for mask in [0x01u8, 0x80, 0xFF] {
+            let mut b = bytes.clone();
+            b[at as usize] ^= mask;
+            std::fs::write(&bad, &b).unwrap();
+            let err = FrameReader::open(&bad)
+                .err()
+                .unwrap_or_else(|| panic!("flip at {at} ({mask:#x}) opened"));
+            let msg = err.to_string();
+            assert!(
+                msg.contains("frame 1 ") && msg.contains("frame 0 is intact"),
+                "flip at {at}: {msg}"
+            );
+            let r = FrameReader::recover(&bad).unwrap();
+            check_demo_frames(&r, 1, cells as usize);
+        }
+    }
+}
+
+#[test]
+fn a_flipped_byte_in_the_file_header_is_refused() {
+    let path = temp("hflip-src.dfd");
+    let bytes = demo(&path, 2, 4);
+    let header_len = FrameReader::open(&path).unwrap().frame(0).unwrap().offset as usize;
+    let bad = temp("hflip.dfd");
+    for at in 0..header_len {
+        let mut b = bytes.clone();
+        b[at] ^= 0x10;
+        std::fs::write(&bad, &b).unwrap();
+        let res = FrameReader::open(&bad);
+        if (56..64).contains(&at) {
+            // The frame-count hint is outside the checksum: a larger hint is reported, a smaller one is harmless.
+            match res {
+                Ok(r) => assert_eq!(r.frames().len(), 2),
+                Err(e) => assert!(matches!(e, DumpError::MissingFrames { found: 2, .. }), "{e}"),
+            }
+            continue;
+        }
+        let err = res.err().unwrap_or_else(|| panic!("header flip at {at} opened"));
+        assert!(
+            matches!(
+                err,
+                DumpError::Foreign { .. } | DumpError::UnsupportedVersion { .. } | DumpError::BadHeader { .. }
+            ),
+            "flip at {at}: {err}"
+        );
+        assert!(FrameReader::recover(&bad).is_err(), "a bad header cannot be recovered");
+    }
+}
+
+#[test]
+fn foreign_files_and_newer_versions_are_refused_with_clear_messages() {
+    let f = temp("foreign.dfd");
+    std::fs::write(&f, b"\x89PNG\r\n\x1a\n and then some more bytes of a picture").unwrap();
+    let msg = FrameReader::open(&f).err().unwrap().to_string();
+    assert!(
+        msg.contains("foreign.dfd") && msg.contains("not a detailflow frame dump"),
+        "{msg}"
+    );
+    std::fs::write(&f, b"").unwrap();
+    let msg = FrameReader::open(&f).err().unwrap().to_string();
+    assert!(msg.contains("not a detailflow frame dump"), "{msg}");
+    let missing = FrameReader::open(temp("no-such.dfd")).err().unwrap().to_string();
+    assert!(
+        missing.contains("no-such.dfd") && missing.contains("cannot open"),
+        "{missing}"
+    );
+
+    let path = temp("newer.dfd");
+    let mut b = demo(&path, 1, 4);
+    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    std::fs::write(&path, &b).unwrap();
+    let msg = FrameReader::open(&path).err().unwrap().to_string();
+    assert!(
+        msg.contains("newer.dfd") && msg.contains("version 2") && msg.contains("reads version 1"),
+        "{msg}"
+    );
+    // A dump cut inside its header.
+    std::fs::write(&path, &demo(&path, 1, 4)[..100]).unwrap();
+    let msg = FrameReader::open(&path).err().unwrap().to_string();
+    assert!(msg.contains("shorter than the 128-byte header"), "{msg}");
+}
+
+#[test]
+fn the_writer_refuses_fields_that_do_not_match_the_table() {
+    let path = temp("refuse.dfd");
+    let bad_specs = [
+        (DumpSpec::lbm(0, [1, 1, 1]), "at least one field"),
+        (
+            DumpSpec::lbm(0, [1, 1, 1]).with(FieldSpec::fixed(&"x".repeat(32), ElemType::F32, 1, 1)),
+            "1 to 31 bytes",
+        ),
+        (
+            DumpSpec::lbm(0, [1, 1, 1]).with(FieldSpec::fixed("v", ElemType::F32, 2, 1)),
+            "2 components",
+        ),
+        (
+            DumpSpec::lbm(0, [1, 1, 1])
+                .with(FieldSpec::fixed("a", ElemType::U8, 1, 1))
+                .with(FieldSpec::fixed("a", ElemType::U8, 1, 1)),
+            "used twice",
+        ),
+    ];
+    for (spec, msg) in bad_specs {
+        let e = FrameWriter::create(&path, spec).err().unwrap().to_string();
+        assert!(e.contains(msg), "{e}");
+    }
+    let mut w = FrameWriter::create(&path, demo_spec(4)).unwrap();
+    let f = demo_frame(0, 4);
+    let short = [0.0f32; 3];
+    let cases: [([FieldData; 4], &str); 4] = [
+        (
+            [FieldData::U8(&f.flags), f.fields()[1], f.fields()[2], f.fields()[3]],
+            "given u8 data, the field holds f32",
+        ),
+        (
+            [FieldData::F32(&short), f.fields()[1], f.fields()[2], f.fields()[3]],
+            "3 elements given, the field holds 4",
+        ),
+        (
+            [
+                f.fields()[0],
+                FieldData::F32(&f.velocity[1..]),
+                f.fields()[2],
+                f.fields()[3],
+            ],
+            "not a whole number of 3-component",
+        ),
+        (
+            [
+                f.fields()[0],
+                FieldData::F32x3([&f.velocity[..4], &f.velocity[4..8], &f.velocity[8..11]]),
+                f.fields()[2],
+                f.fields()[3],
+            ],
+            "different lengths",
+        ),
+    ];
+    for (fields, msg) in cases {
+        let e = w.append(0.0, 0, &fields).err().unwrap().to_string();
+        assert!(e.contains(msg), "{e}");
+    }
+    assert!(w.append(0.0, 0, &f.fields()[..3]).is_err());
+    assert_eq!(w.frames(), 0, "refused frames write nothing");
+    w.append(0.0, 0, &f.fields()).unwrap();
+    w.finish().unwrap();
+    check_demo_frames(&FrameReader::open(&path).unwrap(), 1, 4);
+}
+
+// ---- the `inspect` command ------------------------------------------------------------------
+
+fn detailflow(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+/// A strict JSON syntax check (RFC 8259 grammar, no semantics): returns the rest after one value.
+fn json_value(s: &[u8]) -> Result<&[u8], String> {
+    let s = skip_ws(s);
+    match s.first() {
+        Some(b'{') => {
+            let mut s = skip_ws(&s[1..]);
+            if s.first() == Some(&b'}') {
+                return Ok(&s[1..]);
+            }
+            loop {
+                s = json_string(skip_ws(s))?;
+                s = skip_ws(s);
+                s = s.strip_prefix(b":").ok_or("expected :")?;
+                s = skip_ws(json_value(s)?);
+                match s.first() {
+                    Some(b',') => s = &s[1..],
+                    Some(b'}') => return Ok(&s[1..]),
+                    _ => return Err("expected , or }".into()),
+                }
+            }
+        }
+        Some(b'[') => {
+            let mut s = skip_ws(&s[1..]);
+            if s.first() == Some(&b']') {
+                return Ok(&s[1..]);
+            }
+            loop {
+                s = skip_ws(json_value(s)?);
+                match s.first() {
+                    Some(b',') => s = &s[1..],
+                    Some(b']') => return Ok(&s[1..]),
+                    _ => return Err("expected , or ]".into()),
+                }
+            }
+        }
+        Some(b'"') => json_string(s),
+        Some(b't') => s.strip_prefix(b"true").ok_or("bad literal".into()),
+        Some(b'f') => s.strip_prefix(b"false").ok_or("bad literal".into()),
+        Some(b'n') => s.strip_prefix(b"null").ok_or("bad literal".into()),
+        Some(_) => {
+            let end = s
+                .iter()
+                .position(|c| !b"+-0123456789.eE".contains(c))
+                .unwrap_or(s.len());
+            let num = std::str::from_utf8(&s[..end]).unwrap();
+            let ok = !num.is_empty()
+                && num.parse::<f64>().is_ok()
+                && !num.starts_with('+')
+                && !num.starts_with('.')
+                && !num.ends_with('.');
+            if ok {
+                Ok(&s[end..])
+            } else {
+                Err(format!("bad number {num:?}"))
+            }
+        }
+        None => Err("unexpected end".into()),
+    }
+}
+
+fn skip_ws(s: &[u8]) -> &[u8] {
+    let n = s.iter().position(|c| !b" \t\r\n".contains(c)).unwrap_or(s.len());
+    &s[n..]
+}
+
+fn json_string(s: &[u8]) -> Result<&[u8], String> {
+    let mut i = 1;
+    if s.first() != Some(&b'"') {
+        return Err("expected string".into());
+    }
+    while i < s.len() {
+        match s[i] {
+            b'\\' => i += 2,
+            b'"' => return Ok(&s[i + 1..]),
+            c if c < 0x20 => return Err("control character in string".into()),
+            _ => i += 1,
+        }
+    }
+    Err("unterminated string".into())
+}
+
+fn assert_json(text: &str) {
+    let rest = json_value(text.as_bytes()).unwrap_or_else(|e| panic!("invalid JSON ({e}): {text:.300}"));
+    assert!(skip_ws(rest).is_empty(), "trailing data after JSON");
+}
+
+#[test]
+fn the_json_checker_rejects_broken_json() {
+    for bad in ["{\"a\":1,}", "[1 2]", "{\"a\" 1}", "[nan]", "{\"a\":[1,2}", "\"x"] {
+        assert!(
+            json_value(bad.as_bytes()).is_err() || !skip_ws(json_value(bad.as_bytes()).unwrap()).is_empty(),
+            "{bad}"
+        );
+    }
+}
+
+#[test]
+fn inspect_lists_frames_and_prints_fields_as_json_and_csv() {
+    let path = temp("inspect.dfd");
+    let cells = 24u32;
+    write_demo(&path, 3, cells, Duration::ZERO, Some(2), &mut |_| {}).unwrap();
+    let p = path.to_str().unwrap();
+
+    let out = detailflow(&["inspect", p, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_json(&text);
+    for key in [
+        "\"version\":1",
+        "\"solver\":\"lbm\"",
+        "\"scene_hash\":\"deadbeef0badf00d\"",
+        "\"frame_count\":3",
+        "\"dims\":[24,1,1]",
+        "{\"name\":\"velocity\",\"type\":\"f32\",\"components\":3,\"count\":24,\"per_frame\":false}",
+        "{\"name\":\"tracer_ids\",\"type\":\"u32\",\"components\":1,\"count\":null,\"per_frame\":true}",
+        "\"index\":2,\"time\":0.08,\"step\":96,\"checkpoint\":false",
+        "\"index\":1,\"time\":0.04,\"step\":48,\"checkpoint\":true",
+        "\"damage\":null",
+    ] {
+        assert!(text.contains(key), "inspect --json lacks {key}: {text}");
+    }
+    // Statistics of frame 1's density, computed here from the demo values.
+    let f1 = demo_frame(1, cells as usize);
+    let min = f1.density.iter().cloned().fold(f32::INFINITY, f32::min);
+    let max = f1.density.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+    let stats = format!("{{\"name\":\"density\",\"count\":24,\"stats\":[{{\"min\":{min},\"max\":{max},");
+    assert!(text.contains(&stats), "lacks {stats}: {text}");
+
+    let out = detailflow(&["inspect", p, "--frame", "1", "--field", "velocity", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_json(&text);
+    let n = cells as usize;
+    let v = &f1.velocity;
+    let first = format!(
+        "\"data\":[[{},{},{}],[{},{},{}]",
+        v[0],
+        v[n],
+        v[2 * n],
+        v[1],
+        v[n + 1],
+        v[2 * n + 1]
+    );
+    assert!(text.contains(&first), "lacks {first}: {text}");
+    assert!(text.contains("\"field\":\"velocity\",\"type\":\"f32\",\"components\":3,\"count\":24"));
+    assert_eq!(text.matches('[').count(), 1 + n, "one array per element plus data");
+
+    let out = detailflow(&["inspect", p, "--frame", "1", "--field", "density", "--csv"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "index,x,y,z,density");
+    assert_eq!(lines.len(), n + 1);
+    for (i, line) in lines[1..].iter().enumerate() {
+        let cols: Vec<&str> = line.split(',').collect();
+        assert_eq!(cols[..4], [i.to_string(), i.to_string(), "0".into(), "0".into()]);
+        assert_eq!(cols[4].parse::<f32>().unwrap().to_bits(), f1.density[i].to_bits());
+    }
+
+    let out = detailflow(&["inspect", p, "--csv"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        text.lines().count(),
+        1 + 3 * (1 + 3 + 1 + 1),
+        "one row per frame × field × component"
+    );
+
+    let out = detailflow(&["inspect", p]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("3 frames"));
+
+    let out = detailflow(&["inspect", p, "--frame", "0", "--field", "pressure"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no field `pressure`") && err.contains("density, velocity, flags"),
+        "{err}"
+    );
+}
+
+#[test]
+fn inspect_shows_the_intact_prefix_of_a_damaged_dump_and_fails() {
+    let path = temp("inspect-cut.dfd");
+    let bytes = demo(&path, 3, 8);
+    std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
+    let out = detailflow(&["inspect", path.to_str().unwrap(), "--json"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("frame 2 is truncated") && err.contains("frames 0–1 are intact"),
+        "{err}"
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_json(&text);
+    assert!(
+        text.contains("\"frame_count\":2") && text.contains("\"damage\":\""),
+        "{text}"
+    );
+}
