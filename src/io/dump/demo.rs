@@ -49,17 +49,43 @@ fn mix(k: u64, i: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Frame `k` of the demo over `cells` cells.
-pub fn demo_frame(k: u64, cells: usize) -> DemoFrame {
+/// Frame-independent base values; a frame is a cheap function of them, so a writer spends
+/// its time writing (the kill test wants its kills to land inside `append`).
+fn base(cells: usize) -> DemoFrame {
     let n = cells as u64;
     DemoFrame {
-        density: (0..n).map(|i| 1.0 + (mix(k, i) % 1000) as f32 * 1e-5).collect(),
+        density: (0..n).map(|i| 1.0 + (mix(0, i) % 1000) as f32 * 1e-5).collect(),
         velocity: (0..3 * n)
-            .map(|i| ((mix(k, n + i) % 2001) as f32 - 1000.0) * 1e-4)
+            .map(|i| ((mix(1, i) % 2001) as f32 - 1000.0) * 1e-4)
             .collect(),
-        flags: (0..n).map(|i| (mix(k, 4 * n + i) % 7) as u8).collect(),
-        tracer_ids: (0..(k * 7 % 13)).map(|i| mix(k, 5 * n + i) as u32).collect(),
+        flags: (0..n).map(|i| (mix(2, i) % 7) as u8).collect(),
+        tracer_ids: Vec::new(),
     }
+}
+
+/// Fill `f` with frame `k` from the base values `b`.
+fn fill(f: &mut DemoFrame, b: &DemoFrame, k: u64) {
+    let dk = k as f32 * 1e-3;
+    let s = 1.0 + k as f32 * 1e-2;
+    for (d, &x) in f.density.iter_mut().zip(&b.density) {
+        *d = x + dk;
+    }
+    for (v, &x) in f.velocity.iter_mut().zip(&b.velocity) {
+        *v = x * s;
+    }
+    for (g, &x) in f.flags.iter_mut().zip(&b.flags) {
+        *g = x ^ (k as u8 & 0x70);
+    }
+    f.tracer_ids.clear();
+    f.tracer_ids.extend((0..(k * 7 % 13)).map(|i| mix(k, i) as u32));
+}
+
+/// Frame `k` of the demo over `cells` cells.
+pub fn demo_frame(k: u64, cells: usize) -> DemoFrame {
+    let b = base(cells);
+    let mut f = b.clone();
+    fill(&mut f, &b, k);
+    f
 }
 
 /// Simulated time of demo frame `k` (25 frames per simulated second).
@@ -84,8 +110,10 @@ pub fn write_demo(
     on_frame: &mut dyn FnMut(u64),
 ) -> Result<u64, DumpError> {
     let mut w = FrameWriter::create(path, demo_spec(cells))?;
+    let b = base(cells as usize);
+    let mut f = b.clone();
     for k in 0..frames {
-        let f = demo_frame(k, cells as usize);
+        fill(&mut f, &b, k);
         let checkpoint = checkpoint_every.is_some_and(|c| c > 0 && (k + 1) % c == 0);
         if checkpoint {
             w.append_checkpoint(demo_time(k), demo_step(k), &f.fields())?;
