@@ -560,3 +560,66 @@ fn inspect_shows_the_intact_prefix_of_a_damaged_dump_and_fails() {
         "{text}"
     );
 }
+
+#[test]
+fn frames_filled_in_place_read_back_like_appended_ones() {
+    let path = temp("slot.dfd");
+    let cells = 40usize;
+    let mut w = FrameWriter::create(&path, demo_spec(cells as u32)).unwrap();
+    w.set_grow_chunk(1);
+    for k in 0..5u64 {
+        let f = demo_frame(k, cells);
+        if k == 2 {
+            // A frame begun and dropped publishes nothing and leaves no trace in the next one.
+            let mut s = w
+                .begin_frame(9.0, 9, &[cells as u64, cells as u64, cells as u64, 3])
+                .unwrap();
+            s.f32_mut(0, 0).unwrap().fill(f32::NAN);
+            s.u32_mut(3, 0).unwrap().fill(7);
+        }
+        if k % 2 == 0 {
+            let counts = [cells as u64, cells as u64, cells as u64, f.tracer_ids.len() as u64];
+            let mut s = w.begin_frame(demo_time(k), demo_step(k), &counts).unwrap();
+            assert!(s.u8_mut(0, 0).is_err(), "density is f32");
+            assert!(s.f32_mut(1, 3).is_err(), "velocity has 3 components");
+            s.f32_mut(0, 0).unwrap().copy_from_slice(&f.density);
+            for c in 0..3 {
+                s.f32_mut(1, c)
+                    .unwrap()
+                    .copy_from_slice(&f.velocity[c * cells..(c + 1) * cells]);
+            }
+            s.u8_mut(2, 0).unwrap().copy_from_slice(&f.flags);
+            s.u32_mut(3, 0).unwrap().copy_from_slice(&f.tracer_ids);
+            let info = if k == 4 { s.commit_checkpoint() } else { s.commit() }.unwrap();
+            assert_eq!(info.index, k);
+        } else {
+            w.append(demo_time(k), demo_step(k), &f.fields()).unwrap();
+        }
+    }
+    assert!(
+        w.begin_frame(0.0, 0, &[1, 1, 1, 0]).is_err(),
+        "fixed counts are checked"
+    );
+    w.finish().unwrap();
+    let r = FrameReader::open(&path).unwrap();
+    check_demo_frames(&r, 5, cells);
+    assert!(r.frame(4).unwrap().is_checkpoint());
+}
+
+#[test]
+fn planes_left_unwritten_after_an_abandoned_frame_read_as_zeros() {
+    let path = temp("slot-zero.dfd");
+    let mut w = FrameWriter::create(&path, demo_spec(8)).unwrap();
+    let mut s = w.begin_frame(0.0, 0, &[8, 8, 8, 2]).unwrap();
+    s.f32_mut(0, 0).unwrap().fill(5.0);
+    s.u8_mut(2, 0).unwrap().fill(9);
+    drop(s);
+    let s = w.begin_frame(0.5, 1, &[8, 8, 8, 0]).unwrap();
+    s.commit().unwrap();
+    w.finish().unwrap();
+    let r = FrameReader::open(&path).unwrap();
+    assert_eq!(r.frames().len(), 1);
+    assert_eq!(r.frame(0).unwrap().time, 0.5);
+    assert_eq!(r.f32(0, "density", 0).unwrap(), &[0.0; 8]);
+    assert_eq!(r.plane(0, 2, 0).unwrap(), Plane::U8(&[0; 8]));
+}

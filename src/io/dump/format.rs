@@ -381,6 +381,17 @@ pub fn payload_len(fields: &[FieldSpec], counts: &[u64]) -> Option<u64> {
     Some(len)
 }
 
+/// Byte offset, from the start of the payload, of component `component` of field `field`, and the
+/// plane's unpadded length; `None` on overflow. `counts` are the frame's elements per component.
+pub fn plane_offset(fields: &[FieldSpec], counts: &[u64], field: usize, component: usize) -> Option<(u64, u64)> {
+    let mut pos = count_table_len(fields.len());
+    for (f, &c) in fields.iter().zip(counts).take(field) {
+        pos = pos.checked_add(plane_len(f.elem, c)?.1.checked_mul(f.components as u64)?)?;
+    }
+    let (raw, padded) = plane_len(fields.get(field)?.elem, *counts.get(field)?)?;
+    Some((pos.checked_add(padded.checked_mul(component as u64)?)?, raw))
+}
+
 /// Header checksum over the header (hint and checksum zeroed) and the field table.
 pub fn header_checksum(header: &FileHeader, table: &[FieldDesc]) -> u64 {
     let mut h = *header;

@@ -31,10 +31,12 @@ mod error;
 pub mod format;
 pub mod inspect;
 mod reader;
+mod slot;
 mod writer;
 
 pub use checksum::{xxh64, Xxh64};
 pub use error::{DumpError, Intact};
 pub use format::{DumpSpec, ElemType, FieldCount, FieldSpec, SolverKind};
 pub use reader::{FrameEntry, FrameReader, Plane};
+pub use slot::FrameSlot;
 pub use writer::{FieldData, FrameInfo, FrameWriter};

@@ -338,12 +338,8 @@ impl FrameReader {
             });
         }
         // Offsets follow from validated counts, so they lie inside the frame.
-        let mut pos = e.offset + FRAME_HEADER_LEN as u64 + count_table_len(self.spec.fields.len());
-        for (f, &c) in self.spec.fields.iter().zip(&e.counts).take(field) {
-            pos += format::plane_len(f.elem, c).expect("validated").1 * f.components as u64;
-        }
-        let (raw, padded) = format::plane_len(spec.elem, e.counts[field]).expect("validated");
-        let start = (pos + padded * component as u64) as usize;
+        let (rel, raw) = format::plane_offset(&self.spec.fields, &e.counts, field, component).expect("validated");
+        let start = (e.offset + FRAME_HEADER_LEN as u64 + rel) as usize;
         let bytes = &self.map[start..start + raw as usize];
         let misaligned = |_| DumpError::Corrupt {
             path: self.path.clone(),

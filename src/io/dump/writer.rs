@@ -23,6 +23,7 @@ use super::format::{
     self, align_up, count_table_len, DumpSpec, ElemType, FieldCount, FileHeader, FrameHeader, FILE_MAGIC,
     FLAG_CHECKPOINT, FRAMES_HINT_OFFSET, FRAME_HEADER_LEN, FRAME_MAGIC, MAX_FIELDS, VERSION,
 };
+use super::slot::FrameSlot;
 use bytemuck::Zeroable;
 use memmap2::{MmapMut, MmapOptions};
 use std::fs::File;
@@ -136,6 +137,8 @@ pub struct FrameWriter {
     file_len: u64,
     frames: u64,
     grow: u64,
+    /// A frame was opened and dropped: its bytes must be cleared before reuse.
+    abandoned: bool,
     closed: bool,
 }
 
@@ -185,6 +188,7 @@ impl FrameWriter {
             file_len: header_len as u64,
             frames: 0,
             grow: DEFAULT_GROW,
+            abandoned: false,
             closed: false,
         })
     }
@@ -213,6 +217,18 @@ impl FrameWriter {
     /// Bytes of finished data (header + frames).
     pub fn bytes(&self) -> u64 {
         self.end
+    }
+
+    /// Open the next frame for writing in place: the caller fills its planes in the map (the
+    /// solver's moments pass can write there directly, saving a copy), then
+    /// [`commit`](FrameSlot::commit)s it. `counts` are the elements per component of each field.
+    /// Dropping the slot uncommitted publishes nothing.
+    ///
+    /// # Errors
+    /// [`DumpError::FieldMismatch`] for counts that disagree with the table, [`DumpError::Io`]
+    /// when the file cannot grow.
+    pub fn begin_frame(&mut self, time: f64, step: u64, counts: &[u64]) -> Result<FrameSlot<'_>, DumpError> {
+        FrameSlot::open(self, time, step, counts)
     }
 
     /// Append one frame; `fields` follow the field table's order.
@@ -276,9 +292,6 @@ impl FrameWriter {
         fields: &[FieldData],
     ) -> Result<FrameInfo, DumpError> {
         let n = self.spec.fields.len();
-        if self.closed {
-            return Err(DumpError::BadSpec("append after finish".into()));
-        }
         if fields.len() != n {
             return Err(DumpError::FieldMismatch {
                 field: "*".into(),
@@ -298,27 +311,82 @@ impl FrameWriter {
                 });
             }
             counts[i] = data.count(spec.components as usize, &spec.name)?;
-            if let FieldCount::Fixed(c) = spec.count {
-                if counts[i] != c {
+        }
+        let counts = &counts[..n];
+        let (off, mut header) = self.open_frame(time, step, flags, counts)?;
+        let frame_len = FRAME_HEADER_LEN + header.payload_len as usize;
+        let win = self.win.as_mut().expect("open_frame maps a window");
+        let body = &mut win[off + FRAME_HEADER_LEN..off + frame_len];
+        let mut hash = Xxh64::new();
+        hash.update(bytemuck::bytes_of(&header));
+        let ct = count_table_len(n) as usize;
+        hash.update(&body[..ct]);
+        let mut pos = ct;
+        for ((spec, data), &count) in self.spec.fields.iter().zip(fields).zip(counts) {
+            let (raw, padded) = format::plane_len(spec.elem, count).expect("checked by open_frame");
+            for c in 0..spec.components as usize {
+                let src = data.plane(c, count as usize);
+                debug_assert_eq!(src.len() as u64, raw);
+                let (d, pad) = body[pos..pos + padded as usize].split_at_mut(raw as usize);
+                copy_hashed(src, d, &mut hash);
+                pad.fill(0);
+                hash.update(pad);
+                pos += padded as usize;
+            }
+        }
+        debug_assert_eq!(pos as u64, header.payload_len);
+        header.checksum = hash.finish();
+        Ok(self.publish(off, &header))
+    }
+
+    /// Check `counts` against the table, map room for the frame, zero it if an abandoned
+    /// frame left bytes there, and write its count table. Returns the frame's offset in the
+    /// window and its header (checksum still zero).
+    pub(super) fn open_frame(
+        &mut self,
+        time: f64,
+        step: u64,
+        flags: u32,
+        counts: &[u64],
+    ) -> Result<(usize, FrameHeader), DumpError> {
+        let n = self.spec.fields.len();
+        if self.closed {
+            return Err(DumpError::BadSpec("append after finish".into()));
+        }
+        if counts.len() != n {
+            return Err(DumpError::FieldMismatch {
+                field: "*".into(),
+                reason: format!("{} counts given, the dump has {n} fields", counts.len()),
+            });
+        }
+        for (spec, &c) in self.spec.fields.iter().zip(counts) {
+            if let FieldCount::Fixed(fc) = spec.count {
+                if c != fc {
                     return Err(DumpError::FieldMismatch {
                         field: spec.name.clone(),
-                        reason: format!("{} elements given, the field holds {c} per frame", counts[i]),
+                        reason: format!("{c} elements given, the field holds {fc} per frame"),
                     });
                 }
             }
         }
-        let counts = &counts[..n];
         let payload = format::payload_len(&self.spec.fields, counts).ok_or_else(|| DumpError::TooLarge {
             path: self.path.clone(),
             len: u64::MAX,
         })?;
         let frame_len = FRAME_HEADER_LEN as u64 + payload;
-        let start = self.end;
-        self.reserve(start + frame_len)?;
-        let off = (start - self.win_start) as usize;
+        self.reserve(self.end + frame_len)?;
+        let off = (self.end - self.win_start) as usize;
         let win = self.win.as_mut().expect("reserve maps a window");
-        let (hdr_dst, body) = win[off..off + frame_len as usize].split_at_mut(FRAME_HEADER_LEN);
-
+        let frame = &mut win[off..off + frame_len as usize];
+        if self.abandoned {
+            // A frame begun and dropped left bytes here: unpublished, so they may be cleared.
+            frame.fill(0);
+            self.abandoned = false;
+        }
+        let body = &mut frame[FRAME_HEADER_LEN..];
+        for (i, c) in counts.iter().enumerate() {
+            body[8 * i..8 * i + 8].copy_from_slice(&c.to_le_bytes());
+        }
         let mut header = FrameHeader::zeroed();
         header.magic = FRAME_MAGIC;
         header.index = self.frames;
@@ -327,46 +395,38 @@ impl FrameWriter {
         header.payload_len = payload;
         header.flags = flags;
         header.field_count = n as u32;
-        let mut hash = Xxh64::new();
-        hash.update(bytemuck::bytes_of(&header));
+        Ok((off, header))
+    }
 
-        let ct = count_table_len(n) as usize;
-        let mut table = [0u8; 8 * MAX_FIELDS + 64];
-        for (i, c) in counts.iter().enumerate() {
-            table[8 * i..8 * i + 8].copy_from_slice(&c.to_le_bytes());
-        }
-        copy_hashed(&table[..ct], &mut body[..ct], &mut hash);
-        let mut pos = ct;
-        for ((spec, data), &count) in self.spec.fields.iter().zip(fields).zip(counts) {
-            let (raw, padded) = format::plane_len(spec.elem, count).expect("checked by payload_len");
-            for c in 0..spec.components as usize {
-                let src = data.plane(c, count as usize);
-                debug_assert_eq!(src.len() as u64, raw);
-                let dst = &mut body[pos..pos + padded as usize];
-                let (d, pad) = dst.split_at_mut(raw as usize);
-                copy_hashed(src, d, &mut hash);
-                pad.fill(0);
-                hash.update(pad);
-                pos += padded as usize;
-            }
-        }
-        debug_assert_eq!(pos as u64, payload);
-        header.checksum = hash.finish();
-        // Publish: the header without its magic, then (after every byte above) the magic.
-        hdr_dst[8..].copy_from_slice(&bytemuck::bytes_of(&header)[8..]);
+    /// Publish the frame at window offset `off`: its header without the magic, then the magic,
+    /// then the frame-count hint. Everything before this call is part of the frame.
+    pub(super) fn publish(&mut self, off: usize, header: &FrameHeader) -> FrameInfo {
+        let win = self.win.as_mut().expect("a frame is open");
+        let hdr = &mut win[off..off + FRAME_HEADER_LEN];
+        hdr[8..].copy_from_slice(&bytemuck::bytes_of(header)[8..]);
         fence(Ordering::SeqCst);
-        hdr_dst[..8].copy_from_slice(&FRAME_MAGIC);
+        hdr[..8].copy_from_slice(&header.magic);
         fence(Ordering::SeqCst);
-
+        let len = FRAME_HEADER_LEN as u64 + header.payload_len;
         let info = FrameInfo {
             index: self.frames,
-            offset: start,
-            len: frame_len,
+            offset: self.end,
+            len,
         };
-        self.end = start + frame_len;
+        self.end += len;
         self.frames += 1;
         self.head[FRAMES_HINT_OFFSET..FRAMES_HINT_OFFSET + 8].copy_from_slice(&self.frames.to_le_bytes());
-        Ok(info)
+        info
+    }
+
+    /// The mapped bytes of the open frame at window offset `off`.
+    pub(super) fn frame_bytes(&mut self, off: usize, len: usize) -> &mut [u8] {
+        &mut self.win.as_mut().expect("a frame is open")[off..off + len]
+    }
+
+    /// Note that an opened frame was dropped unpublished.
+    pub(super) fn abandon(&mut self) {
+        self.abandoned = true;
     }
 
     /// Make sure file bytes `[end, need)` are mapped, growing the file in large chunks.
