@@ -6,13 +6,15 @@
 //! The crate is organised by subsystem:
 //!
 //! * [`lbm`] — free-surface-ready D3Q19 lattice-Boltzmann solver (paper §2);
+//! * [`io`] — memory-mapped frame dumps ([`io::dump`]: writer, validating
+//!   zero-copy reader, the `inspect` tool) and the JSON writer;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;
 //! * [`mem`] — 64-byte aligned structure-of-arrays storage.
 //!
-//! The SPH solver, the control layer (paper §3), scene files and frame dumps
-//! have their own modules as they land; see `ARCHITECTURE.md`.
+//! The SPH solver, the control layer (paper §3) and scene files have their own
+//! modules as they land; see `ARCHITECTURE.md`.
 //!
 //! ```
 //! use detailflow::lbm::{LbmConfig, LbmSolver};
