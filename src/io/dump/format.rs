@@ -355,20 +355,20 @@ impl DumpSpec {
     }
 }
 
-/// Round up to the format's alignment.
-pub const fn align_up(n: u64) -> u64 {
-    (n + ALIGN as u64 - 1) / ALIGN as u64 * ALIGN as u64
+/// Round up to the format's alignment; `None` on overflow.
+pub const fn align_up(n: u64) -> Option<u64> {
+    n.checked_next_multiple_of(ALIGN as u64)
 }
 
 /// Bytes of a payload's count table.
 pub fn count_table_len(fields: usize) -> u64 {
-    align_up(8 * fields as u64)
+    (8 * fields.min(MAX_FIELDS) as u64).next_multiple_of(ALIGN as u64)
 }
 
-/// Byte length of one plane of `count` elements (unpadded, padded).
+/// Byte length of one plane of `count` elements (unpadded, padded); `None` on overflow.
 pub fn plane_len(elem: ElemType, count: u64) -> Option<(u64, u64)> {
     let raw = count.checked_mul(elem.size() as u64)?;
-    Some((raw, align_up(raw)))
+    Some((raw, align_up(raw)?))
 }
 
 /// Payload length of a frame whose fields have `counts` elements per component, or `None` on overflow.

@@ -20,8 +20,8 @@
 use super::checksum::Xxh64;
 use super::error::DumpError;
 use super::format::{
-    self, align_up, count_table_len, DumpSpec, ElemType, FieldCount, FileHeader, FrameHeader, FILE_MAGIC,
-    FLAG_CHECKPOINT, FRAMES_HINT_OFFSET, FRAME_HEADER_LEN, FRAME_MAGIC, MAX_FIELDS, VERSION,
+    self, count_table_len, DumpSpec, ElemType, FieldCount, FileHeader, FrameHeader, FILE_MAGIC, FLAG_CHECKPOINT,
+    FRAMES_HINT_OFFSET, FRAME_HEADER_LEN, FRAME_MAGIC, MAX_FIELDS, VERSION,
 };
 use super::slot::FrameSlot;
 use bytemuck::Zeroable;
@@ -439,7 +439,13 @@ impl FrameWriter {
         let frame_len = need - self.end;
         if need > self.file_len {
             let grow = self.grow.max(2 * frame_len);
-            let new_len = align_up(need + grow).next_multiple_of(1 << 20);
+            let new_len = need
+                .checked_add(grow)
+                .and_then(|n| n.checked_next_multiple_of(1 << 20))
+                .ok_or(DumpError::TooLarge {
+                    path: self.path.clone(),
+                    len: frame_len,
+                })?;
             self.file
                 .set_len(new_len)
                 .map_err(|e| DumpError::io(&self.path, "grow the dump", e))?;
