@@ -623,3 +623,13 @@ fn planes_left_unwritten_after_an_abandoned_frame_read_as_zeros() {
     assert_eq!(r.f32(0, "density", 0).unwrap(), &[0.0; 8]);
     assert_eq!(r.plane(0, 2, 0).unwrap(), Plane::U8(&[0; 8]));
 }
+
+#[test]
+fn replacing_a_dump_leaves_an_open_reader_its_frames() {
+    let path = temp("replace.dfd");
+    demo(&path, 2, 16);
+    let old = FrameReader::open(&path).unwrap();
+    demo(&path, 1, 16); // replaced while `old` maps it: unlinked, not truncated
+    check_demo_frames(&old, 2, 16);
+    check_demo_frames(&FrameReader::open(&path).unwrap(), 1, 16);
+}

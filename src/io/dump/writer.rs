@@ -143,7 +143,7 @@ pub struct FrameWriter {
 }
 
 impl FrameWriter {
-    /// Create (or replace) the dump at `path` with the given layout.
+    /// Create the dump at `path` with the given layout; an existing file there is unlinked first.
     ///
     /// # Errors
     /// [`DumpError::BadSpec`] for an invalid field table, [`DumpError::Io`] when the file cannot be made.
@@ -163,11 +163,17 @@ impl FrameWriter {
         header.particles = spec.particles;
         header.header_checksum = format::header_checksum(&header, &table);
 
+        // An old dump is unlinked, not truncated: a reader that still maps it keeps its bytes.
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(DumpError::io(&path, "replace the old dump", e));
+            }
+            _ => {}
+        }
         let file = File::options()
             .read(true)
             .write(true)
-            .create(true)
-            .truncate(true)
+            .create_new(true)
             .open(&path)
             .map_err(|e| DumpError::io(&path, "create the dump", e))?;
         file.set_len(header_len as u64)
