@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use detailflow::io::frames::LbmFrames;
 use detailflow::io::json::Json;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
@@ -30,9 +31,13 @@ enum Command {
         /// Built-in scene name (scene files come later). Available: cavity, dam_break.
         #[arg(default_value = "cavity")]
         scene: String,
-        /// Output folder for summary.json.
+        /// Output folder: DIR/run.dfd (frame dump) and DIR/summary.json.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Frames per simulated second written to DIR/run.dfd (default: 25
+        /// frames over the run; 0 writes none).
+        #[arg(long)]
+        fps: Option<f64>,
         /// Worker threads (1 runs on the calling thread).
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -113,11 +118,12 @@ fn main() -> Result<()> {
         Command::Run {
             scene,
             out,
+            fps,
             threads,
             until,
             resolution,
             reynolds,
-        } => run(&scene, out, threads, until, resolution, reynolds),
+        } => run(&scene, out, fps, threads, until, resolution, reynolds),
         Command::Bench {
             case,
             quick,
@@ -187,6 +193,7 @@ fn bench(case: Option<String>, quick: bool, threads: Option<usize>, json: bool) 
 fn run(
     scene: &str,
     out: Option<PathBuf>,
+    fps: Option<f64>,
     threads: usize,
     until: Option<f64>,
     resolution: Option<usize>,
@@ -212,6 +219,24 @@ fn run(
         par.thread_count()
     );
     let mass0 = solver.total_mass();
+    let frames_every = match fps {
+        Some(f) if !(f.is_finite() && f >= 0.0) => bail!("--fps must be a non-negative number, got {f}"),
+        Some(f) if f == 0.0 => None,
+        Some(f) => Some(((1.0 / f) / units.dt).round().max(1.0) as u64),
+        None => Some((steps / 25).max(1)),
+    };
+    let mut frames = match (&out, frames_every) {
+        (Some(dir), Some(every)) => {
+            let path = dir.join("run.dfd");
+            let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
+            let mut f = LbmFrames::create(&path, &solver, hash, every)
+                .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+            f.write(&solver, 0.0)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some(f)
+        }
+        _ => None,
+    };
     let mut world = World::new(solver, par);
     let mut progress = Progress::new(steps);
     let t0 = Instant::now();
@@ -223,6 +248,15 @@ fn run(
             cell_updates += world.lbm.fluid_cells() as u64;
             if let Err(e) = world.step() {
                 return format!("stopped: {e}");
+            }
+            if let Some(f) = frames.as_mut().filter(|f| f.due(s)) {
+                // never a bad frame: the state is checked before it is written
+                if let Err(e) = detailflow::world::check(&world.lbm) {
+                    return format!("stopped: {e}");
+                }
+                if let Err(e) = f.write(&world.lbm, s as f64 * units.dt) {
+                    return format!("stopped: frame dump: {e}");
+                }
             }
             progress.update(s, s as f64 * units.dt, cell_updates);
         }
@@ -265,6 +299,13 @@ fn run(
             100.0 * world.timers.share(stage)
         );
     }
+    let frames_written = match frames {
+        Some(f) => Some(f.finish().context("cannot finish the frame dump")?),
+        None => None,
+    };
+    if let Some(n) = frames_written {
+        println!("frames         {n}");
+    }
     if let Some(dir) = out {
         let stages = Json::Obj(
             Stage::ALL
@@ -286,6 +327,7 @@ fn run(
             .with("stages", stages)
             .with("control_share", 0.0)
             .with("mass_drift", mass_drift)
+            .with("frames", frames_written.unwrap_or(0))
             .with("outcome", outcome.as_str());
         for (k, v) in results {
             summary.set(k, v);

@@ -43,6 +43,21 @@ fn run_writes_a_summary_with_the_contract_fields() {
     ] {
         assert!(summary.contains(key), "summary.json lacks {key}: {summary}");
     }
+    // the frame dump: every frame intact, density of liquid cells near 1, nothing non-finite
+    let dump = detailflow::io::dump::FrameReader::open(dir.join("run.dfd")).expect("run.dfd opens strictly");
+    assert!(
+        dump.frames().len() >= 2,
+        "expected several frames, got {}",
+        dump.frames().len()
+    );
+    let last = dump.frames().len() as u64 - 1;
+    let rho = dump.f32(last, "density", 0).unwrap();
+    assert_eq!(rho.len(), 12 * 12 * 12);
+    assert!(
+        rho.iter().all(|r| r.is_finite() && (*r - 1.0).abs() < 0.05),
+        "density out of band"
+    );
+    assert!(summary.contains("\"frames\":"), "{summary}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -354,6 +354,62 @@ impl LbmSolver {
         })
     }
 
+    /// Density, velocity, cell type and fill fraction of every interior cell,
+    /// x fastest (index `x + nx·(y + ny·z)`), as written into frame dumps.
+    /// Non-liquid cells get density and velocity 0. Row by row over unit-stride
+    /// plane slices, so it runs at memory speed.
+    pub fn write_fields(&self, rho: &mut [f32], u: [&mut [f32]; 3], flags: &mut [u8], mut fill: Option<&mut [f32]>) {
+        let d = self.lattice.dims;
+        let n = d.cells();
+        assert!(
+            rho.len() == n && u.iter().all(|c| c.len() == n) && flags.len() == n,
+            "field buffers of {n} cells"
+        );
+        let [ux, uy, uz] = u;
+        let odd = self.time % 2 == 1;
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                let first = d.interior(0, y, z);
+                let out = (y + d.ny * z) * d.nx;
+                let f: [&[f32]; Q] = core::array::from_fn(|i| {
+                    let from = if odd {
+                        self.lattice.pre_slot(true, first, i) - OPP[i] * self.lattice.stride()
+                    } else {
+                        first
+                    };
+                    let plane = if odd { OPP[i] } else { i };
+                    &self.lattice.plane(plane)[from..from + d.nx]
+                });
+                for x in 0..d.nx {
+                    let idx = first + x;
+                    let kind = self.lattice.kind(idx);
+                    flags[out + x] = kind;
+                    if let Some(fl) = fill.as_deref_mut() {
+                        fl[out + x] = match &self.free_surface {
+                            Some(fs) => fs.fill(&self.lattice, idx),
+                            None => f32::from(u8::from(cell::is_liquid(kind))),
+                        };
+                    }
+                    if !cell::is_liquid(kind) {
+                        rho[out + x] = 0.0;
+                        ux[out + x] = 0.0;
+                        uy[out + x] = 0.0;
+                        uz[out + x] = 0.0;
+                        continue;
+                    }
+                    let g: [f32; Q] = core::array::from_fn(|i| f[i][x]);
+                    let r = 1.0 + g.iter().sum::<f32>();
+                    let dd: [f32; 9] = core::array::from_fn(|p| g[2 * p + 1] - g[2 * p + 2]);
+                    let fo = self.cell_force(idx);
+                    rho[out + x] = r;
+                    ux[out + x] = (dd[0] + dd[3] + dd[4] + dd[5] + dd[6] + 0.5 * fo[0]) / r;
+                    uy[out + x] = (dd[1] + dd[3] - dd[4] + dd[7] + dd[8] + 0.5 * fo[1]) / r;
+                    uz[out + x] = (dd[2] + dd[5] - dd[6] + dd[7] - dd[8] + 0.5 * fo[2]) / r;
+                }
+            }
+        }
+    }
+
     /// Total liquid mass, summed in f64: Σρ over fluid cells, plus Σm over
     /// interface cells with a free surface.
     pub fn total_mass(&self) -> f64 {
