@@ -54,6 +54,9 @@ pub struct FreeSurfaceConfig {
     /// (`tests/lbm_free_surface.rs` keeps that case), while rebuilding only
     /// what comes from gas cells leaves the tank at rest.
     pub normal_reconstruction: bool,
+    /// Smagorinsky constant switched on with the free surface when the
+    /// collision has no LES yet (`None`: leave the collision as it is).
+    pub smagorinsky: Option<f32>,
 }
 
 impl Default for FreeSurfaceConfig {
@@ -61,6 +64,7 @@ impl Default for FreeSurfaceConfig {
         Self {
             kappa: 1e-2,
             normal_reconstruction: false,
+            smagorinsky: Some(0.1),
         }
     }
 }

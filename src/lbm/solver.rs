@@ -156,7 +156,15 @@ impl LbmSolver {
     /// surface layer becomes interface cells, and the lattice is set to rest
     /// (call [`initialise`](Self::initialise) afterwards for another state).
     /// Without this call no free-surface memory exists and no surface pass runs.
+    /// Smagorinsky LES is switched on with `config.smagorinsky` when the
+    /// collision does not have it yet (liquids are thin: τ sits near ½).
     pub fn enable_free_surface(&mut self, config: FreeSurfaceConfig, phase: impl Fn(usize, usize, usize) -> Phase) {
+        // Smagorinsky LES is on for free surfaces unless the collision already has it
+        // or the configuration turns it off (`smagorinsky: None`).
+        if let (None, Some(cs)) = (self.config.collision.smagorinsky, config.smagorinsky) {
+            self.config.collision = self.config.collision.with_les(cs);
+            self.params = self.config.collision.params();
+        }
         self.free_surface = Some(FreeSurface::new(&mut self.lattice, config, phase));
         let mut v = std::mem::take(&mut self.velocities);
         paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
