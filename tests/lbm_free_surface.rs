@@ -233,3 +233,55 @@ fn free_surface_paths_agree_with_fluid_only_without_an_interface() {
         }
     }
 }
+
+/// An inflow object at the bottom of a pool fills the tank: the liquid mass
+/// grows steadily (by at least half the inflow's nominal volume flux, ρ u per
+/// face cell, over 3000 steps), the run stays finite, and an outflow region
+/// drains it again.
+#[test]
+fn an_inflow_object_fills_the_tank_and_an_outflow_drains_it() {
+    let (nx, ny) = (32usize, 48usize);
+    let mut s = slab(nx, ny, [Face::Wall; 2], Collision::bgk(0.55), 1e-4);
+    s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+        if y < 12 {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    let u_in = 0.02f32;
+    s.add_inflow(|x, y, _| (14..18).contains(&x) && y < 2, [0.0, u_in, 0.0])
+        .unwrap();
+    let par = Par::threads(1).unwrap();
+    let m0 = s.total_mass();
+    for _ in 0..3000 {
+        s.step(&par);
+    }
+    assert!(s.first_non_finite().is_none());
+    let m1 = s.total_mass();
+    let nominal = 4.0 * u_in as f64 * 3000.0; // 4 cells wide, ρ ≈ 1
+    eprintln!("mass {m0:.1} -> {m1:.1} (nominal inflow {nominal:.1})");
+    assert!(
+        m1 - m0 > 0.5 * nominal,
+        "the inflow added {} (nominal {nominal})",
+        m1 - m0
+    );
+    // a drain at the bottom corner takes liquid out
+    let mut t = slab(nx, ny, [Face::Wall; 2], Collision::bgk(0.55), 1e-4);
+    t.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+        if y < 12 {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    t.add_outflow(|x, y, _| x < 3 && y < 3);
+    let m0 = t.total_mass();
+    for _ in 0..3000 {
+        t.step(&par);
+    }
+    assert!(t.first_non_finite().is_none());
+    let m1 = t.total_mass();
+    eprintln!("drained: mass {m0:.1} -> {m1:.1}");
+    assert!(m1 < m0 - 1.0, "the outflow region took out {} only", m0 - m1);
+}

@@ -472,7 +472,8 @@ fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_recon
     for i in 1..Q {
         let (n, k) = nb[i];
         let weight = match k {
-            cell::FLUID => 1.0,
+            // inflow and outflow cells exchange liquid like fluid cells
+            cell::FLUID | cell::INFLOW | cell::OUTFLOW => 1.0,
             cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
             _ => continue,
         };

@@ -133,22 +133,60 @@ impl LbmSolver {
 
     /// Mark interior cells (0-based interior coordinates) as no-slip obstacles.
     pub fn add_obstacle(&mut self, inside: impl Fn(usize, usize, usize) -> bool) {
+        self.mark(inside, cell::SOLID);
+    }
+
+    /// Mark interior cells (0-based interior coordinates) as an inflow
+    /// object: equilibrium cells at ρ = 1 emitting `velocity` (lattice units)
+    /// into their neighbours, a source of liquid.
+    ///
+    /// # Errors
+    /// [`LbmError::TooManyBoundaryIds`] past 15 distinct boundary velocities.
+    pub fn add_inflow(
+        &mut self,
+        inside: impl Fn(usize, usize, usize) -> bool,
+        velocity: [f32; 3],
+    ) -> Result<(), LbmError> {
+        let id = match self.velocities.iter().position(|&w| w == velocity) {
+            Some(i) => i,
+            None if self.velocities.len() >= 15 => return Err(LbmError::TooManyBoundaryIds),
+            None => {
+                self.velocities.push(velocity);
+                self.velocities.len() - 1
+            }
+        };
+        self.mark(inside, cell::make(cell::INFLOW, id));
+        Ok(())
+    }
+
+    /// Mark interior cells as an outflow region: equilibrium cells at ρ = 1
+    /// and rest, a drain that holds the pressure.
+    pub fn add_outflow(&mut self, inside: impl Fn(usize, usize, usize) -> bool) {
+        self.mark(inside, cell::OUTFLOW);
+    }
+
+    fn mark(&mut self, inside: impl Fn(usize, usize, usize) -> bool, flag: u8) {
         let d = self.lattice.dims;
         for z in 0..d.nz {
             for y in 0..d.ny {
                 for x in 0..d.nx {
                     if inside(x, y, z) {
-                        let i = d.interior(x, y, z);
-                        self.lattice.flags[i] = cell::SOLID;
+                        self.lattice.flags[d.interior(x, y, z)] = flag;
                     }
                 }
             }
         }
-        // Periodic ghosts mirror their image's type.
         let mut v = std::mem::take(&mut self.velocities);
         paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
         self.velocities = v;
         self.rebuild();
+        // new equilibrium cells emit for the coming step (both calls are
+        // idempotent on a complete state)
+        if self.time % 2 == 0 {
+            self.bounds.emit_for_even(&mut self.lattice, &Par::Seq);
+        } else {
+            self.bounds.after_even(&mut self.lattice, &Par::Seq);
+        }
     }
 
     /// Turn the lattice into a free-surface liquid: open cells become liquid
