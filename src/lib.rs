@@ -28,6 +28,7 @@
 //! ```
 
 pub mod bench;
+pub mod geometry;
 pub mod io;
 pub mod lbm;
 pub mod mem;
