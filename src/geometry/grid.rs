@@ -120,6 +120,13 @@ impl Grid {
         self.centre_f64(i, j, k).as_vec3()
     }
 
+    /// Centre of the cell with this index.
+    #[inline]
+    pub fn centre_of(&self, index: usize) -> Vec3 {
+        let [i, j, k] = self.coords(index);
+        self.centre(i, j, k)
+    }
+
     /// Centre of cell `(i, j, k)` in `f64`.
     #[inline]
     pub fn centre_f64(&self, i: usize, j: usize, k: usize) -> DVec3 {
