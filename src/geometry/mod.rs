@@ -14,6 +14,7 @@
 mod error;
 mod grid;
 mod inside;
+mod marching_cubes;
 mod mesh;
 mod obj;
 mod primitives;
@@ -26,6 +27,7 @@ mod voxelize;
 pub use error::MeshError;
 pub use grid::{Grid, GridError, MAX_CELLS};
 pub use inside::{ClosedMesh, Location, SURFACE_TOLERANCE};
+pub use marching_cubes::{marching_cubes, smooth_taubin, IsoError, IsoOptions};
 pub use mesh::{Aabb, MeshCheck, MeshDefect, TriMesh, DEGENERATE_RATIO};
 pub use obj::{parse_obj, read_obj, write_obj, write_obj_to};
 pub use repair::RepairReport;
