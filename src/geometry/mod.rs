@@ -17,6 +17,7 @@ mod inside;
 mod marching_cubes;
 mod mesh;
 mod obj;
+mod ply;
 mod primitives;
 mod repair;
 mod sample;
@@ -30,6 +31,7 @@ pub use inside::{ClosedMesh, Location, SURFACE_TOLERANCE};
 pub use marching_cubes::{marching_cubes, smooth_taubin, IsoError, IsoOptions};
 pub use mesh::{Aabb, MeshCheck, MeshDefect, TriMesh, DEGENERATE_RATIO};
 pub use obj::{parse_obj, read_obj, write_obj, write_obj_to};
+pub use ply::{parse_ply, read_ply, write_ply, write_ply_points_to, write_ply_to, PlyFormat};
 pub use repair::RepairReport;
 pub use sample::{sample_interior, sample_mesh_surface, sample_surface, SampleError, SurfaceSamples, MAX_SAMPLES};
 pub use shape::Shape;
@@ -49,6 +51,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
     match ext.as_deref() {
         Some("obj") => read_obj(path),
         Some("stl") => read_stl(path),
+        Some("ply") => read_ply(path),
         _ => Err(MeshError::UnknownFormat {
             file: path.display().to_string(),
         }),

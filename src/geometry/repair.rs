@@ -111,7 +111,11 @@ fn weld(positions: &[Vec3], eps: f32, report: &mut RepairReport) -> Vec<u32> {
         'search: for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
-                    if let Some(list) = buckets.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                    if let Some(list) = buckets.get(&[
+                        c[0].saturating_add(dx),
+                        c[1].saturating_add(dy),
+                        c[2].saturating_add(dz),
+                    ]) {
                         if let Some(&k) = list.iter().find(|&&k| positions[k as usize].distance(*p) <= eps) {
                             found = Some(k);
                             break 'search;

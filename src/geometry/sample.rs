@@ -105,8 +105,11 @@ pub fn sample_mesh_surface(mesh: &TriMesh, spacing: f32) -> Result<SurfaceSample
     let candidate = h / 4.0;
     let mut estimate = 0.0;
     for t in 0..mesh.triangles().len() {
-        let n = subdivisions(mesh.corners_f64(t), candidate);
-        estimate += ((n + 1) * (n + 2) / 2) as f64;
+        let [a, b, c] = mesh.corners_f64(t);
+        let n = ((b - a).length().max((c - b).length()).max((a - c).length()) / candidate)
+            .ceil()
+            .max(1.0);
+        estimate += (n + 1.0) * (n + 2.0) / 2.0;
     }
     if estimate > 16.0 * MAX_SAMPLES {
         return Err(SampleError::TooMany(estimate / 16.0));
@@ -193,7 +196,11 @@ impl Thinning {
         for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
-                    if let Some(list) = self.cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                    if let Some(list) = self.cells.get(&[
+                        c[0].saturating_add(dx),
+                        c[1].saturating_add(dy),
+                        c[2].saturating_add(dz),
+                    ]) {
                         if list
                             .iter()
                             .any(|&k| self.out.points[k as usize].as_dvec3().distance_squared(p) < r2)
