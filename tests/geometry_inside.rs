@@ -152,3 +152,35 @@ fn overlapping_components_are_their_union_and_shells_are_hollow() {
     assert!(sh.contains(Vec3::new(0.0, 0.75, 0.0)));
     assert!(!sh.contains(Vec3::new(0.0, 1.25, 0.0)));
 }
+
+#[test]
+fn binned_ray_path_agrees_with_the_full_winding_number() {
+    let m = TriMesh::icosphere(Vec3::new(0.05, -0.1, 0.2), 1.0, 3);
+    let s = ClosedMesh::new(m.clone()).unwrap();
+    let mut rng = Lcg(5);
+    let mut points: Vec<Vec3> = (0..3000).map(|_| rng.point(-1.2, 1.2)).collect();
+    // Rays through vertices and along edges (same y and z, any x), where a crossing count
+    // alone would be ambiguous.
+    for t in 0..200 {
+        let [v, w, _] = m.corners(t);
+        points.push(Vec3::new(rng.next() * 2.4 - 1.2, v.y, v.z));
+        points.push(Vec3::new(rng.next() * 2.4 - 1.2, 0.5 * (v.y + w.y), 0.5 * (v.z + w.z)));
+    }
+    let mut checked = 0;
+    for p in points {
+        match s.locate(p) {
+            Location::OnSurface => {}
+            loc => {
+                let by_winding = s.winding_number(p).abs() >= 0.5;
+                assert_eq!(
+                    loc == Location::Inside,
+                    by_winding,
+                    "{p}: {loc:?}, w = {}",
+                    s.winding_number(p)
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 3300, "{checked}");
+}

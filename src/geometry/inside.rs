@@ -16,8 +16,18 @@
 //! [`ClosedMesh::contains`] counts such points as inside (the solid is a
 //! closed set), for faces, edges and vertices alike.
 //!
-//! Cost: `O(triangles)` per point, with a bounding-box reject; voxelising a
-//! grid uses rows of sorted crossings instead (see [`super::voxelize`]).
+//! ## Fast path
+//! The triangles are binned once over a 2-D grid in y–z (by their y–z
+//! bounds widened by the tolerance). A query looks only at its bin: the
+//! on-surface test needs no other triangle (any triangle within the
+//! tolerance is binned there), and the winding number of a closed mesh
+//! equals the signed count of crossings of the ray from the point towards
+//! +x, all of which lie in the bin. When that ray passes within the
+//! tolerance of a triangle's edge or vertex (seen along x), the full
+//! generalised winding number over all triangles decides instead, so no
+//! answer depends on a ray hitting an edge. Cost: the triangles of one bin
+//! (about √n for n triangles) per point; voxelising a grid uses rows of
+//! sorted crossings (see [`super::voxelize`]).
 
 use super::mesh::{Aabb, MeshDefect, TriMesh};
 use glam::{DVec3, Vec3};
@@ -42,6 +52,81 @@ pub struct ClosedMesh {
     tris: Vec<[DVec3; 3]>,
     bounds: Aabb,
     tol: f64,
+    bins: Bins,
+}
+
+/// Triangles binned over a 2-D grid in y–z (CSR).
+#[derive(Clone, Debug)]
+struct Bins {
+    origin: (f64, f64),
+    size: (f64, f64),
+    dims: (usize, usize),
+    start: Vec<usize>,
+    ids: Vec<u32>,
+}
+
+impl Bins {
+    fn new(tris: &[[DVec3; 3]], bounds: Aabb, tol: f64) -> Self {
+        let n = ((tris.len() as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 256);
+        let (lo, hi) = (bounds.min.as_dvec3() - tol, bounds.max.as_dvec3() + tol);
+        let origin = (lo.y, lo.z);
+        let size = ((hi.y - lo.y) / n as f64, (hi.z - lo.z) / n as f64);
+        let mut bins = Bins {
+            origin,
+            size,
+            dims: (n, n),
+            start: vec![0; n * n + 1],
+            ids: Vec::new(),
+        };
+        let ranges: Vec<_> = tris
+            .iter()
+            .map(|t| {
+                let (a, b) = (t[0].min(t[1]).min(t[2]) - tol, t[0].max(t[1]).max(t[2]) + tol);
+                let (j0, k0) = bins.cell(a.y, a.z);
+                let (j1, k1) = bins.cell(b.y, b.z);
+                (j0..=j1, k0..=k1)
+            })
+            .collect();
+        for (jr, kr) in &ranges {
+            for k in kr.clone() {
+                for j in jr.clone() {
+                    bins.start[j + n * k + 1] += 1;
+                }
+            }
+        }
+        for c in 0..n * n {
+            bins.start[c + 1] += bins.start[c];
+        }
+        let mut fill = bins.start.clone();
+        bins.ids = vec![0; bins.start[n * n]];
+        for (t, (jr, kr)) in ranges.iter().enumerate() {
+            for k in kr.clone() {
+                for j in jr.clone() {
+                    bins.ids[fill[j + n * k]] = t as u32;
+                    fill[j + n * k] += 1;
+                }
+            }
+        }
+        bins
+    }
+
+    /// Bin of a y–z point, clamped to the grid.
+    fn cell(&self, y: f64, z: f64) -> (usize, usize) {
+        let c = |v: f64, o: f64, s: f64, n: usize| {
+            let f = if s > 0.0 { ((v - o) / s).floor() } else { 0.0 };
+            f.clamp(0.0, (n - 1) as f64) as usize
+        };
+        (
+            c(y, self.origin.0, self.size.0, self.dims.0),
+            c(z, self.origin.1, self.size.1, self.dims.1),
+        )
+    }
+
+    fn triangles(&self, y: f64, z: f64) -> &[u32] {
+        let (j, k) = self.cell(y, z);
+        let c = j + self.dims.0 * k;
+        &self.ids[self.start[c]..self.start[c + 1]]
+    }
 }
 
 impl ClosedMesh {
@@ -53,13 +138,15 @@ impl ClosedMesh {
     pub fn new(mesh: TriMesh) -> Result<Self, MeshDefect> {
         mesh.validate_closed()?;
         let bounds = mesh.bounding_box().ok_or(MeshDefect::Empty)?;
-        let tris = (0..mesh.triangles().len()).map(|t| mesh.corners_f64(t)).collect();
+        let tris: Vec<[DVec3; 3]> = (0..mesh.triangles().len()).map(|t| mesh.corners_f64(t)).collect();
         let tol = SURFACE_TOLERANCE * bounds.size().as_dvec3().length();
+        let bins = Bins::new(&tris, bounds, tol);
         Ok(Self {
             mesh,
             tris,
             bounds,
             tol,
+            bins,
         })
     }
 
@@ -111,20 +198,22 @@ impl ClosedMesh {
         if !(p.cmpge(lo).all() && p.cmple(hi).all()) {
             return Location::Outside;
         }
-        let mut omega = 0.0;
-        for t in &self.tris {
-            let (a, b, c) = (t[0] - p, t[1] - p, t[2] - p);
-            let min = a.min(b).min(c);
-            let max = a.max(b).max(c);
+        let near = self.bins.triangles(p.y, p.z);
+        for &t in near {
+            let [a, b, c] = self.tris[t as usize].map(|v| v - p);
+            let (min, max) = (a.min(b).min(c), a.max(b).max(c));
             if min.cmple(DVec3::splat(tol)).all()
                 && max.cmpge(DVec3::splat(-tol)).all()
                 && closest_on_triangle(DVec3::ZERO, a, b, c).length_squared() <= tol * tol
             {
                 return Location::OnSurface;
             }
-            omega += solid_angle(a, b, c);
         }
-        if (omega / (4.0 * std::f64::consts::PI)).abs() >= 0.5 {
+        let winding = match ray_crossings(&self.tris, near, p, tol) {
+            Some(w) => w as f64,
+            None => self.winding_number_f64(p),
+        };
+        if winding.abs() >= 0.5 {
             Location::Inside
         } else {
             Location::Outside
@@ -139,6 +228,57 @@ impl ClosedMesh {
     pub(crate) fn contains_f64(&self, p: DVec3) -> bool {
         self.locate_f64(p) != Location::Outside
     }
+}
+
+/// Signed number of crossings of the ray from `p` towards +x with the
+/// triangles `ids` (entering +1, leaving −1): the winding number of a closed
+/// mesh at `p`. `None` when the ray passes within `tol` of a triangle's edge
+/// or vertex seen along x (or a triangle parallel to x), where the count is
+/// not trusted.
+pub(crate) fn ray_crossings(tris: &[[DVec3; 3]], ids: &[u32], p: DVec3, tol: f64) -> Option<i32> {
+    let r = (p.y, p.z);
+    let mut w = 0;
+    for &t in ids {
+        let [a, b, c] = tris[t as usize];
+        let q = [(a.y, a.z), (b.y, b.z), (c.y, c.z)];
+        if (0..3).any(|e| segment_distance2(r, q[e], q[(e + 1) % 3]) <= tol * tol) {
+            return None;
+        }
+        let n = (b - a).cross(c - a);
+        if n.x == 0.0 {
+            continue;
+        }
+        let s = n.x.signum();
+        if (0..3).all(|e| edge(q[e], q[(e + 1) % 3], r) * s > 0.0) {
+            let x = a.x - (n.y * (r.0 - a.y) + n.z * (r.1 - a.z)) / n.x;
+            if x > p.x {
+                w += if n.x > 0.0 { -1 } else { 1 };
+            }
+        }
+    }
+    Some(w)
+}
+
+/// Which side of the directed line `p → q` the point `r` lies on (twice the
+/// signed area of `p, q, r`).
+#[inline]
+pub(crate) fn edge(p: (f64, f64), q: (f64, f64), r: (f64, f64)) -> f64 {
+    (q.0 - p.0) * (r.1 - p.1) - (q.1 - p.1) * (r.0 - p.0)
+}
+
+/// Squared distance from `r` to the segment `p–q` in the plane.
+#[inline]
+pub(crate) fn segment_distance2(r: (f64, f64), p: (f64, f64), q: (f64, f64)) -> f64 {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (rx, ry) = (r.0 - p.0, r.1 - p.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        ((rx * dx + ry * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (ex, ey) = (rx - t * dx, ry - t * dy);
+    ex * ex + ey * ey
 }
 
 /// Signed solid angle of the triangle `(a, b, c)` seen from the origin.

@@ -25,7 +25,7 @@
 //! One z-layer of cells is one work item of the caller's [`Par`].
 
 use super::grid::Grid;
-use super::inside::ClosedMesh;
+use super::inside::{edge, segment_distance2, ClosedMesh};
 use crate::par::Par;
 use glam::DVec3;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -173,26 +173,4 @@ fn fill_row(
         }
     }
     true
-}
-
-/// Which side of the directed line `p → q` the point `r` lies on (twice the
-/// signed area of `p, q, r`).
-#[inline]
-fn edge(p: (f64, f64), q: (f64, f64), r: (f64, f64)) -> f64 {
-    (q.0 - p.0) * (r.1 - p.1) - (q.1 - p.1) * (r.0 - p.0)
-}
-
-/// Squared distance from `r` to the segment `p–q` in the plane.
-#[inline]
-fn segment_distance2(r: (f64, f64), p: (f64, f64), q: (f64, f64)) -> f64 {
-    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-    let (rx, ry) = (r.0 - p.0, r.1 - p.1);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        ((rx * dx + ry * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (ex, ey) = (rx - t * dx, ry - t * dy);
-    ex * ex + ey * ey
 }
