@@ -6,6 +6,8 @@
 //! The crate is organised by subsystem:
 //!
 //! * [`lbm`] — free-surface-ready D3Q19 lattice-Boltzmann solver (paper §2);
+//! * [`geometry`] — triangle meshes (OBJ/STL/PLY), inside tests,
+//!   voxelisation, sampling and iso-surfaces for scenes and exports;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;

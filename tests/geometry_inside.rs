@@ -2,7 +2,7 @@
 //! points exactly on faces, edges and vertices (on the surface counts as
 //! inside, consistently). Open meshes are refused.
 
-use detailflow::geometry::{read_obj, ClosedMesh, Location, MeshDefect, TriMesh};
+use detailflow::geometry::{read_closed_mesh, read_obj, ClosedMesh, Location, MeshDefect, MeshError, TriMesh};
 use glam::Vec3;
 
 /// Deterministic uniform numbers in [0, 1) (64-bit LCG, top bits).
@@ -25,6 +25,23 @@ fn open_mesh_is_refused_with_the_defect() {
     let e = ClosedMesh::new(read_obj("data/meshes/open_box.obj").unwrap()).unwrap_err();
     assert!(matches!(e, MeshDefect::OpenEdge { open_edges: 4, .. }), "{e:?}");
     assert!(e.to_string().contains("open"), "{e}");
+    let e = read_closed_mesh("data/meshes/open_box.obj").unwrap_err();
+    assert!(
+        matches!(
+            e,
+            MeshError::Defect {
+                defect: MeshDefect::OpenEdge { .. },
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("data/meshes/open_box.obj: edge between vertices"),
+        "{e}"
+    );
+    assert!(read_closed_mesh("data/meshes/unit_cube.obj").is_ok());
     let (p, mut t) = TriMesh::cuboid(Vec3::ZERO, Vec3::ONE).into_parts();
     t[0].swap(1, 2);
     let e = ClosedMesh::new(TriMesh::new(p, t).unwrap()).unwrap_err();

@@ -119,7 +119,7 @@ fn ply_errors_name_line_or_offset() {
     assert!(l == 5 && w.contains("unknown property type `real`"), "{l} {w}");
     let (_, w) = line(ply_err(HEAD.replace("property float z\n", "").as_bytes()));
     assert!(w.contains("x, y and z"), "{w}");
-    let (l, w) = line(ply_err(HEAD[..40].as_bytes()));
+    let (l, w) = line(ply_err(&HEAD.as_bytes()[..40]));
     assert!(l == 4 && w.contains("end_header"), "{l} {w}");
     let (l, w) = line(ply_err(format!("{HEAD}0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n").as_bytes()));
     assert!(l == 13 && w.contains("refers to vertex 5 but only 3"), "{l} {w}");

@@ -73,7 +73,7 @@ impl Grid {
         for a in 0..3 {
             // A tiny slack so that a side of exactly n·h gives n cells.
             let n = (size[a] - 1e-6).ceil().max(1.0);
-            if !(n < MAX_CELLS as f64) {
+            if n.is_nan() || n >= MAX_CELLS as f64 {
                 return Err(GridError::TooLarge([usize::MAX; 3]));
             }
             dims[a] = n as usize + 2 * margin;
@@ -147,7 +147,7 @@ impl Grid {
         let n = self.dims[axis] as f64;
         let first = ((lo - o) / h - 0.5).ceil().clamp(0.0, n);
         let last = ((hi - o) / h - 0.5).floor().clamp(-1.0, n - 1.0);
-        if !(first <= last) {
+        if first.is_nan() || last.is_nan() || first > last {
             return 0..0;
         }
         first as usize..last as usize + 1

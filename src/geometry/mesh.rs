@@ -248,7 +248,7 @@ impl TriMesh {
             .max((c - b).length_squared())
             .max((a - c).length_squared());
         let twice_area = (b - a).cross(c - a).length();
-        !(twice_area > DEGENERATE_RATIO * longest)
+        twice_area.is_nan() || twice_area <= DEGENERATE_RATIO * longest
     }
 
     /// Looks for every defect of a closed solid (see the module docs) and

@@ -1,15 +1,45 @@
 //! Geometry shared by the free-surface LBM, the SPH solver and the control
-//! layer: triangle meshes and their validation, mesh files (OBJ, STL, PLY),
-//! inside tests, voxelisation onto a regular grid, interior and surface
-//! sampling, and iso-surfaces (marching tetrahedra over the cubes of a grid).
+//! layer: triangle meshes and their validation, mesh files, inside tests,
+//! voxelisation, sampling and iso-surfaces.
 //!
-//! * [`TriMesh`] (`mesh.rs`, `repair.rs`, `primitives.rs`): indexed
-//!   triangles, area, signed volume, [`TriMesh::check`] for closedness;
-//! * [`read_mesh`] and the per-format readers and writers (`obj.rs`,
-//!   `stl.rs`, `ply.rs`), errors as [`MeshError`] naming file and line;
+//! | file | what |
+//! |---|---|
+//! | `mesh.rs` | [`TriMesh`] (positions + index triples), [`Aabb`], area, signed volume, [`TriMesh::check`] for closedness |
+//! | `repair.rs` | [`TriMesh::repair`]: weld, drop degenerate/duplicate triangles, compact; every change counted |
+//! | `primitives.rs` | [`TriMesh::cuboid`], [`TriMesh::icosphere`] |
+//! | `obj.rs`, `stl.rs`, `ply.rs` | readers and writers; [`read_mesh`] picks one by extension |
+//! | `error.rs` | [`MeshError`]: file, line or byte offset, and what to change |
+//! | `inside.rs` | [`ClosedMesh`]: refuses open meshes; inside / outside / on the surface |
+//! | `grid.rs` | [`Grid`]: origin, spacing, `nx × ny × nz`, index `i + nx·(j + ny·k)` |
+//! | `voxelize.rs` | [`voxelize_mesh`]: per-row sorted crossings, robust fallback, threads via [`Par`](crate::par::Par) |
+//! | `shape.rs` | [`Shape`]: box, sphere or closed mesh, one inside rule |
+//! | `sample.rs` | [`sample_interior`] (lattice) and [`sample_surface`] (spaced points with normals) |
+//! | `marching_cubes.rs` | [`marching_cubes`]: iso-surface of a grid field, closed by construction; Taubin smoothing |
 //!
-//! Every function that takes input from outside returns an error instead of
-//! panicking; parallel work takes the caller's [`crate::par::Par`].
+//! Conventions: triangles are counter-clockwise seen from outside; a point on
+//! the boundary of a solid is inside; every function that takes input from
+//! outside returns an error instead of panicking; parallel work takes the
+//! caller's `Par`.
+//!
+//! ```
+//! use detailflow::geometry::{marching_cubes, sample_interior, ClosedMesh, Grid, IsoOptions, Shape, TriMesh};
+//! use detailflow::par::Par;
+//! use glam::Vec3;
+//! use std::sync::Arc;
+//!
+//! // A closed mesh as a scene shape: voxelise it and fill it with particles.
+//! let ball = ClosedMesh::new(TriMesh::icosphere(Vec3::ZERO, 1.0, 3)).unwrap();
+//! let shape = Shape::Mesh(Arc::new(ball));
+//! let grid = Grid::covering(shape.bounds(), 0.1, 1).unwrap();
+//! let inside = shape.voxelize(&grid, &Par::Seq);
+//! let particles = sample_interior(&shape, 0.1, &Par::Seq).unwrap();
+//! assert!(particles.len() > 3800 && particles.len() < 4300); // 4/3 π / 0.1³ ≈ 4189
+//!
+//! // Back to a surface: the mask as a 0/1 field, iso-surface at ½.
+//! let fill: Vec<f32> = inside.iter().map(|&b| b as u8 as f32).collect();
+//! let surface = marching_cubes(&fill, &grid, &IsoOptions { level: 0.5, smoothing: 3 }).unwrap();
+//! assert!(surface.validate_closed().is_ok());
+//! ```
 
 mod error;
 mod grid;
@@ -39,6 +69,19 @@ pub use stl::{is_ascii_stl, parse_stl, read_stl, write_stl, write_stl_ascii_to, 
 pub use voxelize::{voxelize_mesh, VoxelStats};
 
 use std::path::Path;
+
+/// Reads a mesh file ([`read_mesh`]) and checks that it is closed.
+///
+/// # Errors
+/// The reader's error, or [`MeshError::Defect`] naming the file and the
+/// first defect (e.g. an open edge).
+pub fn read_closed_mesh(path: impl AsRef<Path>) -> Result<ClosedMesh, MeshError> {
+    let mesh = read_mesh(path.as_ref())?;
+    ClosedMesh::new(mesh).map_err(|defect| MeshError::Defect {
+        file: path.as_ref().display().to_string(),
+        defect,
+    })
+}
 
 /// Reads a mesh file, choosing the reader by the extension (`.obj`, `.stl`,
 /// `.ply`, any case).
