@@ -39,6 +39,9 @@ fn statement_forms() {
     assert_eq!(m.positions().len(), 4);
     assert_eq!(m.positions()[3].to_array(), [0.0, 1.0, 0.0]); // continued line
     assert_eq!(m.triangles(), &[[0, 1, 2], [0, 2, 3]]);
+    // A byte-order mark is skipped.
+    let bom = format!("\u{FEFF}{SQUARE}f 1 2 3\n");
+    assert_eq!(parse_obj(bom.as_bytes(), "bom.obj").unwrap().triangles().len(), 1);
     // A pentagon gives a fan of three.
     let m = parse_obj(format!("{SQUARE}v -1 0.5 0\nf 1 2 3 4 5\n").as_bytes(), "p.obj").unwrap();
     assert_eq!(m.triangles(), &[[0, 1, 2], [0, 2, 3], [0, 3, 4]]);

@@ -182,6 +182,12 @@ fn open_meshes_sample_and_bad_spacings_are_refused() {
         sample_interior(&b, -1.0, &Par::Seq),
         Err(SampleError::Spacing(_))
     ));
+    let nan = Shape::Sphere {
+        centre: Vec3::ZERO,
+        radius: f32::NAN,
+    };
+    assert!(matches!(sample_surface(&nan, 0.1), Err(SampleError::Sphere { .. })));
+    assert!(sample_interior(&nan, 0.1, &Par::Seq).is_err());
     let e = sample_surface(&b, 1e-6).unwrap_err();
     assert!(matches!(e, SampleError::TooMany(_)), "{e:?}");
     assert!(e.to_string().contains("coarser"));

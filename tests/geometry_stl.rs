@@ -130,7 +130,8 @@ const FACET: &str = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\
 
 #[test]
 fn ascii_errors_name_the_line() {
-    let ok = format!("solid t\n{FACET}endsolid t\n");
+    let ok = format!("solid Würfel\n{FACET}endsolid Würfel\n");
+    assert!(is_ascii_stl(ok.as_bytes()), "a UTF-8 solid name is still ASCII STL");
     assert_eq!(parse_stl(ok.as_bytes(), "a.stl").unwrap().triangles().len(), 1);
     // Two solids in one file, quads fan-triangulated.
     let quad = "facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex 1 1 0\n vertex 0 1 0\n \

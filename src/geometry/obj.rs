@@ -7,7 +7,8 @@
 //! vertex, which is right for convex polygons. Texture coordinates, normals,
 //! groups, objects, smoothing groups, materials, lines, points and comments
 //! are ignored; free-form geometry and unknown statements are refused, so
-//! nothing is dropped silently. A line ending in `\` continues on the next.
+//! nothing is dropped silently. A line ending in `\` continues on the next;
+//! a UTF-8 byte-order mark at the start is skipped.
 //! The reader returns the mesh as written; it does not check closedness.
 
 use super::error::MeshError;
@@ -68,6 +69,7 @@ pub fn parse_obj(bytes: &[u8], file: &str) -> Result<TriMesh, MeshError> {
     let mut face: Vec<u32> = Vec::new();
     let mut joined = String::new();
     let mut start_line = 0;
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes); // UTF-8 byte-order mark
     for (n, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
         let text = std::str::from_utf8(raw).map_err(|_| {

@@ -46,6 +46,8 @@ pub enum SampleError {
     Spacing(f32),
     #[error("about {0:.3e} samples at this spacing, more than 2^31; use a coarser spacing")]
     TooMany(f64),
+    #[error("sphere with centre {centre:?} and radius {radius}: both must be finite, the radius not negative")]
+    Sphere { centre: Vec3, radius: f32 },
     #[error(transparent)]
     Grid(#[from] GridError),
     #[error(transparent)]
@@ -146,6 +148,9 @@ fn subdivisions([a, b, c]: [DVec3; 3], candidate: f64) -> usize {
 }
 
 fn sample_sphere(centre: Vec3, radius: f32, spacing: f32) -> Result<SurfaceSamples, SampleError> {
+    if !(centre.is_finite() && radius.is_finite() && radius >= 0.0) {
+        return Err(SampleError::Sphere { centre, radius });
+    }
     let (r, h) = (radius as f64, spacing as f64);
     let area = 4.0 * std::f64::consts::PI * r * r;
     // Candidate spacing h/4: 16 per h², with a Fibonacci lattice's ~1.07 area per point.

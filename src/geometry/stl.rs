@@ -8,7 +8,8 @@
 //! orientation is the corner order (counter-clockwise seen from outside).
 //!
 //! **Which kind**: a file is ASCII when it starts with `solid` and its first
-//! kilobyte is text containing `facet` or `endsolid` (some binary exporters
+//! kilobyte is text (no control bytes but white space; UTF-8 names are fine)
+//! containing `facet` or `endsolid` (some binary exporters
 //! also start their header with `solid`); otherwise it is binary: an 80-byte
 //! header, a little-endian `u32` triangle count `n`, then `n` records of 50
 //! bytes (normal, three corners, 2 attribute bytes); the file must be
@@ -39,7 +40,9 @@ pub fn is_ascii_stl(bytes: &[u8]) -> bool {
     let text = &head[start..];
     text.len() >= 5
         && text[..5].eq_ignore_ascii_case(b"solid")
-        && text.iter().all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace())
+        && text
+            .iter()
+            .all(|&b| b >= 0x20 || b == b'\t' || b == b'\n' || b == b'\r' || b == 0x0c)
         && (contains(text, b"facet") || contains(text, b"endsolid"))
 }
 
