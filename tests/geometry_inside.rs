@@ -67,6 +67,8 @@ fn cube_random_points_match_the_analytic_cube() {
 fn cube_faces_edges_and_vertices_are_on_the_surface() {
     let cube = ClosedMesh::new(TriMesh::cuboid(Vec3::ZERO, Vec3::ONE)).unwrap();
     let flipped = ClosedMesh::new(TriMesh::cuboid(Vec3::ZERO, Vec3::ONE).flipped()).unwrap();
+    // The centre (0.5, 0.5, 0.5) lies on the face diagonals seen along x, y and z alike, so
+    // all three rays graze an edge there and the full winding number decides.
     let vals = [-0.25f32, 0.0, 0.25, 0.5, 1.0, 1.25];
     let (mut on, mut total) = (0, 0);
     for &x in &vals {

@@ -17,15 +17,16 @@
 //! closed set), for faces, edges and vertices alike.
 //!
 //! ## Fast path
-//! The triangles are binned once over a 2-D grid in y–z (by their y–z
-//! bounds widened by the tolerance). A query looks only at its bin: the
-//! on-surface test needs no other triangle (any triangle within the
-//! tolerance is binned there), and the winding number of a closed mesh
-//! equals the signed count of crossings of the ray from the point towards
-//! +x, all of which lie in the bin. When that ray passes within the
-//! tolerance of a triangle's edge or vertex (seen along x), the full
-//! generalised winding number over all triangles decides instead, so no
-//! answer depends on a ray hitting an edge. Cost: the triangles of one bin
+//! The triangles are binned once over three 2-D grids, across x, y and z
+//! (by their projected bounds widened by the tolerance). A query looks only
+//! at its bins: the on-surface test needs no other triangle (any triangle
+//! within the tolerance is binned there), and the winding number of a
+//! closed mesh equals the signed count of crossings of the ray from the
+//! point towards +x, all of which lie in the bin. When that ray passes
+//! within the tolerance of a triangle's edge or vertex (seen along x), the
+//! ray along +y decides, then +z, and only when all three graze an edge the
+//! full generalised winding number over all triangles, so no answer
+//! depends on a ray hitting an edge. Cost: the triangles of one bin
 //! (about √n for n triangles) per point; voxelising a grid uses rows of
 //! sorted crossings (see [`super::voxelize`]).
 
@@ -52,10 +53,18 @@ pub struct ClosedMesh {
     tris: Vec<[DVec3; 3]>,
     bounds: Aabb,
     tol: f64,
-    bins: Bins,
+    /// Bins for rays along x, y and z.
+    bins: [Bins; 3],
 }
 
-/// Triangles binned over a 2-D grid in y–z (CSR).
+/// The two axes after `axis`, cyclically: the projection plane of rays
+/// along `axis`, ordered so that `n[axis]` is the projected signed area.
+#[inline]
+fn plane(axis: usize, p: DVec3) -> (f64, f64) {
+    (p[(axis + 1) % 3], p[(axis + 2) % 3])
+}
+
+/// Triangles binned over a 2-D grid in the plane across one axis (CSR).
 #[derive(Clone, Debug)]
 struct Bins {
     origin: (f64, f64),
@@ -66,11 +75,12 @@ struct Bins {
 }
 
 impl Bins {
-    fn new(tris: &[[DVec3; 3]], bounds: Aabb, tol: f64) -> Self {
+    fn new(tris: &[[DVec3; 3]], bounds: Aabb, tol: f64, axis: usize) -> Self {
         let n = ((tris.len() as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 256);
         let (lo, hi) = (bounds.min.as_dvec3() - tol, bounds.max.as_dvec3() + tol);
-        let origin = (lo.y, lo.z);
-        let size = ((hi.y - lo.y) / n as f64, (hi.z - lo.z) / n as f64);
+        let (lo, hi) = (plane(axis, lo), plane(axis, hi));
+        let origin = lo;
+        let size = ((hi.0 - lo.0) / n as f64, (hi.1 - lo.1) / n as f64);
         let mut bins = Bins {
             origin,
             size,
@@ -82,8 +92,9 @@ impl Bins {
             .iter()
             .map(|t| {
                 let (a, b) = (t[0].min(t[1]).min(t[2]) - tol, t[0].max(t[1]).max(t[2]) + tol);
-                let (j0, k0) = bins.cell(a.y, a.z);
-                let (j1, k1) = bins.cell(b.y, b.z);
+                let (a, b) = (plane(axis, a), plane(axis, b));
+                let (j0, k0) = bins.cell(a.0, a.1);
+                let (j1, k1) = bins.cell(b.0, b.1);
                 (j0..=j1, k0..=k1)
             })
             .collect();
@@ -140,7 +151,7 @@ impl ClosedMesh {
         let bounds = mesh.bounding_box().ok_or(MeshDefect::Empty)?;
         let tris: Vec<[DVec3; 3]> = (0..mesh.triangles().len()).map(|t| mesh.corners_f64(t)).collect();
         let tol = SURFACE_TOLERANCE * bounds.size().as_dvec3().length();
-        let bins = Bins::new(&tris, bounds, tol);
+        let bins = [0, 1, 2].map(|axis| Bins::new(&tris, bounds, tol, axis));
         Ok(Self {
             mesh,
             tris,
@@ -198,7 +209,7 @@ impl ClosedMesh {
         if !(p.cmpge(lo).all() && p.cmple(hi).all()) {
             return Location::Outside;
         }
-        let near = self.bins.triangles(p.y, p.z);
+        let near = self.bins[0].triangles(p.y, p.z);
         for &t in near {
             let [a, b, c] = self.tris[t as usize].map(|v| v - p);
             let (min, max) = (a.min(b).min(c), a.max(b).max(c));
@@ -209,7 +220,11 @@ impl ClosedMesh {
                 return Location::OnSurface;
             }
         }
-        let winding = match ray_crossings(&self.tris, near, p, tol) {
+        let ray = |axis: usize| {
+            let (u, v) = plane(axis, p);
+            ray_crossings(&self.tris, self.bins[axis].triangles(u, v), p, tol, axis)
+        };
+        let winding = match ray(0).or_else(|| ray(1)).or_else(|| ray(2)) {
             Some(w) => w as f64,
             None => self.winding_number_f64(p),
         };
@@ -230,29 +245,29 @@ impl ClosedMesh {
     }
 }
 
-/// Signed number of crossings of the ray from `p` towards +x with the
+/// Signed number of crossings of the ray from `p` towards +`axis` with the
 /// triangles `ids` (entering +1, leaving −1): the winding number of a closed
 /// mesh at `p`. `None` when the ray passes within `tol` of a triangle's edge
-/// or vertex seen along x (or a triangle parallel to x), where the count is
-/// not trusted.
-pub(crate) fn ray_crossings(tris: &[[DVec3; 3]], ids: &[u32], p: DVec3, tol: f64) -> Option<i32> {
-    let r = (p.y, p.z);
+/// or vertex seen along the axis, where the count is not trusted.
+pub(crate) fn ray_crossings(tris: &[[DVec3; 3]], ids: &[u32], p: DVec3, tol: f64, axis: usize) -> Option<i32> {
+    let r = plane(axis, p);
     let mut w = 0;
     for &t in ids {
         let [a, b, c] = tris[t as usize];
-        let q = [(a.y, a.z), (b.y, b.z), (c.y, c.z)];
+        let q = [plane(axis, a), plane(axis, b), plane(axis, c)];
         if (0..3).any(|e| segment_distance2(r, q[e], q[(e + 1) % 3]) <= tol * tol) {
             return None;
         }
         let n = (b - a).cross(c - a);
-        if n.x == 0.0 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        if n[axis] == 0.0 {
             continue;
         }
-        let s = n.x.signum();
+        let s = n[axis].signum();
         if (0..3).all(|e| edge(q[e], q[(e + 1) % 3], r) * s > 0.0) {
-            let x = a.x - (n.y * (r.0 - a.y) + n.z * (r.1 - a.z)) / n.x;
-            if x > p.x {
-                w += if n.x > 0.0 { -1 } else { 1 };
+            let x = a[axis] - (n[u] * (r.0 - a[u]) + n[v] * (r.1 - a[v])) / n[axis];
+            if x > p[axis] {
+                w += if n[axis] > 0.0 { -1 } else { 1 };
             }
         }
     }

@@ -34,6 +34,7 @@ use super::shape::Shape;
 use crate::par::Par;
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use thiserror::Error;
 
 /// The most samples one call produces (estimate from area or volume).
@@ -179,10 +180,35 @@ fn check_spacing(spacing: f32) -> Result<(), SampleError> {
     }
 }
 
+/// A multiply-rotate hasher for small integer keys (cell coordinates):
+/// the default SipHash costs more than the distance tests it guards.
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+}
+
 /// Greedy thinning: keeps a point when no kept point is closer than `r`.
 struct Thinning {
     r: f64,
-    cells: HashMap<[i64; 3], Vec<u32>>,
+    cells: HashMap<[i64; 3], Vec<u32>, BuildHasherDefault<CellHasher>>,
     out: SurfaceSamples,
 }
 
@@ -190,7 +216,7 @@ impl Thinning {
     fn new(r: f64) -> Self {
         Self {
             r,
-            cells: HashMap::new(),
+            cells: HashMap::default(),
             out: SurfaceSamples::default(),
         }
     }
@@ -198,21 +224,18 @@ impl Thinning {
     fn offer(&mut self, p: DVec3, normal: Vec3) {
         let c = (p / self.r).floor().as_i64vec3().to_array();
         let r2 = self.r * self.r;
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(list) = self.cells.get(&[
-                        c[0].saturating_add(dx),
-                        c[1].saturating_add(dy),
-                        c[2].saturating_add(dz),
-                    ]) {
-                        if list
-                            .iter()
-                            .any(|&k| self.out.points[k as usize].as_dvec3().distance_squared(p) < r2)
-                        {
-                            return;
-                        }
-                    }
+        // The point's own cell first: most rejections are found there.
+        for k in [
+            13, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26,
+        ] {
+            let d = [k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1];
+            let key = [0, 1, 2].map(|a| c[a].saturating_add(d[a]));
+            if let Some(list) = self.cells.get(&key) {
+                if list
+                    .iter()
+                    .any(|&k| self.out.points[k as usize].as_dvec3().distance_squared(p) < r2)
+                {
+                    return;
                 }
             }
         }
