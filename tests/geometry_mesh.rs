@@ -173,3 +173,17 @@ fn vertex_normals_of_a_sphere_point_outwards() {
         assert!(p.normalize().dot(n) > 0.999, "{p} {n}");
     }
 }
+
+#[test]
+fn transforms_keep_meshes_outward_oriented() {
+    use glam::{Affine3A, Quat};
+    let m = TriMesh::cuboid(Vec3::ZERO, Vec3::ONE);
+    // Mirror in y and stretch: volume 2·1·3 = 6, still positive and closed (1e-6: f32 positions).
+    let t = Affine3A::from_scale_rotation_translation(Vec3::new(2.0, -1.0, 3.0), Quat::from_rotation_z(0.3), Vec3::X);
+    let tm = m.transformed(t);
+    assert_eq!(tm.check().first, None);
+    assert!((tm.signed_volume() - 6.0).abs() < 1e-5, "{}", tm.signed_volume());
+    let plain = m.transformed(Affine3A::from_translation(Vec3::new(0.5, 0.0, -2.0)));
+    assert_eq!(plain.triangles(), m.triangles());
+    assert!((plain.signed_volume() - 1.0).abs() < 1e-12);
+}

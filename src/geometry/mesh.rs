@@ -360,6 +360,20 @@ impl TriMesh {
         }
     }
 
+    /// The mesh mapped by an affine transform (scene placement). A transform
+    /// that mirrors (negative determinant) also reverses every winding, so
+    /// the result stays outward-oriented.
+    pub fn transformed(&self, t: glam::Affine3A) -> TriMesh {
+        let positions = self.positions.iter().map(|&p| t.transform_point3(p)).collect();
+        let mirrored = t.matrix3.determinant() < 0.0;
+        let triangles = if mirrored {
+            self.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect()
+        } else {
+            self.triangles.clone()
+        };
+        TriMesh { positions, triangles }
+    }
+
     /// Appends another mesh (indices shifted).
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;
