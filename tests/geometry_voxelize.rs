@@ -88,6 +88,21 @@ fn rows_agree_with_the_inside_test_on_every_cell() {
 }
 
 #[test]
+fn grids_that_cut_through_the_mesh_or_miss_it() {
+    // A domain that holds only part of an obstacle: crossings outside the grid still count.
+    let sphere = ClosedMesh::new(TriMesh::icosphere(Vec3::ZERO, 1.0, 3)).unwrap();
+    let part = Grid::new(Vec3::new(0.3, -0.4, -1.5), 0.06, [20, 15, 40]).unwrap();
+    agrees_cell_by_cell(&sphere, &part);
+    let (mask, _) = voxelize_mesh(&sphere, &part, &Par::Seq);
+    assert!(count(&mask) > 0 && count(&mask) < part.cells());
+    // Inside the sphere entirely, and beside it entirely.
+    let within = Grid::new(Vec3::splat(-0.3), 0.05, [12, 12, 12]).unwrap();
+    assert_eq!(count(&voxelize_mesh(&sphere, &within, &Par::Seq).0), within.cells());
+    let beside = Grid::new(Vec3::new(1.5, -1.0, -1.0), 0.1, [5, 20, 20]).unwrap();
+    assert_eq!(count(&voxelize_mesh(&sphere, &beside, &Par::Seq).0), 0);
+}
+
+#[test]
 fn shells_and_overlaps_follow_the_winding_rule() {
     let mut shell = TriMesh::icosphere(Vec3::ZERO, 1.0, 3);
     shell.append(&TriMesh::icosphere(Vec3::ZERO, 0.5, 3).flipped());
