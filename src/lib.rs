@@ -8,6 +8,8 @@
 //! * [`lbm`] — free-surface-ready D3Q19 lattice-Boltzmann solver (paper §2);
 //! * [`io`] — memory-mapped frame dumps ([`io::dump`]: writer, validating
 //!   zero-copy reader, the `inspect` tool) and the JSON writer;
+//! * [`geometry`] — triangle meshes (OBJ/STL/PLY), inside tests,
+//!   voxelisation, sampling and iso-surfaces for scenes and exports;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;
@@ -30,6 +32,7 @@
 //! ```
 
 pub mod bench;
+pub mod geometry;
 pub mod io;
 pub mod lbm;
 pub mod mem;
