@@ -77,9 +77,8 @@ impl Shape {
         }
         let [nx, ny, _] = grid.dims();
         let mut mask = vec![false; grid.cells()];
-        let base = mask.as_ptr() as usize;
-        par.for_each_chunk_mut(&mut mask, nx * ny, |layer| {
-            let k = (layer.as_ptr() as usize - base) / (nx * ny);
+        par.for_each_chunk_mut(&mut mask, nx * ny, |first, layer| {
+            let k = first / (nx * ny);
             let zc = grid.axis_centre(2, k);
             for j in 0..ny {
                 let yc = grid.axis_centre(1, j);

@@ -46,12 +46,11 @@ pub fn voxelize_mesh(mesh: &ClosedMesh, grid: &Grid, par: &Par) -> (Vec<bool>, V
     let tol = mesh.tolerance();
     let (start, ids) = bin_rows(mesh, grid);
     let mut mask = vec![false; grid.cells()];
-    let base = mask.as_ptr() as usize;
     let fallback = AtomicUsize::new(0);
     let inside = AtomicUsize::new(0);
-    par.for_each_chunk_mut(&mut mask, nx * ny, |layer| {
+    par.for_each_chunk_mut(&mut mask, nx * ny, |first, layer| {
         // The layer's z index from its place in the mask.
-        let k = (layer.as_ptr() as usize - base) / (nx * ny);
+        let k = first / (nx * ny);
         let mut cross: Vec<(f64, i32)> = Vec::new();
         let (mut fb, mut count) = (0, 0);
         for j in 0..ny {
