@@ -10,6 +10,7 @@
 //! | [`free_surface`] | free-surface passes: mass exchange, reconstruction, conversions, fix-up, excess mass |
 //! | [`tracers`] | massless particles advected with the interpolated lattice velocity |
 //! | [`units`] | physical ↔ lattice units and the stability checks |
+//! | [`shapes`] | shapes and meshes as cell masks; the liquid surface by marching cubes |
 //! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
 
 pub mod boundary;
@@ -17,6 +18,7 @@ pub mod collide;
 pub mod d3q19;
 pub mod free_surface;
 pub mod lattice;
+pub mod shapes;
 pub mod solver;
 pub mod stream;
 pub mod tracers;
