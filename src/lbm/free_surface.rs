@@ -177,6 +177,17 @@ impl FreeSurface {
         self.mass.as_slice()[idx]
     }
 
+    /// Cells whose type changed in the last [`advance`](Self::advance) that
+    /// returned true (filled, emptied, and the cells that joined the surface).
+    pub fn changed(&self) -> impl Iterator<Item = u32> + '_ {
+        self.filled
+            .iter()
+            .chain(&self.emptied)
+            .chain(&self.fresh)
+            .chain(&self.exposed)
+            .copied()
+    }
+
     /// Number of interface cells.
     pub fn interface_cells(&self) -> usize {
         self.interface.len()

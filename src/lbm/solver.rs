@@ -75,6 +75,8 @@ pub struct LbmSolver {
     params: KernelParams,
     force_field: Option<[AlignedBuf; 3]>,
     free_surface: Option<FreeSurface>,
+    /// Scratch: rows whose runs change in this step.
+    dirty_rows: Vec<u32>,
     velocities: Vec<[f32; 3]>,
     time: u64,
 }
@@ -123,6 +125,7 @@ impl LbmSolver {
             params,
             force_field,
             free_surface: None,
+            dirty_rows: Vec::new(),
             velocities,
             time: 0,
         };
@@ -274,7 +277,15 @@ impl LbmSolver {
     pub fn move_surface(&mut self, par: &Par) {
         if let Some(fs) = &mut self.free_surface {
             if fs.advance(&mut self.lattice, self.time % 2 == 1, par) {
-                self.sweep.rebuild(&self.lattice, &self.velocities);
+                // rescan only the rows where cells changed type
+                let d = self.lattice.dims;
+                self.dirty_rows.clear();
+                self.dirty_rows.extend(fs.changed().map(|idx| {
+                    let [_, y, z] = d.coords(idx as usize);
+                    ((y - 1) + d.ny * (z - 1)) as u32
+                }));
+                self.sweep
+                    .update_rows(&self.lattice, &self.velocities, &mut self.dirty_rows);
             }
         }
     }

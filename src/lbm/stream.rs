@@ -78,6 +78,11 @@ pub fn x_face_link(lattice: &Lattice, x: usize, i: usize) -> bool {
 pub struct Sweep {
     runs: Vec<Run>,
     walls: Vec<EndWalls>,
+    /// `row_runs[r]..row_runs[r + 1]` are the runs of interior row `r = (y−1) + ny·(z−1)`.
+    row_runs: Vec<u32>,
+    next_runs: Vec<Run>,
+    next_walls: Vec<EndWalls>,
+    next_row_runs: Vec<u32>,
     /// `chunks[c]..chunks[c + 1]` are the runs of chunk `c`.
     chunks: Vec<usize>,
     cells: usize,
@@ -96,8 +101,12 @@ impl Sweep {
         let mut s = Self {
             runs: Vec::new(),
             walls: Vec::new(),
+            row_runs: Vec::new(),
             chunks: Vec::new(),
             cells: 0,
+            next_runs: Vec::new(),
+            next_walls: Vec::new(),
+            next_row_runs: Vec::new(),
         };
         s.rebuild(lattice, velocities);
         s
@@ -107,79 +116,80 @@ impl Sweep {
     /// (no allocation once they have grown to the lattice's needs).
     pub fn rebuild(&mut self, lattice: &Lattice, velocities: &[[f32; 3]]) {
         let d = lattice.dims;
-        let runs = &mut self.runs;
-        let walls = &mut self.walls;
-        runs.clear();
-        walls.clear();
+        self.runs.clear();
+        self.walls.clear();
+        self.row_runs.clear();
         let mut cells = 0;
         for z in 1..=d.nz {
             for y in 1..=d.ny {
-                // the row's flags, x = 1..=nx at row[1..=nx]; rows without liquid are skipped
-                // with one branch-free (vectorised) test
-                let row0 = d.index(0, y, z);
-                let row = &lattice.flags[row0..row0 + d.nx + 2];
-                let liquid = |f: u8| cell::is_liquid(cell::kind(f));
-                if !row[1..=d.nx].iter().fold(false, |acc, &f| acc | liquid(f)) {
-                    continue;
-                }
-                let mut x = 1;
-                while x <= d.nx {
-                    if !liquid(row[x]) {
-                        x += 1;
-                        continue;
-                    }
-                    let start = x;
-                    while x <= d.nx && liquid(row[x]) {
-                        x += 1;
-                    }
-                    let px = lattice.periodic_x;
-                    let wrap = u8::from(px && start == 1) | (u8::from(px && x == d.nx + 1) << 1);
-                    let (first, last) = (d.index(start, y, z), d.index(x - 1, y, z));
-                    let ends = |cell: usize, xc: usize, dirs: [usize; 5]| {
-                        dirs.map(|i| {
-                            let n = lattice.neighbour(cell, i);
-                            match wall_delta(i, lattice.flags[n], velocities) {
-                                Some(delta) if x_face_link(lattice, xc, i) => delta,
-                                _ => f32::NAN,
-                            }
-                        })
-                    };
-                    let end = EndWalls {
-                        first: ends(first, start, X_NEG),
-                        last: ends(last, x - 1, X_POS),
-                    };
-                    let has_walls = end.first.iter().chain(&end.last).any(|d| !d.is_nan());
-                    let walls_at = if has_walls {
-                        walls.push(end);
-                        (walls.len() - 1) as u32
-                    } else {
-                        u32::MAX
-                    };
-                    runs.push(Run {
-                        start: first as u32,
-                        len: (x - start) as u32,
-                        wrap,
-                        walls: walls_at,
-                    });
-                    cells += x - start;
-                }
+                self.row_runs.push(self.runs.len() as u32);
+                cells += scan_row(lattice, velocities, y, z, &mut self.runs, &mut self.walls);
             }
         }
+        self.row_runs.push(self.runs.len() as u32);
+        self.cells = cells;
+        self.split_chunks();
+    }
+
+    /// Rescan only the interior rows in `dirty` (row `(y−1) + ny·(z−1)`,
+    /// any order, duplicates allowed; sorted here) and keep every other row's
+    /// runs: O(runs + dirty rows × nx) instead of a scan of the whole lattice.
+    pub fn update_rows(&mut self, lattice: &Lattice, velocities: &[[f32; 3]], dirty: &mut Vec<u32>) {
+        dirty.sort_unstable();
+        dirty.dedup();
+        let d = lattice.dims;
+        self.next_runs.clear();
+        self.next_walls.clear();
+        self.next_row_runs.clear();
+        let mut cells = 0;
+        let mut next_dirty = dirty.iter().copied().peekable();
+        for row in 0..(d.ny * d.nz) as u32 {
+            self.next_row_runs.push(self.next_runs.len() as u32);
+            if next_dirty.peek() == Some(&row) {
+                next_dirty.next();
+                let (y, z) = (row as usize % d.ny + 1, row as usize / d.ny + 1);
+                cells += scan_row(lattice, velocities, y, z, &mut self.next_runs, &mut self.next_walls);
+                continue;
+            }
+            let (a, b) = (
+                self.row_runs[row as usize] as usize,
+                self.row_runs[row as usize + 1] as usize,
+            );
+            for r in &self.runs[a..b] {
+                let mut r = *r;
+                if r.walls != u32::MAX {
+                    self.next_walls.push(self.walls[r.walls as usize]);
+                    r.walls = (self.next_walls.len() - 1) as u32;
+                }
+                cells += r.len as usize;
+                self.next_runs.push(r);
+            }
+        }
+        self.next_row_runs.push(self.next_runs.len() as u32);
+        std::mem::swap(&mut self.runs, &mut self.next_runs);
+        std::mem::swap(&mut self.walls, &mut self.next_walls);
+        std::mem::swap(&mut self.row_runs, &mut self.next_row_runs);
+        self.cells = cells;
+        self.split_chunks();
+    }
+
+    /// Split the runs into chunks of about equal cell count.
+    fn split_chunks(&mut self) {
+        let cells = self.cells;
         let n_chunks = (cells / MIN_CHUNK_CELLS).clamp(1, MAX_CHUNKS);
         let chunks = &mut self.chunks;
         chunks.clear();
         chunks.push(0);
         let mut acc = 0;
-        for (r, run) in runs.iter().enumerate() {
+        for (r, run) in self.runs.iter().enumerate() {
             acc += run.len as usize;
             if acc * n_chunks >= cells * chunks.len() && chunks.len() < n_chunks {
                 chunks.push(r + 1);
             }
         }
-        if *chunks.last().unwrap() != runs.len() {
-            chunks.push(runs.len());
+        if *chunks.last().unwrap() != self.runs.len() {
+            chunks.push(self.runs.len());
         }
-        self.cells = cells;
     }
 
     /// Fluid cells swept per step.
@@ -196,6 +206,69 @@ impl Sweep {
     pub fn chunk_count(&self) -> usize {
         self.chunks.len() - 1
     }
+}
+
+/// Append the runs of interior row `(y, z)` (padded coordinates) and their
+/// x-wall tables; returns the row's liquid cells.
+fn scan_row(
+    lattice: &Lattice,
+    velocities: &[[f32; 3]],
+    y: usize,
+    z: usize,
+    runs: &mut Vec<Run>,
+    walls: &mut Vec<EndWalls>,
+) -> usize {
+    let d = lattice.dims;
+    // the row's flags, x = 1..=nx at row[1..=nx]; rows without liquid are skipped
+    // with one branch-free (vectorised) test
+    let row0 = d.index(0, y, z);
+    let row = &lattice.flags[row0..row0 + d.nx + 2];
+    let liquid = |f: u8| cell::is_liquid(cell::kind(f));
+    if !row[1..=d.nx].iter().fold(false, |acc, &f| acc | liquid(f)) {
+        return 0;
+    }
+    let mut cells = 0;
+    let mut x = 1;
+    while x <= d.nx {
+        if !liquid(row[x]) {
+            x += 1;
+            continue;
+        }
+        let start = x;
+        while x <= d.nx && liquid(row[x]) {
+            x += 1;
+        }
+        let px = lattice.periodic_x;
+        let wrap = u8::from(px && start == 1) | (u8::from(px && x == d.nx + 1) << 1);
+        let (first, last) = (d.index(start, y, z), d.index(x - 1, y, z));
+        let ends = |cell: usize, xc: usize, dirs: [usize; 5]| {
+            dirs.map(|i| {
+                let n = lattice.neighbour(cell, i);
+                match wall_delta(i, lattice.flags[n], velocities) {
+                    Some(delta) if x_face_link(lattice, xc, i) => delta,
+                    _ => f32::NAN,
+                }
+            })
+        };
+        let end = EndWalls {
+            first: ends(first, start, X_NEG),
+            last: ends(last, x - 1, X_POS),
+        };
+        let walls_at = if end.first.iter().chain(&end.last).any(|d| !d.is_nan()) {
+            walls.push(end);
+            (walls.len() - 1) as u32
+        } else {
+            u32::MAX
+        };
+        runs.push(Run {
+            start: first as u32,
+            len: (x - start) as u32,
+            wrap,
+            walls: walls_at,
+        });
+        cells += x - start;
+    }
+    cells
 }
 
 /// Body force over the padded lattice.
@@ -433,6 +506,66 @@ fn x_walls<const ODD: bool>(sh: Shared<'_>, r: &Run) {
                     *sh.base.offset(a) = *sh.base.offset(b) + delta;
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lbm::lattice::Dims;
+
+    /// Rescanning only the rows that changed gives the same runs and chunks as
+    /// a full rebuild.
+    #[test]
+    fn update_rows_equals_rebuild() {
+        let d = Dims::new(40, 6, 5);
+        let mut lat = Lattice::new(d, false);
+        let vel: Vec<[f32; 3]> = Vec::new();
+        // walls on the x faces so runs carry x-wall tables
+        for z in 0..d.nz + 2 {
+            for y in 0..d.ny + 2 {
+                lat.flags[d.index(0, y, z)] = cell::SOLID;
+                lat.flags[d.index(d.nx + 1, y, z)] = cell::SOLID;
+            }
+        }
+        let mut sweep = Sweep::build(&lat, &vel);
+        let mut state = 12345u64;
+        for round in 0..20 {
+            let mut dirty = Vec::new();
+            for _ in 0..7 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let (x, y, z) = (
+                    (state >> 20) as usize % d.nx,
+                    (state >> 40) as usize % d.ny,
+                    (state >> 50) as usize % d.nz,
+                );
+                let idx = d.interior(x, y, z);
+                lat.flags[idx] = if lat.kind(idx) == cell::GAS {
+                    cell::INTERFACE
+                } else {
+                    cell::GAS
+                };
+                dirty.push((y + d.ny * z) as u32);
+            }
+            sweep.update_rows(&lat, &vel, &mut dirty);
+            let fresh = Sweep::build(&lat, &vel);
+            assert_eq!(sweep.runs, fresh.runs, "round {round}");
+            // NaN marks "no wall": compare bit patterns
+            let bits = |w: &[EndWalls]| -> Vec<u32> {
+                w.iter()
+                    .flat_map(|e| e.first.iter().chain(&e.last).map(|v| v.to_bits()))
+                    .collect()
+            };
+            assert_eq!(bits(&sweep.walls), bits(&fresh.walls), "round {round}");
+            assert_eq!(sweep.row_runs, fresh.row_runs, "round {round}");
+            assert_eq!(
+                (sweep.cells, &sweep.chunks),
+                (fresh.cells, &fresh.chunks),
+                "round {round}"
+            );
         }
     }
 }
