@@ -415,6 +415,8 @@ impl FreeSurface {
         self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
         self.interface.extend_from_slice(&self.fresh);
         self.interface.extend_from_slice(&self.exposed);
+        // in memory order: neighbouring interface cells then share cache lines in every plane
+        self.interface.sort_unstable();
     }
 
     fn collect_interface(&mut self, lattice: &Lattice) {
