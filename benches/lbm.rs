@@ -5,7 +5,9 @@
 //! * `stream_collide`: full steps on a periodic box at 1 and 2 threads
 //!   (throughput in cell updates). The lattice here is kept small so criterion
 //!   finishes quickly; the memory-bound figure against the roofline is
-//!   `detailflow bench --case lbm_fluid` on a 1.27 GB lattice.
+//!   `detailflow bench --case lbm_fluid` on a 1.27 GB lattice;
+//! * `free_surface_dam_break`: steps of a 96×60×48 dam break after release at
+//!   1 and 2 threads (throughput in liquid cell updates).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use detailflow::lbm::collide::{collide_run, collide_run_scalar, Collision, Force};
@@ -62,5 +64,42 @@ fn steps(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernel, steps);
+fn free_surface(c: &mut Criterion) {
+    use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, Phase};
+    let a = 24;
+    let cfg = LbmConfig {
+        size: [4 * a, 5 * a / 2, 2 * a],
+        faces: [[Face::Wall; 2]; 3],
+        collision: Collision::bgk(0.51).with_les(0.1),
+        body_force: [0.0, -0.0025 / a as f32, 0.0],
+        force_field: false,
+    };
+    let mut g = c.benchmark_group("free_surface_dam_break");
+    g.sample_size(10);
+    for threads in [1, 2] {
+        let par = Par::threads(threads).unwrap();
+        let mut s = LbmSolver::new(cfg.clone()).unwrap();
+        s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, _| {
+            if x < a && y < 2 * a {
+                Phase::Liquid
+            } else {
+                Phase::Gas
+            }
+        });
+        for _ in 0..200 {
+            s.step(&par);
+        }
+        // throughput in liquid (non-gas) cell updates at the state after release
+        g.throughput(Throughput::Elements(2 * s.fluid_cells() as u64));
+        g.bench_function(BenchmarkId::new("step_pair", threads), |b| {
+            b.iter(|| {
+                s.step(&par);
+                s.step(&par);
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, kernel, steps, free_surface);
 criterion_main!(benches);
