@@ -6,12 +6,13 @@
 //! The crate is organised by subsystem:
 //!
 //! * [`lbm`] — free-surface-ready D3Q19 lattice-Boltzmann solver (paper §2);
+//! * [`sph`] — SPH solver: cell-linked lists, kernels, WCSPH / DFSPH, Akinci boundaries;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;
 //! * [`mem`] — 64-byte aligned structure-of-arrays storage.
 //!
-//! The SPH solver, the control layer (paper §3), scene files and frame dumps
+//! The control layer (paper §3), scene files and frame dumps
 //! have their own modules as they land; see `ARCHITECTURE.md`.
 //!
 //! ```
@@ -34,4 +35,5 @@ pub mod mem;
 pub mod metrics;
 pub mod par;
 pub mod scene;
+pub mod sph;
 pub mod world;

@@ -194,7 +194,7 @@ fn run(
     }
     if let Some(dir) = out {
         let stages = Json::Obj(
-            Stage::ALL
+            Stage::LBM
                 .iter()
                 .map(|&s| (s.name().to_string(), Json::from(world.timers.seconds(s))))
                 .collect(),

@@ -15,10 +15,40 @@ pub enum Stage {
     Boundaries,
     /// Stability scan for non-finite values.
     StabilityCheck,
+    /// SPH: cell grid, reorder, neighbour lists.
+    SphNeighbours,
+    /// SPH: densities and per-pair kernel gradients.
+    SphDensity,
+    /// SPH: pressure solve (DFSPH: factor, divergence-free and constant-density solves).
+    SphPressure,
+    /// SPH: non-pressure forces, time step, XSPH.
+    SphForces,
+    /// SPH: position update.
+    SphIntegrate,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 3] = [Stage::StreamCollide, Stage::Boundaries, Stage::StabilityCheck];
+    /// The stages of an LBM step.
+    pub const LBM: [Stage; 3] = [Stage::StreamCollide, Stage::Boundaries, Stage::StabilityCheck];
+    /// The stages of an SPH step.
+    pub const SPH: [Stage; 6] = [
+        Stage::SphNeighbours,
+        Stage::SphDensity,
+        Stage::SphPressure,
+        Stage::SphForces,
+        Stage::SphIntegrate,
+        Stage::StabilityCheck,
+    ];
+    pub const ALL: [Stage; 8] = [
+        Stage::StreamCollide,
+        Stage::Boundaries,
+        Stage::StabilityCheck,
+        Stage::SphNeighbours,
+        Stage::SphDensity,
+        Stage::SphPressure,
+        Stage::SphForces,
+        Stage::SphIntegrate,
+    ];
 
     /// Stable name used in summaries and JSON.
     pub fn name(self) -> &'static str {
@@ -26,6 +56,11 @@ impl Stage {
             Stage::StreamCollide => "stream_collide",
             Stage::Boundaries => "boundaries",
             Stage::StabilityCheck => "stability_check",
+            Stage::SphNeighbours => "neighbours",
+            Stage::SphDensity => "density",
+            Stage::SphPressure => "pressure",
+            Stage::SphForces => "forces",
+            Stage::SphIntegrate => "integrate",
         }
     }
 }

@@ -1,0 +1,182 @@
+//! Boundary particles (Akinci et al. 2012): static particles sampled on the
+//! walls, each with a volume `V_b = 1 / Σ_k W(x_b − x_k)` summed over the
+//! boundary particles near it (Akinci eq. 4; `ψ_b = ρ0 V_b`), so a densely
+//! sampled patch of wall counts for as much fluid as a sparse one.
+//!
+//! Walls enter the density (`ρ0 Σ_b V_b W_ib`, Akinci eq. 6) and the
+//! pressure forces (Akinci eq. 10); they are free-slip.
+//!
+//! Boxes are sampled here ([`Boundary::add_tank`]); any other surface (a
+//! triangle mesh sampled elsewhere) comes in as points and normals
+//! ([`Boundary::add_points`]).
+
+use super::grid::{Grid, OutsideGrid};
+use super::kernels::Kernel;
+use crate::par::Par;
+
+/// Static boundary particles.
+#[derive(Default)]
+pub struct Boundary {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    /// Outward normals as given (kept for later wall models; Akinci's pressure
+    /// coupling does not need them). Zero for sampled boxes' corners.
+    normals: [Vec<f32>; 3],
+    volume: Vec<f32>,
+    grid: Option<Grid>,
+}
+
+impl Boundary {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Add sampled surface points with their normals (one normal per point).
+    ///
+    /// # Panics
+    /// When the two lists differ in length.
+    pub fn add_points(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]]) {
+        assert_eq!(points.len(), normals.len(), "one normal per boundary point");
+        for (p, n) in points.iter().zip(normals) {
+            self.x.push(p[0]);
+            self.y.push(p[1]);
+            self.z.push(p[2]);
+            for a in 0..3 {
+                self.normals[a].push(n[a]);
+            }
+        }
+        self.grid = None;
+    }
+
+    /// Walls of a tank whose *inside* is the box `[lo, hi]`: `layers` layers
+    /// of particles at `spacing`, the first half a spacing outside each face
+    /// (so fluid sampled from `lo + spacing/2` sits one spacing from the wall
+    /// particles). With `open_top` the +y face is left out.
+    pub fn add_tank(&mut self, lo: [f32; 3], hi: [f32; 3], spacing: f32, layers: usize, open_top: bool) {
+        let n: [i64; 3] = std::array::from_fn(|a| ((hi[a] - lo[a]) / spacing).round() as i64);
+        let l = layers as i64;
+        let top = if open_top { n[1] } else { n[1] + l };
+        let mut pts = Vec::new();
+        let mut nrm = Vec::new();
+        for k in -l..n[2] + l {
+            for j in -l..top {
+                for i in -l..n[0] + l {
+                    let idx = [i, j, k];
+                    let outside = (0..3).any(|a| idx[a] < 0 || idx[a] >= n[a]);
+                    if !outside {
+                        continue;
+                    }
+                    pts.push(std::array::from_fn(|a| lo[a] + (idx[a] as f32 + 0.5) * spacing));
+                    nrm.push(std::array::from_fn(|a| {
+                        if idx[a] < 0 {
+                            1.0
+                        } else if idx[a] >= n[a] {
+                            -1.0
+                        } else {
+                            0.0
+                        }
+                    }));
+                }
+            }
+        }
+        self.add_points(&pts, &nrm);
+    }
+
+    /// Sort the particles along the grid's curve and compute their volumes.
+    pub(crate) fn prepare<K: Kernel>(&mut self, k: &K, par: &Par) -> Result<(), OutsideGrid> {
+        if self.is_empty() {
+            self.grid = None;
+            return Ok(());
+        }
+        let (lo, hi) = self.bounds();
+        let pad = k.radius();
+        let mut grid = Grid::new(lo.map(|v| v - pad), hi.map(|v| v + pad), k.radius());
+        grid.build([&self.x, &self.y, &self.z], par)?;
+        let order = grid.sorted().to_vec();
+        for v in [&mut self.x, &mut self.y, &mut self.z]
+            .into_iter()
+            .chain(self.normals.iter_mut())
+        {
+            let old = v.clone();
+            for (d, &o) in v.iter_mut().zip(&order) {
+                *d = old[o as usize];
+            }
+        }
+        grid.mark_identity();
+        self.volume.clear();
+        for b in 0..self.len() {
+            let mut sum = 0.0f32;
+            grid.for_each_within(self.positions(), self.position(b), k.radius(), |_, d2| {
+                sum += k.w(d2.sqrt())
+            });
+            self.volume.push(1.0 / sum);
+        }
+        self.grid = Some(grid);
+        Ok(())
+    }
+
+    /// Bounding box of the particles.
+    pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for b in 0..self.len() {
+            let p = self.position(b);
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        (lo, hi)
+    }
+
+    pub fn position(&self, b: usize) -> [f32; 3] {
+        [self.x[b], self.y[b], self.z[b]]
+    }
+
+    pub fn positions(&self) -> [&[f32]; 3] {
+        [&self.x, &self.y, &self.z]
+    }
+
+    pub fn normal(&self, b: usize) -> [f32; 3] {
+        [self.normals[0][b], self.normals[1][b], self.normals[2][b]]
+    }
+
+    /// Volumes `V_b` (after the solver prepared the boundary).
+    pub fn volumes(&self) -> &[f32] {
+        &self.volume
+    }
+
+    pub(crate) fn grid(&self) -> Option<&Grid> {
+        self.grid.as_ref()
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        4 * 7 * self.x.capacity() + self.grid.as_ref().map_or(0, Grid::bytes)
+    }
+}
+
+/// Lattice points `lo + (i + ½) spacing` inside the box `[lo, hi]`: fluid
+/// sampled from a box at the particle spacing.
+pub fn box_lattice(lo: [f32; 3], hi: [f32; 3], spacing: f32) -> Vec<[f32; 3]> {
+    let n: [usize; 3] = std::array::from_fn(|a| ((hi[a] - lo[a]) / spacing).round().max(0.0) as usize);
+    let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let idx = [i, j, k];
+                out.push(std::array::from_fn(|a| lo[a] + (idx[a] as f32 + 0.5) * spacing));
+            }
+        }
+    }
+    out
+}

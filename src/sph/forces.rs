@@ -1,0 +1,180 @@
+//! Non-pressure forces, the time step, XSPH and position integration.
+//!
+//! * Gravity `g` and, when `ν > 0`, the viscosity of Monaghan (1992, 2005)
+//!   in the form SPlisHSPlasH calls "standard" (Müller 2003 §4.2 uses the
+//!   Laplacian of its viscosity kernel instead; this form conserves linear
+//!   and angular momentum with the kernel gradient we already store):
+//!   `a_i = 2(d + 2) ν Σ_j V (v_ij · x_ij)/(|x_ij|² + 0.01 h²) ∇W_ij`.
+//!   Walls are free-slip (no boundary viscosity).
+//! * Time step (CFL): `dt = min(λ d / |v|_max, λ √(d / |a|_max))` with the
+//!   particle spacing `d`, clamped to `[dt_min, dt_max]`.
+//! * XSPH (Monaghan 1989), when `c > 0`: `v_i ← v_i + c Σ_j V (v_j − v_i) W_ij`.
+//! * Symplectic Euler: `x ← x + dt v` after the pressure solve has corrected `v`.
+
+use super::kernels::Kernel;
+use super::neighbours::NeighbourLists;
+use super::particles::{core, Attr, Particles};
+use super::shared::{for_chunks, put, Out, PerChunk};
+use crate::par::Par;
+
+/// Non-pressure accelerations into `a`; returns `(max |a|², max |v|²)`.
+pub fn non_pressure(
+    p: &mut Particles,
+    lists: &NeighbourLists,
+    gravity: [f32; 3],
+    viscosity: f32,
+    volume: f32,
+    radius: f32,
+    par: &Par,
+) -> (f32, f32) {
+    let (c, _) = p.split_mut();
+    let [x, y, z, vx, vy, vz, ax, ay, az, _rho] = c;
+    let (x, y, z, vx, vy, vz) = (&*x, &*y, &*z, &*vx, &*vy, &*vz);
+    let (oax, oay, oaz) = (Out::new(ax), Out::new(ay), Out::new(az));
+    let mut amax = PerChunk::new(0.0f32);
+    let mut vmax = PerChunk::new(0.0f32);
+    let (oam, ovm) = (amax.out(), vmax.out());
+    let visc = 10.0 * viscosity * volume;
+    let eps = 0.01 * radius * radius;
+    for_chunks(par, lists, |ci, ch| {
+        // SAFETY: chunks cover disjoint particle ranges.
+        let (ax, ay, az) = unsafe {
+            (
+                oax.range(ch.begin..ch.end),
+                oay.range(ch.begin..ch.end),
+                oaz.range(ch.begin..ch.end),
+            )
+        };
+        let (mut am, mut vm) = (0.0f32, 0.0f32);
+        for k in 0..ch.end - ch.begin {
+            let i = ch.begin + k;
+            let (mut a0, mut a1, mut a2) = (gravity[0], gravity[1], gravity[2]);
+            if viscosity > 0.0 {
+                let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+                for q in ch.fluid(k) {
+                    let j = ch.idx[q] as usize;
+                    let (dx, dy, dz) = (x[i] - x[j], y[i] - y[j], z[i] - z[j]);
+                    let vij = (vx[i] - vx[j]) * dx + (vy[i] - vy[j]) * dy + (vz[i] - vz[j]) * dz;
+                    let f = vij / (dx * dx + dy * dy + dz * dz + eps);
+                    s0 += f * ch.gx[q];
+                    s1 += f * ch.gy[q];
+                    s2 += f * ch.gz[q];
+                }
+                a0 += visc * s0;
+                a1 += visc * s1;
+                a2 += visc * s2;
+            }
+            ax[k] = a0;
+            ay[k] = a1;
+            az[k] = a2;
+            am = am.max(a0 * a0 + a1 * a1 + a2 * a2);
+            vm = vm.max(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+        }
+        put(&oam, ci, am);
+        put(&ovm, ci, vm);
+    });
+    let nc = lists.chunks().len();
+    let a2 = amax.values(nc).iter().copied().fold(0.0, f32::max);
+    let v2 = vmax.values(nc).iter().copied().fold(0.0, f32::max);
+    (a2, v2)
+}
+
+/// CFL time step from the largest speed and acceleration, clamped.
+pub fn cfl_dt(cfl: f32, spacing: f32, v2max: f32, a2max: f32, dt_min: f32, dt_max: f32) -> f32 {
+    let mut dt = dt_max;
+    let v = v2max.sqrt();
+    if v > 0.0 {
+        dt = dt.min(cfl * spacing / v);
+    }
+    let a = a2max.sqrt();
+    if a > 0.0 {
+        dt = dt.min(cfl * (spacing / a).sqrt());
+    }
+    dt.max(dt_min)
+}
+
+/// `v ← v + dt a`.
+pub fn kick(p: &mut Particles, dt: f32, par: &Par) {
+    let (c, _) = p.split_mut();
+    let [_, _, _, vx, vy, vz, ax, ay, az, _] = c;
+    let chunk = 8192;
+    for (v, a) in [(vx, &*ax), (vy, &*ay), (vz, &*az)] {
+        let ov = Out::new(v);
+        let n = a.len();
+        par.for_each(n.div_ceil(chunk), |c| {
+            let r = c * chunk..((c + 1) * chunk).min(n);
+            // SAFETY: disjoint ranges per work item.
+            let v = unsafe { ov.range(r.clone()) };
+            for (v, a) in v.iter_mut().zip(&a[r]) {
+                *v += dt * a;
+            }
+        });
+    }
+}
+
+/// `x ← x + dt v`.
+pub fn drift(p: &mut Particles, dt: f32, par: &Par) {
+    let (c, _) = p.split_mut();
+    let [x, y, z, vx, vy, vz, ..] = c;
+    let chunk = 8192;
+    for (x, v) in [(x, &*vx), (y, &*vy), (z, &*vz)] {
+        let ox = Out::new(x);
+        let n = v.len();
+        par.for_each(n.div_ceil(chunk), |c| {
+            let r = c * chunk..((c + 1) * chunk).min(n);
+            // SAFETY: disjoint ranges per work item.
+            let x = unsafe { ox.range(r.clone()) };
+            for (x, v) in x.iter_mut().zip(&v[r]) {
+                *x += dt * v;
+            }
+        });
+    }
+}
+
+/// XSPH velocity smoothing with strength `c` (needs the `Xsph*` attributes).
+pub fn xsph<K: Kernel>(p: &mut Particles, lists: &NeighbourLists, k: &K, c: f32, volume: f32, par: &Par) {
+    {
+        let (core, extra) = p.split_mut();
+        let [x, y, z, vx, vy, vz, ..] = core;
+        let (x, y, z, vx, vy, vz) = (&*x, &*y, &*z, &*vx, &*vy, &*vz);
+        let mut extra = extra;
+        let [ox, oy, oz] = [Attr::XsphX, Attr::XsphY, Attr::XsphZ]
+            .map(|a| Out::new(extra[a as usize].take().expect("XSPH attributes allocated")));
+        for_chunks(par, lists, |_, ch| {
+            // SAFETY: chunks cover disjoint particle ranges.
+            let (dx, dy, dz) = unsafe {
+                (
+                    ox.range(ch.begin..ch.end),
+                    oy.range(ch.begin..ch.end),
+                    oz.range(ch.begin..ch.end),
+                )
+            };
+            for kk in 0..ch.end - ch.begin {
+                let i = ch.begin + kk;
+                let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+                for q in ch.fluid(kk) {
+                    let j = ch.idx[q] as usize;
+                    let (ex, ey, ez) = (x[i] - x[j], y[i] - y[j], z[i] - z[j]);
+                    let w = k.w((ex * ex + ey * ey + ez * ez).sqrt());
+                    s0 += w * (vx[j] - vx[i]);
+                    s1 += w * (vy[j] - vy[i]);
+                    s2 += w * (vz[j] - vz[i]);
+                }
+                dx[kk] = c * volume * s0;
+                dy[kk] = c * volume * s1;
+                dz[kk] = c * volume * s2;
+            }
+        });
+    }
+    let (core, extra) = p.split_mut();
+    for (v, d) in [
+        (core::VX, Attr::XsphX),
+        (core::VY, Attr::XsphY),
+        (core::VZ, Attr::XsphZ),
+    ] {
+        let d = extra[d as usize].as_deref().expect("XSPH attributes allocated");
+        for (v, d) in core[v].iter_mut().zip(d) {
+            *v += d;
+        }
+    }
+}

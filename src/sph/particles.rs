@@ -1,0 +1,278 @@
+//! Particles in structure of arrays: one 64-byte aligned `f32` plane per
+//! component. Positions, velocities, non-pressure accelerations and densities
+//! always exist; every other attribute ([`Attr`]) is allocated only when the
+//! solver configuration asks for it.
+//!
+//! Storage is `f32` (positions in metres: a 10 m domain keeps ~1 µm
+//! resolution); sums over neighbours are taken per particle in `f32` (a few
+//! dozen terms of one sign, relative error ~1e-6, far below the 5e-4 density
+//! tolerance) and reductions over all particles in `f64`.
+
+use crate::mem::AlignedBuf;
+
+/// Optional per-particle attributes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Attr {
+    /// Pressure (state-equation solvers).
+    Pressure,
+    /// DFSPH factor α (Bender & Koschier 2015, eq. 11, sign folded in).
+    Factor,
+    /// DFSPH accumulated stiffness of the constant-density solve (warm start; p = −κ ρ0).
+    Kappa,
+    /// DFSPH accumulated stiffness of the divergence-free solve (warm start).
+    KappaV,
+    /// Solver scratch: predicted density ratio or divergence per particle.
+    Predicted,
+    /// Solver scratch: per-iteration stiffness.
+    Stiffness,
+    /// XSPH velocity correction, x/y/z.
+    XsphX,
+    XsphY,
+    XsphZ,
+}
+
+impl Attr {
+    pub const COUNT: usize = 9;
+    pub const ALL: [Attr; Attr::COUNT] = [
+        Attr::Pressure,
+        Attr::Factor,
+        Attr::Kappa,
+        Attr::KappaV,
+        Attr::Predicted,
+        Attr::Stiffness,
+        Attr::XsphX,
+        Attr::XsphY,
+        Attr::XsphZ,
+    ];
+    fn slot(self) -> usize {
+        self as usize
+    }
+}
+
+/// Number of always-present planes: x, y, z, vx, vy, vz, ax, ay, az, ρ.
+pub const CORE_PLANES: usize = 10;
+
+/// Index of each core plane.
+pub mod core {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const Z: usize = 2;
+    pub const VX: usize = 3;
+    pub const VY: usize = 4;
+    pub const VZ: usize = 5;
+    pub const AX: usize = 6;
+    pub const AY: usize = 7;
+    pub const AZ: usize = 8;
+    pub const RHO: usize = 9;
+}
+
+/// Fluid particles, structure of arrays.
+pub struct Particles {
+    n: usize,
+    planes: Vec<AlignedBuf>,
+    extra: [Option<AlignedBuf>; Attr::COUNT],
+    /// Spare plane for permutations (allocated on first reorder).
+    spare: Option<AlignedBuf>,
+}
+
+impl Particles {
+    /// An empty set with room for `capacity` particles and the listed attributes.
+    pub fn new(capacity: usize, attrs: &[Attr]) -> Self {
+        let cap = capacity.max(16);
+        let mut extra: [Option<AlignedBuf>; Attr::COUNT] = Default::default();
+        for a in attrs {
+            extra[a.slot()] = Some(AlignedBuf::zeroed(cap));
+        }
+        Self {
+            n: 0,
+            planes: (0..CORE_PLANES).map(|_| AlignedBuf::zeroed(cap)).collect(),
+            extra,
+            spare: None,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    pub fn capacity(&self) -> usize {
+        self.planes[0].len()
+    }
+
+    /// Whether attribute `a` is allocated.
+    pub fn has(&self, a: Attr) -> bool {
+        self.extra[a.slot()].is_some()
+    }
+
+    /// Allocate attribute `a` (zeros) if it is not yet.
+    pub fn ensure(&mut self, a: Attr) {
+        if self.extra[a.slot()].is_none() {
+            self.extra[a.slot()] = Some(AlignedBuf::zeroed(self.capacity()));
+        }
+    }
+
+    /// Bytes allocated by all planes.
+    pub fn bytes(&self) -> usize {
+        self.planes
+            .iter()
+            .chain(self.extra.iter().flatten())
+            .map(AlignedBuf::bytes)
+            .sum()
+    }
+
+    /// Append a particle at rest-state values (zero acceleration and density).
+    pub fn push(&mut self, pos: [f32; 3], vel: [f32; 3]) {
+        if self.n == self.capacity() {
+            self.grow(2 * self.capacity());
+        }
+        let i = self.n;
+        for (k, v) in pos.iter().chain(vel.iter()).enumerate() {
+            self.planes[k].as_mut_slice()[i] = *v;
+        }
+        for k in 6..CORE_PLANES {
+            self.planes[k].as_mut_slice()[i] = 0.0;
+        }
+        for b in self.extra.iter_mut().flatten() {
+            b.as_mut_slice()[i] = 0.0;
+        }
+        self.n += 1;
+    }
+
+    fn grow(&mut self, cap: usize) {
+        let n = self.n;
+        let regrow = |b: &AlignedBuf| {
+            let mut nb = AlignedBuf::zeroed(cap);
+            nb.as_mut_slice()[..n].copy_from_slice(&b.as_slice()[..n]);
+            nb
+        };
+        for b in self.planes.iter_mut() {
+            *b = regrow(b);
+        }
+        for b in self.extra.iter_mut().flatten() {
+            *b = regrow(b);
+        }
+        self.spare = None;
+    }
+
+    /// Core plane `k` (see [`core`]), `len()` values.
+    #[inline]
+    pub fn plane(&self, k: usize) -> &[f32] {
+        &self.planes[k].as_slice()[..self.n]
+    }
+
+    #[inline]
+    pub fn plane_mut(&mut self, k: usize) -> &mut [f32] {
+        let n = self.n;
+        &mut self.planes[k].as_mut_slice()[..n]
+    }
+
+    /// Optional attribute `a`.
+    ///
+    /// # Panics
+    /// When `a` was not allocated (a solver asked for an attribute it did not declare).
+    #[inline]
+    pub fn attr(&self, a: Attr) -> &[f32] {
+        match &self.extra[a.slot()] {
+            Some(b) => &b.as_slice()[..self.n],
+            None => panic!("particle attribute {a:?} was not allocated"),
+        }
+    }
+
+    #[inline]
+    pub fn attr_mut(&mut self, a: Attr) -> &mut [f32] {
+        let n = self.n;
+        match &mut self.extra[a.slot()] {
+            Some(b) => &mut b.as_mut_slice()[..n],
+            None => panic!("particle attribute {a:?} was not allocated"),
+        }
+    }
+
+    /// All core planes and the allocated attributes as disjoint mutable slices.
+    pub fn split_mut(&mut self) -> ([&mut [f32]; CORE_PLANES], [Option<&mut [f32]>; Attr::COUNT]) {
+        let n = self.n;
+        let mut it = self.planes.iter_mut();
+        let core: [&mut [f32]; CORE_PLANES] = std::array::from_fn(|_| &mut it.next().unwrap().as_mut_slice()[..n]);
+        let mut et = self.extra.iter_mut();
+        let extra = std::array::from_fn(|_| et.next().unwrap().as_mut().map(|b| &mut b.as_mut_slice()[..n]));
+        (core, extra)
+    }
+
+    /// Position of particle `i`.
+    pub fn position(&self, i: usize) -> [f32; 3] {
+        [self.plane(core::X)[i], self.plane(core::Y)[i], self.plane(core::Z)[i]]
+    }
+
+    /// Velocity of particle `i`.
+    pub fn velocity(&self, i: usize) -> [f32; 3] {
+        [
+            self.plane(core::VX)[i],
+            self.plane(core::VY)[i],
+            self.plane(core::VZ)[i],
+        ]
+    }
+
+    /// The three position planes.
+    pub fn positions(&self) -> [&[f32]; 3] {
+        [self.plane(core::X), self.plane(core::Y), self.plane(core::Z)]
+    }
+
+    /// Remove particle `i` by moving the last particle into its place.
+    pub fn swap_remove(&mut self, i: usize) {
+        assert!(i < self.n);
+        let last = self.n - 1;
+        for b in self.planes.iter_mut().chain(self.extra.iter_mut().flatten()) {
+            let s = b.as_mut_slice();
+            s[i] = s[last];
+        }
+        self.n -= 1;
+    }
+
+    /// Reorder every allocated plane so that new particle `k` is old particle
+    /// `order[k]`. One spare plane is reused across calls (no allocation after
+    /// the first).
+    pub fn permute(&mut self, order: &[u32]) {
+        let n = self.n;
+        assert_eq!(order.len(), n);
+        let cap = self.capacity();
+        let mut spare = self.spare.take().unwrap_or_else(|| AlignedBuf::zeroed(cap));
+        for b in self.planes.iter_mut().chain(self.extra.iter_mut().flatten()) {
+            {
+                let (src, dst) = (b.as_slice(), &mut spare.as_mut_slice()[..n]);
+                for (d, &o) in dst.iter_mut().zip(order) {
+                    *d = src[o as usize];
+                }
+            }
+            std::mem::swap(b, &mut spare);
+        }
+        self.spare = Some(spare);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn push_permute_remove_keep_rows_together() {
+        let mut p = Particles::new(2, &[Attr::Kappa]);
+        for i in 0..40 {
+            let f = i as f32;
+            p.push([f, 2.0 * f, 3.0 * f], [-f, 0.0, 1.0]);
+            p.attr_mut(Attr::Kappa)[i] = 10.0 * f;
+        }
+        assert!(!p.has(Attr::Pressure));
+        let order: Vec<u32> = (0..40).rev().collect();
+        p.permute(&order);
+        assert_eq!(p.position(0), [39.0, 78.0, 117.0]);
+        assert_eq!(p.attr(Attr::Kappa)[0], 390.0);
+        p.swap_remove(0);
+        assert_eq!(p.len(), 39);
+        assert_eq!(p.position(0), [0.0, 0.0, 0.0]);
+        assert_eq!(p.velocity(0), [0.0, 0.0, 1.0]);
+        assert_eq!(p.attr(Attr::Kappa)[0], 0.0);
+    }
+}

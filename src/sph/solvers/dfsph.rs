@@ -1,0 +1,287 @@
+//! Divergence-free SPH (Bender & Koschier 2015; 2017), in the volume form of
+//! SPlisHSPlasH, with Akinci et al. 2012 boundary particles.
+//!
+//! With `V` the fluid volume and `g_ij = ∇W_ij` (stored by the density pass),
+//! `B_ib = V_b ∇W_ib`:
+//!
+//! * factor (B&K 2015 eq. 11): `α_i = −1 / (|V Σ_j g_ij + Σ_b B_ib|² + Σ_j |V g_ij|²)`
+//!   (0 when the denominator vanishes: isolated particles);
+//! * velocity update from stiffnesses `k` (B&K eqs. 9–10, Jacobi form):
+//!   `v_i ← v_i + dt [V Σ_j (k_i + k_j) g_ij + k_i Σ_b B_ib]`;
+//! * constant-density solve (B&K Alg. 3): predicted density ratio
+//!   `ρ*_i/ρ0 = ρ_i/ρ0 + dt (V Σ_j v_ij · g_ij + Σ_b v_i · B_ib)`,
+//!   `k_i = max(ρ*_i/ρ0 − 1, 0) α_i / dt²`, iterated until the mean
+//!   compression is below `max_density_error` (at least 2 iterations);
+//! * divergence-free solve (B&K Alg. 2): `k_i = max(Dρ_i/Dt / ρ0, 0) α_i / dt`
+//!   (0 for particles with fewer than 20 neighbours: the free surface),
+//!   iterated until the mean divergence × dt is below `max_divergence_error`;
+//! * warm start: each solve starts by applying half of the previous step's
+//!   accumulated stiffness `κ` (B&K 2017 §3.4). The accumulated `κ` of the
+//!   constant-density solve is the pressure: `p_i = −κ_i ρ_i² / ρ0`.
+
+use super::{PressureSolver, SolveCtx, SolveStats};
+use crate::par::Par;
+use crate::sph::neighbours::NeighbourLists;
+use crate::sph::particles::{Attr, Particles};
+use crate::sph::shared::{for_chunks, put, Out, PerChunk};
+
+/// DFSPH settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DfsphConfig {
+    /// Mean compression tolerance of the constant-density solve (5e-4 = 0.05 %).
+    pub max_density_error: f64,
+    /// Tolerance on mean divergence × dt (1e-3 = 0.1 % per step).
+    pub max_divergence_error: f64,
+    /// Run the divergence-free solve.
+    pub divergence: bool,
+    pub min_iterations: u32,
+    pub max_iterations: u32,
+    /// Share of the previous step's stiffness applied first (0 disables).
+    pub warm_start: f32,
+}
+
+impl Default for DfsphConfig {
+    fn default() -> Self {
+        Self {
+            max_density_error: 5e-4,
+            max_divergence_error: 1e-3,
+            divergence: true,
+            min_iterations: 2,
+            max_iterations: 100,
+            warm_start: 0.5,
+        }
+    }
+}
+
+/// The DFSPH pressure solver.
+#[derive(Clone, Debug, Default)]
+pub struct Dfsph {
+    pub config: DfsphConfig,
+}
+
+impl Dfsph {
+    pub fn new(config: DfsphConfig) -> Self {
+        Self { config }
+    }
+}
+
+/// Neighbour count below which a particle's divergence is not corrected.
+const MIN_NEIGHBOURS_DIVERGENCE: usize = 20;
+
+impl PressureSolver for Dfsph {
+    fn name(&self) -> &'static str {
+        "dfsph"
+    }
+
+    fn attrs(&self) -> &'static [Attr] {
+        &[
+            Attr::Factor,
+            Attr::Kappa,
+            Attr::KappaV,
+            Attr::Predicted,
+            Attr::Stiffness,
+        ]
+    }
+
+    fn before_forces(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, stats: &mut SolveStats) {
+        factor(p, ctx.lists, ctx.volume, ctx.radius, ctx.par);
+        if !self.config.divergence {
+            return;
+        }
+        let c = self.config;
+        let dt = ctx.dt;
+        let n = p.len().max(1) as f64;
+        // κ_V is stored as κ_V·dt (an impulse), so a changed dt rescales it.
+        let mut err = predict(p, ctx, Mode::Divergence, dt) / n;
+        if c.warm_start > 0.0 {
+            warm(p, Attr::KappaV, c.warm_start / dt);
+            apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
+            err = predict(p, ctx, Mode::Divergence, dt) / n;
+        } else {
+            p.attr_mut(Attr::KappaV).fill(0.0);
+        }
+        let mut it = 0;
+        while (err * dt as f64 > c.max_divergence_error || it < 1) && it < c.max_iterations {
+            apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
+            err = predict(p, ctx, Mode::Divergence, dt) / n;
+            it += 1;
+        }
+        for k in p.attr_mut(Attr::KappaV) {
+            *k *= dt;
+        }
+        stats.divergence_iterations = it;
+        stats.divergence_error = err * dt as f64;
+    }
+
+    fn pressure(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, stats: &mut SolveStats) {
+        let c = self.config;
+        let dt = ctx.dt;
+        let n = p.len().max(1) as f64;
+        let mut err = predict(p, ctx, Mode::Density, dt) / n;
+        if c.warm_start > 0.0 {
+            warm(p, Attr::Kappa, c.warm_start);
+            apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
+            err = predict(p, ctx, Mode::Density, dt) / n;
+        } else {
+            p.attr_mut(Attr::Kappa).fill(0.0);
+        }
+        let mut it = 0;
+        while (err > c.max_density_error || it < c.min_iterations) && it < c.max_iterations {
+            apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
+            err = predict(p, ctx, Mode::Density, dt) / n;
+            it += 1;
+        }
+        stats.iterations = it;
+        stats.density_error = err;
+    }
+
+    fn pressure_field(&self, p: &Particles, rho0: f32, out: &mut Vec<f32>) {
+        out.clear();
+        let rho = p.plane(crate::sph::particles::core::RHO);
+        out.extend(p.attr(Attr::Kappa).iter().zip(rho).map(|(k, r)| -k * r * r / rho0));
+    }
+}
+
+/// Start a solve from `share ×` the stored stiffness where the particle is
+/// compressed now (Predicted > 0), and reset the accumulator.
+fn warm(p: &mut Particles, acc: Attr, share: f32) {
+    let (_, mut extra) = p.split_mut();
+    let kap = extra[acc as usize].take().unwrap();
+    let pred = extra[Attr::Predicted as usize].take().unwrap();
+    let stiff = extra[Attr::Stiffness as usize].take().unwrap();
+    for ((s, k), &b) in stiff.iter_mut().zip(kap.iter_mut()).zip(pred.iter()) {
+        *s = if b > 0.0 { share * *k } else { 0.0 };
+        *k = 0.0;
+    }
+}
+
+/// The factor α of every particle.
+fn factor(p: &mut Particles, lists: &NeighbourLists, volume: f32, radius: f32, par: &Par) {
+    let eps = 1e-6 / (radius * radius);
+    let out = Out::new(p.attr_mut(Attr::Factor));
+    for_chunks(par, lists, |_, ch| {
+        // SAFETY: chunks cover disjoint particle ranges.
+        let a = unsafe { out.range(ch.begin..ch.end) };
+        for (k, a) in a.iter_mut().enumerate() {
+            let (mut s0, mut s1, mut s2, mut sq) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+            for r in ch.fluid(k) {
+                let (g0, g1, g2) = (ch.gx[r], ch.gy[r], ch.gz[r]);
+                s0 += g0;
+                s1 += g1;
+                s2 += g2;
+                sq += g0 * g0 + g1 * g1 + g2 * g2;
+            }
+            let (mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32);
+            for r in ch.boundary(k) {
+                b0 += ch.bgx[r];
+                b1 += ch.bgy[r];
+                b2 += ch.bgz[r];
+            }
+            let (t0, t1, t2) = (volume * s0 + b0, volume * s1 + b1, volume * s2 + b2);
+            let d = t0 * t0 + t1 * t1 + t2 * t2 + volume * volume * sq;
+            *a = if d > eps { -1.0 / d } else { 0.0 };
+        }
+    });
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    Density,
+    Divergence,
+}
+
+/// Predicted error per particle into `Predicted`, stiffness into `Stiffness`;
+/// returns the sum of the errors.
+fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32) -> f64 {
+    let (core, mut extra) = p.split_mut();
+    let [_, _, _, vx, vy, vz, _, _, _, rho] = core;
+    let (vx, vy, vz, rho) = (&*vx, &*vy, &*vz, &*rho);
+    let alpha = &*extra[Attr::Factor as usize].take().unwrap();
+    let opred = Out::new(extra[Attr::Predicted as usize].take().unwrap());
+    let ostiff = Out::new(extra[Attr::Stiffness as usize].take().unwrap());
+    let mut sums = PerChunk::new(0.0f64);
+    let osum = sums.out();
+    let (volume, inv_rho0) = (ctx.volume, 1.0 / ctx.rho0);
+    let scale = match mode {
+        Mode::Density => 1.0 / (dt * dt),
+        Mode::Divergence => 1.0 / dt,
+    };
+    for_chunks(ctx.par, ctx.lists, |ci, ch| {
+        // SAFETY: chunks cover disjoint particle ranges.
+        let (pred, stiff) = unsafe { (opred.range(ch.begin..ch.end), ostiff.range(ch.begin..ch.end)) };
+        let mut sum = 0.0f64;
+        for k in 0..ch.end - ch.begin {
+            let i = ch.begin + k;
+            let (vix, viy, viz) = (vx[i], vy[i], vz[i]);
+            let mut s = 0.0f32;
+            let fl = ch.fluid(k);
+            let nf = fl.len();
+            for r in fl {
+                let j = ch.idx[r] as usize;
+                s += (vix - vx[j]) * ch.gx[r] + (viy - vy[j]) * ch.gy[r] + (viz - vz[j]) * ch.gz[r];
+            }
+            let mut sb = 0.0f32;
+            let bl = ch.boundary(k);
+            let nb = bl.len();
+            for r in bl {
+                sb += vix * ch.bgx[r] + viy * ch.bgy[r] + viz * ch.bgz[r];
+            }
+            let div = volume * s + sb;
+            let b = match mode {
+                Mode::Density => (rho[i] * inv_rho0 + dt * div - 1.0).max(0.0),
+                Mode::Divergence => {
+                    if nf + nb < MIN_NEIGHBOURS_DIVERGENCE {
+                        0.0
+                    } else {
+                        div.max(0.0)
+                    }
+                }
+            };
+            pred[k] = b;
+            stiff[k] = b * alpha[i] * scale;
+            sum += b as f64;
+        }
+        put(&osum, ci, sum);
+    });
+    sums.values(ctx.lists.chunks().len()).iter().sum()
+}
+
+/// `v_i += dt [V Σ_j (k_i + k_j) g_ij + k_i Σ_b B_ib]` and `acc_i += k_i`.
+fn apply(p: &mut Particles, lists: &NeighbourLists, acc: Attr, volume: f32, dt: f32, par: &Par) {
+    let (core, mut extra) = p.split_mut();
+    let [_, _, _, vx, vy, vz, ..] = core;
+    let stiff = &*extra[Attr::Stiffness as usize].take().unwrap();
+    let oacc = Out::new(extra[acc as usize].take().unwrap());
+    let (ovx, ovy, ovz) = (Out::new(vx), Out::new(vy), Out::new(vz));
+    for_chunks(par, lists, |_, ch| {
+        // SAFETY: chunks cover disjoint particle ranges; v is only written here.
+        let (vx, vy, vz, acc) = unsafe {
+            (
+                ovx.range(ch.begin..ch.end),
+                ovy.range(ch.begin..ch.end),
+                ovz.range(ch.begin..ch.end),
+                oacc.range(ch.begin..ch.end),
+            )
+        };
+        for k in 0..ch.end - ch.begin {
+            let ki = stiff[ch.begin + k];
+            let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+            for r in ch.fluid(k) {
+                let f = ki + stiff[ch.idx[r] as usize];
+                s0 += f * ch.gx[r];
+                s1 += f * ch.gy[r];
+                s2 += f * ch.gz[r];
+            }
+            let (mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32);
+            for r in ch.boundary(k) {
+                b0 += ch.bgx[r];
+                b1 += ch.bgy[r];
+                b2 += ch.bgz[r];
+            }
+            vx[k] += dt * (volume * s0 + ki * b0);
+            vy[k] += dt * (volume * s1 + ki * b1);
+            vz[k] += dt * (volume * s2 + ki * b2);
+            acc[k] += ki;
+        }
+    });
+}
