@@ -6,9 +6,15 @@
 //! Walls enter the density (`ρ0 Σ_b V_b W_ib`, Akinci eq. 6) and the
 //! pressure forces (Akinci eq. 10); they are free-slip.
 //!
-//! Boxes are sampled here ([`Boundary::add_tank`]); any other surface (a
-//! triangle mesh sampled elsewhere) comes in as points and normals
-//! ([`Boundary::add_points`]).
+//! Boxes are sampled here ([`Boundary::add_tank`]) on the fluid's lattice,
+//! `layers ≥ ⌈h/d⌉` deep: such a wall is a frozen continuation of the fluid
+//! lattice, so its particles take the fluid volume `V` ("lattice walls"),
+//! which gives exactly `ρ0` next to flat walls, edges and corners. (Akinci's
+//! sum over boundary neighbours only would see one side of the wall and
+//! over-estimate `V_b`: a 2-layer wall then over-densifies the adjacent fluid
+//! by ~3 %, corners by ~5 %.) Any other surface (a triangle mesh sampled
+//! elsewhere) comes in as points and normals ([`Boundary::add_points`]) and
+//! gets Akinci's volumes.
 
 use super::grid::{Grid, OutsideGrid};
 use super::kernels::Kernel;
@@ -24,6 +30,8 @@ pub struct Boundary {
     /// coupling does not need them). Zero for sampled boxes' corners.
     normals: [Vec<f32>; 3],
     volume: Vec<f32>,
+    /// Sampled on the fluid lattice (volume = fluid volume) rather than Akinci's sum.
+    lattice: Vec<bool>,
     grid: Option<Grid>,
 }
 
@@ -45,7 +53,12 @@ impl Boundary {
     /// # Panics
     /// When the two lists differ in length.
     pub fn add_points(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]]) {
+        self.add(points, normals, false);
+    }
+
+    fn add(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]], lattice: bool) {
         assert_eq!(points.len(), normals.len(), "one normal per boundary point");
+        self.lattice.extend(std::iter::repeat_n(lattice, points.len()));
         for (p, n) in points.iter().zip(normals) {
             self.x.push(p[0]);
             self.y.push(p[1]);
@@ -88,11 +101,12 @@ impl Boundary {
                 }
             }
         }
-        self.add_points(&pts, &nrm);
+        self.add(&pts, &nrm, true);
     }
 
-    /// Sort the particles along the grid's curve and compute their volumes.
-    pub(crate) fn prepare<K: Kernel>(&mut self, k: &K, par: &Par) -> Result<(), OutsideGrid> {
+    /// Sort the particles along the grid's curve and compute their volumes
+    /// (`fluid_volume` for lattice walls, Akinci's sum otherwise).
+    pub(crate) fn prepare<K: Kernel>(&mut self, k: &K, fluid_volume: f32, par: &Par) -> Result<(), OutsideGrid> {
         if self.is_empty() {
             self.grid = None;
             return Ok(());
@@ -111,9 +125,17 @@ impl Boundary {
                 *d = old[o as usize];
             }
         }
+        let old = self.lattice.clone();
+        for (d, &o) in self.lattice.iter_mut().zip(&order) {
+            *d = old[o as usize];
+        }
         grid.mark_identity();
         self.volume.clear();
         for b in 0..self.len() {
+            if self.lattice[b] {
+                self.volume.push(fluid_volume);
+                continue;
+            }
             let mut sum = 0.0f32;
             grid.for_each_within(self.positions(), self.position(b), k.radius(), |_, d2| {
                 sum += k.w(d2.sqrt())
@@ -161,7 +183,7 @@ impl Boundary {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        4 * 7 * self.x.capacity() + self.grid.as_ref().map_or(0, Grid::bytes)
+        4 * 7 * self.x.capacity() + self.lattice.capacity() + self.grid.as_ref().map_or(0, Grid::bytes)
     }
 }
 

@@ -199,8 +199,9 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
     pub fn new(config: SphConfig, solver: P, mut boundary: Boundary, par: &Par) -> Result<Self, SphError> {
         config.validate()?;
         let kernel = K::with_radius(config.radius());
+        let volume = lattice_volume(&kernel, config.spacing);
         boundary
-            .prepare(&kernel, par)
+            .prepare(&kernel, volume, par)
             .map_err(|e| SphError::Config(format!("boundary: {e}")))?;
         let mut attrs: Vec<Attr> = solver.attrs().to_vec();
         if config.xsph > 0.0 {
@@ -208,7 +209,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         }
         let (lo, hi) = config.domain;
         Ok(Self {
-            volume: lattice_volume(&kernel, config.spacing),
+            volume,
             grid: Grid::new(lo, hi, config.radius()),
             particles: Particles::new(1024, &attrs),
             lists: NeighbourLists::default(),
@@ -244,6 +245,10 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
 
     pub fn config(&self) -> &SphConfig {
         &self.config
+    }
+    /// Change gravity between steps (e.g. a ramp while a scene settles).
+    pub fn set_gravity(&mut self, g: [f32; 3]) {
+        self.config.gravity = g;
     }
     pub fn particles(&self) -> &Particles {
         &self.particles
