@@ -22,7 +22,11 @@ fn run<P: PressureSolver>(solver: P, threads: usize) {
     let c = 0.1;
     sph.add_fluid(&box_lattice([0.0; 3], [0.2, 0.2, 0.2], d), |p| {
         let r = [p[0] - c, p[1] - c, p[2] - c];
-        [-0.5 * r[0] - 2.0 * r[1] + 0.3, -0.5 * r[1] + 2.0 * r[0], -0.5 * r[2] - 0.1]
+        [
+            -0.5 * r[0] - 2.0 * r[1] + 0.3,
+            -0.5 * r[1] + 2.0 * r[0],
+            -0.5 * r[2] - 0.1,
+        ]
     })
     .unwrap();
     let p0 = sph.momentum();
@@ -42,7 +46,10 @@ fn run<P: PressureSolver>(solver: P, threads: usize) {
     }
     let p1 = sph.momentum();
     let dp = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2) + (p1[2] - p0[2]).powi(2)).sqrt();
-    println!("{name}, {threads} thread(s): |dP| / sum m|v| = {:.2e} ({iters} pressure iterations)", dp / scale);
+    println!(
+        "{name}, {threads} thread(s): |dP| / sum m|v| = {:.2e} ({iters} pressure iterations)",
+        dp / scale
+    );
     assert!(iters >= 60, "{name}: the pressure solve must have worked");
     assert!(dp <= 2e-6 * scale, "{name}: momentum drift {dp} vs scale {scale}");
 }
@@ -55,10 +62,22 @@ fn momentum_is_conserved_dfsph() {
 
 #[test]
 fn momentum_is_conserved_wcsph() {
-    run(StateEquation::new(Tait { sound_speed: 20.0, gamma: 7 }), 2);
+    run(
+        StateEquation::new(Tait {
+            sound_speed: 20.0,
+            gamma: 7,
+        }),
+        2,
+    );
 }
 
 #[test]
 fn momentum_is_conserved_muller() {
-    run(StateEquation::new(Muller { k: 50.0, clamp_negative: false }), 2);
+    run(
+        StateEquation::new(Muller {
+            k: 50.0,
+            clamp_negative: false,
+        }),
+        2,
+    );
 }
