@@ -76,7 +76,7 @@ fn check(
             let p: [f32; 3] = std::array::from_fn(|a| lo[a] - 0.1 + (hi[a] - lo[a] + 0.2) * rng.next());
             let rq = r * [0.5, 1.0, 2.3][q % 3];
             let mut got = Vec::new();
-            grid.for_each_within(pos, p, rq, |j, _| got.push(j));
+            grid.for_each_within(p, rq, |j, _| got.push(j));
             got.sort_unstable();
             assert_eq!(got, brute(pos, p, rq, None), "query at {p:?} r {rq}");
         }

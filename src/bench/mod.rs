@@ -5,15 +5,18 @@
 //! each with `case`, `threads` and the figures that apply — for `lbm_fluid`:
 //! `mlups`, `bytes_per_cell`, `bandwidth_gbs`, `roofline` (fraction of the
 //! measured memory roofline), plus `cells`, `lattice_bytes`, `steps`,
-//! `seconds`, `bandwidth_copy_gbs`, `bandwidth_update_gbs`, `quick`.
+//! `seconds`, `bandwidth_copy_gbs`, `bandwidth_update_gbs`, `quick`; for
+//! `sph_neighbours`: `us_per_particle`; for `sph_dfsph_dam_break`:
+//! `particle_steps_per_s`, `density_error` and stage shares (see [`sph`]).
 
 pub mod lbm;
 pub mod membw;
+pub mod sph;
 
 use crate::io::json::Json;
 
 /// Benchmark cases this build can run.
-pub const CASES: [&str; 1] = ["lbm_fluid"];
+pub const CASES: [&str; 3] = ["lbm_fluid", "sph_neighbours", "sph_dfsph_dam_break"];
 
 /// What to run.
 #[derive(Clone, Debug, Default)]
@@ -49,6 +52,8 @@ pub fn run(opts: &Options, log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json
     for case in cases {
         match case {
             "lbm_fluid" => out.extend(lbm::fluid(opts.quick, &threads, log)?),
+            "sph_neighbours" => out.extend(sph::neighbours(opts.quick, &threads, log)?),
+            "sph_dfsph_dam_break" => out.extend(sph::dfsph_dam_break(opts.quick, &threads, log)?),
             _ => unreachable!("listed in CASES"),
         }
     }
@@ -65,11 +70,14 @@ pub fn table(records: &[Json]) -> String {
         "bandwidth_gbs",
         "roofline",
         "cells",
+        "us/particle",
+        "Mpart-steps/s",
+        "density_err",
     ];
     let mut s = String::new();
     s.push_str(&format!(
-        "{:<18}{:>8}{:>10}{:>16}{:>15}{:>10}{:>12}\n",
-        cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6]
+        "{:<22}{:>8}{:>10}{:>16}{:>15}{:>10}{:>12}{:>13}{:>15}{:>13}\n",
+        cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], cols[6], cols[7], cols[8], cols[9]
     ));
     for r in records {
         let num = |k: &str| r.get(k).and_then(Json::as_f64);
@@ -79,14 +87,17 @@ pub fn table(records: &[Json]) -> String {
             _ => "?".into(),
         };
         s.push_str(&format!(
-            "{:<18}{:>8}{:>10}{:>16}{:>15}{:>10}{:>12}\n",
+            "{:<22}{:>8}{:>10}{:>16}{:>15}{:>10}{:>12}{:>13}{:>15}{:>13}\n",
             case,
             f("threads", 0),
             f("mlups", 1),
             f("bytes_per_cell", 0),
             f("bandwidth_gbs", 2),
             num("roofline").map_or("-".into(), |x| format!("{:.1}%", 100.0 * x)),
-            f("cells", 0)
+            f("cells", 0),
+            f("us_per_particle", 3),
+            num("particle_steps_per_s").map_or("-".into(), |x| format!("{:.3}", x / 1e6)),
+            num("density_error").map_or("-".into(), |x| format!("{:.3}%", 100.0 * x)),
         ));
     }
     s

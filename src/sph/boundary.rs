@@ -137,9 +137,7 @@ impl Boundary {
                 continue;
             }
             let mut sum = 0.0f32;
-            grid.for_each_within(self.positions(), self.position(b), k.radius(), |_, d2| {
-                sum += k.w(d2.sqrt())
-            });
+            grid.for_each_within(self.position(b), k.radius(), |_, d2| sum += k.w(d2.sqrt()));
             self.volume.push(1.0 / sum);
         }
         self.grid = Some(grid);

@@ -59,6 +59,8 @@ pub struct Grid {
     sorted: Vec<u32>,
     cell_of: Vec<u32>,
     rank: Vec<u32>,
+    /// Positions in `sorted` order, so a cell's candidates stream from memory.
+    spos: [Vec<f32>; 3],
 }
 
 impl Grid {
@@ -90,6 +92,7 @@ impl Grid {
             sorted: Vec::new(),
             cell_of: Vec::new(),
             rank: Vec::new(),
+            spos: Default::default(),
         }
     }
 
@@ -119,7 +122,11 @@ impl Grid {
 
     /// Bytes held by the grid's arrays.
     pub fn bytes(&self) -> usize {
-        4 * (self.cell_start.capacity() + self.sorted.capacity() + self.cell_of.capacity() + self.rank.capacity())
+        4 * (self.cell_start.capacity()
+            + self.sorted.capacity()
+            + self.cell_of.capacity()
+            + self.rank.capacity()
+            + 3 * self.spos[0].capacity())
     }
 
     /// Integer cell coordinates of a point, or `None` outside the box.
@@ -155,6 +162,11 @@ impl Grid {
         &self.sorted
     }
 
+    /// Positions in [`Grid::sorted`] order (x, y, z).
+    pub fn sorted_positions(&self) -> [&[f32]; 3] {
+        [&self.spos[0], &self.spos[1], &self.spos[2]]
+    }
+
     /// Offsets of each cell's particles in [`Grid::sorted`] (`cell_count() + 1` entries).
     pub fn cell_starts(&self) -> &[u32] {
         &self.cell_start
@@ -175,6 +187,9 @@ impl Grid {
         self.cell_of.resize(n, 0);
         self.rank.resize(n, 0);
         self.sorted.resize(n, 0);
+        for s in self.spos.iter_mut() {
+            s.resize(n, 0.0);
+        }
         let chunk = n.div_ceil(4 * par.thread_count()).max(4096);
         {
             let this = &*self;
@@ -215,12 +230,19 @@ impl Grid {
         {
             let (cell_of, rank, starts) = (&self.cell_of, &self.rank, &self.cell_start);
             let sorted = SyncPtr(self.sorted.as_mut_ptr());
+            let sp = [0, 1, 2].map(|a| SyncPtr(self.spos[a].as_mut_ptr()));
             par.for_each(n.div_ceil(chunk), |c| {
                 for i in c * chunk..((c + 1) * chunk).min(n) {
-                    let k = starts[cell_of[i] as usize] + rank[i];
+                    let k = (starts[cell_of[i] as usize] + rank[i]) as usize;
                     // SAFETY: (cell, rank) pairs are distinct, so each slot k is
-                    // written once; `sorted` is not read until `for_each` returns.
-                    unsafe { *sorted.get().add(k as usize) = i as u32 };
+                    // written once; `sorted` and `spos` are not read until
+                    // `for_each` returns.
+                    unsafe {
+                        *sorted.get().add(k) = i as u32;
+                        for a in 0..3 {
+                            *sp[a].get().add(k) = pos[a][i];
+                        }
+                    }
                 }
             });
         }
@@ -243,11 +265,11 @@ impl Grid {
         }
     }
 
-    /// Call `f(j, r²)` for every particle `j` with `|x_j − point|² < r²`,
-    /// where `pos` are the positions the grid was built from. Any `r` works;
+    /// Call `f(j, r²)` for every particle `j` with `|x_j − point|² < r²`
+    /// (positions as of the last build). Any `r` works;
     /// the cells scanned are those within `ceil(r / cell)` of the point's cell.
     /// Points outside the box see only the particles of cells they reach.
-    pub fn for_each_within(&self, pos: [&[f32]; 3], point: [f32; 3], r: f32, mut f: impl FnMut(u32, f32)) {
+    pub fn for_each_within(&self, point: [f32; 3], r: f32, mut f: impl FnMut(u32, f32)) {
         let r2 = r * r;
         let reach = (r * self.inv_cell).ceil() as i64;
         let mut lo = [0usize; 3];
@@ -270,13 +292,12 @@ impl Grid {
             for cy in lo[1]..=hi[1] {
                 for cx in lo[0]..=hi[0] {
                     for k in self.cell_range(self.linear([cx, cy, cz])) {
-                        let j = self.sorted[k] as usize;
-                        let dx = pos[0][j] - point[0];
-                        let dy = pos[1][j] - point[1];
-                        let dz = pos[2][j] - point[2];
+                        let dx = self.spos[0][k] - point[0];
+                        let dy = self.spos[1][k] - point[1];
+                        let dz = self.spos[2][k] - point[2];
                         let d2 = dx * dx + dy * dy + dz * dz;
                         if d2 < r2 {
-                            f(j as u32, d2);
+                            f(self.sorted[k], d2);
                         }
                     }
                 }

@@ -9,10 +9,18 @@
 //! those loops reuse: the kernel gradient of each fluid pair and the
 //! volume-weighted kernel gradient of each boundary pair.
 //!
-//! A pair `(i, j)` is listed when `|x_j − x_i|² < r²` in f32, `j ≠ i`.
+//! A pair `(i, j)` is listed when `|x_j − x_i|² < r²` in f32 (evaluated as
+//! `(dx² + dy²) + dz²`, no fused multiply-add, so every code path and a brute
+//! force agree bit for bit), `j ≠ i`.
+//!
+//! The candidate test is a pulp SIMD kernel ([`select_simd`]) over a grid's
+//! positions in sorted order, with a scalar twin ([`select_scalar`]) and a test
+//! that they agree; it is dispatched once per chunk.
 
 use super::grid::Grid;
 use crate::par::Par;
+use pulp::Simd;
+use std::mem::MaybeUninit;
 
 /// Upper bound on the number of chunks (work items) per particle loop.
 pub const MAX_CHUNKS: usize = 64;
@@ -156,58 +164,314 @@ impl NeighbourLists {
                 ch.boff.clear();
                 ch.bidx.clear();
                 ch.boff.push(0);
-                for i in ch.begin..ch.end {
-                    let p = [pos[0][i], pos[1][i], pos[2][i]];
-                    gather(grid, pos, p, r2, Some(i as u32), &mut ch.idx);
-                    ch.off.push(ch.idx.len() as u32);
-                    if let Some((bg, bpos)) = boundary {
-                        gather(bg, bpos, p, r2, None, &mut ch.bidx);
-                    }
-                    ch.boff.push(ch.bidx.len() as u32);
-                }
+                pulp::Arch::new().dispatch(BuildChunk {
+                    ch,
+                    pos,
+                    grid,
+                    boundary: boundary.map(|b| b.0),
+                    r2,
+                });
             }
         });
     }
 }
 
-/// Append to `out` the particles of `grid` (positions `pos`) in the 27 cells
-/// around `p` with `|x_j − p|² < r2`, except `skip`.
+/// One chunk's lists, inside one SIMD dispatch.
+struct BuildChunk<'a> {
+    ch: &'a mut Chunk,
+    pos: [&'a [f32]; 3],
+    grid: &'a Grid,
+    boundary: Option<&'a Grid>,
+    r2: f32,
+}
+
+impl pulp::WithSimd for BuildChunk<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self {
+            ch,
+            pos,
+            grid,
+            boundary,
+            r2,
+        } = self;
+        let mut fluid = CellCache::default();
+        let mut wall = CellCache::default();
+        for i in ch.begin..ch.end {
+            let p = [pos[0][i], pos[1][i], pos[2][i]];
+            fluid.gather(simd, grid, p, r2, i as u32, &mut ch.idx);
+            ch.off.push(ch.idx.len() as u32);
+            if let Some(bg) = boundary {
+                wall.gather(simd, bg, p, r2, u32::MAX, &mut ch.bidx);
+            }
+            ch.boff.push(ch.bidx.len() as u32);
+        }
+    }
+}
+
+/// Candidates of one range: positions, their particle indices, the query.
+#[derive(Clone, Copy)]
+pub struct Candidates<'a> {
+    pub x: &'a [f32],
+    pub y: &'a [f32],
+    pub z: &'a [f32],
+    pub idx: &'a [u32],
+    pub p: [f32; 3],
+    pub r2: f32,
+    pub skip: u32,
+}
+
+/// Scalar twin of [`select_simd`]: write the indices `idx[k]` with
+/// `|x_k − p|² < r2` and `idx[k] ≠ skip` to the front of `out` (which holds at
+/// least `idx.len()` slots), in order; return how many.
 #[inline(always)]
-fn gather(grid: &Grid, pos: [&[f32]; 3], p: [f32; 3], r2: f32, skip: Option<u32>, out: &mut Vec<u32>) {
-    let d = grid.dims();
-    let o = grid.origin();
-    let inv = 1.0 / grid.cell_size();
-    let mut lo = [0usize; 3];
-    let mut hi = [0usize; 3];
-    for a in 0..3 {
-        let f = ((p[a] - o[a]) * inv).floor();
-        // A point outside the box (only possible for the boundary grid, which
-        // may be smaller than the fluid's) clamps to the cells it can reach.
-        let c = if f.is_finite() { f as i64 } else { return };
-        let l = (c - 1).max(0);
-        let h = (c + 1).min(d[a] as i64 - 1);
-        if l > h {
+pub fn select_scalar(c: Candidates<'_>, out: &mut [MaybeUninit<u32>]) -> usize {
+    let n = c.idx.len();
+    let (xs, ys, zs, js, out) = (&c.x[..n], &c.y[..n], &c.z[..n], c.idx, &mut out[..n]);
+    let mut m = 0usize;
+    for k in 0..n {
+        let dx = xs[k] - c.p[0];
+        let dy = ys[k] - c.p[1];
+        let dz = zs[k] - c.p[2];
+        let j = js[k];
+        out[m].write(j);
+        m += ((dx * dx + dy * dy + dz * dz < c.r2) & (j != c.skip)) as usize;
+    }
+    m
+}
+
+/// Lane bits of a comparison mask (bit l set when lane l is true).
+#[inline(always)]
+fn mask_bits<S: Simd>(simd: S, m: S::m32s) -> u64 {
+    if const { std::mem::size_of::<S::m32s>() == std::mem::size_of::<S::u32s>() } {
+        // one all-ones/all-zeros word per lane (SSE/AVX2)
+        let v = simd.select_u32s(m, simd.splat_u32s(1), simd.splat_u32s(0));
+        let lanes: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&v));
+        lanes.iter().enumerate().fold(0u64, |b, (l, &x)| b | ((x as u64) << l))
+    } else {
+        // a bit mask already (AVX-512: one bit per lane), read as an integer
+        // of its own size (a byte-wise read goes through memory and stalls).
+        // SAFETY: m32s is `NoUninit` (every byte initialised), the sizes match,
+        // and every bit pattern is a valid integer.
+        unsafe {
+            match std::mem::size_of::<S::m32s>() {
+                1 => std::mem::transmute_copy::<S::m32s, u8>(&m) as u64,
+                2 => std::mem::transmute_copy::<S::m32s, u16>(&m) as u64,
+                4 => std::mem::transmute_copy::<S::m32s, u32>(&m) as u64,
+                8 => std::mem::transmute_copy::<S::m32s, u64>(&m),
+                _ => {
+                    let bytes = bytemuck::bytes_of(&m);
+                    bytes
+                        .iter()
+                        .enumerate()
+                        .fold(0u64, |b, (k, &x)| b | ((x as u64) << (8 * k)))
+                }
+            }
+        }
+    }
+}
+
+/// SIMD body of the candidate test: full vectors, then the remainder as one
+/// partial vector. Same contract and result as the scalar twin.
+#[inline(always)]
+pub fn select_simd<S: Simd>(simd: S, c: Candidates<'_>, out: &mut [MaybeUninit<u32>]) -> usize {
+    let n = c.idx.len();
+    let lanes = S::F32_LANES;
+    let (xh, _) = S::as_simd_f32s(&c.x[..n]);
+    let (yh, _) = S::as_simd_f32s(&c.y[..n]);
+    let (zh, _) = S::as_simd_f32s(&c.z[..n]);
+    let (px, py, pz) = (
+        simd.splat_f32s(c.p[0]),
+        simd.splat_f32s(c.p[1]),
+        simd.splat_f32s(c.p[2]),
+    );
+    let r2 = simd.splat_f32s(c.r2);
+    let out = &mut out[..n];
+    let mut m = 0usize;
+    for b in 0..xh.len() {
+        let dx = simd.sub_f32s(xh[b], px);
+        let dy = simd.sub_f32s(yh[b], py);
+        let dz = simd.sub_f32s(zh[b], pz);
+        let d2 = simd.add_f32s(
+            simd.add_f32s(simd.mul_f32s(dx, dx), simd.mul_f32s(dy, dy)),
+            simd.mul_f32s(dz, dz),
+        );
+        let mut bits = mask_bits(simd, simd.less_than_f32s(d2, r2));
+        while bits != 0 {
+            let j = c.idx[b * lanes + bits.trailing_zeros() as usize];
+            out[m].write(j);
+            m += (j != c.skip) as usize;
+            bits &= bits - 1;
+        }
+    }
+    let done = xh.len() * lanes;
+    let rem = n - done;
+    if rem > 0 {
+        // the remainder as one partial vector (missing lanes masked off)
+        let dx = simd.sub_f32s(simd.partial_load_f32s(&c.x[done..n]), px);
+        let dy = simd.sub_f32s(simd.partial_load_f32s(&c.y[done..n]), py);
+        let dz = simd.sub_f32s(simd.partial_load_f32s(&c.z[done..n]), pz);
+        let d2 = simd.add_f32s(
+            simd.add_f32s(simd.mul_f32s(dx, dx), simd.mul_f32s(dy, dy)),
+            simd.mul_f32s(dz, dz),
+        );
+        let mut bits = mask_bits(simd, simd.less_than_f32s(d2, r2)) & ((1u64 << rem) - 1);
+        while bits != 0 {
+            let j = c.idx[done + bits.trailing_zeros() as usize];
+            out[m].write(j);
+            m += (j != c.skip) as usize;
+            bits &= bits - 1;
+        }
+    }
+    m
+}
+
+/// The candidate ranges (in a grid's sorted order) of the 27 cells around the
+/// last cell asked for; consecutive particles mostly share a cell, so the
+/// ranges are computed once per cell, and ranges that touch are merged.
+struct CellCache {
+    key: [i64; 3],
+    ranges: [(u32, u32); 27],
+    count: usize,
+}
+
+impl Default for CellCache {
+    fn default() -> Self {
+        Self {
+            key: [i64::MIN; 3],
+            ranges: [(0, 0); 27],
+            count: 0,
+        }
+    }
+}
+
+impl CellCache {
+    /// Append to `out` the particles of `grid` with `|x_j − p|² < r2`, except `skip`.
+    #[inline(always)]
+    fn gather<S: Simd>(&mut self, simd: S, grid: &Grid, p: [f32; 3], r2: f32, skip: u32, out: &mut Vec<u32>) {
+        let o = grid.origin();
+        let inv = 1.0 / grid.cell_size();
+        let f = [0, 1, 2].map(|a| ((p[a] - o[a]) * inv).floor());
+        if f.iter().any(|v| !v.is_finite()) {
             return;
         }
-        lo[a] = l as usize;
-        hi[a] = h as usize;
+        let key = f.map(|v| v as i64);
+        if key != self.key {
+            self.refill(grid, key);
+        }
+        let [sx, sy, sz] = grid.sorted_positions();
+        let sorted = grid.sorted();
+        for &(a, b) in &self.ranges[..self.count] {
+            let (a, b) = (a as usize, b as usize);
+            out.reserve(b - a);
+            let base = out.len();
+            let c = Candidates {
+                x: &sx[a..b],
+                y: &sy[a..b],
+                z: &sz[a..b],
+                idx: &sorted[a..b],
+                p,
+                r2,
+                skip,
+            };
+            let m = select_simd(simd, c, out.spare_capacity_mut());
+            // SAFETY: select_simd initialised the first m ≤ b − a spare slots.
+            unsafe { out.set_len(base + m) };
+        }
     }
-    let sorted = grid.sorted();
-    let (px, py, pz) = (pos[0], pos[1], pos[2]);
-    let skip = skip.unwrap_or(u32::MAX);
-    for cz in lo[2]..=hi[2] {
-        for cy in lo[1]..=hi[1] {
-            for cx in lo[0]..=hi[0] {
-                for &j in &sorted[grid.cell_range(grid.linear([cx, cy, cz]))] {
-                    let ju = j as usize;
-                    let dx = px[ju] - p[0];
-                    let dy = py[ju] - p[1];
-                    let dz = pz[ju] - p[2];
-                    if dx * dx + dy * dy + dz * dz < r2 && j != skip {
-                        out.push(j);
+
+    fn refill(&mut self, grid: &Grid, key: [i64; 3]) {
+        self.key = key;
+        self.count = 0;
+        let d = grid.dims();
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        for a in 0..3 {
+            // A point outside the box (only possible for the boundary grid,
+            // which may be smaller than the fluid's) sees the cells it reaches.
+            let l = (key[a] - 1).max(0);
+            let h = (key[a] + 1).min(d[a] as i64 - 1);
+            if l > h {
+                return;
+            }
+            lo[a] = l as usize;
+            hi[a] = h as usize;
+        }
+        let starts = grid.cell_starts();
+        let mut tmp = [(0u32, 0u32); 27];
+        let mut n = 0;
+        for cz in lo[2]..=hi[2] {
+            for cy in lo[1]..=hi[1] {
+                for cx in lo[0]..=hi[0] {
+                    let l = grid.linear([cx, cy, cz]);
+                    let (a, b) = (starts[l], starts[l + 1]);
+                    if b > a {
+                        tmp[n] = (a, b);
+                        n += 1;
                     }
                 }
             }
+        }
+        tmp[..n].sort_unstable();
+        for &(a, b) in &tmp[..n] {
+            if self.count > 0 && self.ranges[self.count - 1].1 == a {
+                self.ranges[self.count - 1].1 = b;
+            } else {
+                self.ranges[self.count] = (a, b);
+                self.count += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simd_selection_equals_scalar() {
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 40) as f32) / (1u64 << 24) as f32
+        };
+        for n in [0usize, 1, 7, 16, 17, 64, 333] {
+            let x: Vec<f32> = (0..n).map(|_| rnd()).collect();
+            let y: Vec<f32> = (0..n).map(|_| rnd()).collect();
+            let z: Vec<f32> = (0..n).map(|_| rnd()).collect();
+            let idx: Vec<u32> = (0..n as u32).map(|k| k * 3 + 1).collect();
+            let c = Candidates {
+                x: &x,
+                y: &y,
+                z: &z,
+                idx: &idx,
+                p: [0.5, 0.4, 0.6],
+                r2: 0.16,
+                skip: 4,
+            };
+            let mut a = vec![MaybeUninit::uninit(); n];
+            let mut b = vec![MaybeUninit::uninit(); n];
+            let ma = select_scalar(c, &mut a);
+            struct Op<'a>(Candidates<'a>, &'a mut [MaybeUninit<u32>]);
+            impl pulp::WithSimd for Op<'_> {
+                type Output = usize;
+                fn with_simd<S: Simd>(self, simd: S) -> usize {
+                    select_simd(simd, self.0, self.1)
+                }
+            }
+            let mb = pulp::Arch::new().dispatch(Op(c, &mut b));
+            assert_eq!(ma, mb, "n = {n}");
+            // SAFETY: both functions initialised their first ma slots.
+            let (a, b): (Vec<u32>, Vec<u32>) = unsafe {
+                (
+                    a[..ma].iter().map(|v| v.assume_init()).collect(),
+                    b[..mb].iter().map(|v| v.assume_init()).collect(),
+                )
+            };
+            assert_eq!(a, b, "n = {n}");
         }
     }
 }
