@@ -67,9 +67,7 @@ fn settle() -> Settled {
                     let j = ch.idx[r] as usize;
                     a -= m * (qi + p[j] / (rho[j] * rho[j])) * ch.gy[r];
                 }
-                for r in ch.boundary(k) {
-                    a -= 1000.0 * qi * ch.bgy[r];
-                }
+                a -= 1000.0 * qi * ch.bsy[k];
                 acc_all += a as f64 / parts.len() as f64;
                 let l = layer(ys[i]);
                 psum[l] += p[i] as f64;

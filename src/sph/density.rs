@@ -7,7 +7,7 @@
 //! [`kernels::lattice_volume`](super::kernels::lattice_volume)) and
 //! `V_b = ψ_b/ρ0` the boundary particle volumes. The same pass stores, per
 //! pair, the kernel gradients the solver loops reuse: `∇W_ij` for fluid
-//! pairs and `V_b ∇W_ib` for boundary pairs.
+//! pairs, and per particle `Σ_b V_b ∇W_ib`.
 
 use super::kernels::Kernel;
 use super::neighbours::NeighbourLists;
@@ -41,40 +41,50 @@ pub fn densities<K: Kernel>(
             ch.gx.resize(np, 0.0);
             ch.gy.resize(np, 0.0);
             ch.gz.resize(np, 0.0);
-            let nb = ch.bidx.len();
-            ch.bgx.resize(nb, 0.0);
-            ch.bgy.resize(nb, 0.0);
-            ch.bgz.resize(nb, 0.0);
+            let nl = ch.end - ch.begin;
+            ch.bsx.resize(nl, 0.0);
+            ch.bsy.resize(nl, 0.0);
+            ch.bsz.resize(nl, 0.0);
             // SAFETY: chunks cover disjoint particle ranges.
             let rho_c = unsafe { rho_out.range(ch.begin..ch.end) };
             for (kk, rho_i) in rho_c.iter_mut().enumerate() {
                 let i = ch.begin + kk;
                 let (xi, yi, zi) = (px[i], py[i], pz[i]);
                 let mut sum = 0.0f32;
-                for p in ch.fluid(kk) {
-                    let j = ch.idx[p] as usize;
+                let fl = ch.fluid(kk);
+                let (idx, gx, gy, gz) = (
+                    &ch.idx[fl.clone()],
+                    &mut ch.gx[fl.clone()],
+                    &mut ch.gy[fl.clone()],
+                    &mut ch.gz[fl],
+                );
+                for (q, &j) in idx.iter().enumerate() {
+                    let j = j as usize;
                     let (dx, dy, dz) = (xi - px[j], yi - py[j], zi - pz[j]);
                     let r = (dx * dx + dy * dy + dz * dz).sqrt();
                     sum += k.w(r);
                     let g = k.grad_over_r(r);
-                    ch.gx[p] = dx * g;
-                    ch.gy[p] = dy * g;
-                    ch.gz[p] = dz * g;
+                    gx[q] = dx * g;
+                    gy[q] = dy * g;
+                    gz[q] = dz * g;
                 }
-                let mut bsum = 0.0f32;
+                let (mut bsum, mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
                 if let Some(b) = boundary {
-                    for p in ch.boundary(kk) {
-                        let j = ch.bidx[p] as usize;
+                    for &j in &ch.bidx[ch.boundary(kk)] {
+                        let j = j as usize;
                         let (dx, dy, dz) = (xi - b.pos[0][j], yi - b.pos[1][j], zi - b.pos[2][j]);
                         let r = (dx * dx + dy * dy + dz * dz).sqrt();
                         let v = b.volume[j];
                         bsum += v * k.w(r);
                         let g = v * k.grad_over_r(r);
-                        ch.bgx[p] = dx * g;
-                        ch.bgy[p] = dy * g;
-                        ch.bgz[p] = dz * g;
+                        b0 += dx * g;
+                        b1 += dy * g;
+                        b2 += dz * g;
                     }
                 }
+                ch.bsx[kk] = b0;
+                ch.bsy[kk] = b1;
+                ch.bsz[kk] = b2;
                 *rho_i = rho0 * (volume * (sum + w0) + bsum);
             }
         }

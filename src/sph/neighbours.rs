@@ -6,8 +6,9 @@
 //! step to step, so a build allocates nothing once the lists have reached
 //! their size. The same chunks are the work items of every later particle
 //! loop (density, solver iterations, forces), and hold the per-pair data
-//! those loops reuse: the kernel gradient of each fluid pair and the
-//! volume-weighted kernel gradient of each boundary pair.
+//! those loops reuse: the kernel gradient of each fluid pair and, per
+//! particle, the sum of the volume-weighted kernel gradients of its boundary
+//! neighbours.
 //!
 //! A pair `(i, j)` is listed when `|x_j − x_i|² < r²` in f32 (evaluated as
 //! `(dx² + dy²) + dz²`, no fused multiply-add, so every code path and a brute
@@ -42,10 +43,11 @@ pub struct Chunk {
     /// Boundary neighbours: `bidx[boff[k]..boff[k + 1]]`.
     pub boff: Vec<u32>,
     pub bidx: Vec<u32>,
-    /// V_b ∇W(x_i − x_b) per boundary pair (filled by the density pass).
-    pub bgx: Vec<f32>,
-    pub bgy: Vec<f32>,
-    pub bgz: Vec<f32>,
+    /// Σ_b V_b ∇W(x_i − x_b) per particle of the chunk (filled by the density
+    /// pass): walls are static, so every solver loop needs only this sum.
+    pub bsx: Vec<f32>,
+    pub bsy: Vec<f32>,
+    pub bsz: Vec<f32>,
 }
 
 impl Chunk {
@@ -69,9 +71,9 @@ impl Chunk {
             + self.gz.capacity()
             + self.boff.capacity()
             + self.bidx.capacity()
-            + self.bgx.capacity()
-            + self.bgy.capacity()
-            + self.bgz.capacity())
+            + self.bsx.capacity()
+            + self.bsy.capacity()
+            + self.bsz.capacity())
     }
 }
 
@@ -329,7 +331,8 @@ pub fn select_simd<S: Simd>(simd: S, c: Candidates<'_>, out: &mut [MaybeUninit<u
 
 /// The candidate ranges (in a grid's sorted order) of the 27 cells around the
 /// last cell asked for; consecutive particles mostly share a cell, so the
-/// ranges are computed once per cell, and ranges that touch are merged.
+/// ranges are computed once per cell, and ranges that follow each other along
+/// the curve are merged.
 struct CellCache {
     key: [i64; 3],
     ranges: [(u32, u32); 27],
@@ -399,27 +402,22 @@ impl CellCache {
             hi[a] = h as usize;
         }
         let starts = grid.cell_starts();
-        let mut tmp = [(0u32, 0u32); 27];
-        let mut n = 0;
         for cz in lo[2]..=hi[2] {
             for cy in lo[1]..=hi[1] {
                 for cx in lo[0]..=hi[0] {
                     let l = grid.linear([cx, cy, cz]);
                     let (a, b) = (starts[l], starts[l + 1]);
-                    if b > a {
-                        tmp[n] = (a, b);
-                        n += 1;
+                    if b == a {
+                        continue;
+                    }
+                    // x-neighbours are often consecutive along the curve: merge
+                    if self.count > 0 && self.ranges[self.count - 1].1 == a {
+                        self.ranges[self.count - 1].1 = b;
+                    } else {
+                        self.ranges[self.count] = (a, b);
+                        self.count += 1;
                     }
                 }
-            }
-        }
-        tmp[..n].sort_unstable();
-        for &(a, b) in &tmp[..n] {
-            if self.count > 0 && self.ranges[self.count - 1].1 == a {
-                self.ranges[self.count - 1].1 = b;
-            } else {
-                self.ranges[self.count] = (a, b);
-                self.count += 1;
             }
         }
     }

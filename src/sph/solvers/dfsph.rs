@@ -164,19 +164,14 @@ fn factor(p: &mut Particles, lists: &NeighbourLists, volume: f32, radius: f32, p
         let a = unsafe { out.range(ch.begin..ch.end) };
         for (k, a) in a.iter_mut().enumerate() {
             let (mut s0, mut s1, mut s2, mut sq) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-            for r in ch.fluid(k) {
-                let (g0, g1, g2) = (ch.gx[r], ch.gy[r], ch.gz[r]);
+            let fl = ch.fluid(k);
+            for ((&g0, &g1), &g2) in ch.gx[fl.clone()].iter().zip(&ch.gy[fl.clone()]).zip(&ch.gz[fl]) {
                 s0 += g0;
                 s1 += g1;
                 s2 += g2;
                 sq += g0 * g0 + g1 * g1 + g2 * g2;
             }
-            let (mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32);
-            for r in ch.boundary(k) {
-                b0 += ch.bgx[r];
-                b1 += ch.bgy[r];
-                b2 += ch.bgz[r];
-            }
+            let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
             let (t0, t1, t2) = (volume * s0 + b0, volume * s1 + b1, volume * s2 + b2);
             let d = t0 * t0 + t1 * t1 + t2 * t2 + volume * volume * sq;
             *a = if d > eps { -1.0 / d } else { 0.0 };
@@ -216,16 +211,13 @@ fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32) -> f64 {
             let mut s = 0.0f32;
             let fl = ch.fluid(k);
             let nf = fl.len();
-            for r in fl {
-                let j = ch.idx[r] as usize;
-                s += (vix - vx[j]) * ch.gx[r] + (viy - vy[j]) * ch.gy[r] + (viz - vz[j]) * ch.gz[r];
+            let (idx, gx, gy, gz) = (&ch.idx[fl.clone()], &ch.gx[fl.clone()], &ch.gy[fl.clone()], &ch.gz[fl]);
+            for q in 0..nf {
+                let j = idx[q] as usize;
+                s += (vix - vx[j]) * gx[q] + (viy - vy[j]) * gy[q] + (viz - vz[j]) * gz[q];
             }
-            let mut sb = 0.0f32;
-            let bl = ch.boundary(k);
-            let nb = bl.len();
-            for r in bl {
-                sb += vix * ch.bgx[r] + viy * ch.bgy[r] + viz * ch.bgz[r];
-            }
+            let nb = ch.boundary(k).len();
+            let sb = vix * ch.bsx[k] + viy * ch.bsy[k] + viz * ch.bsz[k];
             let div = volume * s + sb;
             let b = match mode {
                 Mode::Density => (rho[i] * inv_rho0 + dt * div - 1.0).max(0.0),
@@ -266,18 +258,15 @@ fn apply(p: &mut Particles, lists: &NeighbourLists, acc: Attr, volume: f32, dt: 
         for k in 0..ch.end - ch.begin {
             let ki = stiff[ch.begin + k];
             let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
-            for r in ch.fluid(k) {
-                let f = ki + stiff[ch.idx[r] as usize];
-                s0 += f * ch.gx[r];
-                s1 += f * ch.gy[r];
-                s2 += f * ch.gz[r];
+            let fl = ch.fluid(k);
+            let (idx, gx, gy, gz) = (&ch.idx[fl.clone()], &ch.gx[fl.clone()], &ch.gy[fl.clone()], &ch.gz[fl]);
+            for q in 0..idx.len() {
+                let f = ki + stiff[idx[q] as usize];
+                s0 += f * gx[q];
+                s1 += f * gy[q];
+                s2 += f * gz[q];
             }
-            let (mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32);
-            for r in ch.boundary(k) {
-                b0 += ch.bgx[r];
-                b1 += ch.bgy[r];
-                b2 += ch.bgz[r];
-            }
+            let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
             vx[k] += dt * (volume * s0 + ki * b0);
             vy[k] += dt * (volume * s1 + ki * b1);
             vz[k] += dt * (volume * s2 + ki * b2);

@@ -123,12 +123,7 @@ impl<E: Eos> PressureSolver for StateEquation<E> {
                     s1 += f * ch.gy[r];
                     s2 += f * ch.gz[r];
                 }
-                let (mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32);
-                for r in ch.boundary(k) {
-                    b0 += ch.bgx[r];
-                    b1 += ch.bgy[r];
-                    b2 += ch.bgz[r];
-                }
+                let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
                 vx[k] -= dt * (m * s0 + rho0 * qi * b0);
                 vy[k] -= dt * (m * s1 + rho0 * qi * b1);
                 vz[k] -= dt * (m * s2 + rho0 * qi * b2);
