@@ -92,3 +92,29 @@ fn bench_json_follows_the_contract() {
         assert!(json.contains(key), "bench record lacks {key}: {json}");
     }
 }
+
+#[test]
+fn sph_bench_json_follows_the_contract() {
+    for (case, keys) in [
+        ("sph_neighbours", &["\"us_per_particle\":", "\"neighbours_per_particle\":"][..]),
+        (
+            "sph_dfsph_dam_break",
+            &[
+                "\"particle_steps_per_s\":",
+                "\"density_error\":",
+                "\"neighbours_share\":",
+                "\"density_share\":",
+                "\"pressure_share\":",
+                "\"forces_share\":",
+            ][..],
+        ),
+    ] {
+        let out = detailflow(&["bench", "--case", case, "--quick", "--threads", "1", "--json"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let json = String::from_utf8_lossy(&out.stdout);
+        assert!(json.contains(&format!("\"case\":\"{case}\"")) && json.contains("\"threads\":1"), "{json}");
+        for key in keys {
+            assert!(json.contains(key), "{case} record lacks {key}: {json}");
+        }
+    }
+}
