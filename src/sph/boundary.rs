@@ -63,8 +63,8 @@ impl Boundary {
             self.x.push(p[0]);
             self.y.push(p[1]);
             self.z.push(p[2]);
-            for a in 0..3 {
-                self.normals[a].push(n[a]);
+            for (plane, &v) in self.normals.iter_mut().zip(n) {
+                plane.push(v);
             }
         }
         self.grid = None;

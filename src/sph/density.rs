@@ -22,6 +22,7 @@ pub struct BoundaryView<'a> {
 }
 
 /// Densities into `rho` and pair gradients into `lists`.
+#[allow(clippy::too_many_arguments)]
 pub fn densities<K: Kernel>(
     k: &K,
     pos: [&[f32]; 3],

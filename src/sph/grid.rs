@@ -18,6 +18,9 @@
 //! * [`Grid::for_each_within`] answers "which particles lie within `r` of an
 //!   arbitrary point" through the same grid (for the control layer).
 
+// Negated comparisons (`!(f >= 0.0)`) reject NaN on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::par::Par;
 use thiserror::Error;
 

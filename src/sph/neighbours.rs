@@ -200,6 +200,7 @@ impl pulp::WithSimd for BuildChunk<'_> {
         } = self;
         let mut fluid = CellCache::default();
         let mut wall = CellCache::default();
+        #[allow(clippy::needless_range_loop)]
         for i in ch.begin..ch.end {
             let p = [pos[0][i], pos[1][i], pos[2][i]];
             fluid.gather(simd, grid, p, r2, i as u32, &mut ch.idx);

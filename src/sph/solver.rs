@@ -11,6 +11,9 @@
 //! 7. **integrate** — `x ← x + dt v`;
 //! 8. **stability check** — see [`SphError`] and [`OnViolation`].
 
+// Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::boundary::Boundary;
 use super::density::{compression, densities, BoundaryView};
 use super::forces;
