@@ -60,6 +60,7 @@ fn candidates(c: &mut Criterion) {
     struct Op<'a>(Candidates<'a>, &'a mut [MaybeUninit<u32>]);
     impl pulp::WithSimd for Op<'_> {
         type Output = usize;
+        #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, simd: S) -> usize {
             select_simd(simd, self.0, self.1)
         }
