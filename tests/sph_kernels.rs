@@ -184,3 +184,20 @@ fn lattice_sum<K: Kernel>(k: &K, dx: f32, f: impl Fn(&K, f32, f32) -> f64) -> f6
     }
     s
 }
+
+#[test]
+fn combined_evaluation_equals_separate() {
+    // w_and_grad is an optimised path of the density pass: exactly (w, grad_over_r), r in [0, 1.1 h]
+    fn check<K: Kernel>() {
+        let k = K::with_radius(0.1);
+        for i in 0..=1100 {
+            let r = i as f32 * 1e-4;
+            assert_eq!(k.w_and_grad(r), (k.w(r), k.grad_over_r(r)), "{} at r = {r}", k.name());
+        }
+    }
+    check::<Poly6>();
+    check::<Spiky>();
+    check::<CubicSpline>();
+    check::<WendlandC2>();
+    check::<MullerKernels>();
+}

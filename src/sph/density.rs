@@ -46,12 +46,16 @@ pub fn densities<K: Kernel>(
             ch.bsx.resize(nl, 0.0);
             ch.bsy.resize(nl, 0.0);
             ch.bsz.resize(nl, 0.0);
+            for v in [&mut ch.gsx, &mut ch.gsy, &mut ch.gsz, &mut ch.gsq] {
+                v.resize(nl, 0.0);
+            }
             // SAFETY: chunks cover disjoint particle ranges.
             let rho_c = unsafe { rho_out.range(ch.begin..ch.end) };
             for (kk, rho_i) in rho_c.iter_mut().enumerate() {
                 let i = ch.begin + kk;
                 let (xi, yi, zi) = (px[i], py[i], pz[i]);
                 let mut sum = 0.0f32;
+                let (mut g0, mut g1, mut g2, mut gq) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
                 let fl = ch.fluid(kk);
                 let (idx, gx, gy, gz) = (
                     &ch.idx[fl.clone()],
@@ -63,12 +67,21 @@ pub fn densities<K: Kernel>(
                     let j = j as usize;
                     let (dx, dy, dz) = (xi - px[j], yi - py[j], zi - pz[j]);
                     let r = (dx * dx + dy * dy + dz * dz).sqrt();
-                    sum += k.w(r);
-                    let g = k.grad_over_r(r);
-                    gx[q] = dx * g;
-                    gy[q] = dy * g;
-                    gz[q] = dz * g;
+                    let (w, g) = k.w_and_grad(r);
+                    sum += w;
+                    let (ex, ey, ez) = (dx * g, dy * g, dz * g);
+                    gx[q] = ex;
+                    gy[q] = ey;
+                    gz[q] = ez;
+                    g0 += ex;
+                    g1 += ey;
+                    g2 += ez;
+                    gq += ex * ex + ey * ey + ez * ez;
                 }
+                ch.gsx[kk] = g0;
+                ch.gsy[kk] = g1;
+                ch.gsz[kk] = g2;
+                ch.gsq[kk] = gq;
                 let (mut bsum, mut b0, mut b1, mut b2) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
                 if let Some(b) = boundary {
                     for &j in &ch.bidx[ch.boundary(kk)] {
@@ -76,8 +89,9 @@ pub fn densities<K: Kernel>(
                         let (dx, dy, dz) = (xi - b.pos[0][j], yi - b.pos[1][j], zi - b.pos[2][j]);
                         let r = (dx * dx + dy * dy + dz * dz).sqrt();
                         let v = b.volume[j];
-                        bsum += v * k.w(r);
-                        let g = v * k.grad_over_r(r);
+                        let (w, g) = k.w_and_grad(r);
+                        bsum += v * w;
+                        let g = v * g;
                         b0 += dx * g;
                         b1 += dy * g;
                         b2 += dz * g;

@@ -28,6 +28,11 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     fn grad_over_r(&self, r: f32) -> f32;
     /// Short name.
     fn name(&self) -> &'static str;
+    /// `(W(r), W'(r)/r)` in one evaluation (the density pass needs both).
+    #[inline(always)]
+    fn w_and_grad(&self, r: f32) -> (f32, f32) {
+        (self.w(r), self.grad_over_r(r))
+    }
 }
 
 /// Müller et al. 2003 poly6.
@@ -212,6 +217,24 @@ impl Kernel for CubicSpline {
     fn name(&self) -> &'static str {
         "cubic_spline"
     }
+    #[inline(always)]
+    fn w_and_grad(&self, r: f32) -> (f32, f32) {
+        let q = r * self.inv_h;
+        if q <= 0.5 {
+            let w = self.k * (6.0 * q * q * (q - 1.0) + 1.0);
+            let g = if r > 0.0 {
+                self.l * self.inv_h * self.inv_h * (3.0 * q - 2.0)
+            } else {
+                0.0
+            };
+            (w, g)
+        } else if q < 1.0 {
+            let d = 1.0 - q;
+            (self.k * 2.0 * d * d * d, -self.l * self.inv_h * d * d / r)
+        } else {
+            (0.0, 0.0)
+        }
+    }
 }
 
 /// Wendland C2 with support `h`.
@@ -257,6 +280,20 @@ impl Kernel for WendlandC2 {
     }
     fn name(&self) -> &'static str {
         "wendland_c2"
+    }
+    #[inline(always)]
+    fn w_and_grad(&self, r: f32) -> (f32, f32) {
+        let q = r * self.inv_h;
+        if q < 1.0 {
+            let d = 1.0 - q;
+            let d2 = d * d;
+            (
+                self.c * d2 * d2 * (1.0 + 4.0 * q),
+                -20.0 * self.c * d * d * d * self.inv_h * self.inv_h,
+            )
+        } else {
+            (0.0, 0.0)
+        }
     }
 }
 

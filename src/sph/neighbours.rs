@@ -48,6 +48,12 @@ pub struct Chunk {
     pub bsx: Vec<f32>,
     pub bsy: Vec<f32>,
     pub bsz: Vec<f32>,
+    /// Σ_j ∇W_ij (x, y, z) and Σ_j |∇W_ij|² per particle of the chunk (filled
+    /// by the density pass; the DFSPH factor is made of them).
+    pub gsx: Vec<f32>,
+    pub gsy: Vec<f32>,
+    pub gsz: Vec<f32>,
+    pub gsq: Vec<f32>,
 }
 
 impl Chunk {
@@ -73,7 +79,8 @@ impl Chunk {
             + self.bidx.capacity()
             + self.bsx.capacity()
             + self.bsy.capacity()
-            + self.bsz.capacity())
+            + self.bsz.capacity()
+            + 4 * self.gsx.capacity())
     }
 }
 

@@ -163,14 +163,7 @@ fn factor(p: &mut Particles, lists: &NeighbourLists, volume: f32, radius: f32, p
         // SAFETY: chunks cover disjoint particle ranges.
         let a = unsafe { out.range(ch.begin..ch.end) };
         for (k, a) in a.iter_mut().enumerate() {
-            let (mut s0, mut s1, mut s2, mut sq) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-            let fl = ch.fluid(k);
-            for ((&g0, &g1), &g2) in ch.gx[fl.clone()].iter().zip(&ch.gy[fl.clone()]).zip(&ch.gz[fl]) {
-                s0 += g0;
-                s1 += g1;
-                s2 += g2;
-                sq += g0 * g0 + g1 * g1 + g2 * g2;
-            }
+            let (s0, s1, s2, sq) = (ch.gsx[k], ch.gsy[k], ch.gsz[k], ch.gsq[k]);
             let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
             let (t0, t1, t2) = (volume * s0 + b0, volume * s1 + b1, volume * s2 + b2);
             let d = t0 * t0 + t1 * t1 + t2 * t2 + volume * volume * sq;
