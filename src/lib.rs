@@ -10,13 +10,14 @@
 //!   zero-copy reader, the `inspect` tool) and the JSON writer;
 //! * [`geometry`] — triangle meshes (OBJ/STL/PLY), inside tests,
 //!   voxelisation, sampling and iso-surfaces for scenes and exports;
+//! * [`sph`] — SPH solver: cell-linked lists, kernels, WCSPH / DFSPH, Akinci boundaries;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;
 //! * [`mem`] — 64-byte aligned structure-of-arrays storage.
 //!
-//! The SPH solver, the control layer (paper §3) and scene files have their own
-//! modules as they land; see `ARCHITECTURE.md`.
+//! The control layer (paper §3) and scene files have their own modules as
+//! they land; see `ARCHITECTURE.md`.
 //!
 //! ```
 //! use detailflow::lbm::{LbmConfig, LbmSolver};
@@ -39,4 +40,5 @@ pub mod mem;
 pub mod metrics;
 pub mod par;
 pub mod scene;
+pub mod sph;
 pub mod world;
