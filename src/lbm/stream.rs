@@ -371,7 +371,8 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
     k: &KernelParams,
 ) {
     for (ri, r) in runs.iter().enumerate() {
-        if let Some(next) = runs.get(ri + 1) {
+        // short runs only: long ones stream well on the hardware prefetchers
+        if let Some(next) = runs.get(ri + 1).filter(|n| n.len < PREFETCH_BELOW) {
             prefetch_run::<ODD>(sh, next);
         }
         let start = r.start as usize;
@@ -404,6 +405,9 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
         }
     }
 }
+
+/// Runs shorter than this many cells get their first lines prefetched.
+const PREFETCH_BELOW: u32 = 128;
 
 /// Ask for the first lines of the next run in all 19 planes while this one
 /// is swept. Long runs stream well on the hardware prefetchers alone; short
