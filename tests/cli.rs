@@ -111,7 +111,10 @@ fn bench_json_follows_the_contract() {
 #[test]
 fn sph_bench_json_follows_the_contract() {
     for (case, keys) in [
-        ("sph_neighbours", &["\"us_per_particle\":", "\"neighbours_per_particle\":"][..]),
+        (
+            "sph_neighbours",
+            &["\"us_per_particle\":", "\"neighbours_per_particle\":"][..],
+        ),
         (
             "sph_dfsph_dam_break",
             &[
@@ -127,7 +130,10 @@ fn sph_bench_json_follows_the_contract() {
         let out = detailflow(&["bench", "--case", case, "--quick", "--threads", "1", "--json"]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let json = String::from_utf8_lossy(&out.stdout);
-        assert!(json.contains(&format!("\"case\":\"{case}\"")) && json.contains("\"threads\":1"), "{json}");
+        assert!(
+            json.contains(&format!("\"case\":\"{case}\"")) && json.contains("\"threads\":1"),
+            "{json}"
+        );
         for key in keys {
             assert!(json.contains(key), "{case} record lacks {key}: {json}");
         }

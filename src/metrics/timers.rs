@@ -31,7 +31,12 @@ pub enum Stage {
 
 impl Stage {
     /// The stages of an LBM step.
-    pub const LBM: [Stage; 4] = [Stage::FreeSurface, Stage::StreamCollide, Stage::Boundaries, Stage::StabilityCheck];
+    pub const LBM: [Stage; 4] = [
+        Stage::FreeSurface,
+        Stage::StreamCollide,
+        Stage::Boundaries,
+        Stage::StabilityCheck,
+    ];
     /// The stages of an SPH step.
     pub const SPH: [Stage; 6] = [
         Stage::SphNeighbours,
