@@ -85,6 +85,22 @@ enum Command {
         #[arg(long)]
         csv: bool,
     },
+    /// Export frames of a dump: VTK ImageData (.vti, every field, for
+    /// ParaView) or the liquid surface (.obj, marching cubes on `fill`), one
+    /// numbered file per frame.
+    Export {
+        /// The dump (`run.dfd`).
+        dump: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// `vti` or `obj`.
+        #[arg(long, default_value = "vti")]
+        format: String,
+        /// One frame (default: all).
+        #[arg(long)]
+        frame: Option<u64>,
+    },
     /// Developer tools (used by the test suite).
     #[command(hide = true)]
     Debug {
@@ -137,6 +153,12 @@ fn main() -> Result<()> {
             json,
             csv,
         } => inspect(dump, frame, field, json, csv),
+        Command::Export {
+            dump,
+            out,
+            format,
+            frame,
+        } => export(dump, out, &format, frame),
         Command::Debug {
             tool:
                 DebugTool::WriteDump {
@@ -162,6 +184,22 @@ fn main() -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn export(dump: PathBuf, out: PathBuf, format: &str, frame: Option<u64>) -> Result<()> {
+    use detailflow::io::export::{export, Format};
+    let format = match format {
+        "vti" => Format::Vti,
+        "obj" => Format::Obj,
+        other => bail!("unknown export format `{other}`: use `vti` (fields) or `obj` (liquid surface)"),
+    };
+    let frames = frame.map(|f| vec![f]);
+    let (written, damage) = export(&dump, &out, format, frames.as_deref())?;
+    println!("wrote {} file(s) to {}", written.len(), out.display());
+    if let Some(d) = damage {
+        bail!("{d}");
+    }
+    Ok(())
 }
 
 fn inspect(dump: PathBuf, frame: Option<u64>, field: Option<String>, json: bool, csv: bool) -> Result<()> {

@@ -1,8 +1,9 @@
 //! Input and output: frame dumps ([`dump`]), the frames of an LBM run
-//! ([`frames`]) and the small JSON writer behind
+//! ([`frames`]), exports for ParaView and mesh tools ([`export`]) and the small JSON writer behind
 //! the machine-readable outputs (`bench --json`, `summary.json`, `inspect --json`).
 //! Mesh input and exporters land here with their issues.
 
 pub mod dump;
+pub mod export;
 pub mod frames;
 pub mod json;
