@@ -210,8 +210,8 @@ pub fn collide_run<const ODD: bool>(f: &mut [&mut [f32]; Q], force: Force<'_>, k
     pulp::Arch::new().dispatch(Op::<ODD> { f, force, k });
 }
 
-/// SIMD body: relaxes `f[*].len()` cells, full vectors in SIMD and the
-/// remainder through [`collide_run_scalar`].
+/// SIMD body: relaxes `f[*].len()` cells, full vectors and then the
+/// remainder (fewer cells than lanes) with partial loads and stores.
 ///
 /// `FORCE` must equal `force.kind()`.
 #[inline(always)]
