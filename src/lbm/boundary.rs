@@ -28,7 +28,7 @@
 //! nothing. Ghost copies are merged into spans of consecutive cells, and long
 //! lists are split over the caller's threads.
 
-use super::d3q19::{C, OPP, Q, W};
+use super::d3q19::{density_momentum, C, OPP, Q, W};
 use super::lattice::{cell, Lattice};
 use super::stream::x_face_link;
 use crate::par::Par;
@@ -406,14 +406,6 @@ impl SharedDf {
 /// Density and velocity `j/ρ` from shifted populations given by `g(i)`.
 #[inline]
 fn moments_of(g: impl Fn(usize) -> f32) -> (f32, [f32; 3]) {
-    let mut rho = 1.0f32;
-    let mut j = [0.0f32; 3];
-    for i in 0..Q {
-        let v = g(i);
-        rho += v;
-        for a in 0..3 {
-            j[a] += C[i][a] as f32 * v;
-        }
-    }
+    let (rho, j) = density_momentum(&core::array::from_fn(g));
     (rho, j.map(|x| x / rho))
 }

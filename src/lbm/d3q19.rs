@@ -83,6 +83,18 @@ where
     }
 }
 
+/// Density and momentum `(ρ, j = Σ c_i f_i)` of one cell from its shifted
+/// populations `g_i = f_i − w_i`, through the opposite pairs.
+#[inline(always)]
+pub fn density_momentum(g: &[f32; Q]) -> (f32, [f32; 3]) {
+    let rho = 1.0 + g.iter().sum::<f32>();
+    let d: [f32; PAIRS] = core::array::from_fn(|p| g[2 * p + 1] - g[2 * p + 2]);
+    let jx = d[0] + d[3] + d[4] + d[5] + d[6];
+    let jy = d[1] + d[3] - d[4] + d[7] + d[8];
+    let jz = d[2] + d[5] - d[6] + d[7] - d[8];
+    (rho, [jx, jy, jz])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,6 +116,14 @@ mod tests {
                 let want = if a == b { CS2 } else { 0.0 };
                 assert!((m - want).abs() < 1e-6);
             }
+        }
+        // density_momentum agrees with the table
+        let g: [f32; Q] = core::array::from_fn(|i| 0.01 * (i as f32 * 0.37).sin());
+        let (rho, j) = density_momentum(&g);
+        assert!((rho - 1.0 - g.iter().sum::<f32>()).abs() < 1e-6);
+        for a in 0..3 {
+            let want: f32 = (0..Q).map(|i| C[i][a] as f32 * g[i]).sum();
+            assert!((j[a] - want).abs() < 1e-6);
         }
         // pair_dot agrees with the table
         for p in 0..PAIRS {

@@ -37,7 +37,7 @@
 //! cell) exist only in scenes with a free surface.
 
 use super::boundary::shifted_equilibrium;
-use super::d3q19::{C, OPP, Q};
+use super::d3q19::{density_momentum, C, OPP, Q};
 use super::lattice::{cell, Lattice};
 use crate::mem::AlignedBuf;
 use crate::par::Par;
@@ -568,14 +568,7 @@ fn density(lattice: &Lattice, odd: bool, idx: usize) -> f32 {
 #[inline]
 fn moments(lattice: &Lattice, odd: bool, idx: usize) -> (f32, [f32; 3]) {
     let df = lattice.raw();
-    let mut rho = 1.0f32;
-    let mut j = [0.0f32; 3];
-    for i in 0..Q {
-        let g = df[lattice.pre_slot(odd, idx, i)];
-        rho += g;
-        for a in 0..3 {
-            j[a] += C[i][a] as f32 * g;
-        }
-    }
+    let g: [f32; Q] = core::array::from_fn(|i| df[lattice.pre_slot(odd, idx, i)]);
+    let (rho, j) = density_momentum(&g);
     (rho, j.map(|v| v / rho))
 }

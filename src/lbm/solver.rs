@@ -9,7 +9,7 @@
 
 use super::boundary::{shifted_equilibrium, Boundaries, Face};
 use super::collide::{Collision, ForcingScheme, KernelParams};
-use super::d3q19::{C, OPP, Q};
+use super::d3q19::{density_momentum, C, OPP, Q};
 use super::free_surface::{FreeSurface, FreeSurfaceConfig, Phase};
 use super::lattice::{cell, Dims, Lattice};
 use super::stream::{sweep, ForcePlanes, Sweep};
@@ -455,13 +455,12 @@ impl LbmSolver {
                         continue;
                     }
                     let g: [f32; Q] = core::array::from_fn(|i| f[i][x]);
-                    let r = 1.0 + g.iter().sum::<f32>();
-                    let dd: [f32; 9] = core::array::from_fn(|p| g[2 * p + 1] - g[2 * p + 2]);
+                    let (r, j) = density_momentum(&g);
                     let fo = self.cell_force(idx);
                     rho[out + x] = r;
-                    ux[out + x] = (dd[0] + dd[3] + dd[4] + dd[5] + dd[6] + 0.5 * fo[0]) / r;
-                    uy[out + x] = (dd[1] + dd[3] - dd[4] + dd[7] + dd[8] + 0.5 * fo[1]) / r;
-                    uz[out + x] = (dd[2] + dd[5] - dd[6] + dd[7] - dd[8] + 0.5 * fo[2]) / r;
+                    ux[out + x] = (j[0] + 0.5 * fo[0]) / r;
+                    uy[out + x] = (j[1] + 0.5 * fo[1]) / r;
+                    uz[out + x] = (j[2] + 0.5 * fo[2]) / r;
                 }
             }
         }
@@ -539,12 +538,7 @@ fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
     let mut m2 = 0.0f32;
     for k in 0..len {
         let g: [f32; Q] = core::array::from_fn(|i| f[i][k]);
-        let rho = 1.0 + g.iter().sum::<f32>();
-        // j = Σ c_i g_i over the opposite pairs (2p−1, 2p), see d3q19
-        let d: [f32; 9] = core::array::from_fn(|p| g[2 * p + 1] - g[2 * p + 2]);
-        let jx = d[0] + d[3] + d[4] + d[5] + d[6];
-        let jy = d[1] + d[3] - d[4] + d[7] + d[8];
-        let jz = d[2] + d[5] - d[6] + d[7] - d[8];
+        let (rho, [jx, jy, jz]) = density_momentum(&g);
         let fo = force(k);
         let (ux, uy, uz) = (
             (jx + 0.5 * fo[0]) / rho,
