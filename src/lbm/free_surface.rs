@@ -20,7 +20,9 @@
 //!    from the gas side of the surface normal `n = −∇φ` (`n · c_ī > 0`, see
 //!    [`FreeSurfaceConfig::normal_reconstruction`]);
 //! 3. **conversions** — interface cells with `m > (1 + κ) ρ` fill, those with
-//!    `m < −κ ρ` empty; an emptying cell next to a filling one stays;
+//!    `m < −κ ρ` empty; so do cells without a fluid neighbour below `0.1 ρ`
+//!    (empty) and cells without a gas neighbour above `0.9 ρ` (fill), after
+//!    Thürey; an emptying cell next to a filling one stays;
 //! 4. **fix-up** — gas neighbours of filled cells become interface cells
 //!    initialised with `f_eq` of the neighbours' mean `(ρ, u)` and no mass;
 //!    fluid neighbours of emptied cells become interface cells with `m = ρ`, so
@@ -287,10 +289,22 @@ impl FreeSurface {
             } else if m < -kappa * rho {
                 self.emptied.push(x);
             } else {
-                // an interface cell with no liquid left around it is a stray droplet: empty it
-                let lonely = (1..Q).all(|i| !cell::is_liquid(resolve(lattice, lattice.neighbour(x as usize, i)).1));
-                if lonely {
+                // Thürey's neighbourhood rules: an interface cell with no fluid
+                // neighbour and little mass (a thin film, a stray droplet) empties,
+                // one with no gas neighbour and nearly full fills. Without them an
+                // isolated cell keeps gaining speed from gravity: it exchanges no
+                // mass, so nothing moves it and nothing stops it.
+                let (mut fluid_nb, mut gas_nb, mut liquid_nb) = (false, false, false);
+                for i in 1..Q {
+                    let k = resolve(lattice, lattice.neighbour(x as usize, i)).1;
+                    fluid_nb |= k == cell::FLUID;
+                    gas_nb |= k == cell::GAS;
+                    liquid_nb |= cell::is_liquid(k);
+                }
+                if !liquid_nb || (!fluid_nb && m < 0.1 * rho) {
                     self.emptied.push(x);
+                } else if !gas_nb && m > 0.9 * rho {
+                    self.filled.push(x);
                 }
             }
         }
