@@ -240,7 +240,8 @@ impl Boundaries {
     /// Complete the lattice after an even sweep so the odd sweep can pull.
     pub fn after_even(&mut self, lattice: &mut Lattice, par: &Par) {
         let st = lattice.stride();
-        let df = SharedDf::new(lattice.raw_mut());
+        let (df, flags) = lattice.split_mut();
+        let df = SharedDf::new(df);
         // 1. outlet velocities from the post-collision state of the inward cell: f*_i(n) = A[ī][n]
         //    (reads only; the writes below come after)
         par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |_, cells| {
@@ -258,10 +259,14 @@ impl Boundaries {
                 }
             }
         });
-        // 3. bounce-back: A[i][x + c_i] = A[ī][x] + δ
+        // 3. bounce-back: A[i][x + c_i] = A[ī][x] + δ (gas cells are skipped: a gas
+        //    cell that turns into interface starts from equilibrium in all directions)
         par_chunks(par, &self.links, |links| {
             for l in links {
                 let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+                if cell::kind(flags[x]) == cell::GAS {
+                    continue;
+                }
                 df.set(i * st + n, df.get(OPP[i] * st + x) + l.delta);
             }
         });
@@ -310,11 +315,15 @@ impl Boundaries {
         });
         // 2. equilibrium cells push into their fluid neighbours
         self.emit_for_even(lattice, par);
-        let df = SharedDf::new(lattice.raw_mut());
-        // 3. bounce-back: A[ī][x] = A[i][x + c_i] + δ
+        let (df, flags) = lattice.split_mut();
+        let df = SharedDf::new(df);
+        // 3. bounce-back: A[ī][x] = A[i][x + c_i] + δ (gas cells skipped, see after_even)
         par_chunks(par, &self.links, |links| {
             for l in links {
                 let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+                if cell::kind(flags[x]) == cell::GAS {
+                    continue;
+                }
                 df.set(OPP[i] * st + x, df.get(i * st + n) + l.delta);
             }
         });
