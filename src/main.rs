@@ -129,8 +129,17 @@ enum DebugTool {
     },
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
+fn main() {
+    // Errors are for people: the message and its causes, no backtrace even
+    // when RUST_BACKTRACE is set.
+    if let Err(e) = dispatch(Cli::parse().command) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn dispatch(command: Command) -> Result<()> {
+    match command {
         Command::Run {
             scene,
             out,
