@@ -101,6 +101,29 @@ enum Command {
         #[arg(long)]
         frame: Option<u64>,
     },
+    /// PNG previews of a dump: a slice of one field per frame, colour-mapped.
+    Render {
+        /// The dump (`run.dfd`).
+        dump: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Field to show (vector fields by magnitude).
+        #[arg(long, default_value = "density")]
+        field: String,
+        /// Axis normal to the slice: 0 (x), 1 (y) or 2 (z).
+        #[arg(long, default_value_t = 2)]
+        axis: usize,
+        /// Cell index along the axis (default: the middle).
+        #[arg(long)]
+        index: Option<usize>,
+        /// Pixels per cell.
+        #[arg(long, default_value_t = 4)]
+        scale: usize,
+        /// One frame (default: all).
+        #[arg(long)]
+        frame: Option<u64>,
+    },
     /// Developer tools (used by the test suite).
     #[command(hide = true)]
     Debug {
@@ -168,6 +191,27 @@ fn dispatch(command: Command) -> Result<()> {
             format,
             frame,
         } => export(dump, out, &format, frame),
+        Command::Render {
+            dump,
+            out,
+            field,
+            axis,
+            index,
+            scale,
+            frame,
+        } => {
+            let slice = detailflow::io::render::Slice {
+                field,
+                axis,
+                index,
+                scale,
+            };
+            let frames = frame.map(|f| vec![f]);
+            let written =
+                detailflow::io::render::render(&dump, &out, &slice, frames.as_deref()).map_err(anyhow::Error::msg)?;
+            println!("wrote {} image(s) to {}", written.len(), out.display());
+            Ok(())
+        }
         Command::Debug {
             tool:
                 DebugTool::WriteDump {

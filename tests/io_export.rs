@@ -40,6 +40,31 @@ fn a_dam_break_dump_exports_to_vti_and_obj() {
     assert!(obj.status.success(), "{}", String::from_utf8_lossy(&obj.stderr));
     let mesh = detailflow::geometry::read_obj(out.join("surface_0000.obj")).expect("surface parses back");
     assert!(!mesh.triangles().is_empty(), "the initial column has a surface");
+    // PNG previews: one per frame, size = lattice slice × scale
+    let png = detailflow(&[
+        "render",
+        dump.to_str().unwrap(),
+        "--out",
+        o,
+        "--field",
+        "fill",
+        "--scale",
+        "3",
+    ]);
+    assert!(png.status.success(), "{}", String::from_utf8_lossy(&png.stderr));
+    let bytes = std::fs::read(out.join("fill_0001.png")).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (w, h) = (
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+        u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+    );
+    assert_eq!(
+        (w, h),
+        (24 * 3, 15 * 3),
+        "a z-slice of 24 x 15 cells at 3 pixels per cell"
+    );
+    let bad = detailflow(&["render", dump.to_str().unwrap(), "--out", o, "--field", "nope"]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("no field `nope`"));
     // refusals
     let bad = detailflow(&["export", dump.to_str().unwrap(), "--out", o, "--frame", "999"]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("frame 999 does not exist"));

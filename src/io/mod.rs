@@ -1,5 +1,6 @@
 //! Input and output: frame dumps ([`dump`]), the frames of an LBM run
-//! ([`frames`]), exports for ParaView and mesh tools ([`export`]) and the small JSON writer behind
+//! ([`frames`]), exports for ParaView and mesh tools ([`export`]), PNG previews
+//! ([`render`]) and the small JSON writer behind
 //! the machine-readable outputs (`bench --json`, `summary.json`, `inspect --json`).
 //! Mesh input and exporters land here with their issues.
 
@@ -7,3 +8,5 @@ pub mod dump;
 pub mod export;
 pub mod frames;
 pub mod json;
+pub mod png;
+pub mod render;

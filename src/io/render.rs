@@ -1,0 +1,120 @@
+//! `detailflow render`: PNG previews of an LBM frame dump — a slice of any
+//! field through the lattice, colour-mapped between the field's minimum and
+//! maximum in that slice (vector fields by magnitude), one image per frame.
+
+use super::dump::{DumpError, FrameReader, Plane, SolverKind};
+use super::png;
+use std::path::{Path, PathBuf};
+
+/// What to render.
+#[derive(Clone, Debug)]
+pub struct Slice {
+    pub field: String,
+    /// 0 (x), 1 (y) or 2 (z): the axis normal to the slice.
+    pub axis: usize,
+    /// Cell index along `axis` (default: the middle).
+    pub index: Option<usize>,
+    /// Pixels per cell.
+    pub scale: usize,
+}
+
+/// Render `frames` (all when `None`) of `dump` into `out/{field}_{frame:04}.png`.
+///
+/// # Errors
+/// A message naming the dump and what is wrong (field, axis, index, frame).
+pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) -> Result<Vec<PathBuf>, String> {
+    let reader = FrameReader::recover(dump).map_err(|e| e.to_string())?;
+    let spec = reader.spec();
+    if spec.solver != SolverKind::Lbm {
+        return Err(format!("{}: not an LBM dump; render needs a lattice", dump.display()));
+    }
+    let dims = spec.dims.map(|d| d as usize);
+    if slice.axis > 2 {
+        return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
+    }
+    let index = slice.index.unwrap_or(dims[slice.axis] / 2);
+    if index >= dims[slice.axis] {
+        return Err(format!(
+            "--index {index} is outside the lattice: axis {} has {} cells",
+            slice.axis, dims[slice.axis]
+        ));
+    }
+    let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
+        let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
+        format!(
+            "{}: no field `{}`; fields: {}",
+            dump.display(),
+            slice.field,
+            names.join(", ")
+        )
+    })?;
+    let comps = spec.fields[field].components as usize;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let available = reader.frames().len() as u64;
+    let list: Vec<u64> = frames.map_or_else(|| (0..available).collect(), <[u64]>::to_vec);
+    // the slice's two in-plane axes: image x along `a`, image y along `b` (flipped: up is +b)
+    let (a, b) = match slice.axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    let (w, h) = (dims[a], dims[b]);
+    let scale = slice.scale.max(1);
+    let mut written = Vec::new();
+    for &k in &list {
+        if k >= available {
+            return Err(format!(
+                "{}: frame {k} does not exist (the dump has {available} frames)",
+                dump.display()
+            ));
+        }
+        let planes: Vec<Plane<'_>> = (0..comps)
+            .map(|c| reader.plane(k, field, c))
+            .collect::<Result<_, DumpError>>()
+            .map_err(|e| e.to_string())?;
+        let value = |p: [usize; 3]| -> f32 {
+            let idx = p[0] + dims[0] * (p[1] + dims[1] * p[2]);
+            let v: Vec<f32> = planes
+                .iter()
+                .map(|pl| match pl {
+                    Plane::F32(s) => s[idx],
+                    Plane::U8(s) => s[idx] as f32,
+                    Plane::U32(s) => s[idx] as f32,
+                })
+                .collect();
+            if v.len() == 1 {
+                v[0]
+            } else {
+                v.iter().map(|x| x * x).sum::<f32>().sqrt()
+            }
+        };
+        let mut vals = vec![0.0f32; w * h];
+        for j in 0..h {
+            for i in 0..w {
+                let mut p = [0usize; 3];
+                p[slice.axis] = index;
+                p[a] = i;
+                p[b] = j;
+                vals[i + w * j] = value(p);
+            }
+        }
+        let (lo, hi) = vals
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f32::MAX, f32::MIN), |(l, u), &v| (l.min(v), u.max(v)));
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let (iw, ih) = (w * scale, h * scale);
+        let mut rgb = vec![0u8; iw * ih * 3];
+        for y in 0..ih {
+            for x in 0..iw {
+                let v = vals[x / scale + w * (h - 1 - y / scale)];
+                let c = png::colour((v - lo) / span);
+                rgb[3 * (x + iw * y)..3 * (x + iw * y) + 3].copy_from_slice(&c);
+            }
+        }
+        let path = out.join(format!("{}_{k:04}.png", slice.field));
+        png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
