@@ -150,14 +150,7 @@ impl LbmSolver {
         inside: impl Fn(usize, usize, usize) -> bool,
         velocity: [f32; 3],
     ) -> Result<(), LbmError> {
-        let id = match self.velocities.iter().position(|&w| w == velocity) {
-            Some(i) => i,
-            None if self.velocities.len() >= 15 => return Err(LbmError::TooManyBoundaryIds),
-            None => {
-                self.velocities.push(velocity);
-                self.velocities.len() - 1
-            }
-        };
+        let id = boundary_id(&mut self.velocities, velocity)?;
         self.mark(inside, cell::make(cell::INFLOW, id));
         Ok(())
     }
@@ -179,10 +172,7 @@ impl LbmSolver {
                 }
             }
         }
-        let mut v = std::mem::take(&mut self.velocities);
-        paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
-        self.velocities = v;
-        self.rebuild();
+        self.repaint_halo();
         // new equilibrium cells emit for the coming step (both calls are
         // idempotent on a complete state)
         if self.time % 2 == 0 {
@@ -207,10 +197,7 @@ impl LbmSolver {
             self.params = self.config.collision.params();
         }
         self.free_surface = Some(FreeSurface::new(&mut self.lattice, config, phase));
-        let mut v = std::mem::take(&mut self.velocities);
-        paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
-        self.velocities = v;
-        self.rebuild();
+        self.repaint_halo();
         self.initialise(|_, _, _| (1.0, [0.0; 3]));
     }
 
@@ -228,6 +215,15 @@ impl LbmSolver {
             Some(fs) => fs.fill(&self.lattice, idx),
             None => f32::from(u8::from(cell::is_liquid(self.lattice.kind(idx)))),
         }
+    }
+
+    /// Flag the halo again after interior cells changed (periodic ghosts mirror
+    /// their image's type), then rebuild the runs and boundary lists.
+    fn repaint_halo(&mut self) {
+        let mut v = std::mem::take(&mut self.velocities);
+        paint_halo(&mut self.lattice, &self.config.faces, &mut v).expect("ids were valid before");
+        self.velocities = v;
+        self.rebuild();
     }
 
     fn rebuild(&mut self) {
@@ -550,6 +546,18 @@ fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
     m2
 }
 
+/// The id of boundary velocity `v` in the table, registering it if new (at most 15).
+fn boundary_id(velocities: &mut Vec<[f32; 3]>, v: [f32; 3]) -> Result<usize, LbmError> {
+    if let Some(i) = velocities.iter().position(|&w| w == v) {
+        return Ok(i);
+    }
+    if velocities.len() >= 15 {
+        return Err(LbmError::TooManyBoundaryIds);
+    }
+    velocities.push(v);
+    Ok(velocities.len() - 1)
+}
+
 /// Flag the halo layer from the face settings, registering boundary
 /// velocities. Where faces meet, walls win over inflows over outflows, and a
 /// wall cell beyond several wall faces moves with the sum of their velocities
@@ -562,16 +570,6 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
     let d = lattice.dims;
     let [sx, sy, sz] = d.padded();
     let n = [d.nx, d.ny, d.nz];
-    let id_of = |v: [f32; 3], velocities: &mut Vec<[f32; 3]>| -> Result<usize, LbmError> {
-        if let Some(i) = velocities.iter().position(|&w| w == v) {
-            return Ok(i);
-        }
-        if velocities.len() >= 15 {
-            return Err(LbmError::TooManyBoundaryIds);
-        }
-        velocities.push(v);
-        Ok(velocities.len() - 1)
-    };
     let rank = |f: &Face| match f {
         Face::Wall | Face::MovingWall(_) => 3,
         Face::Inflow(_) => 2,
@@ -606,8 +604,8 @@ fn paint_halo(lattice: &mut Lattice, faces: &[[Face; 2]; 3], velocities: &mut Ve
                 }
                 let flag = match best.expect("halo cell lies beyond some face") {
                     Face::Wall | Face::MovingWall(_) if wall_u == [0.0; 3] => cell::SOLID,
-                    Face::Wall | Face::MovingWall(_) => cell::make(cell::MOVING_WALL, id_of(wall_u, velocities)?),
-                    Face::Inflow(v) => cell::make(cell::INFLOW, id_of(v, velocities)?),
+                    Face::Wall | Face::MovingWall(_) => cell::make(cell::MOVING_WALL, boundary_id(velocities, wall_u)?),
+                    Face::Inflow(v) => cell::make(cell::INFLOW, boundary_id(velocities, v)?),
                     Face::Outflow => cell::OUTFLOW,
                     Face::Periodic => {
                         let image = d.periodic_image([x, y, z]);
