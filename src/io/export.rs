@@ -7,8 +7,8 @@
 //! dump exports its intact frames and the damage is reported.
 
 use super::dump::{DumpError, ElemType, FrameReader, Plane, SolverKind};
-use crate::geometry::{marching_cubes, write_obj, Grid, IsoOptions};
-use glam::Vec3;
+use crate::geometry::write_obj;
+use crate::lbm::shapes::surface_of_fill;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -83,16 +83,7 @@ pub fn export(
                 let fill = reader
                     .f32(k, "fill", 0)
                     .map_err(|_| ExportError::NoFill(dump.to_path_buf()))?;
-                let grid = Grid::new(Vec3::splat(0.5), 1.0, dims).expect("dump dims are a valid grid");
-                let mesh = marching_cubes(
-                    fill,
-                    &grid,
-                    &IsoOptions {
-                        level: 0.5,
-                        smoothing: 2,
-                    },
-                )
-                .map_err(|e| ExportError::Io {
+                let mesh = surface_of_fill(fill, dims, 2).map_err(|e| ExportError::Io {
                     path: dump.to_path_buf(),
                     what: e.to_string(),
                 })?;

@@ -42,6 +42,17 @@ pub fn liquid_surface(solver: &LbmSolver, smoothing: u32) -> Result<TriMesh, Iso
             }
         }
     }
-    let grid = Grid::new(Vec3::splat(0.5), 1.0, [nx, ny, nz]).expect("unit spacing is valid");
-    marching_cubes(&fill, &grid, &IsoOptions { level: 0.5, smoothing })
+    surface_of_fill(&fill, [nx, ny, nz], smoothing)
+}
+
+/// The iso-surface φ = ½ of a fill-fraction field over `dims` cells (index
+/// `x + nx·(y + ny·z)`, cell centres at `x + ½` in cell units) with
+/// `smoothing` Taubin rounds: the one definition of the liquid surface, used
+/// by the solver and by exports of frame dumps.
+///
+/// # Errors
+/// [`IsoError`] when `fill` does not hold `dims` cells.
+pub fn surface_of_fill(fill: &[f32], dims: [usize; 3], smoothing: u32) -> Result<TriMesh, IsoError> {
+    let grid = Grid::new(Vec3::splat(0.5), 1.0, dims).expect("unit spacing is valid");
+    marching_cubes(fill, &grid, &IsoOptions { level: 0.5, smoothing })
 }
