@@ -3,14 +3,15 @@
 //!
 //! 0. **free surface** (scenes with one) — mass exchange, reconstruction,
 //!    conversions (`lbm::free_surface`);
-//! 1. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
-//! 2. **boundaries** — walls, moving walls, periodic ghosts, inlets/outlets;
-//! 3. **stability check** — every `check_interval` steps, stop on the first
+//! 1. **control** (scenes with control particles) — every `interval` steps,
+//!    the control forces of paper eqs. 4–9 rasterized into the force field
+//!    (`control::lbm`); a scene without control sets has no such stage;
+//! 2. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
+//! 3. **boundaries** — walls, moving walls, periodic ghosts, inlets/outlets;
+//! 4. **stability check** — every `check_interval` steps, stop on the first
 //!    non-finite value or a lattice speed past the stable range.
-//!
-//! The control update (paper §3, every k steps) slots in between 2 and 3
-//! when a scene has control particles; a scene without them has no such stage.
 
+use crate::control::LbmControl;
 use crate::lbm::LbmSolver;
 use crate::metrics::{Stage, StageTimers};
 use crate::par::Par;
@@ -38,6 +39,8 @@ pub enum Unstable {
 /// A simulation and the resources it runs with.
 pub struct World {
     pub lbm: LbmSolver,
+    /// Control particles, when the scene has any.
+    pub control: Option<LbmControl>,
     par: Par,
     pub timers: StageTimers,
     /// Steps between stability checks (0: never).
@@ -48,6 +51,7 @@ impl World {
     pub fn new(lbm: LbmSolver, par: Par) -> Self {
         Self {
             lbm,
+            control: None,
             par,
             timers: StageTimers::default(),
             check_interval: 100,
@@ -64,12 +68,23 @@ impl World {
         if lbm.free_surface().is_some() {
             timers.time(Stage::FreeSurface, || lbm.move_surface(par));
         }
+        if let Some(control) = &mut self.control {
+            if control.due(lbm.time()) {
+                timers.time(Stage::Control, || control.update(lbm, par));
+            }
+        }
         timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
         timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));
         if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {
             timers.time(Stage::StabilityCheck, || check(lbm))?;
         }
         Ok(())
+    }
+
+    /// Add control particles (the lattice must have been built with a force field).
+    pub fn with_control(mut self, control: LbmControl) -> Self {
+        self.control = Some(control);
+        self
     }
 
     pub fn par(&self) -> &Par {

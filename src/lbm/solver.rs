@@ -27,7 +27,9 @@ pub struct LbmConfig {
     pub collision: Collision,
     /// Uniform body force per cell (lattice units), e.g. gravity.
     pub body_force: [f32; 3],
-    /// Allocate a per-cell force field (control forces write into it).
+    /// Allocate a per-cell force field (control forces write into it). The
+    /// field then holds the whole force of each cell: it starts at
+    /// `body_force`, which the sweep no longer adds on its own.
     pub force_field: bool,
 }
 
@@ -112,9 +114,14 @@ impl LbmSolver {
         let mut lattice = Lattice::new(dims, config.faces[0][0] == Face::Periodic);
         let mut velocities = Vec::new();
         paint_halo(&mut lattice, &config.faces, &mut velocities)?;
+        // The field holds the whole force per cell, the body force included.
         let force_field = config.force_field.then(|| {
             let n = dims.padded_cells();
-            [AlignedBuf::zeroed(n), AlignedBuf::zeroed(n), AlignedBuf::zeroed(n)]
+            config.body_force.map(|g| {
+                let mut b = AlignedBuf::zeroed(n);
+                b.as_mut_slice().fill(g);
+                b
+            })
         });
         let params = config.collision.params();
         let mut s = Self {
@@ -419,46 +426,68 @@ impl LbmSolver {
             "field buffers of {n} cells"
         );
         let [ux, uy, uz] = u;
-        let odd = self.time % 2 == 1;
         for z in 0..d.nz {
             for y in 0..d.ny {
-                let first = d.interior(0, y, z);
                 let out = (y + d.ny * z) * d.nx;
-                let f: [&[f32]; Q] = core::array::from_fn(|i| {
-                    let from = if odd {
-                        self.lattice.pre_slot(true, first, i) - OPP[i] * self.lattice.stride()
-                    } else {
-                        first
-                    };
-                    let plane = if odd { OPP[i] } else { i };
-                    &self.lattice.plane(plane)[from..from + d.nx]
-                });
-                for x in 0..d.nx {
-                    let idx = first + x;
-                    let kind = self.lattice.kind(idx);
-                    flags[out + x] = kind;
+                self.visit_row(0, d.nx, y, z, |x, kind, r, v, phi| {
+                    let o = out + x;
+                    flags[o] = kind;
                     if let Some(fl) = fill.as_deref_mut() {
-                        fl[out + x] = match &self.free_surface {
-                            Some(fs) => fs.fill(&self.lattice, idx),
-                            None => f32::from(u8::from(cell::is_liquid(kind))),
-                        };
+                        fl[o] = phi;
                     }
-                    if !cell::is_liquid(kind) {
-                        rho[out + x] = 0.0;
-                        ux[out + x] = 0.0;
-                        uy[out + x] = 0.0;
-                        uz[out + x] = 0.0;
-                        continue;
-                    }
-                    let g: [f32; Q] = core::array::from_fn(|i| f[i][x]);
-                    let (r, j) = density_momentum(&g);
-                    let fo = self.cell_force(idx);
-                    rho[out + x] = r;
-                    ux[out + x] = (j[0] + 0.5 * fo[0]) / r;
-                    uy[out + x] = (j[1] + 0.5 * fo[1]) / r;
-                    uz[out + x] = (j[2] + 0.5 * fo[2]) / r;
-                }
+                    rho[o] = r;
+                    ux[o] = v[0];
+                    uy[o] = v[1];
+                    uz[o] = v[2];
+                });
             }
+        }
+    }
+
+    /// Call `f(x, kind, ρ, u, fill)` for the cells `x0..x1` of row `(y, z)`
+    /// (0-based interior coordinates), reading the 19 planes as unit-stride
+    /// slices. Non-liquid cells get ρ = 0, u = 0; the fill fraction is 1 for
+    /// fluid, m/ρ for interface and 0 otherwise. The velocity includes half
+    /// the cell's force, like [`moments`](Self::moments).
+    #[inline]
+    pub fn visit_row(
+        &self,
+        x0: usize,
+        x1: usize,
+        y: usize,
+        z: usize,
+        mut f: impl FnMut(usize, u8, f32, [f32; 3], f32),
+    ) {
+        let d = self.lattice.dims;
+        debug_assert!(x0 <= x1 && x1 <= d.nx && y < d.ny && z < d.nz);
+        let odd = self.time % 2 == 1;
+        let first = d.interior(x0, y, z);
+        let len = x1 - x0;
+        let planes: [&[f32]; Q] = core::array::from_fn(|i| {
+            let from = if odd {
+                self.lattice.pre_slot(true, first, i) - OPP[i] * self.lattice.stride()
+            } else {
+                first
+            };
+            let plane = if odd { OPP[i] } else { i };
+            &self.lattice.plane(plane)[from..from + len]
+        });
+        for k in 0..len {
+            let idx = first + k;
+            let kind = self.lattice.kind(idx);
+            if !cell::is_liquid(kind) {
+                f(x0 + k, kind, 0.0, [0.0; 3], 0.0);
+                continue;
+            }
+            let phi = match &self.free_surface {
+                Some(fs) => fs.fill(&self.lattice, idx),
+                None => 1.0,
+            };
+            let g: [f32; Q] = core::array::from_fn(|i| planes[i][k]);
+            let (r, j) = density_momentum(&g);
+            let fo = self.cell_force(idx);
+            let u = [0, 1, 2].map(|a| (j[a] + 0.5 * fo[a]) / r);
+            f(x0 + k, kind, r, u, phi);
         }
     }
 

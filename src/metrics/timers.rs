@@ -17,6 +17,8 @@ pub enum Stage {
     Boundaries,
     /// Stability scan for non-finite values.
     StabilityCheck,
+    /// Control forces (paper §3): evaluate tracks, raster/gather, forces.
+    Control,
     /// SPH: cell grid, reorder, neighbour lists.
     SphNeighbours,
     /// SPH: densities and per-pair kernel gradients.
@@ -31,23 +33,26 @@ pub enum Stage {
 
 impl Stage {
     /// The stages of an LBM step.
-    pub const LBM: [Stage; 4] = [
+    pub const LBM: [Stage; 5] = [
         Stage::FreeSurface,
+        Stage::Control,
         Stage::StreamCollide,
         Stage::Boundaries,
         Stage::StabilityCheck,
     ];
     /// The stages of an SPH step.
-    pub const SPH: [Stage; 6] = [
+    pub const SPH: [Stage; 7] = [
         Stage::SphNeighbours,
+        Stage::Control,
         Stage::SphDensity,
         Stage::SphPressure,
         Stage::SphForces,
         Stage::SphIntegrate,
         Stage::StabilityCheck,
     ];
-    pub const ALL: [Stage; 9] = [
+    pub const ALL: [Stage; 10] = [
         Stage::FreeSurface,
+        Stage::Control,
         Stage::StreamCollide,
         Stage::Boundaries,
         Stage::StabilityCheck,
@@ -65,6 +70,7 @@ impl Stage {
             Stage::StreamCollide => "stream_collide",
             Stage::Boundaries => "boundaries",
             Stage::StabilityCheck => "stability_check",
+            Stage::Control => "control",
             Stage::SphNeighbours => "neighbours",
             Stage::SphDensity => "density",
             Stage::SphPressure => "pressure",

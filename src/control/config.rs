@@ -1,0 +1,80 @@
+//! Settings of the control layer for one run, and what it measured.
+
+use super::error::ControlError;
+use super::forces::ControlMode;
+
+/// How and how often control forces are applied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlConfig {
+    pub mode: ControlMode,
+    /// Steps between force updates; forces are held in between (paper §4:
+    /// 32 LBM steps; SPH updates every step by default).
+    pub interval: u64,
+    /// Fade gravity by `1 − min(1, χ)` inside attraction zones (as the
+    /// paper's authors did), so a target can hold fluid up.
+    pub fade_gravity: bool,
+    /// Largest velocity change the attraction may cause per update interval
+    /// (solver units; LBM default 0.05 cells/step, SPH default 1 m/s).
+    pub max_kick: f32,
+    /// Measure coverage and high-pass energy at each update (costs one pass).
+    pub measure: bool,
+}
+
+impl ControlConfig {
+    /// Defaults for the lattice (lattice units).
+    pub fn lbm() -> Self {
+        Self {
+            mode: ControlMode::DetailPreserving,
+            interval: 32,
+            fade_gravity: false,
+            max_kick: 0.05,
+            measure: true,
+        }
+    }
+
+    /// Defaults for SPH (SI units).
+    pub fn sph() -> Self {
+        Self {
+            interval: 1,
+            max_kick: 1.0,
+            ..Self::lbm()
+        }
+    }
+
+    /// # Errors
+    /// [`ControlError::Config`] naming the value and the accepted range.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if self.interval == 0 {
+            return Err(ControlError::Config(
+                "interval = 0: forces need updating at least every step (interval ≥ 1)".into(),
+            ));
+        }
+        if !(self.max_kick > 0.0 && self.max_kick.is_finite()) {
+            return Err(ControlError::Config(format!(
+                "max_kick = {} must be positive and finite",
+                self.max_kick
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Per-run measurements of the control layer (issue: run summary).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlStats {
+    /// Force updates done.
+    pub updates: u64,
+    /// Active control particles at the last update.
+    pub particles: usize,
+    /// Share of active control particles with α_i < 0.1 (well covered) at the last update.
+    pub covered_share: f64,
+    /// High-pass kinetic energy `½ Σ V_e |v − ṽ_f|²` inside the controlled
+    /// region (elements with χ > 0) at the last update, and its mean over updates.
+    pub high_pass_energy: f64,
+    pub high_pass_energy_mean: f64,
+    /// Elements inside the controlled region at the last update.
+    pub controlled_elements: usize,
+    /// Lattice blocks (LBM) the raster visited at the last update, of all blocks.
+    pub blocks_visited: usize,
+    pub blocks_total: usize,
+}

@@ -1,0 +1,657 @@
+//! Control on the lattice (paper §3.2–3.3 on LBM, §4): control particles are
+//! rasterized onto the lattice with early-reject bounds, and the resulting
+//! velocity change enters the collision as the equilibrium velocity shift
+//! (eq. 8, `f_eq(ρ, v')`) through the solver's per-cell force field.
+//!
+//! One [`LbmControl::update`] (every `interval` steps; forces are held in
+//! between):
+//!
+//! 1. **evaluate** each set's time track at the current step;
+//! 2. **bin**: each particle's kernel bounding box (cells within `h` per axis)
+//!    is tested against the `8³` blocks of the lattice ([`super::raster`]); a
+//!    counting sort gives each block the particles that reach it. Blocks no
+//!    kernel reaches are never touched again this update;
+//! 3. **sample** the fluid (velocity, fill fraction, density) of the reached
+//!    blocks, row by row at memory speed;
+//! 4. **gather** per control particle: coverage `α_i` (eq. 4, `V_e` = fill
+//!    fraction, one cell of volume 1) and filtered velocity
+//!    `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
+//! 5. **scatter** per reached block: the element sums of
+//!    [`super::forces`] from the particles binned to it, rows outside `h`
+//!    skipped; the velocity change of eqs. 6, 7, 9 per cell, divided over
+//!    the interval, becomes the cell's force `ρ Δv / N` on top of gravity
+//!    (faded inside attraction zones when asked). Blocks reached last update
+//!    but not now get gravity back.
+//!
+//! Units are lattice units: positions in cells (cell `(x, y, z)` has its
+//! centre at `x + ½`, as for tracers), time in steps, velocities in cells
+//! per step, `w_a` in cells/step², `w_v` per step. Memory: the solver's
+//! force field (3 planes), plus the samples of reached blocks and the bins;
+//! a run without control sets builds none of it.
+
+use super::config::{ControlConfig, ControlStats};
+use super::error::ControlError;
+use super::forces::{element_change, Combined, SetForce, Sums};
+use super::raster::{gather_row, scatter_row, Emitter, RowParticle, RowSample, ScatterAcc, BLOCK, BLOCK_CELLS};
+use super::set::ControlSet;
+use crate::lbm::LbmSolver;
+use crate::par::Par;
+
+const NONE: u32 = u32::MAX;
+/// Sample planes per block: u_x, u_y, u_z, fill, ρ.
+const SAMPLE_PLANES: usize = 5;
+const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
+
+/// Particles binned to blocks for one set.
+#[derive(Default)]
+struct Bins {
+    active: bool,
+    /// Inclusive cell box `[lo; 3], [hi; 3]` per particle (empty when lo > hi).
+    boxes: Vec<[i32; 6]>,
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+#[derive(Clone, Copy)]
+struct SyncPtr<T>(*mut T);
+unsafe impl<T> Send for SyncPtr<T> {}
+unsafe impl<T> Sync for SyncPtr<T> {}
+impl<T> SyncPtr<T> {
+    fn get(self) -> *mut T {
+        self.0
+    }
+}
+
+/// The control layer of an LBM run.
+pub struct LbmControl {
+    pub config: ControlConfig,
+    sets: Vec<ControlSet>,
+    size: [usize; 3],
+    nb: [usize; 3],
+    gravity: [f32; 3],
+    bins: Vec<Bins>,
+    cursor: Vec<u32>,
+    slot: Vec<u32>,
+    active: Vec<u32>,
+    was_active: Vec<u32>,
+    sample: Vec<f32>,
+    per_block: Vec<[f64; 2]>,
+    gathered: Vec<[f32; 4]>,
+    pub stats: ControlStats,
+}
+
+fn cell_box(p: [f32; 3], h: f32, size: [usize; 3]) -> [i32; 6] {
+    let mut b = [0, 0, 0, -1, -1, -1];
+    if p.iter().any(|c| !c.is_finite()) {
+        return b;
+    }
+    for a in 0..3 {
+        let lo = (p[a] - h - 0.5).ceil().max(0.0);
+        let hi = (p[a] + h - 0.5).floor().min(size[a] as f32 - 1.0);
+        if lo > hi {
+            return [0, 0, 0, -1, -1, -1];
+        }
+        b[a] = lo as i32;
+        b[3 + a] = hi as i32;
+    }
+    b
+}
+
+fn is_empty(b: &[i32; 6]) -> bool {
+    b[0] > b[3] || b[1] > b[4] || b[2] > b[5]
+}
+
+impl LbmControl {
+    /// Control over `lbm` with `sets`.
+    ///
+    /// # Errors
+    /// [`ControlError::Config`] for a bad configuration or a lattice built
+    /// without a force field.
+    pub fn new(sets: Vec<ControlSet>, config: ControlConfig, lbm: &LbmSolver) -> Result<Self, ControlError> {
+        config.validate()?;
+        if !lbm.config().force_field {
+            return Err(ControlError::Config(
+                "the lattice has no force field: build it with `LbmConfig { force_field: true, .. }`".into(),
+            ));
+        }
+        let size = lbm.dims().size();
+        let nb = size.map(|n| n.div_ceil(BLOCK));
+        let blocks = nb[0] * nb[1] * nb[2];
+        Ok(Self {
+            config,
+            bins: sets.iter().map(|_| Bins::default()).collect(),
+            sets,
+            size,
+            nb,
+            gravity: lbm.config().body_force,
+            cursor: Vec::new(),
+            slot: vec![NONE; blocks],
+            active: Vec::new(),
+            was_active: Vec::new(),
+            sample: Vec::new(),
+            per_block: Vec::new(),
+            gathered: Vec::new(),
+            stats: ControlStats {
+                blocks_total: blocks,
+                ..ControlStats::default()
+            },
+        })
+    }
+
+    pub fn sets(&self) -> &[ControlSet] {
+        &self.sets
+    }
+
+    pub fn sets_mut(&mut self) -> &mut [ControlSet] {
+        &mut self.sets
+    }
+
+    /// Is a force update due before step `step`?
+    pub fn due(&self, step: u64) -> bool {
+        step % self.config.interval == 0
+    }
+
+    /// Bytes held by the control layer (sets, bins, samples), not counting
+    /// the solver's force field.
+    pub fn bytes(&self) -> usize {
+        self.sets.iter().map(ControlSet::bytes).sum::<usize>()
+            + self
+                .bins
+                .iter()
+                .map(|b| b.boxes.capacity() * 24 + (b.start.capacity() + b.items.capacity()) * 4)
+                .sum::<usize>()
+            + self.sample.capacity() * 4
+            + (self.slot.capacity() + self.active.capacity() + self.was_active.capacity() + self.cursor.capacity()) * 4
+            + self.gathered.capacity() * 16
+            + self.per_block.capacity() * 16
+    }
+
+    fn block_coords(&self, b: usize) -> [usize; 3] {
+        [
+            b % self.nb[0],
+            (b / self.nb[0]) % self.nb[1],
+            b / (self.nb[0] * self.nb[1]),
+        ]
+    }
+
+    /// Recompute the control forces for the solver's current step (see the module docs).
+    pub fn update(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        let t = lbm.time() as f64;
+        self.bin(t);
+        self.sample(lbm, par);
+        self.gather(par);
+        self.scatter(lbm, par);
+        self.stats.updates += 1;
+    }
+
+    /// Steps 1–2: evaluate tracks, bin particles to blocks, choose the reached blocks.
+    fn bin(&mut self, t: f64) {
+        let blocks = self.slot.len();
+        self.slot.fill(NONE);
+        std::mem::swap(&mut self.active, &mut self.was_active);
+        self.active.clear();
+        for (set, bins) in self.sets.iter_mut().zip(&mut self.bins) {
+            bins.active = set.evaluate(t);
+            if !bins.active {
+                continue;
+            }
+            let h = set.kernel().radius();
+            bins.boxes.clear();
+            bins.boxes
+                .extend((0..set.len()).map(|i| cell_box([set.x[i], set.y[i], set.z[i]], h, self.size)));
+            bins.start.clear();
+            bins.start.resize(blocks + 1, 0);
+            let nb = self.nb;
+            let block_range = |b: &[i32; 6]| {
+                let lo = [0, 1, 2].map(|a| b[a] as usize / BLOCK);
+                let hi = [0, 1, 2].map(|a| b[3 + a] as usize / BLOCK);
+                (lo, hi)
+            };
+            for b in bins.boxes.iter().filter(|b| !is_empty(b)) {
+                let (lo, hi) = block_range(b);
+                for bz in lo[2]..=hi[2] {
+                    for by in lo[1]..=hi[1] {
+                        for bx in lo[0]..=hi[0] {
+                            bins.start[bx + nb[0] * (by + nb[1] * bz) + 1] += 1;
+                        }
+                    }
+                }
+            }
+            for k in 0..blocks {
+                bins.start[k + 1] += bins.start[k];
+            }
+            self.cursor.clear();
+            self.cursor.extend_from_slice(&bins.start[..blocks]);
+            bins.items.resize(bins.start[blocks] as usize, 0);
+            for (i, b) in bins.boxes.iter().enumerate().filter(|(_, b)| !is_empty(b)) {
+                let (lo, hi) = block_range(b);
+                for bz in lo[2]..=hi[2] {
+                    for by in lo[1]..=hi[1] {
+                        for bx in lo[0]..=hi[0] {
+                            let c = &mut self.cursor[bx + nb[0] * (by + nb[1] * bz)];
+                            bins.items[*c as usize] = i as u32;
+                            *c += 1;
+                        }
+                    }
+                }
+            }
+            for b in 0..blocks {
+                if bins.start[b + 1] > bins.start[b] && self.slot[b] == NONE {
+                    self.slot[b] = self.active.len() as u32;
+                    self.active.push(b as u32);
+                }
+            }
+        }
+        self.stats.blocks_visited = self.active.len();
+        self.stats.particles = self
+            .sets
+            .iter()
+            .zip(&self.bins)
+            .filter(|(_, b)| b.active)
+            .map(|(s, _)| s.len())
+            .sum();
+    }
+
+    /// Step 3: velocity, fill and density of every cell of the reached blocks.
+    fn sample(&mut self, lbm: &LbmSolver, par: &Par) {
+        let n = self.active.len() * SLOT;
+        if self.sample.len() < n {
+            self.sample.resize(n, 0.0);
+        }
+        let (active, nb, size) = (&self.active, self.nb, self.size);
+        par.for_each_chunk_mut(&mut self.sample[..n], SLOT, |first, s| {
+            let b = active[first / SLOT] as usize;
+            let o = [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])].map(|c| c * BLOCK);
+            let x1 = (o[0] + BLOCK).min(size[0]);
+            for lz in 0..BLOCK {
+                for ly in 0..BLOCK {
+                    let row = BLOCK * (ly + BLOCK * lz);
+                    let (y, z) = (o[1] + ly, o[2] + lz);
+                    for l in 0..BLOCK {
+                        s[row + l] = 0.0;
+                        s[BLOCK_CELLS + row + l] = 0.0;
+                        s[2 * BLOCK_CELLS + row + l] = 0.0;
+                        s[3 * BLOCK_CELLS + row + l] = 0.0;
+                        s[4 * BLOCK_CELLS + row + l] = 1.0;
+                    }
+                    if y >= size[1] || z >= size[2] {
+                        continue;
+                    }
+                    lbm.visit_row(o[0], x1, y, z, |x, _kind, rho, u, fill| {
+                        let c = row + x - o[0];
+                        s[c] = u[0];
+                        s[BLOCK_CELLS + c] = u[1];
+                        s[2 * BLOCK_CELLS + c] = u[2];
+                        s[3 * BLOCK_CELLS + c] = fill;
+                        if fill > 0.0 {
+                            s[4 * BLOCK_CELLS + c] = rho;
+                        }
+                    });
+                }
+            }
+        });
+    }
+
+    /// Step 4: coverage α_i and filtered velocity ṽ_i of each control particle.
+    fn gather(&mut self, par: &Par) {
+        let mut covered = 0usize;
+        let mut counted = 0usize;
+        for (set, bins) in self.sets.iter_mut().zip(&self.bins) {
+            if !bins.active {
+                continue;
+            }
+            let n = set.len();
+            self.gathered.clear();
+            self.gathered.resize(n, [0.0; 4]);
+            let (k, sample, slot, nb) = (*set.kernel(), &self.sample, &self.slot, self.nb);
+            let (x, y, z) = (&set.x, &set.y, &set.z);
+            par.for_each_chunk_mut(&mut self.gathered, 256, |first, out| {
+                for (j, o) in out.iter_mut().enumerate() {
+                    let i = first + j;
+                    let bx = &bins.boxes[i];
+                    if is_empty(bx) {
+                        continue;
+                    }
+                    let p = [x[i], y[i], z[i]];
+                    let mut acc = [[0.0f32; BLOCK]; 4];
+                    for bz in bx[2] as usize / BLOCK..=bx[5] as usize / BLOCK {
+                        for by in bx[1] as usize / BLOCK..=bx[4] as usize / BLOCK {
+                            for bxx in bx[0] as usize / BLOCK..=bx[3] as usize / BLOCK {
+                                let b = bxx + nb[0] * (by + nb[1] * bz);
+                                let s = &sample[slot[b] as usize * SLOT..][..SLOT];
+                                let o3 = [bxx, by, bz].map(|c| c * BLOCK);
+                                let x0 = p[0] - (o3[0] as f32 + 0.5);
+                                for cz in (bx[2] as usize).max(o3[2])..=(bx[5] as usize).min(o3[2] + BLOCK - 1) {
+                                    let dz = cz as f32 + 0.5 - p[2];
+                                    for cy in (bx[1] as usize).max(o3[1])..=(bx[4] as usize).min(o3[1] + BLOCK - 1) {
+                                        let dy = cy as f32 + 0.5 - p[1];
+                                        let dyz2 = dy * dy + dz * dz;
+                                        if dyz2 >= k.radius2() {
+                                            continue;
+                                        }
+                                        let row = BLOCK * ((cy - o3[1]) + BLOCK * (cz - o3[2]));
+                                        let lane = |pl: usize| -> &[f32; BLOCK] {
+                                            s[pl * BLOCK_CELLS + row..][..BLOCK].try_into().unwrap()
+                                        };
+                                        let rs = RowSample {
+                                            u: [lane(0), lane(1), lane(2)],
+                                            fill: lane(3),
+                                        };
+                                        gather_row(&k, RowParticle { x0, dyz2 }, &rs, &mut acc);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    *o = [0, 1, 2, 3].map(|c| acc[c].iter().sum());
+                }
+            });
+            for (i, g) in self.gathered.iter().enumerate() {
+                set.alpha[i] = 1.0 - g[0].min(1.0);
+                if g[0] > 0.0 {
+                    set.tx[i] = g[1] / g[0];
+                    set.ty[i] = g[2] / g[0];
+                    set.tz[i] = g[3] / g[0];
+                } else {
+                    // No fluid within h: ṽ_i = v_i, so the particle asks for no velocity change.
+                    set.tx[i] = set.vx[i];
+                    set.ty[i] = set.vy[i];
+                    set.tz[i] = set.vz[i];
+                }
+                covered += usize::from(set.alpha[i] < 0.1);
+            }
+            counted += n;
+        }
+        self.stats.covered_share = if counted > 0 {
+            covered as f64 / counted as f64
+        } else {
+            0.0
+        };
+    }
+
+    /// Step 5: per reached block, the element sums and the cell forces.
+    fn scatter(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        let d = lbm.dims();
+        let Some(field) = lbm.force_field_mut() else {
+            return;
+        };
+        let fp = field.map(|f| SyncPtr(f.as_mut_ptr()));
+        let g = self.gravity;
+        // Blocks reached last time but not now: back to gravity alone.
+        for &b in &self.was_active {
+            if self.slot[b as usize] != NONE {
+                continue;
+            }
+            let o = self.block_coords(b as usize).map(|c| c * BLOCK);
+            for z in o[2]..(o[2] + BLOCK).min(self.size[2]) {
+                for y in o[1]..(o[1] + BLOCK).min(self.size[1]) {
+                    for x in o[0]..(o[0] + BLOCK).min(self.size[0]) {
+                        let idx = d.interior(x, y, z);
+                        for a in 0..3 {
+                            // SAFETY: idx is an interior cell of the padded planes; no other writer runs.
+                            unsafe { *fp[a].get().add(idx) = g[a] };
+                        }
+                    }
+                }
+            }
+        }
+        self.per_block.clear();
+        self.per_block.resize(self.active.len(), [0.0; 2]);
+        let pb = SyncPtr(self.per_block.as_mut_ptr());
+        let this = &*self;
+        let span = this.config.interval as f32;
+        par.for_each(this.active.len(), |s_idx| {
+            let b = this.active[s_idx] as usize;
+            let o = this.block_coords(b).map(|c| c * BLOCK);
+            let sample = &this.sample[s_idx * SLOT..][..SLOT];
+            let mut comb = [Combined::default(); BLOCK_CELLS];
+            let mut chi_all = [0.0f32; BLOCK_CELLS];
+            let mut t_all = [[0.0f32; 3]; BLOCK_CELLS];
+            let mut chi_att = [0.0f32; BLOCK_CELLS];
+            let mut acc: [[ScatterAcc; BLOCK]; BLOCK] = [[[[0.0; BLOCK]; 10]; BLOCK]; BLOCK];
+            for (set, bins) in this.sets.iter().zip(&this.bins) {
+                if !bins.active {
+                    continue;
+                }
+                let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
+                if list.is_empty() {
+                    continue;
+                }
+                for plane in acc.iter_mut().flatten() {
+                    *plane = [[0.0; BLOCK]; 10];
+                }
+                let k = *set.kernel();
+                let force = SetForce {
+                    w_a: set.params.w_a * set.strength(),
+                    w_v: set.params.w_v * set.strength(),
+                };
+                let attract = force.w_a != 0.0;
+                for &i in list {
+                    let i = i as usize;
+                    let bx = &bins.boxes[i];
+                    let p = [set.x[i], set.y[i], set.z[i]];
+                    let x0 = p[0] - (o[0] as f32 + 0.5);
+                    let mut e = Emitter {
+                        weight: set.volume() * set.influence[i],
+                        v: [set.vx[i], set.vy[i], set.vz[i]],
+                        t: [set.tx[i], set.ty[i], set.tz[i]],
+                        alpha: set.alpha[i],
+                        dy: 0.0,
+                        dz: 0.0,
+                    };
+                    let attract = attract && e.alpha > 0.0;
+                    for cz in (bx[2] as usize).max(o[2])..=(bx[5] as usize).min(o[2] + BLOCK - 1) {
+                        e.dz = p[2] - (cz as f32 + 0.5);
+                        for cy in (bx[1] as usize).max(o[1])..=(bx[4] as usize).min(o[1] + BLOCK - 1) {
+                            e.dy = p[1] - (cy as f32 + 0.5);
+                            let dyz2 = e.dy * e.dy + e.dz * e.dz;
+                            if dyz2 >= k.radius2() {
+                                continue;
+                            }
+                            scatter_row(
+                                &k,
+                                RowParticle { x0, dyz2 },
+                                &e,
+                                attract,
+                                &mut acc[cz - o[2]][cy - o[1]],
+                            );
+                        }
+                    }
+                }
+                for lz in 0..BLOCK {
+                    for ly in 0..BLOCK {
+                        let a = &acc[lz][ly];
+                        for l in 0..BLOCK {
+                            let chi = a[0][l];
+                            if !(chi > 0.0) {
+                                continue;
+                            }
+                            let c = l + BLOCK * (ly + BLOCK * lz);
+                            let sums = Sums {
+                                chi,
+                                v: [a[1][l], a[2][l], a[3][l]],
+                                t: [a[4][l], a[5][l], a[6][l]],
+                                a: [a[7][l], a[8][l], a[9][l]],
+                            };
+                            let fill = sample[3 * BLOCK_CELLS + c];
+                            let v_e = if fill > 0.0 {
+                                [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]]
+                            } else {
+                                sums.t.map(|x| x / chi)
+                            };
+                            let ch = element_change(&sums, v_e, this.config.mode, force, span, this.config.max_kick);
+                            comb[c].add(&ch);
+                            chi_all[c] += chi;
+                            for q in 0..3 {
+                                t_all[c][q] += sums.t[q];
+                            }
+                            if force.w_a > 0.0 {
+                                chi_att[c] += chi;
+                            }
+                        }
+                    }
+                }
+            }
+            let mut energy = 0.0f64;
+            let mut cells = 0.0f64;
+            for lz in 0..BLOCK.min(this.size[2] - o[2]) {
+                for ly in 0..BLOCK.min(this.size[1] - o[1]) {
+                    for l in 0..BLOCK.min(this.size[0] - o[0]) {
+                        let c = l + BLOCK * (ly + BLOCK * lz);
+                        let total = comb[c].total();
+                        let rho = sample[4 * BLOCK_CELLS + c];
+                        let keep = if this.config.fade_gravity {
+                            1.0 - chi_att[c].min(1.0)
+                        } else {
+                            1.0
+                        };
+                        let idx = d.interior(o[0] + l, o[1] + ly, o[2] + lz);
+                        for a in 0..3 {
+                            let f = rho * total[a] / span + g[a] * keep;
+                            // SAFETY: each block's cells are written by this block's item only.
+                            unsafe { *fp[a].get().add(idx) = f };
+                        }
+                        let fill = sample[3 * BLOCK_CELLS + c];
+                        if this.config.measure && chi_all[c] > 0.0 && fill > 0.0 {
+                            let mut e2 = 0.0f32;
+                            for q in 0..3 {
+                                let hp = sample[q * BLOCK_CELLS + c] - t_all[c][q] / chi_all[c];
+                                e2 += hp * hp;
+                            }
+                            energy += 0.5 * (fill * e2) as f64;
+                            cells += 1.0;
+                        }
+                    }
+                }
+            }
+            // SAFETY: one writer per slot.
+            unsafe { *pb.get().add(s_idx) = [energy, cells] };
+        });
+        let (e, c) = self.per_block.iter().fold((0.0, 0.0), |(e, c), v| (e + v[0], c + v[1]));
+        let n = self.stats.updates as f64;
+        self.stats.high_pass_energy = e;
+        self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * n + e) / (n + 1.0);
+        self.stats.controlled_elements = c as usize;
+    }
+
+    /// The same forces by brute force over every cell and every particle
+    /// (`O(cells × particles)`), written straight from eqs. 4–9: the
+    /// reference the raster is tested against. Returns the force planes over
+    /// the interior (x fastest) and leaves the solver untouched.
+    pub fn reference_forces(&mut self, lbm: &LbmSolver) -> [Vec<f32>; 3] {
+        let t = lbm.time() as f64;
+        let [nx, ny, nz] = self.size;
+        let n = nx * ny * nz;
+        let mut u = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+        let mut fill = vec![0.0f32; n];
+        let mut rho = vec![1.0f32; n];
+        for z in 0..nz {
+            for y in 0..ny {
+                lbm.visit_row(0, nx, y, z, |x, _, r, v, f| {
+                    let c = x + nx * (y + ny * z);
+                    for a in 0..3 {
+                        u[a][c] = v[a];
+                    }
+                    fill[c] = f;
+                    if f > 0.0 {
+                        rho[c] = r;
+                    }
+                });
+            }
+        }
+        let centre = |c: usize| {
+            [
+                (c % nx) as f32 + 0.5,
+                ((c / nx) % ny) as f32 + 0.5,
+                (c / (nx * ny)) as f32 + 0.5,
+            ]
+        };
+        let span = self.config.interval as f32;
+        let mut comb = vec![Combined::default(); n];
+        let mut chi_att = vec![0.0f32; n];
+        for set in &mut self.sets {
+            if !set.evaluate(t) {
+                continue;
+            }
+            let k = *set.kernel();
+            for i in 0..set.len() {
+                let p = [set.x[i], set.y[i], set.z[i]];
+                let (mut sw, mut su) = (0.0f64, [0.0f64; 3]);
+                for c in 0..n {
+                    let x = centre(c);
+                    let d2 = (0..3).map(|a| (x[a] - p[a]).powi(2)).sum::<f32>();
+                    let w = (k.w(d2) * fill[c]) as f64;
+                    sw += w;
+                    for a in 0..3 {
+                        su[a] += w * u[a][c] as f64;
+                    }
+                }
+                set.alpha[i] = 1.0 - (sw as f32).min(1.0);
+                let tv = if sw > 0.0 {
+                    su.map(|s| (s / sw) as f32)
+                } else {
+                    [set.vx[i], set.vy[i], set.vz[i]]
+                };
+                (set.tx[i], set.ty[i], set.tz[i]) = (tv[0], tv[1], tv[2]);
+            }
+            let force = SetForce {
+                w_a: set.params.w_a * set.strength(),
+                w_v: set.params.w_v * set.strength(),
+            };
+            for c in 0..n {
+                let x = centre(c);
+                let mut s = Sums::default();
+                for i in 0..set.len() {
+                    let p = [set.x[i], set.y[i], set.z[i]];
+                    let r = [p[0] - x[0], p[1] - x[1], p[2] - x[2]];
+                    let d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+                    let w = set.volume() * set.influence[i] * k.w(d2);
+                    if w == 0.0 {
+                        continue;
+                    }
+                    s.chi += w;
+                    let (v, tv) = ([set.vx[i], set.vy[i], set.vz[i]], [set.tx[i], set.ty[i], set.tz[i]]);
+                    for a in 0..3 {
+                        s.v[a] += w * v[a];
+                        s.t[a] += w * tv[a];
+                        if d2 > 0.0 {
+                            s.a[a] += w * set.alpha[i] * r[a] / d2.sqrt();
+                        }
+                    }
+                }
+                if s.chi > 0.0 {
+                    let v_e = if fill[c] > 0.0 {
+                        [u[0][c], u[1][c], u[2][c]]
+                    } else {
+                        s.t.map(|q| q / s.chi)
+                    };
+                    comb[c].add(&element_change(
+                        &s,
+                        v_e,
+                        self.config.mode,
+                        force,
+                        span,
+                        self.config.max_kick,
+                    ));
+                    if force.w_a > 0.0 {
+                        chi_att[c] += s.chi;
+                    }
+                }
+            }
+        }
+        let g = self.gravity;
+        let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
+        for c in 0..n {
+            let total = comb[c].total();
+            let keep = if self.config.fade_gravity {
+                1.0 - chi_att[c].min(1.0)
+            } else {
+                1.0
+            };
+            for a in 0..3 {
+                out[a][c] = rho[c] * total[a] / span + g[a] * keep;
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,221 @@
+//! Row kernels of the control raster (paper §4: "control particles are
+//! rasterized to the grid, using early reject tests").
+//!
+//! The lattice is tiled into blocks of `8 × 8 × 8` cells ([`BLOCK`]); a block
+//! row is 8 cells along x, one vector of 8 `f32` lanes. The kernels below
+//! evaluate one control particle against one block row with the kernel of
+//! eq. 5 written branch-free (`W = norm · max(h² − d², 0)³`), so cells beyond
+//! `h` contribute exactly zero and the lane loop compiles to vector code. The
+//! caller does the early rejects: blocks no kernel reaches are never visited,
+//! and inside a block only the rows of the particle's bounding box whose
+//! `(y, z)` distance is below `h` are evaluated.
+//!
+//! * [`gather_row`] — the fluid sums of one control particle (eq. 4 coverage,
+//!   §3.3 filtered velocity ṽ_i): `Σ V_e W` and `Σ V_e W v(e)`.
+//! * [`scatter_row`] — one particle's share of the element sums of
+//!   [`super::forces::Sums`] (χ, control velocity, filtered velocity,
+//!   attraction direction) into a block row.
+//!
+//! Each has a scalar twin written directly from the equations, with a
+//! branch per cell, and a test holds the two equal.
+
+use super::kernel::ControlKernel;
+
+/// Block edge in cells.
+pub const BLOCK: usize = 8;
+/// Cells per block.
+pub const BLOCK_CELLS: usize = BLOCK * BLOCK * BLOCK;
+
+/// One control particle as the kernels see it; `x0` is the particle's x
+/// relative to the centre of the row's first cell.
+#[derive(Clone, Copy, Debug)]
+pub struct RowParticle {
+    pub x0: f32,
+    /// Squared distance in y and z to the row's cell centres.
+    pub dyz2: f32,
+}
+
+/// Fluid samples of one block row: velocity and fill (0 for non-liquid or
+/// out-of-domain lanes).
+pub struct RowSample<'a> {
+    pub u: [&'a [f32; BLOCK]; 3],
+    pub fill: &'a [f32; BLOCK],
+}
+
+/// Gathered fluid sums of one particle over one row:
+/// `[Σ V_e W, Σ V_e W u_x, Σ V_e W u_y, Σ V_e W u_z]` per lane.
+pub type GatherAcc = [[f32; BLOCK]; 4];
+
+/// Vector body of the gather.
+#[inline(always)]
+pub fn gather_row(k: &ControlKernel, p: RowParticle, s: &RowSample<'_>, acc: &mut GatherAcc) {
+    let (h2, norm) = (k.radius2(), k.w(0.0) / (k.radius2() * k.radius2() * k.radius2()));
+    for l in 0..BLOCK {
+        let dx = l as f32 - p.x0;
+        let t = (h2 - (dx * dx + p.dyz2)).max(0.0);
+        let w = norm * t * t * t * s.fill[l];
+        acc[0][l] += w;
+        acc[1][l] += w * s.u[0][l];
+        acc[2][l] += w * s.u[1][l];
+        acc[3][l] += w * s.u[2][l];
+    }
+}
+
+/// Scalar twin of [`gather_row`].
+pub fn gather_row_scalar(k: &ControlKernel, p: RowParticle, s: &RowSample<'_>, acc: &mut GatherAcc) {
+    for l in 0..BLOCK {
+        let dx = l as f32 - p.x0;
+        let d2 = dx * dx + p.dyz2;
+        if d2 < k.radius2() && s.fill[l] > 0.0 {
+            let w = k.w(d2) * s.fill[l];
+            acc[0][l] += w;
+            for a in 0..3 {
+                acc[a + 1][l] += w * s.u[a][l];
+            }
+        }
+    }
+}
+
+/// What one control particle contributes to the element sums.
+#[derive(Clone, Copy, Debug)]
+pub struct Emitter {
+    /// `V_c · influence_i`.
+    pub weight: f32,
+    pub v: [f32; 3],
+    /// Filtered velocity ṽ_i.
+    pub t: [f32; 3],
+    /// α_i (coverage factor of eq. 4); the attraction is skipped when 0.
+    pub alpha: f32,
+    /// Particle offset from the row's first cell centre in y and z (for n̂).
+    pub dy: f32,
+    pub dz: f32,
+}
+
+/// Element sums of one block row: χ, v (3), t (3), a (3).
+pub type ScatterAcc = [[f32; BLOCK]; 10];
+
+/// Vector body of the scatter. `attract` adds the attraction direction sums.
+#[inline(always)]
+pub fn scatter_row(k: &ControlKernel, p: RowParticle, e: &Emitter, attract: bool, acc: &mut ScatterAcc) {
+    let (h2, norm) = (k.radius2(), k.w(0.0) / (k.radius2() * k.radius2() * k.radius2()));
+    let mut w = [0.0f32; BLOCK];
+    for l in 0..BLOCK {
+        let dx = l as f32 - p.x0;
+        let t = (h2 - (dx * dx + p.dyz2)).max(0.0);
+        w[l] = e.weight * norm * t * t * t;
+        acc[0][l] += w[l];
+        for a in 0..3 {
+            acc[1 + a][l] += w[l] * e.v[a];
+            acc[4 + a][l] += w[l] * e.t[a];
+        }
+    }
+    if attract {
+        for l in 0..BLOCK {
+            // n̂ = (p − x_e)/|p − x_e|; zero at the particle itself.
+            let nx = p.x0 - l as f32;
+            let d2 = nx * nx + p.dyz2;
+            let inv = if d2 > 0.0 { 1.0 / d2.sqrt() } else { 0.0 };
+            let s = w[l] * e.alpha * inv;
+            acc[7][l] += s * nx;
+            acc[8][l] += s * e.dy;
+            acc[9][l] += s * e.dz;
+        }
+    }
+}
+
+/// Scalar twin of [`scatter_row`].
+pub fn scatter_row_scalar(k: &ControlKernel, p: RowParticle, e: &Emitter, attract: bool, acc: &mut ScatterAcc) {
+    for l in 0..BLOCK {
+        let dx = p.x0 - l as f32;
+        let d2 = dx * dx + p.dyz2;
+        if d2 >= k.radius2() {
+            continue;
+        }
+        let w = e.weight * k.w(d2);
+        acc[0][l] += w;
+        for a in 0..3 {
+            acc[1 + a][l] += w * e.v[a];
+            acc[4 + a][l] += w * e.t[a];
+        }
+        if attract && d2 > 0.0 {
+            let d = d2.sqrt();
+            for (a, n) in [dx, e.dy, e.dz].into_iter().enumerate() {
+                acc[7 + a][l] += w * e.alpha * n / d;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+    }
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() <= 2e-6 * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn vector_and_scalar_rows_agree() {
+        let mut r = Rng(7);
+        for case in 0..400 {
+            let h = 0.5 + 6.0 * r.f();
+            let k = ControlKernel::new(h);
+            let p = RowParticle {
+                x0: -3.0 + 14.0 * r.f(),
+                dyz2: if case % 5 == 0 { 0.0 } else { (h * r.f() * 1.2).powi(2) },
+            };
+            let u: [[f32; BLOCK]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| r.f() - 0.5));
+            let fill: [f32; BLOCK] = std::array::from_fn(|l| if l % 3 == 0 { 0.0 } else { r.f() });
+            let s = RowSample {
+                u: [&u[0], &u[1], &u[2]],
+                fill: &fill,
+            };
+            let (mut a, mut b) = ([[0.0; BLOCK]; 4], [[0.0; BLOCK]; 4]);
+            gather_row(&k, p, &s, &mut a);
+            gather_row_scalar(&k, p, &s, &mut b);
+            for c in 0..4 {
+                for l in 0..BLOCK {
+                    assert!(
+                        close(a[c][l], b[c][l]),
+                        "gather case {case} c {c} l {l}: {} vs {}",
+                        a[c][l],
+                        b[c][l]
+                    );
+                }
+            }
+            let e = Emitter {
+                weight: 0.5 + r.f(),
+                v: [r.f(), -r.f(), 0.3],
+                t: [0.1, r.f(), -r.f()],
+                alpha: r.f(),
+                dy: r.f() - 0.5,
+                dz: 0.0,
+            };
+            let p = RowParticle { dyz2: e.dy * e.dy, ..p };
+            let (mut a, mut b) = ([[0.0; BLOCK]; 10], [[0.0; BLOCK]; 10]);
+            scatter_row(&k, p, &e, true, &mut a);
+            scatter_row_scalar(&k, p, &e, true, &mut b);
+            for c in 0..10 {
+                for l in 0..BLOCK {
+                    assert!(
+                        close(a[c][l], b[c][l]),
+                        "scatter case {case} c {c} l {l}: {} vs {}",
+                        a[c][l],
+                        b[c][l]
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,354 @@
+//! A control set (paper §3.2): particles with position `p_i`, velocity `v_i`
+//! and influence, one radius `h` (default 2.5 × the mean sample spacing), the
+//! strengths `w_a` (attraction, eq. 6; negative repels) and `w_v` (velocity,
+//! eq. 7), and a time track ([`Motion`] + [`Timing`]).
+//!
+//! State is structure of arrays. Per update the set is evaluated at the
+//! current time into `x, y, z, vx, vy, vz`; the force passes then fill the
+//! per-particle coverage factor `α_i` (eq. 4) and filtered fluid velocity
+//! `ṽ_i` (§3.3).
+//!
+//! **Strength units.** Sums over control particles are taken with the
+//! particle volume `V_c = s³` (`s` the sample spacing), so
+//! `χ(e) = Σ_i V_c W(d_ie, h)` is ≈ 1 inside a well-sampled set whatever `h`
+//! and `s` are. Eq. 6 and eq. 7 then read `f_a = w_a Σ α_i n̂ V_c W` and
+//! `f_v = w_v Σ (v_i − v(e)) V_c W` per unit mass: `w_a` is an acceleration
+//! and `w_v` a rate (1 / time), in the solver's units — the paper's global
+//! constants with `V_c/ρ` folded in.
+
+use super::error::ControlError;
+use super::kernel::ControlKernel;
+use super::track::{Keys, Timing};
+
+/// A motion given by a function of track time (paper §3.1 (a)).
+pub trait ControlFunction: Send + Sync {
+    /// Number of particles (constant).
+    fn len(&self) -> usize;
+    /// Positions and velocities (per unit of track time) at track time `tau`.
+    fn eval(&self, tau: f64, pos: [&mut [f32]; 3], vel: [&mut [f32]; 3]);
+    /// Mean spacing of the samples, when the function knows it.
+    fn spacing(&self) -> Option<f32> {
+        None
+    }
+    /// Track-time span the function is meant for (`(0, 0)`: unbounded).
+    fn span(&self) -> (f64, f64) {
+        (0.0, 0.0)
+    }
+}
+
+/// How a set's particles move over track time.
+pub enum Motion {
+    /// Keyframed particle sets (shapes, recordings, paths).
+    Keys(Keys),
+    /// A built-in or user function of time.
+    Function(Box<dyn ControlFunction>),
+}
+
+impl Motion {
+    pub fn len(&self) -> usize {
+        match self {
+            Motion::Keys(k) => k.len(),
+            Motion::Function(f) => f.len(),
+        }
+    }
+
+    fn span(&self) -> (f64, f64) {
+        match self {
+            Motion::Keys(k) => k.span(),
+            Motion::Function(f) => f.span(),
+        }
+    }
+}
+
+/// User parameters of a set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SetParams {
+    /// Kernel support `h`; `None`: 2.5 × the sample spacing (paper §3.2).
+    pub radius: Option<f32>,
+    /// Sample spacing `s` (sets `V_c = s³`); `None`: measured as the mean
+    /// nearest-neighbour distance of the first key.
+    pub spacing: Option<f32>,
+    /// Attraction strength `w_a` (acceleration; < 0 repels).
+    pub w_a: f32,
+    /// Velocity strength `w_v` (rate, ≥ 0).
+    pub w_v: f32,
+    pub timing: Timing,
+}
+
+impl Default for SetParams {
+    fn default() -> Self {
+        Self {
+            radius: None,
+            spacing: None,
+            w_a: 0.0,
+            w_v: 0.0,
+            timing: Timing::default(),
+        }
+    }
+}
+
+/// One control set and its per-update state.
+pub struct ControlSet {
+    pub name: String,
+    pub params: SetParams,
+    motion: Motion,
+    kernel: ControlKernel,
+    /// `V_c`, the volume one control particle stands for.
+    volume: f32,
+    /// Per-particle influence multiplier (default 1).
+    pub influence: Vec<f32>,
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub z: Vec<f32>,
+    pub vx: Vec<f32>,
+    pub vy: Vec<f32>,
+    pub vz: Vec<f32>,
+    /// Coverage factor α_i of eq. 4 (1: no fluid around the particle).
+    pub alpha: Vec<f32>,
+    /// Filtered fluid velocity ṽ_i (§3.3).
+    pub tx: Vec<f32>,
+    pub ty: Vec<f32>,
+    pub tz: Vec<f32>,
+    /// Strength envelope at the last evaluation.
+    strength: f32,
+}
+
+impl ControlSet {
+    /// # Errors
+    /// [`ControlError`] for strengths, radius, spacing or timing that cannot work.
+    pub fn new(name: &str, motion: Motion, params: SetParams) -> Result<Self, ControlError> {
+        let bad = |what: String| ControlError::Set {
+            set: name.to_string(),
+            what,
+        };
+        params.timing.validate().map_err(|e| bad(e.to_string()))?;
+        if !params.w_a.is_finite() {
+            return Err(bad(format!("w_a = {} must be finite", params.w_a)));
+        }
+        if !(params.w_v >= 0.0 && params.w_v.is_finite()) {
+            return Err(bad(format!(
+                "w_v = {} must be ≥ 0 and finite (0 turns the velocity force off)",
+                params.w_v
+            )));
+        }
+        for (n, v) in [("radius", params.radius), ("spacing", params.spacing)] {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(bad(format!("{n} = {v} must be positive and finite")));
+                }
+            }
+        }
+        let n = motion.len();
+        let mut set = Self {
+            name: name.to_string(),
+            params,
+            motion,
+            kernel: ControlKernel::new(1.0),
+            volume: 1.0,
+            influence: vec![1.0; n],
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+            vx: vec![0.0; n],
+            vy: vec![0.0; n],
+            vz: vec![0.0; n],
+            alpha: vec![1.0; n],
+            tx: vec![0.0; n],
+            ty: vec![0.0; n],
+            tz: vec![0.0; n],
+            strength: 0.0,
+        };
+        let (t0, _) = set.motion.span();
+        set.eval_raw(t0, 1.0);
+        let spacing = match (params.spacing, &set.motion) {
+            (Some(s), _) => Some(s),
+            (None, Motion::Function(f)) => f.spacing().or_else(|| mean_spacing(&set.x, &set.y, &set.z)),
+            (None, Motion::Keys(_)) => mean_spacing(&set.x, &set.y, &set.z),
+        };
+        let (h, s) = match (params.radius, spacing) {
+            (Some(h), Some(s)) => (h, s),
+            (None, Some(s)) => (2.5 * s, s),
+            (Some(h), None) => (h, h / 2.5),
+            (None, None) if n == 0 => (1.0, 0.4),
+            (None, None) => {
+                return Err(bad(
+                    "a set of one particle (or coincident ones) has no sample spacing: give `radius` or `spacing`"
+                        .into(),
+                ))
+            }
+        };
+        set.kernel = ControlKernel::new(h);
+        set.volume = s * s * s;
+        Ok(set)
+    }
+
+    /// Particles in the set.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    pub fn kernel(&self) -> &ControlKernel {
+        &self.kernel
+    }
+
+    /// `V_c` (see the module docs).
+    pub fn volume(&self) -> f32 {
+        self.volume
+    }
+
+    /// Strength envelope at the last [`evaluate`](Self::evaluate) (0: inactive).
+    pub fn strength(&self) -> f32 {
+        self.strength
+    }
+
+    /// Evaluate the track at simulated time `t`: positions, velocities and the
+    /// strength envelope. Returns false (and leaves the particles) when the set
+    /// does not act at `t`.
+    pub fn evaluate(&mut self, t: f64) -> bool {
+        self.strength = self.params.timing.strength(t);
+        if self.strength == 0.0 || self.is_empty() {
+            return false;
+        }
+        let (tau, rate) = self.params.timing.track_time(t, self.motion.span());
+        self.eval_raw(tau, rate);
+        true
+    }
+
+    fn eval_raw(&mut self, tau: f64, rate: f64) {
+        let pos = [&mut self.x[..], &mut self.y[..], &mut self.z[..]];
+        let vel = [&mut self.vx[..], &mut self.vy[..], &mut self.vz[..]];
+        match &self.motion {
+            Motion::Keys(k) => k.eval(tau, rate, pos, vel),
+            Motion::Function(f) => {
+                f.eval(tau, pos, [&mut self.vx[..], &mut self.vy[..], &mut self.vz[..]]);
+                for v in [&mut self.vx, &mut self.vy, &mut self.vz] {
+                    v.iter_mut().for_each(|c| *c = (*c as f64 * rate) as f32);
+                }
+            }
+        }
+    }
+
+    /// Bytes held by the set's per-particle arrays.
+    pub fn bytes(&self) -> usize {
+        self.len() * 11 * 4
+    }
+}
+
+/// Mean nearest-neighbour distance (hash grid; `None` with fewer than two
+/// distinct points).
+pub fn mean_spacing(x: &[f32], y: &[f32], z: &[f32]) -> Option<f32> {
+    let n = x.len();
+    if n < 2 {
+        return None;
+    }
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for i in 0..n {
+        for (a, c) in [x[i], y[i], z[i]].into_iter().enumerate() {
+            lo[a] = lo[a].min(c);
+            hi[a] = hi[a].max(c);
+        }
+    }
+    let ext: Vec<f32> = (0..3).map(|a| (hi[a] - lo[a]).max(0.0)).collect();
+    let diag = (ext[0] * ext[0] + ext[1] * ext[1] + ext[2] * ext[2]).sqrt();
+    if diag == 0.0 {
+        return None;
+    }
+    // Cell of about one point each over the occupied extent.
+    let dims_used = ext.iter().filter(|&&e| e > 1e-6 * diag).count().max(1) as i32;
+    let measure: f32 = ext.iter().filter(|&&e| e > 1e-6 * diag).product();
+    let cell = (measure / n as f32).powf(1.0 / dims_used as f32).max(1e-6 * diag);
+    let ci = |i: usize| -> [i64; 3] {
+        [
+            ((x[i] - lo[0]) / cell).floor() as i64,
+            ((y[i] - lo[1]) / cell).floor() as i64,
+            ((z[i] - lo[2]) / cell).floor() as i64,
+        ]
+    };
+    let mut map: std::collections::HashMap<[i64; 3], Vec<u32>> = std::collections::HashMap::new();
+    for i in 0..n {
+        map.entry(ci(i)).or_default().push(i as u32);
+    }
+    let mut sum = 0.0f64;
+    let mut counted = 0usize;
+    for i in 0..n {
+        let c = ci(i);
+        let mut best = f32::INFINITY;
+        let mut ring = 1i64;
+        while ring <= 8 {
+            for dz in -ring..=ring {
+                for dy in -ring..=ring {
+                    for dx in -ring..=ring {
+                        if let Some(list) = map.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                            for &j in list {
+                                let j = j as usize;
+                                if j == i {
+                                    continue;
+                                }
+                                let d2 = (x[i] - x[j]).powi(2) + (y[i] - y[j]).powi(2) + (z[i] - z[j]).powi(2);
+                                if d2 > 0.0 {
+                                    best = best.min(d2);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            // A neighbour found within `ring` cells is the nearest once the
+            // ring covers its distance.
+            if best.sqrt() <= ring as f32 * cell {
+                break;
+            }
+            ring *= 2;
+        }
+        if best.is_finite() {
+            sum += best.sqrt() as f64;
+            counted += 1;
+        }
+    }
+    (counted > 0).then(|| (sum / counted as f64) as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spacing_of_a_lattice_and_default_radius() {
+        let mut pts = Vec::new();
+        for k in 0..5 {
+            for j in 0..4 {
+                for i in 0..6 {
+                    pts.push([i as f32 * 0.5, j as f32 * 0.5 + 3.0, k as f32 * 0.5]);
+                }
+            }
+        }
+        let keys = Keys::fixed(&pts).unwrap();
+        let set = ControlSet::new("lattice", Motion::Keys(keys), SetParams::default()).unwrap();
+        assert!((set.kernel().radius() - 1.25).abs() < 1e-6);
+        assert!((set.volume() - 0.125).abs() < 1e-6);
+    }
+
+    #[test]
+    fn refusals_name_the_set_and_value() {
+        let one = Keys::fixed(&[[1.0, 2.0, 3.0]]).unwrap();
+        let e = ControlSet::new("single", Motion::Keys(one), SetParams::default())
+            .err()
+            .unwrap();
+        assert!(
+            e.to_string().contains("single") && e.to_string().contains("radius"),
+            "{e}"
+        );
+        let two = Keys::fixed(&[[0.0; 3], [1.0; 3]]).unwrap();
+        let p = SetParams {
+            w_v: -1.0,
+            ..SetParams::default()
+        };
+        let e = ControlSet::new("neg", Motion::Keys(two), p).err().unwrap();
+        assert!(e.to_string().contains("w_v = -1"), "{e}");
+    }
+}
