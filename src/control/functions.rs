@@ -253,8 +253,10 @@ impl VortexRing {
             let d = (dr * dr + dh * dh).sqrt();
             if d > 0.0 {
                 let speed = self.swirl * (d / self.core).min(1.0);
-                // tangent of the circle around the core: the ring's "poloidal" direction
-                let t = [0, 1, 2].map(|a| (-dh * e_r[a] + dr * self.axis[a]) / d);
+                // tangent of the circle around the core, oriented so the fluid
+                // through the ring's hole moves along +axis (as in a ring
+                // travelling that way)
+                let t = [0, 1, 2].map(|a| (dh * e_r[a] - dr * self.axis[a]) / d);
                 for a in 0..3 {
                     v[a] += speed * t[a];
                 }
@@ -361,10 +363,17 @@ mod tests {
         let r = VortexRing::new([0.0; 3], [0.0, 0.0, 2.0], 4.0, 1.5, 1.0, 0.25, 0.5).unwrap();
         assert!(r.len() > 100);
         let (p, v) = eval(&r, 0.0);
-        // mean velocity ≈ travel along the axis (the swirl averages out); 5 % tolerance
-        let n = r.len() as f32;
-        let mean_z = v[2].iter().sum::<f32>() / n;
-        assert!((mean_z - 0.25).abs() < 0.05 * 1.0, "mean axial speed {mean_z}");
+        // the fluid through the ring's hole moves forward, the outside backward
+        let (mut inner, mut outer) = ((0.0f32, 0), (0.0f32, 0));
+        for i in 0..r.len() {
+            let q = (p[0][i].powi(2) + p[1][i].powi(2)).sqrt();
+            if p[2][i].abs() < 0.3 {
+                let acc = if q < 4.0 { &mut inner } else { &mut outer };
+                acc.0 += v[2][i];
+                acc.1 += 1;
+            }
+        }
+        assert!(inner.0 / inner.1 as f32 > 0.25 && outer.0 / (outer.1 as f32) < 0.25);
         // swirl: velocity minus travel is perpendicular to the offset from the core circle
         for i in 0..r.len() {
             let q = (p[0][i].powi(2) + p[1][i].powi(2)).sqrt();
