@@ -1,3 +1,4 @@
 //! Fluid control (paper §3): control particles and their sources.
 
+pub mod mesh_target;
 pub mod mvc;
