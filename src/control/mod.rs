@@ -13,6 +13,8 @@
 //! | `raster.rs` | block-row kernels of the lattice raster (vector body + scalar twin) | §4 |
 //! | `lbm.rs` | [`LbmControl`]: bin to blocks with early reject, sample, gather α_i/ṽ_i, scatter forces | eqs. 4, 8; §4 |
 //! | `sph.rs` | [`SphControl`]: the same through the SPH neighbour grid | §4 |
+//! | `mvc.rs` | [`mvc::MeanValueCoords`]: mean value coordinates of points against a closed mesh (Ju, Schaefer, Warren 2005) | §3.1 (b) |
+//! | `mesh_target.rs` | [`mesh_target::MeshTarget`]: regular interior samples of a closed mesh moved with an animated mesh through MVC; mesh sequences | §3.1 (b) |
 //! | `config.rs` | [`ControlConfig`] (mode, interval, gravity fade, caps), [`ControlStats`] | §4 |
 //!
 //! Positions, times and strengths are in the fluid solver's units (LBM:
@@ -25,6 +27,8 @@ pub mod forces;
 pub mod functions;
 pub mod kernel;
 pub mod lbm;
+pub mod mesh_target;
+pub mod mvc;
 pub mod raster;
 pub mod set;
 pub mod track;
