@@ -3,6 +3,12 @@
 //! always exist; every other attribute ([`Attr`]) is allocated only when the
 //! solver configuration asks for it.
 //!
+//! Particle order is not stable: the solver permutes the arrays along the
+//! grid's space-filling curve and removes particles by swapping the last one
+//! in. [`Attr::Id`] gives each particle a stable identity (insertion order,
+//! stored as `u32` bit patterns in an `f32` plane so every permutation carries
+//! it); [`Particles::ids`] views it as `u32`.
+//!
 //! Storage is `f32` (positions in metres: a 10 m domain keeps ~1 µm
 //! resolution); sums over neighbours are taken per particle in `f32` (a few
 //! dozen terms of one sign, relative error ~1e-6, far below the 5e-4 density
@@ -29,10 +35,13 @@ pub enum Attr {
     XsphX,
     XsphY,
     XsphZ,
+    /// Stable particle id: a `u32` stored as its bit pattern (`f32::from_bits`), assigned in
+    /// insertion order by [`Particles::push`]; read it through [`Particles::ids`].
+    Id,
 }
 
 impl Attr {
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 10;
     pub const ALL: [Attr; Attr::COUNT] = [
         Attr::Pressure,
         Attr::Factor,
@@ -43,6 +52,7 @@ impl Attr {
         Attr::XsphX,
         Attr::XsphY,
         Attr::XsphZ,
+        Attr::Id,
     ];
     fn slot(self) -> usize {
         self as usize
@@ -73,6 +83,8 @@ pub struct Particles {
     extra: [Option<AlignedBuf>; Attr::COUNT],
     /// Spare plane for permutations (allocated on first reorder).
     spare: Option<AlignedBuf>,
+    /// The id the next pushed particle gets (when [`Attr::Id`] is allocated).
+    next_id: u32,
 }
 
 impl Particles {
@@ -88,6 +100,7 @@ impl Particles {
             planes: (0..CORE_PLANES).map(|_| AlignedBuf::zeroed(cap)).collect(),
             extra,
             spare: None,
+            next_id: 0,
         }
     }
 
@@ -108,11 +121,32 @@ impl Particles {
         self.extra[a.slot()].is_some()
     }
 
-    /// Allocate attribute `a` (zeros) if it is not yet.
+    /// Allocate attribute `a` (zeros) if it is not yet. [`Attr::Id`] allocated this way numbers
+    /// the existing particles `next_id, next_id + 1, …` in their current order.
     pub fn ensure(&mut self, a: Attr) {
         if self.extra[a.slot()].is_none() {
-            self.extra[a.slot()] = Some(AlignedBuf::zeroed(self.capacity()));
+            let mut b = AlignedBuf::zeroed(self.capacity());
+            if a == Attr::Id {
+                for v in &mut b.as_mut_slice()[..self.n] {
+                    *v = f32::from_bits(self.next_id);
+                    self.next_id = self.next_id.wrapping_add(1);
+                }
+            }
+            self.extra[a.slot()] = Some(b);
         }
+    }
+
+    /// The stable ids of the particles, in their current order, when [`Attr::Id`] is allocated.
+    /// Ids are assigned 0, 1, 2, … in insertion order (they wrap after 2³² insertions).
+    pub fn ids(&self) -> Option<&[u32]> {
+        self.extra[Attr::Id.slot()]
+            .as_ref()
+            .map(|b| bytemuck::cast_slice(&b.as_slice()[..self.n]))
+    }
+
+    /// The stable id of particle `i`, when [`Attr::Id`] is allocated and `i < len()`.
+    pub fn id(&self, i: usize) -> Option<u32> {
+        self.ids().and_then(|ids| ids.get(i).copied())
     }
 
     /// Bytes allocated by all planes.
@@ -124,7 +158,8 @@ impl Particles {
             .sum()
     }
 
-    /// Append a particle at rest-state values (zero acceleration and density).
+    /// Append a particle at rest-state values (zero acceleration and density); with
+    /// [`Attr::Id`] allocated it gets the next id.
     pub fn push(&mut self, pos: [f32; 3], vel: [f32; 3]) {
         if self.n == self.capacity() {
             self.grow(2 * self.capacity());
@@ -138,6 +173,10 @@ impl Particles {
         }
         for b in self.extra.iter_mut().flatten() {
             b.as_mut_slice()[i] = 0.0;
+        }
+        if let Some(b) = &mut self.extra[Attr::Id.slot()] {
+            b.as_mut_slice()[i] = f32::from_bits(self.next_id);
+            self.next_id = self.next_id.wrapping_add(1);
         }
         self.n += 1;
     }
@@ -274,5 +313,30 @@ mod tests {
         assert_eq!(p.position(0), [0.0, 0.0, 0.0]);
         assert_eq!(p.velocity(0), [0.0, 0.0, 1.0]);
         assert_eq!(p.attr(Attr::Kappa)[0], 0.0);
+        assert_eq!(p.ids(), None);
+    }
+
+    #[test]
+    fn ids_follow_their_particles_through_permute_grow_and_remove() {
+        let mut p = Particles::new(2, &[Attr::Id]);
+        for i in 0..40 {
+            p.push([i as f32, 0.0, 0.0], [0.0; 3]);
+        }
+        assert_eq!(p.ids().unwrap(), (0..40).collect::<Vec<u32>>());
+        // ids 0..40 are denormal bit patterns as f32: every copy must keep the bits
+        let order: Vec<u32> = (0..40).map(|k| (k * 7) % 40).collect();
+        p.permute(&order);
+        p.swap_remove(3);
+        for i in 0..p.len() {
+            assert_eq!(p.id(i).unwrap() as f32, p.position(i)[0], "row {i}");
+        }
+        p.push([40.0, 0.0, 0.0], [0.0; 3]);
+        assert_eq!(p.id(p.len() - 1), Some(40));
+        let mut q = Particles::new(4, &[]);
+        q.push([0.0; 3], [0.0; 3]);
+        q.push([1.0, 0.0, 0.0], [0.0; 3]);
+        q.ensure(Attr::Id);
+        q.push([2.0, 0.0, 0.0], [0.0; 3]);
+        assert_eq!(q.ids().unwrap(), &[0, 1, 2]);
     }
 }

@@ -60,6 +60,10 @@ pub struct SphConfig {
     /// Allowed density band as a ratio to ρ0.
     pub density_band: [f32; 2],
     pub on_violation: OnViolation,
+    /// Give every particle a stable id ([`Attr::Id`], insertion order of
+    /// [`SphSolver::add_fluid`]) that survives reordering and removal; needed to record a
+    /// subset of the particles as control particles (paper §3.1). Default false.
+    pub track_ids: bool,
 }
 
 impl SphConfig {
@@ -79,6 +83,7 @@ impl SphConfig {
             reorder_interval: 8,
             density_band: [0.05, 1.5],
             on_violation: OnViolation::Stop,
+            track_ids: false,
         }
     }
 
@@ -210,6 +215,9 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         if config.xsph > 0.0 {
             attrs.extend([Attr::XsphX, Attr::XsphY, Attr::XsphZ]);
         }
+        if config.track_ids {
+            attrs.push(Attr::Id);
+        }
         let (lo, hi) = config.domain;
         Ok(Self {
             volume,
@@ -229,10 +237,11 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         })
     }
 
-    /// Add fluid particles at `positions` with velocity `vel(position)`.
+    /// Add fluid particles at `positions` with velocity `vel(position)`. With
+    /// [`SphConfig::track_ids`] they get the next ids in the order given.
     ///
     /// # Errors
-    /// [`SphError::Config`] when a position lies outside the domain.
+    /// [`SphError::Config`] when a position lies outside the domain (then none is added).
     pub fn add_fluid(&mut self, positions: &[[f32; 3]], vel: impl Fn([f32; 3]) -> [f32; 3]) -> Result<(), SphError> {
         let (lo, hi) = self.config.domain;
         for (i, &p) in positions.iter().enumerate() {
@@ -241,6 +250,8 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                     "fluid particle {i} at {p:?} lies outside the domain {lo:?} .. {hi:?}"
                 )));
             }
+        }
+        for &p in positions {
             self.particles.push(p, vel(p));
         }
         Ok(())
