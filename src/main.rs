@@ -322,7 +322,7 @@ fn run(
             let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
             let mut f = LbmFrames::create(&path, &solver, hash, every)
                 .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
-            f.write(&solver, 0.0)
+            f.write(&solver, None, 0.0)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some(f)
         }
@@ -345,7 +345,7 @@ fn run(
                 if let Err(e) = detailflow::world::check(&world.lbm) {
                     return format!("stopped: {e}");
                 }
-                if let Err(e) = f.write(&world.lbm, s as f64 * units.dt) {
+                if let Err(e) = f.write(&world.lbm, None, s as f64 * units.dt) {
                     return format!("stopped: frame dump: {e}");
                 }
             }
