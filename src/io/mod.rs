@@ -10,3 +10,4 @@ pub mod frames;
 pub mod json;
 pub mod png;
 pub mod render;
+pub mod sph_frames;
