@@ -33,6 +33,7 @@
 //! ```
 
 pub mod bench;
+pub mod control;
 pub mod geometry;
 pub mod io;
 pub mod lbm;

@@ -1,0 +1,3 @@
+//! Fluid control (paper §3): control particles and their sources.
+
+pub mod recorded;
