@@ -15,6 +15,7 @@
 //! | `sph.rs` | [`SphControl`]: the same through the SPH neighbour grid | §4 |
 //! | `mvc.rs` | [`mvc::MeanValueCoords`]: mean value coordinates of points against a closed mesh (Ju, Schaefer, Warren 2005) | §3.1 (b) |
 //! | `mesh_target.rs` | [`mesh_target::MeshTarget`]: regular interior samples of a closed mesh moved with an animated mesh through MVC; mesh sequences | §3.1 (b) |
+//! | `recorded.rs` | [`recorded::read_recording`]: SPH particle subsets (by id) or LBM tracers read back from a frame dump | §3.1 (c) |
 //! | `config.rs` | [`ControlConfig`] (mode, interval, gravity fade, caps), [`ControlStats`] | §4 |
 //!
 //! Positions, times and strengths are in the fluid solver's units (LBM:
@@ -30,6 +31,7 @@ pub mod lbm;
 pub mod mesh_target;
 pub mod mvc;
 pub mod raster;
+pub mod recorded;
 pub mod set;
 pub mod track;
 
