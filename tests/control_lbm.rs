@@ -316,3 +316,117 @@ fn eq9_detail_preserving_keeps_small_vortices_direct_removes_them() {
         "direct kept {direct_energy:e} of {free_energy:e}"
     );
 }
+
+/// A closed 32 × 40 × 32 free-surface tank without gravity, liquid below
+/// `level`; a target sphere of radius 6 cells sampled every 2 cells
+/// (h = 5) at height `cy`. Returns the mean fill fraction inside the sphere
+/// before and after `steps`, the control statistics, and the outcome.
+fn target_run(w_a: f32, w_v: f32, mode: ControlMode, level: usize, cy: f32, steps: usize) -> (f32, f32, f64, f64) {
+    let n = [32, 40, 32];
+    let cfg = LbmConfig {
+        size: n,
+        faces: [[Face::Wall; 2]; 3],
+        collision: detailflow::lbm::Collision::bgk(0.55),
+        body_force: [0.0; 3],
+        force_field: true,
+    };
+    let mut lbm = LbmSolver::new(cfg).unwrap();
+    lbm.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+        if y < level {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    let sphere = MovingSphere::new([16.0, cy, 16.0], 6.0, [0.0; 3], 2.0).unwrap();
+    let set = ControlSet::new(
+        "target",
+        Motion::Function(Box::new(sphere)),
+        SetParams {
+            w_a,
+            w_v,
+            ..SetParams::default()
+        },
+    )
+    .unwrap();
+    let ctl = LbmControl::new(
+        vec![set],
+        ControlConfig {
+            mode,
+            ..ControlConfig::lbm()
+        },
+        &lbm,
+    )
+    .unwrap();
+    let mut world = World::new(lbm, Par::threads(2).unwrap()).with_control(ctl);
+    let fill_in = |w: &World| {
+        let (mut s, mut c) = (0.0, 0.0);
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    let d2 = (x as f32 + 0.5 - 16.0).powi(2)
+                        + (y as f32 + 0.5 - cy).powi(2)
+                        + (z as f32 + 0.5 - 16.0).powi(2);
+                    if d2 < 36.0 {
+                        s += w.lbm.fill(x, y, z);
+                        c += 1.0;
+                    }
+                }
+            }
+        }
+        s / c
+    };
+    let before = fill_in(&world);
+    let first_coverage = {
+        world.step().unwrap();
+        world.control.as_ref().unwrap().stats.mean_coverage
+    };
+    for k in 1..steps {
+        if let Err(e) = world.step() {
+            panic!("w_a {w_a} w_v {w_v} {mode:?}: stopped at step {k}: {e}");
+        }
+    }
+    assert!(world.lbm.first_non_finite().is_none());
+    let stats = world.control.as_ref().unwrap().stats;
+    (before, fill_in(&world), first_coverage, stats.mean_coverage)
+}
+
+/// Attraction (w_a = 3e-3 cells/step²) pulls liquid up into an empty target
+/// 3 cells above the surface: after 2000 steps the target is more than half
+/// full (mean fill > 0.5; measured 0.74) and the mean coverage 1 − α_i of
+/// its particles rose by more than 0.3 from its start.
+#[test]
+fn attraction_fills_an_empty_target() {
+    let (before, after, cov0, cov1) = target_run(3e-3, 0.0, ControlMode::DetailPreserving, 12, 21.0, 2000);
+    assert!(before == 0.0, "{before}");
+    assert!(after > 0.5, "target fill {after}");
+    assert!(cov1 > cov0 + 0.3, "coverage {cov0} -> {cov1}");
+}
+
+/// Repulsion (w_a = −3e-3) empties a target straddling the surface: its
+/// mean fill falls from 0.5 to below 0.1 within 2000 steps.
+#[test]
+fn repulsion_empties_a_region() {
+    let (before, after, _, _) = target_run(-3e-3, 0.0, ControlMode::DetailPreserving, 22, 22.0, 2000);
+    assert!((before - 0.5).abs() < 0.05, "{before}");
+    assert!(after < 0.1, "target fill {after}");
+}
+
+/// Strengths up to 1e6 in both modes: every step passes the stability check
+/// (finite, lattice speed ≤ 0.35), the velocity force blends instead of
+/// overshooting and the attraction stops at its terminal speed; a huge
+/// attraction still fills the target (> 0.5).
+#[test]
+fn extreme_strengths_stay_finite_and_meaningful() {
+    for (w_a, w_v, mode) in [
+        (1e6, 0.0, ControlMode::DetailPreserving),
+        (1e6, 1e6, ControlMode::Direct),
+        (-1e6, 1e6, ControlMode::DetailPreserving),
+        (0.0, 1e6, ControlMode::Direct),
+    ] {
+        let (_, after, _, _) = target_run(w_a, w_v, mode, 12, 21.0, 1500);
+        if w_a > 0.0 {
+            assert!(after > 0.5, "w_a {w_a} w_v {w_v}: target fill {after}");
+        }
+    }
+}

@@ -13,9 +13,11 @@ pub struct ControlConfig {
     /// Fade gravity by `1 − min(1, χ)` inside attraction zones (as the
     /// paper's authors did), so a target can hold fluid up.
     pub fade_gravity: bool,
-    /// Largest velocity change the attraction may cause per update interval
-    /// (solver units; LBM default 0.05 cells/step, SPH default 1 m/s).
-    pub max_kick: f32,
+    /// Terminal speed of the attraction: it accelerates fluid towards the
+    /// control particles only while the fluid's speed along the pull is
+    /// below this (solver units; LBM default 0.1 cells/step, well inside the
+    /// stable range; SPH default 1 m/s).
+    pub attraction_speed: f32,
     /// Measure coverage and high-pass energy at each update (costs one pass).
     pub measure: bool,
 }
@@ -27,7 +29,7 @@ impl ControlConfig {
             mode: ControlMode::DetailPreserving,
             interval: 32,
             fade_gravity: false,
-            max_kick: 0.05,
+            attraction_speed: 0.1,
             measure: true,
         }
     }
@@ -36,7 +38,7 @@ impl ControlConfig {
     pub fn sph() -> Self {
         Self {
             interval: 1,
-            max_kick: 1.0,
+            attraction_speed: 1.0,
             ..Self::lbm()
         }
     }
@@ -49,10 +51,10 @@ impl ControlConfig {
                 "interval = 0: forces need updating at least every step (interval ≥ 1)".into(),
             ));
         }
-        if !(self.max_kick > 0.0 && self.max_kick.is_finite()) {
+        if !(self.attraction_speed > 0.0 && self.attraction_speed.is_finite()) {
             return Err(ControlError::Config(format!(
-                "max_kick = {} must be positive and finite",
-                self.max_kick
+                "attraction_speed = {} must be positive and finite",
+                self.attraction_speed
             )));
         }
         Ok(())
@@ -68,6 +70,8 @@ pub struct ControlStats {
     pub particles: usize,
     /// Share of active control particles with α_i < 0.1 (well covered) at the last update.
     pub covered_share: f64,
+    /// Mean coverage `1 − α_i` over the active control particles at the last update.
+    pub mean_coverage: f64,
     /// High-pass kinetic energy `½ Σ V_e |v − ṽ_f|²` inside the controlled
     /// region (elements with χ > 0) at the last update, and its mean over updates.
     pub high_pass_energy: f64,

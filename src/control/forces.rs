@@ -24,7 +24,9 @@
 //!   high-frequency part `Δv_f = v − ṽ_f` passes unchanged (eq. 9).
 //! * **attraction** (eq. 6), `f_a = w_a a`, divided by `χ` where `χ > 1`
 //!   (as the paper's authors did), so `|f_a| ≤ |w_a|`; its velocity change
-//!   over `span` is capped at `max_kick`.
+//!   over `span` is capped so the element's speed along the pull does not
+//!   pass `attraction_speed` (a terminal speed: no strength can accelerate
+//!   fluid past it, however many updates follow).
 //!
 //! Several sets acting on one element (layers, blends) add their changes;
 //! where their blend factors sum past 1 the velocity changes are scaled so
@@ -83,7 +85,14 @@ pub struct Change {
 
 /// Eqs. 6, 7 (and 9) for one element and one set; see the module docs.
 #[inline]
-pub fn element_change(s: &Sums, v_e: [f32; 3], mode: ControlMode, f: SetForce, span: f32, max_kick: f32) -> Change {
+pub fn element_change(
+    s: &Sums,
+    v_e: [f32; 3],
+    mode: ControlMode,
+    f: SetForce,
+    span: f32,
+    attraction_speed: f32,
+) -> Change {
     let mut c = Change::default();
     if !(s.chi > 0.0) || mode == ControlMode::Off {
         return c;
@@ -103,9 +112,17 @@ pub fn element_change(s: &Sums, v_e: [f32; 3], mode: ControlMode, f: SetForce, s
         let norm = f.w_a * span / s.chi.max(1.0);
         let mut da = s.a.map(|x| x * norm);
         let m2 = da[0] * da[0] + da[1] * da[1] + da[2] * da[2];
-        if m2 > max_kick * max_kick {
-            let r = max_kick / m2.sqrt();
-            da = da.map(|x| x * r);
+        if m2 > 0.0 {
+            // Attraction accelerates the element along its pull only up to
+            // `attraction_speed`: the part of v_e already moving that way
+            // uses up the allowance, so repeated updates cannot pile up speed.
+            let m = m2.sqrt();
+            let along = (v_e[0] * da[0] + v_e[1] * da[1] + v_e[2] * da[2]) / m;
+            let allowed = (attraction_speed - along).max(0.0);
+            if m > allowed {
+                let r = allowed / m;
+                da = da.map(|x| x * r);
+            }
         }
         c.da = da;
     }

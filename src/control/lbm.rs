@@ -295,6 +295,7 @@ impl LbmControl {
     /// Step 4: coverage α_i and filtered velocity ṽ_i of each control particle.
     fn gather(&mut self, par: &Par) {
         let mut covered = 0usize;
+        let mut coverage = 0.0f64;
         let mut counted = 0usize;
         for (set, bins) in self.sets.iter_mut().zip(&self.bins) {
             if !bins.active {
@@ -359,14 +360,13 @@ impl LbmControl {
                     set.tz[i] = set.vz[i];
                 }
                 covered += usize::from(set.alpha[i] < 0.1);
+                coverage += 1.0 - set.alpha[i] as f64;
             }
             counted += n;
         }
-        self.stats.covered_share = if counted > 0 {
-            covered as f64 / counted as f64
-        } else {
-            0.0
-        };
+        let share = |x: f64| if counted > 0 { x / counted as f64 } else { 0.0 };
+        self.stats.covered_share = share(covered as f64);
+        self.stats.mean_coverage = share(coverage);
     }
 
     /// Step 5: per reached block, the element sums and the cell forces.
@@ -479,7 +479,8 @@ impl LbmControl {
                             } else {
                                 sums.t.map(|x| x / chi)
                             };
-                            let ch = element_change(&sums, v_e, this.config.mode, force, span, this.config.max_kick);
+                            let ch =
+                                element_change(&sums, v_e, this.config.mode, force, span, this.config.attraction_speed);
                             comb[c].add(&ch);
                             chi_all[c] += chi;
                             for q in 0..3 {
@@ -631,7 +632,7 @@ impl LbmControl {
                         self.config.mode,
                         force,
                         span,
-                        self.config.max_kick,
+                        self.config.attraction_speed,
                     ));
                     if force.w_a > 0.0 {
                         chi_att[c] += s.chi;

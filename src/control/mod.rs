@@ -33,6 +33,7 @@ pub mod mvc;
 pub mod raster;
 pub mod recorded;
 pub mod set;
+pub mod sph;
 pub mod track;
 
 pub use config::{ControlConfig, ControlStats};
@@ -41,4 +42,5 @@ pub use forces::ControlMode;
 pub use kernel::ControlKernel;
 pub use lbm::LbmControl;
 pub use set::{ControlFunction, ControlSet, Motion, SetParams};
+pub use sph::SphControl;
 pub use track::{Keys, Timing};
