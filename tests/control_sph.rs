@@ -1,0 +1,181 @@
+//! Control particles on SPH (paper §3, §4): eq. 9 on particles, attraction
+//! into a target through the neighbour grid, and extreme strengths.
+
+use detailflow::control::functions::MovingSphere;
+use detailflow::control::{ControlConfig, ControlMode, ControlSet, Keys, Motion, SetParams, SphControl};
+use detailflow::par::Par;
+use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
+
+/// Mean velocity and the energy of the deviation from it over the particles
+/// inside `[lo, hi)³`.
+fn coarse_and_detail(sph: &SphSolver<CubicSpline, Dfsph>, lo: f32, hi: f32) -> ([f64; 3], f64) {
+    let p = sph.particles();
+    let inside: Vec<usize> = (0..p.len())
+        .filter(|&i| p.position(i).iter().all(|&c| c >= lo && c < hi))
+        .collect();
+    let n = inside.len() as f64;
+    let mut mean = [0.0f64; 3];
+    for &i in &inside {
+        let v = p.velocity(i);
+        for a in 0..3 {
+            mean[a] += v[a] as f64 / n;
+        }
+    }
+    let energy = inside
+        .iter()
+        .map(|&i| {
+            let v = p.velocity(i);
+            (0..3).map(|a| (v[a] as f64 - mean[a]).powi(2)).sum::<f64>() * 0.5
+        })
+        .sum();
+    (mean, energy)
+}
+
+/// A block of 32³ particles (spacing 2 cm) moving with U0 plus 2D
+/// Taylor–Green vortices of wavelength 8 cm, and control particles every
+/// 6 cm (h = 15 cm) asking for V. One control update with a strength that
+/// blends fully (w_v = 1e6 /s). In the central 32 cm cube (four whole
+/// wavelengths, ≥ h from the block's faces):
+///
+/// * detail-preserving: the mean velocity reaches V within 10 % of |U0 − V|
+///   and the vortex energy keeps ≥ 90 % (eq. 9);
+/// * direct: the mean reaches V too and ≤ 30 % of the vortex energy is left.
+#[test]
+fn eq9_on_particles() {
+    let d = 0.02f32;
+    let (u0, v) = ([0.2f32, 0.0, 0.0], [0.0f32, 0.0, 0.3]);
+    let k = std::f32::consts::TAU / 0.08;
+    let par = Par::threads(2).unwrap();
+    let run = |mode: ControlMode| {
+        let mut cfg = SphConfig::water(d, ([-0.5; 3], [1.2; 3]));
+        cfg.gravity = [0.0; 3];
+        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), Boundary::new(), &par).unwrap();
+        sph.add_fluid(&box_lattice([0.0; 3], [0.64; 3], d), |p| {
+            [
+                u0[0] + 0.2 * (k * p[0]).sin() * (k * p[1]).cos(),
+                -0.2 * (k * p[0]).cos() * (k * p[1]).sin(),
+                0.0,
+            ]
+        })
+        .unwrap();
+        sph.update_neighbours(&par).unwrap();
+        let mut pts = Vec::new();
+        for z in 0..11 {
+            for y in 0..11 {
+                for x in 0..11 {
+                    pts.push([x, y, z].map(|c| 0.02 + 0.06 * c as f32));
+                }
+            }
+        }
+        let vel = vec![v; pts.len()];
+        let set = ControlSet::new(
+            "uniform",
+            Motion::Keys(Keys::fixed(&pts).unwrap().with_velocities(vec![vel]).unwrap()),
+            SetParams {
+                w_v: 1e6,
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        assert!((set.kernel().radius() - 0.15).abs() < 1e-5);
+        let before = coarse_and_detail(&sph, 0.16, 0.48);
+        let mut ctl = SphControl::new(
+            vec![set],
+            ControlConfig {
+                mode,
+                ..ControlConfig::sph()
+            },
+            &sph,
+        )
+        .unwrap();
+        ctl.update(&mut sph, &par);
+        (before, coarse_and_detail(&sph, 0.16, 0.48), ctl.stats)
+    };
+    let ((m0, e0), (dp_mean, dp_energy), stats) = run(ControlMode::DetailPreserving);
+    let (_, (direct_mean, direct_energy), _) = run(ControlMode::Direct);
+    let gap = |m: [f64; 3]| ((0..3).map(|a| (m[a] - v[a] as f64).powi(2)).sum::<f64>()).sqrt();
+    eprintln!(
+        "before: mean {m0:?} energy {e0:.4e}; detail-preserving: mean {dp_mean:?} {:.1} %; direct: mean {direct_mean:?} \
+         {:.1} %; {stats:?}",
+        100.0 * dp_energy / e0,
+        100.0 * direct_energy / e0
+    );
+    let start = gap(m0);
+    assert!(start > 0.3);
+    assert!(gap(dp_mean) < 0.1 * start && gap(direct_mean) < 0.1 * start);
+    assert!(dp_energy >= 0.9 * e0, "detail-preserving kept {dp_energy:e} of {e0:e}");
+    assert!(direct_energy <= 0.3 * e0, "direct kept {direct_energy:e} of {e0:e}");
+}
+
+/// Water resting in a 40 cm tank (spacing 2.5 cm, DFSPH) and a target sphere
+/// (radius 8 cm, centre 10 cm above the surface) sampled every 4 cm.
+/// Returns the particles inside the target after `steps`.
+fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize) -> usize {
+    let d = 0.025;
+    let par = Par::threads(2).unwrap();
+    let mut walls = Boundary::new();
+    walls.add_tank([0.0; 3], [0.4, 0.6, 0.4], d, 2, false);
+    let mut cfg = SphConfig::water(d, ([-0.2; 3], [0.6, 0.8, 0.6]));
+    cfg.dt_max = 2e-3;
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+    sph.add_fluid(&box_lattice([0.0; 3], [0.4, 0.2, 0.4], d), |_| [0.0; 3])
+        .unwrap();
+    let c = [0.2f32, 0.3, 0.2];
+    let target = MovingSphere::new(c, 0.08, [0.0; 3], 0.04).unwrap();
+    let set = ControlSet::new(
+        "target",
+        Motion::Function(Box::new(target)),
+        SetParams {
+            w_a,
+            w_v,
+            ..SetParams::default()
+        },
+    )
+    .unwrap();
+    let mut ctl = SphControl::new(
+        vec![set],
+        ControlConfig {
+            mode,
+            fade_gravity: true,
+            ..ControlConfig::sph()
+        },
+        &sph,
+    )
+    .unwrap();
+    for k in 0..steps {
+        if let Err(e) = ctl.step(&mut sph, &par) {
+            panic!("w_a {w_a} w_v {w_v} {mode:?}: step {k}: {e}");
+        }
+    }
+    let p = sph.particles();
+    assert!(p.plane(core::VX).iter().all(|v| v.is_finite()));
+    (0..p.len())
+        .filter(|&i| {
+            let x = p.position(i);
+            (0..3).map(|a| (x[a] - c[a]).powi(2)).sum::<f32>() < 0.08 * 0.08
+        })
+        .count()
+}
+
+/// Attraction (w_a = 300 m/s², gravity faded inside the target) lifts water
+/// into the empty target touching the surface from above: after 200 steps
+/// (≈ 0.4 s) more than 40 particles sit inside it (its volume holds ~137 at
+/// rest spacing).
+#[test]
+fn attraction_draws_particles_into_a_target() {
+    let inside = tank_target(300.0, 0.0, ControlMode::DetailPreserving, 200);
+    eprintln!("{inside} particles in the target");
+    assert!(inside > 40, "{inside} particles in the target");
+}
+
+/// Strengths up to 1e6 in both modes run 120 steps without tripping the
+/// SPH stability guard (finite, in the domain, density in band).
+#[test]
+fn extreme_strengths_on_particles_stay_finite() {
+    for (w_a, w_v, mode) in [
+        (1e6, 1e6, ControlMode::Direct),
+        (-1e6, 1e6, ControlMode::DetailPreserving),
+    ] {
+        tank_target(w_a, w_v, mode, 120);
+    }
+}
