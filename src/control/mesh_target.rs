@@ -16,6 +16,7 @@
 //!   `horse_####.obj` over a frame range.
 
 use super::mvc::{MeanValueCoords, MvcError};
+use super::track::Keys;
 use crate::geometry::{read_mesh, sample_interior, ClosedMesh, MeshDefect, MeshError, SampleError, Shape, TriMesh};
 use crate::par::Par;
 use glam::Vec3;
@@ -73,6 +74,9 @@ pub enum MeshTargetError {
         first: String,
         diff: ConnectivityDiff,
     },
+    /// Key times that do not fit the meshes.
+    #[error("target keys: {0}")]
+    Keys(String),
     /// [`read_mesh_sequence`] got no file.
     #[error("the mesh sequence is empty; give at least one file")]
     EmptySequence,
@@ -118,6 +122,28 @@ impl MeshTarget {
             triangles: first.triangles().to_vec(),
             mvc,
         })
+    }
+
+    /// Keyframes of the samples following an animated mesh: key `k` holds
+    /// the samples moved onto `meshes[k]` (same connectivity as the first
+    /// mesh) at `times[k]` (increasing).
+    ///
+    /// # Errors
+    /// [`MeshTargetError`] from [`positions_on`](Self::positions_on), or
+    /// [`MeshTargetError::Keys`] for times that do not fit.
+    pub fn keys(&self, meshes: &[TriMesh], times: &[f64]) -> Result<Keys, MeshTargetError> {
+        if meshes.len() != times.len() {
+            return Err(MeshTargetError::Keys(format!(
+                "{} meshes but {} key times",
+                meshes.len(),
+                times.len()
+            )));
+        }
+        let frames = meshes
+            .iter()
+            .map(|m| self.positions_on(m))
+            .collect::<Result<Vec<_>, _>>()?;
+        Keys::new(times.to_vec(), frames).map_err(|e| MeshTargetError::Keys(e.to_string()))
     }
 
     /// Sample spacing (the paper's average sample distance).

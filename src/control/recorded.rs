@@ -88,6 +88,17 @@ impl Recording {
         self.frames.first().map_or(0, Vec::len)
     }
 
+    /// The recording as keyframes of a control set: one key per frame at the
+    /// frame's time. A run in lattice steps that replays a recording timed in
+    /// seconds maps its steps onto them with [`Timing::scale`](super::Timing)
+    /// (seconds per step); reversal and offsets work as for any track.
+    ///
+    /// # Errors
+    /// [`ControlError::Keys`](super::ControlError) when the frame times do not increase.
+    pub fn into_keys(self) -> Result<super::Keys, super::ControlError> {
+        super::Keys::new(self.times, self.frames)
+    }
+
     /// Every position mapped to `p · scale + offset` (times unchanged).
     ///
     /// LBM tracers to metres: `scale = dx` (m per cell) and `offset` = the position in metres
