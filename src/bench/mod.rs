@@ -10,8 +10,12 @@
 //! `fluid_only_ratio` (the same tank full, same run), `free_surface_share`,
 //! `liquid_cells`, `interface_cells`;
 //! `sph_neighbours`: `us_per_particle`; for `sph_dfsph_dam_break`:
-//! `particle_steps_per_s`, `density_error` and stage shares (see [`sph`]).
+//! `particle_steps_per_s`, `density_error` and stage shares (see [`sph`]);
+//! `control_lbm`: `control_share` (fraction of step time), `control_ms_per_update`,
+//! `step_ms`, `blocks_visited`; `control_raster`: `ms_per_update` per
+//! `control_particles` × `radius` × `early_reject` (see [`control`]).
 
+pub mod control;
 pub mod lbm;
 pub mod membw;
 pub mod sph;
@@ -19,7 +23,14 @@ pub mod sph;
 use crate::io::json::Json;
 
 /// Benchmark cases this build can run.
-pub const CASES: [&str; 4] = ["lbm_fluid", "lbm_free_surface", "sph_neighbours", "sph_dfsph_dam_break"];
+pub const CASES: [&str; 6] = [
+    "lbm_fluid",
+    "lbm_free_surface",
+    "sph_neighbours",
+    "sph_dfsph_dam_break",
+    "control_lbm",
+    "control_raster",
+];
 
 /// What to run.
 #[derive(Clone, Debug, Default)]
@@ -58,6 +69,8 @@ pub fn run(opts: &Options, log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json
             "lbm_free_surface" => out.extend(lbm::free_surface(opts.quick, &threads, log)?),
             "sph_neighbours" => out.extend(sph::neighbours(opts.quick, &threads, log)?),
             "sph_dfsph_dam_break" => out.extend(sph::dfsph_dam_break(opts.quick, &threads, log)?),
+            "control_lbm" => out.extend(control::lbm(opts.quick, &threads, log)?),
+            "control_raster" => out.extend(control::raster(opts.quick, &threads, log)?),
             _ => unreachable!("listed in CASES"),
         }
     }

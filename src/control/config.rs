@@ -18,8 +18,11 @@ pub struct ControlConfig {
     /// below this (solver units; LBM default 0.1 cells/step, well inside the
     /// stable range; SPH default 1 m/s).
     pub attraction_speed: f32,
-    /// Measure coverage and high-pass energy at each update (costs one pass).
+    /// Measure coverage and high-pass energy at each update.
     pub measure: bool,
+    /// LBM raster: skip the blocks and rows no kernel reaches (always on in
+    /// runs; off only to measure what it saves, `bench --case control_raster`).
+    pub early_reject: bool,
 }
 
 impl ControlConfig {
@@ -31,6 +34,7 @@ impl ControlConfig {
             fade_gravity: false,
             attraction_speed: 0.1,
             measure: true,
+            early_reject: true,
         }
     }
 
@@ -81,4 +85,7 @@ pub struct ControlStats {
     /// Lattice blocks (LBM) the raster visited at the last update, of all blocks.
     pub blocks_visited: usize,
     pub blocks_total: usize,
+    /// Seconds spent per phase over all updates: evaluate + bin, sample,
+    /// gather, scatter (LBM); evaluate + gather, scatter (SPH, two entries).
+    pub phase_seconds: [f64; 4],
 }

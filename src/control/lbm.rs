@@ -20,8 +20,11 @@
 //!    [`super::forces`] from the particles binned to it, rows outside `h`
 //!    skipped; the velocity change of eqs. 6, 7, 9 per cell, divided over
 //!    the interval, becomes the cell's force `ρ Δv / N` on top of gravity
-//!    (faded inside attraction zones when asked). Blocks reached last update
-//!    but not now get gravity back.
+//!    (faded inside attraction zones when asked). Only liquid cells (fluid
+//!    and interface, as in the paper authors' solver) are controlled: blocks
+//!    and rows without liquid are skipped like those no kernel reaches, and
+//!    a cell that fills between updates moves under gravity alone until the
+//!    next one. Blocks reached last update but not now get gravity back.
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
@@ -34,6 +37,7 @@ use super::error::ControlError;
 use super::forces::{element_change, Combined, SetForce, Sums};
 use super::raster::{gather_row, scatter_row, Emitter, RowParticle, RowSample, ScatterAcc, BLOCK, BLOCK_CELLS};
 use super::set::ControlSet;
+use crate::lbm::lattice::cell;
 use crate::lbm::LbmSolver;
 use crate::par::Par;
 
@@ -75,7 +79,11 @@ pub struct LbmControl {
     active: Vec<u32>,
     was_active: Vec<u32>,
     sample: Vec<f32>,
-    per_block: Vec<[f64; 2]>,
+    per_block: Vec<[f64; 3]>,
+    /// Per reached block: bit `ly + 8 lz` set when that row holds liquid.
+    rows: Vec<u64>,
+    /// Per block: its cells hold control forces (else gravity alone).
+    forced: Vec<bool>,
     gathered: Vec<[f32; 4]>,
     pub stats: ControlStats,
 }
@@ -130,6 +138,8 @@ impl LbmControl {
             was_active: Vec::new(),
             sample: Vec::new(),
             per_block: Vec::new(),
+            rows: Vec::new(),
+            forced: vec![false; blocks],
             gathered: Vec::new(),
             stats: ControlStats {
                 blocks_total: blocks,
@@ -163,7 +173,9 @@ impl LbmControl {
             + self.sample.capacity() * 4
             + (self.slot.capacity() + self.active.capacity() + self.was_active.capacity() + self.cursor.capacity()) * 4
             + self.gathered.capacity() * 16
-            + self.per_block.capacity() * 16
+            + self.per_block.capacity() * 24
+            + self.forced.capacity()
+            + self.rows.capacity() * 8
     }
 
     fn block_coords(&self, b: usize) -> [usize; 3] {
@@ -177,10 +189,18 @@ impl LbmControl {
     /// Recompute the control forces for the solver's current step (see the module docs).
     pub fn update(&mut self, lbm: &mut LbmSolver, par: &Par) {
         let t = lbm.time() as f64;
+        let t0 = std::time::Instant::now();
         self.bin(t);
+        let t1 = std::time::Instant::now();
         self.sample(lbm, par);
+        let t2 = std::time::Instant::now();
         self.gather(par);
+        let t3 = std::time::Instant::now();
         self.scatter(lbm, par);
+        let t4 = std::time::Instant::now();
+        for (k, (a, b)) in [(t0, t1), (t1, t2), (t2, t3), (t3, t4)].into_iter().enumerate() {
+            self.stats.phase_seconds[k] += (b - a).as_secs_f64();
+        }
         self.stats.updates += 1;
     }
 
@@ -197,8 +217,23 @@ impl LbmControl {
             }
             let h = set.kernel().radius();
             bins.boxes.clear();
-            bins.boxes
-                .extend((0..set.len()).map(|i| cell_box([set.x[i], set.y[i], set.z[i]], h, self.size)));
+            let everything = [
+                0,
+                0,
+                0,
+                self.size[0] as i32 - 1,
+                self.size[1] as i32 - 1,
+                self.size[2] as i32 - 1,
+            ];
+            let reject = self.config.early_reject;
+            bins.boxes.extend((0..set.len()).map(|i| {
+                let p = [set.x[i], set.y[i], set.z[i]];
+                match reject {
+                    true => cell_box(p, h, self.size),
+                    false if p.iter().all(|c| c.is_finite()) => everything,
+                    false => cell_box(p, h, self.size),
+                }
+            }));
             bins.start.clear();
             bins.start.resize(blocks + 1, 0);
             let nb = self.nb;
@@ -252,32 +287,59 @@ impl LbmControl {
             .sum();
     }
 
-    /// Step 3: velocity, fill and density of every cell of the reached blocks.
+    /// Step 3: which rows of the reached blocks hold liquid, then velocity,
+    /// fill and density of those rows (rows without liquid are neither
+    /// sampled nor read again this update).
     fn sample(&mut self, lbm: &LbmSolver, par: &Par) {
-        let n = self.active.len() * SLOT;
-        if self.sample.len() < n {
-            self.sample.resize(n, 0.0);
-        }
         let (active, nb, size) = (&self.active, self.nb, self.size);
-        par.for_each_chunk_mut(&mut self.sample[..n], SLOT, |first, s| {
-            let b = active[first / SLOT] as usize;
-            let o = [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])].map(|c| c * BLOCK);
-            let x1 = (o[0] + BLOCK).min(size[0]);
-            for lz in 0..BLOCK {
-                for ly in 0..BLOCK {
-                    let row = BLOCK * (ly + BLOCK * lz);
-                    let (y, z) = (o[1] + ly, o[2] + lz);
-                    for l in 0..BLOCK {
-                        s[row + l] = 0.0;
-                        s[BLOCK_CELLS + row + l] = 0.0;
-                        s[2 * BLOCK_CELLS + row + l] = 0.0;
-                        s[3 * BLOCK_CELLS + row + l] = 0.0;
-                        s[4 * BLOCK_CELLS + row + l] = 1.0;
-                    }
+        let lat = lbm.lattice();
+        let origin = move |b: usize| [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])].map(|c| c * BLOCK);
+        self.rows.clear();
+        self.rows.resize(active.len(), 0);
+        par.for_each_chunk_mut(&mut self.rows, 16, |first, masks| {
+            for (k, m) in masks.iter_mut().enumerate() {
+                let o = origin(active[first + k] as usize);
+                let x1 = (o[0] + BLOCK).min(size[0]);
+                for r in 0..BLOCK * BLOCK {
+                    let (y, z) = (o[1] + r % BLOCK, o[2] + r / BLOCK);
                     if y >= size[1] || z >= size[2] {
                         continue;
                     }
-                    lbm.visit_row(o[0], x1, y, z, |x, _kind, rho, u, fill| {
+                    let first = lat.dims.interior(o[0], y, z);
+                    let row = &lat.flags[first..first + (x1 - o[0])];
+                    if row.iter().fold(false, |a, &f| a | cell::is_liquid(cell::kind(f))) {
+                        *m |= 1 << r;
+                    }
+                }
+            }
+        });
+        let n = active.len() * SLOT;
+        if self.sample.len() < n {
+            self.sample.resize(n, 0.0);
+        }
+        let rows = &self.rows;
+        par.for_each_chunk_mut(&mut self.sample[..n], SLOT, |first, s| {
+            let slot = first / SLOT;
+            let mask = rows[slot];
+            if mask == 0 {
+                return;
+            }
+            let o = origin(active[slot] as usize);
+            let x1 = (o[0] + BLOCK).min(size[0]);
+            for r in (0..BLOCK * BLOCK).filter(|r| mask >> r & 1 == 1) {
+                let row = BLOCK * r;
+                for l in 0..BLOCK {
+                    for p in 0..4 {
+                        s[p * BLOCK_CELLS + row + l] = 0.0;
+                    }
+                    s[4 * BLOCK_CELLS + row + l] = 1.0;
+                }
+                lbm.visit_row(
+                    o[0],
+                    x1,
+                    o[1] + r % BLOCK,
+                    o[2] + r / BLOCK,
+                    |x, _kind, rho, u, fill| {
                         let c = row + x - o[0];
                         s[c] = u[0];
                         s[BLOCK_CELLS + c] = u[1];
@@ -286,8 +348,8 @@ impl LbmControl {
                         if fill > 0.0 {
                             s[4 * BLOCK_CELLS + c] = rho;
                         }
-                    });
-                }
+                    },
+                );
             }
         });
     }
@@ -304,7 +366,8 @@ impl LbmControl {
             let n = set.len();
             self.gathered.clear();
             self.gathered.resize(n, [0.0; 4]);
-            let (k, sample, slot, nb) = (*set.kernel(), &self.sample, &self.slot, self.nb);
+            let (k, sample, slot, nb, rows) = (*set.kernel(), &self.sample, &self.slot, self.nb, &self.rows);
+            let reject = self.config.early_reject;
             let (x, y, z) = (&set.x, &set.y, &set.z);
             par.for_each_chunk_mut(&mut self.gathered, 256, |first, out| {
                 for (j, o) in out.iter_mut().enumerate() {
@@ -319,6 +382,10 @@ impl LbmControl {
                         for by in bx[1] as usize / BLOCK..=bx[4] as usize / BLOCK {
                             for bxx in bx[0] as usize / BLOCK..=bx[3] as usize / BLOCK {
                                 let b = bxx + nb[0] * (by + nb[1] * bz);
+                                let mask = rows[slot[b] as usize];
+                                if mask == 0 {
+                                    continue; // no liquid in the block
+                                }
                                 let s = &sample[slot[b] as usize * SLOT..][..SLOT];
                                 let o3 = [bxx, by, bz].map(|c| c * BLOCK);
                                 let x0 = p[0] - (o3[0] as f32 + 0.5);
@@ -327,10 +394,14 @@ impl LbmControl {
                                     for cy in (bx[1] as usize).max(o3[1])..=(bx[4] as usize).min(o3[1] + BLOCK - 1) {
                                         let dy = cy as f32 + 0.5 - p[1];
                                         let dyz2 = dy * dy + dz * dz;
-                                        if dyz2 >= k.radius2() {
+                                        if reject && dyz2 >= k.radius2() {
                                             continue;
                                         }
-                                        let row = BLOCK * ((cy - o3[1]) + BLOCK * (cz - o3[2]));
+                                        let r = (cy - o3[1]) + BLOCK * (cz - o3[2]);
+                                        if mask >> r & 1 == 0 {
+                                            continue;
+                                        }
+                                        let row = BLOCK * r;
                                         let lane = |pl: usize| -> &[f32; BLOCK] {
                                             s[pl * BLOCK_CELLS + row..][..BLOCK].try_into().unwrap()
                                         };
@@ -379,9 +450,10 @@ impl LbmControl {
         let g = self.gravity;
         // Blocks reached last time but not now: back to gravity alone.
         for &b in &self.was_active {
-            if self.slot[b as usize] != NONE {
+            if self.slot[b as usize] != NONE || !self.forced[b as usize] {
                 continue;
             }
+            self.forced[b as usize] = false;
             let o = self.block_coords(b as usize).map(|c| c * BLOCK);
             for z in o[2]..(o[2] + BLOCK).min(self.size[2]) {
                 for y in o[1]..(o[1] + BLOCK).min(self.size[1]) {
@@ -396,7 +468,7 @@ impl LbmControl {
             }
         }
         self.per_block.clear();
-        self.per_block.resize(self.active.len(), [0.0; 2]);
+        self.per_block.resize(self.active.len(), [0.0; 3]);
         let pb = SyncPtr(self.per_block.as_mut_ptr());
         let this = &*self;
         let span = this.config.interval as f32;
@@ -404,13 +476,31 @@ impl LbmControl {
             let b = this.active[s_idx] as usize;
             let o = this.block_coords(b).map(|c| c * BLOCK);
             let sample = &this.sample[s_idx * SLOT..][..SLOT];
+            let mask = this.rows[s_idx];
+            if mask == 0 {
+                // No liquid: gravity alone, written only if forces were there.
+                if this.forced[b] {
+                    for z in o[2]..(o[2] + BLOCK).min(this.size[2]) {
+                        for y in o[1]..(o[1] + BLOCK).min(this.size[1]) {
+                            for x in o[0]..(o[0] + BLOCK).min(this.size[0]) {
+                                let idx = d.interior(x, y, z);
+                                for a in 0..3 {
+                                    // SAFETY: each block's cells are written by this block's item only.
+                                    unsafe { *fp[a].get().add(idx) = g[a] };
+                                }
+                            }
+                        }
+                    }
+                }
+                return;
+            }
             let mut comb = [Combined::default(); BLOCK_CELLS];
             let mut chi_all = [0.0f32; BLOCK_CELLS];
             let mut t_all = [[0.0f32; 3]; BLOCK_CELLS];
             let mut chi_att = [0.0f32; BLOCK_CELLS];
             let mut acc: [[ScatterAcc; BLOCK]; BLOCK] = [[[[0.0; BLOCK]; 10]; BLOCK]; BLOCK];
             for (set, bins) in this.sets.iter().zip(&this.bins) {
-                if !bins.active {
+                if !bins.active || mask == 0 {
                     continue;
                 }
                 let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
@@ -445,8 +535,11 @@ impl LbmControl {
                         for cy in (bx[1] as usize).max(o[1])..=(bx[4] as usize).min(o[1] + BLOCK - 1) {
                             e.dy = p[1] - (cy as f32 + 0.5);
                             let dyz2 = e.dy * e.dy + e.dz * e.dz;
-                            if dyz2 >= k.radius2() {
+                            if this.config.early_reject && dyz2 >= k.radius2() {
                                 continue;
+                            }
+                            if mask >> ((cy - o[1]) + BLOCK * (cz - o[2])) & 1 == 0 {
+                                continue; // no liquid in the row
                             }
                             scatter_row(
                                 &k,
@@ -474,11 +567,10 @@ impl LbmControl {
                                 a: [a[7][l], a[8][l], a[9][l]],
                             };
                             let fill = sample[3 * BLOCK_CELLS + c];
-                            let v_e = if fill > 0.0 {
-                                [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]]
-                            } else {
-                                sums.t.map(|x| x / chi)
-                            };
+                            if !(fill > 0.0) {
+                                continue; // only liquid cells are controlled
+                            }
+                            let v_e = [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]];
                             let ch =
                                 element_change(&sums, v_e, this.config.mode, force, span, this.config.attraction_speed);
                             comb[c].add(&ch);
@@ -526,8 +618,11 @@ impl LbmControl {
                 }
             }
             // SAFETY: one writer per slot.
-            unsafe { *pb.get().add(s_idx) = [energy, cells] };
+            unsafe { *pb.get().add(s_idx) = [energy, cells, 1.0] };
         });
+        for (k, v) in self.per_block.iter().enumerate() {
+            self.forced[self.active[k] as usize] = v[2] > 0.0;
+        }
         let (e, c) = self.per_block.iter().fold((0.0, 0.0), |(e, c), v| (e + v[0], c + v[1]));
         let n = self.stats.updates as f64;
         self.stats.high_pass_energy = e;
@@ -620,12 +715,8 @@ impl LbmControl {
                         }
                     }
                 }
-                if s.chi > 0.0 {
-                    let v_e = if fill[c] > 0.0 {
-                        [u[0][c], u[1][c], u[2][c]]
-                    } else {
-                        s.t.map(|q| q / s.chi)
-                    };
+                if s.chi > 0.0 && fill[c] > 0.0 {
+                    let v_e = [u[0][c], u[1][c], u[2][c]];
                     comb[c].add(&element_change(
                         &s,
                         v_e,

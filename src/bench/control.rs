@@ -1,0 +1,195 @@
+//! Control benchmarks (paper §4: "the computation of the control forces took
+//! 2–4 % of the total computation time").
+//!
+//! * `control_lbm`: the T-junction of Fig. 5 (240 × 120 × 120, 216 control
+//!   particles, update every 32 steps, detail-preserving), timed from just
+//!   before the column reaches the junction; `control_share` is the control
+//!   stage's share of the step time, `control_ms_per_update` its cost per
+//!   update, `blocks_visited` the raster's reached blocks.
+//! * `control_raster`: one update of the raster against particle count and
+//!   radius on a full liquid lattice, with and without the early reject
+//!   (without: every particle visits every block), to show what it saves.
+//! * `control_sph`: see [`super::sph`].
+
+use crate::control::{ControlConfig, ControlMode, ControlSet, Keys, LbmControl, Motion, SetParams};
+use crate::io::json::Json;
+use crate::lbm::LbmConfig;
+use crate::metrics::Stage;
+use crate::par::Par;
+use crate::scene::TJunction;
+use crate::world::World;
+use std::time::Instant;
+
+/// `control_lbm` at 1 and/or 2 threads.
+///
+/// # Errors
+/// Thread start-up, scene set-up, or a run that goes unstable.
+pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
+    let mut out = Vec::new();
+    let scene = TJunction {
+        resolution: if quick { 48 } else { 120 },
+        ..TJunction::default()
+    };
+    let units = scene.units().map_err(anyhow::Error::msg)?;
+    let [nx, ny, nz] = scene.size();
+    log(&format!(
+        "control_lbm: T-junction {nx}x{ny}x{nz}, {} control particles, update every {} steps",
+        scene.per_axis.pow(3),
+        scene.interval
+    ));
+    for &t in threads {
+        let par = Par::threads(t)?;
+        let lbm = scene.solver().map_err(anyhow::Error::msg)?;
+        let control = scene.control(&lbm).map_err(anyhow::Error::msg)?;
+        let mut world = World::new(lbm, par.clone());
+        if let Some(c) = control {
+            world = world.with_control(c);
+        }
+        // the column falls ~0.4 n cells: reach the junction first
+        let fall = 0.45 * ny as f64;
+        let warm = (2.0 * fall / units.gravity[1].abs()).sqrt() as u64;
+        let steps = if quick { 128 } else { 256 };
+        let pool = par.clone();
+        let (secs, updates) = pool.install(|| -> anyhow::Result<(f64, u64)> {
+            for _ in 0..warm {
+                world.step()?;
+            }
+            world.timers = Default::default();
+            if let Some(c) = world.control.as_mut() {
+                c.stats.phase_seconds = [0.0; 4];
+                c.stats.updates = 0;
+            }
+            let t0 = Instant::now();
+            let mut updates = 0u64;
+            for _ in 0..steps {
+                updates += world.lbm.fluid_cells() as u64;
+                world.step()?;
+            }
+            Ok((t0.elapsed().as_secs_f64(), updates))
+        })?;
+        let ctl = world.control.as_ref().expect("controlled scene");
+        let stats = ctl.stats;
+        let share = world.timers.share(Stage::Control);
+        let calls = world.timers.rows().find(|r| r.0 == Stage::Control).map_or(0, |r| r.2);
+        let per_update = 1e3 * world.timers.seconds(Stage::Control) / calls.max(1) as f64;
+        let phases = stats.phase_seconds.map(|p| 1e3 * p / stats.updates.max(1) as f64);
+        log(&format!(
+            "  per update: bin {:.2} ms, sample {:.2} ms, gather {:.2} ms, scatter {:.2} ms",
+            phases[0], phases[1], phases[2], phases[3]
+        ));
+        let step_ms = 1e3 * secs / steps as f64;
+        log(&format!(
+            "  {t} thread(s): control {:.2} % of the step time ({per_update:.2} ms per update, {:.2} ms per step); \
+             {} of {} blocks reached; {} liquid cells; {:.1} MLUPS",
+            100.0 * share,
+            step_ms,
+            stats.blocks_visited,
+            stats.blocks_total,
+            world.lbm.fluid_cells(),
+            updates as f64 / secs / 1e6
+        ));
+        out.push(
+            Json::obj()
+                .with("case", "control_lbm")
+                .with("threads", t)
+                .with("control_share", share)
+                .with("control_ms_per_update", per_update)
+                .with("step_ms", step_ms)
+                .with("mlups", updates as f64 / secs / 1e6)
+                .with("control_particles", stats.particles)
+                .with("blocks_visited", stats.blocks_visited)
+                .with("blocks_total", stats.blocks_total)
+                .with("liquid_cells", world.lbm.fluid_cells())
+                .with("cells", world.lbm.dims().cells())
+                .with("steps", steps)
+                .with("warm_up_steps", warm)
+                .with("quick", quick),
+        );
+        if world.lbm.first_non_finite().is_some() {
+            anyhow::bail!("control_lbm benchmark state diverged; figures are void");
+        }
+    }
+    Ok(out)
+}
+
+/// `control_raster`: particles × radius, early reject on and off.
+///
+/// # Errors
+/// Thread start-up or set-up errors.
+pub fn raster(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
+    let n = if quick { 48 } else { 96 };
+    let mut out = Vec::new();
+    let t = *threads.last().unwrap_or(&2);
+    let par = Par::threads(t)?;
+    let mut cfg = LbmConfig::periodic([n; 3], 0.6);
+    cfg.force_field = true;
+    let mut lbm = crate::lbm::LbmSolver::new(cfg)?;
+    lbm.initialise(|x, y, _| (1.0, [0.01 * (x as f32 * 0.1).sin(), 0.01 * (y as f32 * 0.1).cos(), 0.0]));
+    log(&format!(
+        "control_raster: {n}³ liquid lattice, one update, {t} thread(s)"
+    ));
+    for per_axis in [3usize, 6, 12] {
+        for radius in [4.0f32, 8.0, 16.0] {
+            for reject in [true, false] {
+                if !reject && (per_axis > 6 || quick && per_axis > 3) {
+                    continue; // brute force grows as particles × cells
+                }
+                let c = n as f32 / 2.0;
+                let s = 2.0 * radius / 2.5;
+                let pts: Vec<[f32; 3]> = (0..per_axis.pow(3))
+                    .map(|i| {
+                        let q = [i % per_axis, (i / per_axis) % per_axis, i / (per_axis * per_axis)];
+                        q.map(|k| c + (k as f32 - (per_axis - 1) as f32 / 2.0) * s)
+                    })
+                    .collect();
+                let set = ControlSet::new(
+                    "grid",
+                    Motion::Keys(Keys::fixed(&pts)?),
+                    SetParams {
+                        radius: Some(radius),
+                        w_v: 0.01,
+                        w_a: 1e-4,
+                        ..SetParams::default()
+                    },
+                )?;
+                let mut ctl = LbmControl::new(
+                    vec![set],
+                    ControlConfig {
+                        mode: ControlMode::DetailPreserving,
+                        early_reject: reject,
+                        ..ControlConfig::lbm()
+                    },
+                    &lbm,
+                )?;
+                ctl.update(&mut lbm, &par);
+                let reps = 3;
+                let t0 = Instant::now();
+                for _ in 0..reps {
+                    ctl.update(&mut lbm, &par);
+                }
+                let ms = 1e3 * t0.elapsed().as_secs_f64() / reps as f64;
+                log(&format!(
+                    "  {:>5} particles, h {radius:>4}: {ms:>9.3} ms per update, early reject {}, {} of {} blocks",
+                    pts.len(),
+                    if reject { "on " } else { "off" },
+                    ctl.stats.blocks_visited,
+                    ctl.stats.blocks_total
+                ));
+                out.push(
+                    Json::obj()
+                        .with("case", "control_raster")
+                        .with("threads", t)
+                        .with("control_particles", pts.len())
+                        .with("radius", radius as f64)
+                        .with("early_reject", reject)
+                        .with("ms_per_update", ms)
+                        .with("blocks_visited", ctl.stats.blocks_visited)
+                        .with("blocks_total", ctl.stats.blocks_total)
+                        .with("cells", lbm.dims().cells())
+                        .with("quick", quick),
+                );
+            }
+        }
+    }
+    Ok(out)
+}
