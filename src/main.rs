@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// Run a scene and print a summary (`--out DIR` also writes DIR/summary.json).
     Run {
-        /// Built-in scene name (scene files come later). Available: cavity, dam_break.
+        /// Built-in scene name (scene files come later). Available: cavity, dam_break, t_junction.
         #[arg(default_value = "cavity")]
         scene: String,
         /// Output folder: DIR/run.dfd (frame dump) and DIR/summary.json.
@@ -51,6 +51,10 @@ enum Command {
         /// Reynolds number of the cavity.
         #[arg(long, default_value_t = 100.0)]
         reynolds: f64,
+        /// Control of scenes with control particles (t_junction): none (no
+        /// control particles), off, direct or detail_preserving (default).
+        #[arg(long)]
+        control: Option<String>,
     },
     /// Benchmark kernels against the memory roofline measured in the same run.
     Bench {
@@ -171,7 +175,17 @@ fn dispatch(command: Command) -> Result<()> {
             until,
             resolution,
             reynolds,
-        } => run(&scene, out, fps, threads, until, resolution, reynolds),
+            control,
+        } => run(
+            &scene,
+            out,
+            fps,
+            threads,
+            until,
+            resolution,
+            reynolds,
+            control.as_deref(),
+        ),
         Command::Bench {
             case,
             quick,
@@ -289,6 +303,7 @@ fn run(
     until: Option<f64>,
     resolution: Option<usize>,
     reynolds: f64,
+    control: Option<&str>,
 ) -> Result<()> {
     let Some(kind) = BuiltinScene::parse(scene) else {
         bail!(
@@ -296,7 +311,11 @@ fn run(
             BuiltinScene::NAMES.join(", ")
         );
     };
-    let prepared = Prepared::new(kind, resolution, until, reynolds).map_err(anyhow::Error::msg)?;
+    let control = control
+        .map(detailflow::scene::builtin::parse_control)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let prepared = Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?;
     if let Some(dir) = &out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
     }
@@ -328,7 +347,11 @@ fn run(
         }
         _ => None,
     };
+    let control = prepared.control(&solver).map_err(anyhow::Error::msg)?;
     let mut world = World::new(solver, par);
+    if let Some(c) = control {
+        world = world.with_control(c);
+    }
     let mut progress = Progress::new(steps);
     let t0 = Instant::now();
     // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
@@ -366,7 +389,7 @@ fn run(
     let mass1 = world.lbm.total_mass();
     let mass_drift = (mass1 - mass0) / mass0;
     let mlups = cell_updates as f64 / wall / 1e6;
-    let bytes = world.lbm.bytes_allocated();
+    let bytes = world.lbm.bytes_allocated() + world.control.as_ref().map_or(0, |c| c.bytes());
     let lattice_cells = world.lbm.dims().cells();
     let results = prepared.report(&world.lbm, &units);
 
@@ -381,6 +404,21 @@ fn run(
     println!("max speed      {:.4} (lattice)", world.lbm.max_speed());
     for (k, v) in &results {
         println!("{k:<14} {v:.4}");
+    }
+    if let Some(c) = &world.control {
+        let st = c.stats;
+        println!(
+            "control        {} ({} particles): {:.2} % of the run, {} updates, covered {:.1} %, mean coverage {:.3}, \
+             high-pass energy {:.4e} (mean {:.4e})",
+            c.config.mode.name(),
+            st.particles,
+            100.0 * world.timers.share(Stage::Control),
+            st.updates,
+            100.0 * st.covered_share,
+            st.mean_coverage,
+            st.high_pass_energy,
+            st.high_pass_energy_mean
+        );
     }
     println!("stage          seconds   share");
     for (stage, secs, _) in world.timers.rows() {
@@ -416,12 +454,29 @@ fn run(
             .with("bytes_allocated", bytes)
             .with("bytes_per_cell", bytes as f64 / lattice_cells as f64)
             .with("stages", stages)
-            .with("control_share", 0.0)
+            .with("control_share", world.timers.share(Stage::Control))
             .with("mass_drift", mass_drift)
             .with("frames", frames_written.unwrap_or(0))
             .with("outcome", outcome.as_str());
         for (k, v) in results {
             summary.set(k, v);
+        }
+        if let Some(c) = &world.control {
+            let st = c.stats;
+            summary.set(
+                "control",
+                Json::obj()
+                    .with("mode", c.config.mode.name())
+                    .with("particles", st.particles)
+                    .with("updates", st.updates)
+                    .with("interval", c.config.interval)
+                    .with("covered_share", st.covered_share)
+                    .with("mean_coverage", st.mean_coverage)
+                    .with("high_pass_energy", st.high_pass_energy)
+                    .with("high_pass_energy_mean", st.high_pass_energy_mean)
+                    .with("controlled_cells", st.controlled_elements)
+                    .with("bytes", c.bytes()),
+            );
         }
         let path = dir.join("summary.json");
         std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;

@@ -21,7 +21,12 @@
 //!   `v_ref` is the element's velocity `v(e)` in [`ControlMode::Direct`] and
 //!   the low-pass filtered `ṽ_f(e) = t/χ` in [`ControlMode::DetailPreserving`]
 //!   (§3.3): the change `k (v_p − ṽ_f)` is smooth at scale `h`, so the
-//!   high-frequency part `Δv_f = v − ṽ_f` passes unchanged (eq. 9).
+//!   high-frequency part `Δv_f = v − ṽ_f` passes unchanged (eq. 9). Since
+//!   that change ignores the element's own velocity, an element already at
+//!   or past `v_p` along the push gets none: without that rule a drop
+//!   flying ahead of a lagging bulk gains `k (v_p − ṽ_f)` at every update,
+//!   without limit; with it no element passes `v_p` by more than its own
+//!   detail plus one push.
 //! * **attraction** (eq. 6), `f_a = w_a a`, divided by `χ` where `χ > 1`
 //!   (as the paper's authors did), so `|f_a| ≤ |w_a|`; its velocity change
 //!   over `span` is capped so the element's speed along the pull does not
@@ -107,6 +112,19 @@ pub fn element_change(
             };
             c.dv[a] = c.k * (s.v[a] * inv - v_ref);
         }
+        if mode == ControlMode::DetailPreserving {
+            // No push for an element already at or past the control
+            // velocity along the push: with ṽ_f in place of v(e) the change
+            // ignores the element's own velocity, so a drop flying ahead of
+            // a lagging bulk would otherwise gain k (v_p − ṽ_f) at every
+            // update. One push can still carry an element past v_p by its
+            // own detail, never further.
+            let m2 = c.dv[0] * c.dv[0] + c.dv[1] * c.dv[1] + c.dv[2] * c.dv[2];
+            let room: f32 = (0..3).map(|a| (s.v[a] * inv - v_e[a]) * c.dv[a]).sum();
+            if m2 > 0.0 && room <= 0.0 {
+                c.dv = [0.0; 3];
+            }
+        }
     }
     if f.w_a != 0.0 {
         let norm = f.w_a * span / s.chi.max(1.0);
@@ -182,6 +200,9 @@ mod tests {
             let p = element_change(&s, v_e, ControlMode::DetailPreserving, f, 32.0, 0.05);
             // detail-preserving: the change is k (v_p − ṽ_f), independent of v_e
             assert!((p.dv[0] - p.k * 0.8).abs() < 1e-6 && p.dv[1] == 0.0);
+            // ... except for an element already past v_p along the push
+            let past = element_change(&s, [1.2, 0.0, 0.0], ControlMode::DetailPreserving, f, 32.0, 0.05);
+            assert_eq!(past.dv, [0.0; 3]);
         }
         let full = element_change(&s, v_e, ControlMode::Direct, SetForce { w_a: 0.0, w_v: 1e9 }, 1.0, 0.05);
         assert!((full.k - 1.0).abs() < 1e-6 && (v_e[0] + full.dv[0] - 1.0).abs() < 1e-6);

@@ -12,7 +12,14 @@
 //!    neighbour `n = x + c_i`, the mass that streamed in minus the mass that
 //!    streamed out, `Δm_i = f_ī(x) − f_i(n)`, weighted by 1 for a fluid
 //!    neighbour and by `½(φ(x) + φ(n))` for an interface neighbour (0 for gas
-//!    and walls);
+//!    and walls). Between two interface cells Thürey's neighbourhood classes
+//!    steer the exchange: a cell without fluid neighbours only gives mass to
+//!    a standard or gas-free neighbour, a cell without gas neighbours only
+//!    takes from them (Thürey 2007, Table 4.1), so stray films drain and
+//!    enclosed cells fill instead of lingering nearly empty (such cells
+//!    otherwise pick up speed from gravity until the run diverges). The class
+//!    is kept in the interface cell's flag id, set by the conversion pass of
+//!    the previous step;
 //! 2. **reconstruction** — the populations an interface cell would receive
 //!    from gas are rebuilt as `f_i = f_eq_i(ρ_A, u) + f_eq_ī(ρ_A, u) − f*_ī(x)`
 //!    at atmospheric density ρ_A = 1, with `u` the cell's velocity after its
@@ -94,6 +101,13 @@ pub struct FreeSurface {
     lost: f64,
     conversions: u64,
 }
+
+/// Neighbourhood classes of interface cells (Thürey 2007), in the flag id.
+const STANDARD: u8 = 0;
+/// No fluid neighbour (a film or droplet): gives mass, takes none.
+const NO_FLUID: u8 = 1;
+/// No gas neighbour (enclosed): takes mass, gives none.
+const NO_GAS: u8 = 2;
 
 /// The state a cell starts in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -275,8 +289,9 @@ impl FreeSurface {
         }
     }
 
-    /// 3. Interface cells that fill or empty.
-    fn find_conversions(&mut self, lattice: &Lattice) {
+    /// 3. Interface cells that fill or empty; the others get their
+    /// neighbourhood class for the next mass exchange.
+    fn find_conversions(&mut self, lattice: &mut Lattice) {
         self.filled.clear();
         self.emptied.clear();
         let kappa = self.config.kappa;
@@ -305,6 +320,15 @@ impl FreeSurface {
                     self.emptied.push(x);
                 } else if !gas_nb && m > 0.9 * rho {
                     self.filled.push(x);
+                } else {
+                    let class = if !fluid_nb {
+                        NO_FLUID
+                    } else if !gas_nb {
+                        NO_GAS
+                    } else {
+                        STANDARD
+                    };
+                    lattice.flags[x as usize] = cell::make(cell::INTERFACE, class as usize);
                 }
             }
         }
@@ -495,16 +519,24 @@ fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_recon
         received[i] = df[lattice.pre_slot(odd, x, i)];
     }
     // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
+    let own_class = cell::id(lattice.flags[x]) as u8;
     let mut dm = 0.0f32;
     for i in 1..Q {
         let (n, k) = nb[i];
-        let weight = match k {
+        let (inflow, outflow) = (received[OPP[i]], sent[i]);
+        dm += match k {
             // inflow and outflow cells exchange liquid like fluid cells
-            cell::FLUID | cell::INFLOW | cell::OUTFLOW => 1.0,
-            cell::INTERFACE => 0.5 * (phi[x] + phi[n]),
+            cell::FLUID | cell::INFLOW | cell::OUTFLOW => inflow - outflow,
+            cell::INTERFACE => {
+                let exchange = match (own_class, cell::id(lattice.flags[n]) as u8) {
+                    (a, b) if a == b => inflow - outflow,
+                    (STANDARD, NO_FLUID) | (NO_GAS, _) => inflow,
+                    _ => -outflow,
+                };
+                0.5 * (phi[x] + phi[n]) * exchange
+            }
             _ => continue,
         };
-        dm += weight * (received[OPP[i]] - sent[i]);
     }
     // 2. reconstruction at the velocity after the last collision
     let mut rho_out = 1.0f32;

@@ -1,5 +1,6 @@
 //! Built-in scenes, runnable without a scene file.
 
+use crate::control::{ControlMode, LbmControl};
 use crate::lbm::{Collision, Face, LatticeUnits, LbmConfig, LbmSolver, Limits, PhysicalParams, UnitsError};
 
 /// Names accepted by `detailflow run`.
@@ -9,15 +10,18 @@ pub enum BuiltinScene {
     Cavity,
     /// Free-surface dam break (Martin & Moyce 1952).
     DamBreak,
+    /// Column splashing into a T-junction, steered left by control particles (paper Fig. 5).
+    TJunction,
 }
 
 impl BuiltinScene {
-    pub const NAMES: [&'static str; 2] = ["cavity", "dam_break"];
+    pub const NAMES: [&'static str; 3] = ["cavity", "dam_break", "t_junction"];
 
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "cavity" => Some(BuiltinScene::Cavity),
             "dam_break" => Some(BuiltinScene::DamBreak),
+            "t_junction" => Some(BuiltinScene::TJunction),
             _ => None,
         }
     }
@@ -133,14 +137,31 @@ impl Cavity {
     }
 }
 
+/// `--control` values: `none` (no control particles), `off`, `direct`, `detail_preserving`.
+///
+/// # Errors
+/// An unknown name, with the accepted ones.
+pub fn parse_control(name: &str) -> Result<Option<ControlMode>, String> {
+    match name {
+        "none" => Ok(None),
+        "off" => Ok(Some(ControlMode::Off)),
+        "direct" => Ok(Some(ControlMode::Direct)),
+        "detail_preserving" | "detail" => Ok(Some(ControlMode::DetailPreserving)),
+        _ => Err(format!("--control {name}: use none, off, direct or detail_preserving")),
+    }
+}
+
 /// A built-in scene ready to run: its solver, units, length and how to report it.
 pub enum Prepared {
     Cavity(Cavity),
     DamBreak(super::DamBreak),
+    TJunction(super::TJunction),
 }
 
 impl Prepared {
-    /// Set up `scene` with `resolution` cells (across the cavity, or across the
+    /// Set up `scene` with `resolution` cells (and for scenes with control
+    /// particles a control choice: `Some(None)` leaves them out, `None` keeps
+    /// the scene's default) (across the cavity, or across the
     /// dam-break column; `None`: the scene's default), optional end time and
     /// the cavity's Reynolds number.
     ///
@@ -151,7 +172,12 @@ impl Prepared {
         resolution: Option<usize>,
         until: Option<f64>,
         reynolds: f64,
+        control: Option<Option<ControlMode>>,
     ) -> Result<Self, String> {
+        if control.is_some() && scene != BuiltinScene::TJunction {
+            return Err("--control applies to scenes with control particles (t_junction)".into());
+        }
+        let control = control.unwrap_or(Some(ControlMode::DetailPreserving));
         if let Some(r) = resolution {
             if r < 4 {
                 return Err(format!("--resolution {r} is too small: use at least 4 cells"));
@@ -191,7 +217,32 @@ impl Prepared {
                 }
                 Prepared::DamBreak(d)
             }
+            BuiltinScene::TJunction => {
+                let mut t = super::TJunction {
+                    control,
+                    ..super::TJunction::default()
+                };
+                if let Some(r) = resolution {
+                    t.resolution = r;
+                }
+                if let Some(d) = until {
+                    t.duration = d;
+                }
+                Prepared::TJunction(t)
+            }
         })
+    }
+
+    /// The control layer the scene declares (`None`: the scene has none, and
+    /// its lattice no force field).
+    ///
+    /// # Errors
+    /// A control set-up error, as text.
+    pub fn control(&self, s: &LbmSolver) -> Result<Option<LbmControl>, String> {
+        match self {
+            Prepared::TJunction(t) => t.control(s),
+            _ => Ok(None),
+        }
     }
 
     /// Scene name.
@@ -199,6 +250,7 @@ impl Prepared {
         match self {
             Prepared::Cavity(_) => "cavity",
             Prepared::DamBreak(_) => "dam_break",
+            Prepared::TJunction(_) => "t_junction",
         }
     }
 
@@ -210,6 +262,7 @@ impl Prepared {
         match self {
             Prepared::Cavity(c) => c.units(),
             Prepared::DamBreak(d) => d.units(),
+            Prepared::TJunction(t) => t.units(),
         }
         .map_err(|e| format!("scene `{}`: {e}", self.name()))
     }
@@ -222,6 +275,7 @@ impl Prepared {
         Ok(self.units()?.steps_for(match self {
             Prepared::Cavity(c) => c.duration,
             Prepared::DamBreak(d) => d.duration,
+            Prepared::TJunction(t) => t.duration,
         }))
     }
 
@@ -233,6 +287,7 @@ impl Prepared {
         match self {
             Prepared::Cavity(c) => c.solver(),
             Prepared::DamBreak(d) => d.solver(),
+            Prepared::TJunction(t) => t.solver(),
         }
         .map_err(|e| format!("scene `{}`: {e}", self.name()))
     }
@@ -249,6 +304,16 @@ impl Prepared {
                 format!(
                     "dam_break: {nx}x{ny}x{nz} cells, column {} cells wide (a = {:.4} m), tau {:.5} + LES, dt {:.3e} s",
                     d.resolution, d.width, units.tau, units.dt
+                )
+            }
+            Prepared::TJunction(t) => {
+                let [nx, ny, nz] = t.size();
+                format!(
+                    "t_junction: {nx}x{ny}x{nz} cells, {} control particles ({}), tau {:.5} + LES, dt {:.3e} s",
+                    if t.control.is_some() { t.per_axis.pow(3) } else { 0 },
+                    t.control.map_or("no control", |m| m.name()),
+                    units.tau,
+                    units.dt
                 )
             }
         }
@@ -274,6 +339,14 @@ impl Prepared {
                     v.push(("martin_moyce_Z", mm));
                 }
                 v
+            }
+            Prepared::TJunction(t) => {
+                let (l, r) = t.left_right(s);
+                vec![
+                    ("liquid_left", l),
+                    ("liquid_right", r),
+                    ("left_share", l / (l + r).max(1e-30)),
+                ]
             }
         }
     }

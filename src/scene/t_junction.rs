@@ -50,7 +50,7 @@ impl Default for TJunction {
             control: Some(ControlMode::DetailPreserving),
             per_axis: 6,
             control_speed: 1.0,
-            w_v: 4.0,
+            w_v: 20.0,
             interval: 32,
             duration: 1.0,
         }
@@ -75,7 +75,8 @@ impl TJunction {
             viscosity: self.viscosity,
             gravity: [0.0, -self.gravity, 0.0],
             // free fall over the stem's height
-            max_speed: (2.0 * self.gravity * self.height).sqrt(),
+            // splash jets reach about twice the impact speed
+            max_speed: 2.0 * (2.0 * self.gravity * self.height).sqrt(),
             dt: None,
             les: true,
         };
@@ -139,7 +140,7 @@ impl TJunction {
             for iy in 0..k {
                 for ix in 0..k {
                     pts.push([
-                        span(0.15 * n, 0.7 * n, ix),
+                        span(0.15 * n, 1.15 * n, ix),
                         span(0.04 * n, 0.36 * n, iy),
                         span(0.3 * n, 0.7 * n, iz),
                     ]);
