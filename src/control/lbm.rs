@@ -589,6 +589,9 @@ impl LbmControl {
             let mut cells = 0.0f64;
             for lz in 0..BLOCK.min(this.size[2] - o[2]) {
                 for ly in 0..BLOCK.min(this.size[1] - o[1]) {
+                    if mask >> (ly + BLOCK * lz) & 1 == 0 && !this.forced[b] {
+                        continue; // a row without liquid that holds gravity already
+                    }
                     for l in 0..BLOCK.min(this.size[0] - o[0]) {
                         let c = l + BLOCK * (ly + BLOCK * lz);
                         let total = comb[c].total();
