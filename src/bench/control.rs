@@ -193,3 +193,98 @@ pub fn raster(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyh
     }
     Ok(out)
 }
+
+/// `control_sph`: the horse of paper Fig. 6 in numbers — 266k fluid
+/// particles (a 64³ block resting in a tank, DFSPH) and 69k control
+/// particles (41³ at 1.5 spacings, h = 3.75 spacings) filling the block and
+/// turning slowly about the vertical axis, forces every step.
+/// `control_share` is the control stage's share of the step time.
+///
+/// # Errors
+/// Thread start-up, set-up, or an unstable step.
+pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
+    use crate::control::SphControl;
+    use crate::sph::{box_lattice, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
+    let (side, per_axis) = if quick { (32usize, 21usize) } else { (64, 41) };
+    let d = 0.01f32;
+    let l = side as f32 * d;
+    let steps = if quick { 6 } else { 8 };
+    let mut out = Vec::new();
+    for &t in threads {
+        let par = Par::threads(t)?;
+        let mut walls = Boundary::new();
+        walls.add_tank([0.0; 3], [l, 1.5 * l, l], d, 2, false);
+        let mut cfg = SphConfig::water(d, ([-0.1 * l; 3], [1.1 * l, 1.6 * l, 1.1 * l]));
+        cfg.dt_max = 1e-3;
+        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par)?;
+        sph.add_fluid(&box_lattice([0.0; 3], [l, l, l], d), |_| [0.0; 3])?;
+        let s = 1.5 * d;
+        let c = 0.5 * l;
+        let pts: Vec<[f32; 3]> = (0..per_axis.pow(3))
+            .map(|i| {
+                let q = [i % per_axis, (i / per_axis) % per_axis, i / (per_axis * per_axis)];
+                q.map(|k| c + (k as f32 - (per_axis - 1) as f32 / 2.0) * s)
+            })
+            .collect();
+        let omega = 0.5f32;
+        let vel: Vec<[f32; 3]> = pts
+            .iter()
+            .map(|p| [-omega * (p[2] - c), 0.0, omega * (p[0] - c)])
+            .collect();
+        let set = ControlSet::new(
+            "horse",
+            Motion::Keys(Keys::fixed(&pts)?.with_velocities(vec![vel])?),
+            SetParams {
+                w_a: 5.0,
+                w_v: 5.0,
+                ..SetParams::default()
+            },
+        )?;
+        let h = set.kernel().radius();
+        let mut ctl = SphControl::new(vec![set], ControlConfig::sph(), &sph)?;
+        let n = sph.particles().len();
+        log(&format!(
+            "control_sph: {n} fluid + {} boundary particles, {} control particles (h {:.2} spacings), {steps} steps",
+            sph.boundary().len(),
+            pts.len(),
+            h / d
+        ));
+        let t0 = Instant::now();
+        par.install(|| -> anyhow::Result<()> {
+            ctl.step(&mut sph, &par)?;
+            sph.timers = Default::default();
+            for _ in 0..steps {
+                ctl.step(&mut sph, &par)?;
+            }
+            Ok(())
+        })?;
+        let secs = t0.elapsed().as_secs_f64();
+        let share = sph.timers.share(Stage::Control);
+        let step_ms = 1e3 * sph.timers.total().as_secs_f64() / steps as f64;
+        let control_ms = 1e3 * sph.timers.seconds(Stage::Control) / steps as f64;
+        log(&format!(
+            "  {t} thread(s): control {:.1} % of the step time ({control_ms:.1} ms of {step_ms:.1} ms per step), \
+             mean coverage {:.3}",
+            100.0 * share,
+            ctl.stats.mean_coverage
+        ));
+        out.push(
+            Json::obj()
+                .with("case", "control_sph")
+                .with("threads", t)
+                .with("control_share", share)
+                .with("control_ms_per_step", control_ms)
+                .with("step_ms", step_ms)
+                .with(
+                    "particle_steps_per_s",
+                    n as f64 * steps as f64 / sph.timers.total().as_secs_f64(),
+                )
+                .with("fluid_particles", n)
+                .with("control_particles", pts.len())
+                .with("steps", steps)
+                .with("seconds", secs)
+                .with("quick", quick),
+        );
+    }
+    Ok(out)
+}

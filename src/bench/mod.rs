@@ -23,13 +23,14 @@ pub mod sph;
 use crate::io::json::Json;
 
 /// Benchmark cases this build can run.
-pub const CASES: [&str; 6] = [
+pub const CASES: [&str; 7] = [
     "lbm_fluid",
     "lbm_free_surface",
     "sph_neighbours",
     "sph_dfsph_dam_break",
     "control_lbm",
     "control_raster",
+    "control_sph",
 ];
 
 /// What to run.
@@ -71,6 +72,7 @@ pub fn run(opts: &Options, log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json
             "sph_dfsph_dam_break" => out.extend(sph::dfsph_dam_break(opts.quick, &threads, log)?),
             "control_lbm" => out.extend(control::lbm(opts.quick, &threads, log)?),
             "control_raster" => out.extend(control::raster(opts.quick, &threads, log)?),
+            "control_sph" => out.extend(control::sph(opts.quick, &threads, log)?),
             _ => unreachable!("listed in CASES"),
         }
     }
