@@ -1,0 +1,93 @@
+//! Control benchmarks: the raster's row kernels (vector body vs scalar twin)
+//! and one full raster update on a liquid lattice with and without the
+//! early reject. The headline shares (`control_lbm`, `control_sph`) come
+//! from `detailflow bench`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use detailflow::control::raster::{
+    gather_row, gather_row_scalar, scatter_row, scatter_row_scalar, Emitter, RowParticle, RowSample, BLOCK,
+};
+use detailflow::control::{ControlConfig, ControlKernel, ControlSet, Keys, LbmControl, Motion, SetParams};
+use detailflow::lbm::{LbmConfig, LbmSolver};
+use detailflow::par::Par;
+use std::hint::black_box;
+
+fn rows(c: &mut Criterion) {
+    let k = ControlKernel::new(6.0);
+    let u: [[f32; BLOCK]; 3] = std::array::from_fn(|a| std::array::from_fn(|l| 0.01 * (a + l) as f32));
+    let fill = [1.0f32; BLOCK];
+    let s = RowSample {
+        u: [&u[0], &u[1], &u[2]],
+        fill: &fill,
+    };
+    let p = RowParticle { x0: 3.3, dyz2: 4.0 };
+    let e = Emitter {
+        weight: 1.0,
+        v: [0.1, 0.0, 0.0],
+        t: [0.0, 0.05, 0.0],
+        alpha: 0.5,
+        dy: 1.0,
+        dz: 1.7,
+    };
+    let mut g = c.benchmark_group("control_rows");
+    g.bench_function("gather_vector", |b| {
+        let mut acc = [[0.0f32; BLOCK]; 4];
+        b.iter(|| gather_row(&k, black_box(p), &s, &mut acc))
+    });
+    g.bench_function("gather_scalar", |b| {
+        let mut acc = [[0.0f32; BLOCK]; 4];
+        b.iter(|| gather_row_scalar(&k, black_box(p), &s, &mut acc))
+    });
+    g.bench_function("scatter_vector", |b| {
+        let mut acc = [[0.0f32; BLOCK]; 10];
+        b.iter(|| scatter_row(&k, black_box(p), &e, true, &mut acc))
+    });
+    g.bench_function("scatter_scalar", |b| {
+        let mut acc = [[0.0f32; BLOCK]; 10];
+        b.iter(|| scatter_row_scalar(&k, black_box(p), &e, true, &mut acc))
+    });
+    g.finish();
+}
+
+fn update(c: &mut Criterion) {
+    let n = 64;
+    let mut cfg = LbmConfig::periodic([n; 3], 0.6);
+    cfg.force_field = true;
+    let mut lbm = LbmSolver::new(cfg).unwrap();
+    lbm.initialise(|x, _, _| (1.0, [0.01 * (x as f32 * 0.2).sin(), 0.0, 0.0]));
+    let par = Par::threads(2).unwrap();
+    let mut g = c.benchmark_group("control_update_64cubed_216_particles_h8");
+    g.sample_size(10);
+    for reject in [true, false] {
+        let pts: Vec<[f32; 3]> = (0..216)
+            .map(|i| [i % 6, (i / 6) % 6, i / 36].map(|q| 12.0 + 6.4 * q as f32))
+            .collect();
+        let set = ControlSet::new(
+            "grid",
+            Motion::Keys(Keys::fixed(&pts).unwrap()),
+            SetParams {
+                radius: Some(8.0),
+                w_v: 0.01,
+                w_a: 1e-4,
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        let mut ctl = LbmControl::new(
+            vec![set],
+            ControlConfig {
+                early_reject: reject,
+                ..ControlConfig::lbm()
+            },
+            &lbm,
+        )
+        .unwrap();
+        g.bench_function(if reject { "early_reject" } else { "every_block" }, |b| {
+            b.iter(|| ctl.update(&mut lbm, &par))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rows, update);
+criterion_main!(benches);
