@@ -71,6 +71,9 @@ impl Par {
     /// each; `first` is the index of the chunk's first item in `data`.
     pub fn for_each_chunk_mut<T: Send>(&self, data: &mut [T], chunk: usize, f: impl Fn(usize, &mut [T]) + Sync + Send) {
         let chunk = chunk.max(1);
+        if data.is_empty() {
+            return; // no chunks
+        }
         match self {
             Par::Seq => data.chunks_mut(chunk).enumerate().for_each(|(c, d)| f(c * chunk, d)),
             Par::Rayon(_) if data.len() <= chunk => f(0, data),
