@@ -328,6 +328,14 @@ impl LbmControl {
             let x1 = (o[0] + BLOCK).min(size[0]);
             for r in (0..BLOCK * BLOCK).filter(|r| mask >> r & 1 == 1) {
                 let row = BLOCK * r;
+                if x1 - o[0] == BLOCK {
+                    let mut m = [[0.0f32; BLOCK]; 5];
+                    lbm.row_moments8(o[0], o[1] + r % BLOCK, o[2] + r / BLOCK, &mut m);
+                    for (p, lanes) in m.iter().enumerate() {
+                        s[p * BLOCK_CELLS + row..][..BLOCK].copy_from_slice(lanes);
+                    }
+                    continue;
+                }
                 for l in 0..BLOCK {
                     for p in 0..4 {
                         s[p * BLOCK_CELLS + row + l] = 0.0;
