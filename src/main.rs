@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// Run a scene and print a summary (`--out DIR` also writes DIR/summary.json).
     Run {
-        /// Built-in scene name (scene files come later). Available: cavity, dam_break, t_junction.
+        /// A scene file (`.toml`, see data/scenes/) or a built-in scene: cavity, dam_break, t_junction.
         #[arg(default_value = "cavity")]
         scene: String,
         /// Output folder: DIR/run.dfd (frame dump) and DIR/summary.json.
@@ -305,24 +305,32 @@ fn run(
     reynolds: f64,
     control: Option<&str>,
 ) -> Result<()> {
-    let Some(kind) = BuiltinScene::parse(scene) else {
-        bail!(
-            "unknown scene `{scene}`; built-in scenes: {}",
-            BuiltinScene::NAMES.join(", ")
-        );
+    let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
+        if resolution.is_some() || control.is_some() {
+            bail!("--resolution and --control apply to built-in scenes; set them in the scene file {scene}");
+        }
+        Prepared::from_file(std::path::Path::new(scene), until).map_err(anyhow::Error::msg)?
+    } else {
+        let Some(kind) = BuiltinScene::parse(scene) else {
+            bail!(
+                "unknown scene `{scene}`: not a scene file (.toml) and not a built-in scene ({})",
+                BuiltinScene::NAMES.join(", ")
+            );
+        };
+        let control = control
+            .map(detailflow::scene::builtin::parse_control)
+            .transpose()
+            .map_err(anyhow::Error::msg)?;
+        Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?
     };
-    let control = control
-        .map(detailflow::scene::builtin::parse_control)
-        .transpose()
-        .map_err(anyhow::Error::msg)?;
-    let prepared = Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?;
+    let fps = fps.or(prepared.fps());
     if let Some(dir) = &out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
     }
     let units = prepared.units().map_err(anyhow::Error::msg)?;
     let steps = prepared.steps().map_err(anyhow::Error::msg)?;
-    let solver = prepared.solver().map_err(anyhow::Error::msg)?;
     let par = Par::threads(threads).context("cannot start worker threads")?;
+    let solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
     println!(
         "{}, {steps} steps, {} thread(s)",
         prepared.describe(&units),
@@ -347,7 +355,7 @@ fn run(
         }
         _ => None,
     };
-    let control = prepared.control(&solver).map_err(anyhow::Error::msg)?;
+    let control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);

@@ -2,6 +2,7 @@
 
 use crate::control::{ControlMode, LbmControl};
 use crate::lbm::{Collision, Face, LatticeUnits, LbmConfig, LbmSolver, Limits, PhysicalParams, UnitsError};
+use crate::par::Par;
 
 /// Names accepted by `detailflow run`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,6 +157,8 @@ pub enum Prepared {
     Cavity(Cavity),
     DamBreak(super::DamBreak),
     TJunction(super::TJunction),
+    /// A scene file.
+    File(Box<super::Scene>),
 }
 
 impl Prepared {
@@ -238,16 +241,41 @@ impl Prepared {
     ///
     /// # Errors
     /// A control set-up error, as text.
-    pub fn control(&self, s: &LbmSolver) -> Result<Option<LbmControl>, String> {
+    pub fn control(&self, s: &LbmSolver, par: &Par) -> Result<Option<LbmControl>, String> {
         match self {
             Prepared::TJunction(t) => t.control(s),
+            Prepared::File(f) => f.control(s, par).map_err(|e| e.to_string()),
             _ => Ok(None),
         }
     }
 
-    /// Scene name.
-    pub fn name(&self) -> &'static str {
+    /// A scene file; `until` overrides its duration.
+    ///
+    /// # Errors
+    /// The file's [`SceneError`](super::SceneError), as text.
+    pub fn from_file(path: &std::path::Path, until: Option<f64>) -> Result<Self, String> {
+        let mut scene = super::Scene::read(path).map_err(|e| e.to_string())?;
+        if let Some(t) = until {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(format!("--until must be a positive time in s, got {t}"));
+            }
+            scene.file.duration = toml::Spanned::new(0..0, t);
+        }
+        Ok(Prepared::File(Box::new(scene)))
+    }
+
+    /// Frames per simulated second the scene asks for (scene files).
+    pub fn fps(&self) -> Option<f64> {
         match self {
+            Prepared::File(f) => Some(*f.file.output.fps.get_ref()),
+            _ => None,
+        }
+    }
+
+    /// Scene name (a scene file's stem).
+    pub fn name(&self) -> &str {
+        match self {
+            Prepared::File(f) => f.path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene"),
             Prepared::Cavity(_) => "cavity",
             Prepared::DamBreak(_) => "dam_break",
             Prepared::TJunction(_) => "t_junction",
@@ -263,6 +291,7 @@ impl Prepared {
             Prepared::Cavity(c) => c.units(),
             Prepared::DamBreak(d) => d.units(),
             Prepared::TJunction(t) => t.units(),
+            Prepared::File(f) => return f.units().map_err(|e| e.to_string()),
         }
         .map_err(|e| format!("scene `{}`: {e}", self.name()))
     }
@@ -276,6 +305,7 @@ impl Prepared {
             Prepared::Cavity(c) => c.duration,
             Prepared::DamBreak(d) => d.duration,
             Prepared::TJunction(t) => t.duration,
+            Prepared::File(f) => *f.file.duration.get_ref(),
         }))
     }
 
@@ -283,11 +313,12 @@ impl Prepared {
     ///
     /// # Errors
     /// A units or configuration error, as text.
-    pub fn solver(&self) -> Result<LbmSolver, String> {
+    pub fn solver(&self, par: &Par) -> Result<LbmSolver, String> {
         match self {
             Prepared::Cavity(c) => c.solver(),
             Prepared::DamBreak(d) => d.solver(),
             Prepared::TJunction(t) => t.solver(),
+            Prepared::File(f) => return f.solver(par).map_err(|e| e.to_string()),
         }
         .map_err(|e| format!("scene `{}`: {e}", self.name()))
     }
@@ -304,6 +335,22 @@ impl Prepared {
                 format!(
                     "dam_break: {nx}x{ny}x{nz} cells, column {} cells wide (a = {:.4} m), tau {:.5} + LES, dt {:.3e} s",
                     d.resolution, d.width, units.tau, units.dt
+                )
+            }
+            Prepared::File(f) => {
+                let [nx, ny, nz] = f.cells();
+                let sets = f.file.control.as_ref().map_or(0, |c| c.set.len());
+                format!(
+                    "{}: {nx}x{ny}x{nz} cells, dx {:.3e} m, tau {:.5}{}, dt {:.3e} s, {sets} control set(s)",
+                    f.path.display(),
+                    units.dx,
+                    units.tau,
+                    if f.file.fluid.free_surface {
+                        ", free surface"
+                    } else {
+                        ""
+                    },
+                    units.dt
                 )
             }
             Prepared::TJunction(t) => {
@@ -340,6 +387,7 @@ impl Prepared {
                 }
                 v
             }
+            Prepared::File(_) => vec![],
             Prepared::TJunction(t) => {
                 let (l, r) = t.left_right(s);
                 vec![

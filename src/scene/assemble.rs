@@ -1,0 +1,301 @@
+//! Assembly of a scene file into a lattice, its control layer and its
+//! units: only what the scene declares is built (no force field without
+//! control sets, no free-surface arrays without a free surface).
+//!
+//! Conversions (dx the cell size, dt the time step from the units check):
+//! positions `p / dx` (cell `(i, j, k)` has its centre at `(i + ½) dx`),
+//! velocities `v dt / dx`, `w_a dt² / dx`, `w_v dt`; control tracks run in
+//! seconds of track time (`scale` = track seconds per step), windows and
+//! fades in steps.
+
+use super::file::{FaceKind, Scene, SceneError, SetEntry, ShapeEntry};
+use crate::control::functions::MovingSphere;
+use crate::control::mesh_target::MeshTarget;
+use crate::control::recorded::{read_recording, Selection};
+use crate::control::{ControlConfig, ControlMode, ControlSet, Keys, LbmControl, Motion, SetParams, Timing};
+use crate::geometry::{read_closed_mesh, Aabb, Shape};
+use crate::lbm::shapes::shape_mask;
+use crate::lbm::{
+    Collision, Face, FreeSurfaceConfig, LatticeUnits, LbmConfig, LbmSolver, Limits, Phase, PhysicalParams,
+};
+use crate::par::Par;
+use glam::Vec3;
+use std::sync::Arc;
+
+impl Scene {
+    fn build_error(&self, what: impl Into<String>) -> SceneError {
+        SceneError::Build {
+            file: self.path.display().to_string(),
+            what: what.into(),
+        }
+    }
+
+    /// Cell size in m.
+    pub fn dx(&self) -> f64 {
+        self.file.domain.size.get_ref()[0] / *self.file.domain.resolution.get_ref() as f64
+    }
+
+    /// Interior cells.
+    pub fn cells(&self) -> [usize; 3] {
+        let size = self.file.domain.size.get_ref();
+        let dx = self.dx();
+        [0, 1, 2].map(|a| ((size[a] / dx).round() as usize).max(1))
+    }
+
+    fn les(&self) -> bool {
+        self.file.fluid.les.unwrap_or(self.file.fluid.free_surface)
+    }
+
+    /// Lattice units, or the units check's refusal with the file named.
+    ///
+    /// # Errors
+    /// [`SceneError::Build`] with the parameter to change.
+    pub fn units(&self) -> Result<LatticeUnits, SceneError> {
+        let f = &self.file.fluid;
+        let p = PhysicalParams {
+            domain_length: self.file.domain.size.get_ref()[0],
+            resolution: *self.file.domain.resolution.get_ref() as usize,
+            viscosity: *f.viscosity.get_ref(),
+            gravity: f.gravity,
+            max_speed: *f.max_speed.get_ref(),
+            dt: f.dt.as_ref().map(|d| *d.get_ref()),
+            les: self.les(),
+        };
+        LatticeUnits::from_physical(&p, &Limits::default()).map_err(|e| self.build_error(e.to_string()))
+    }
+
+    /// Steps for the scene's duration.
+    ///
+    /// # Errors
+    /// As [`units`](Self::units).
+    pub fn steps(&self) -> Result<u64, SceneError> {
+        Ok(self.units()?.steps_for(*self.file.duration.get_ref()))
+    }
+
+    fn shape(&self, e: &ShapeEntry, table: &str, i: usize) -> Result<Shape, SceneError> {
+        let dx = self.dx() as f32;
+        let v = |p: [f64; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / dx;
+        if let Some(b) = &e.cuboid {
+            let b = b.get_ref();
+            if (0..3).any(|a| !(b.max[a] > b.min[a])) {
+                return Err(self.build_error(format!(
+                    "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
+                    i + 1,
+                    b.min,
+                    b.max
+                )));
+            }
+            return Ok(Shape::Box(Aabb::new(v(b.min), v(b.max))));
+        }
+        if let Some(s) = &e.sphere {
+            let s = s.get_ref();
+            return Ok(Shape::Sphere {
+                centre: v(s.centre),
+                radius: (*s.radius.get_ref() / self.dx()) as f32,
+            });
+        }
+        let m = e.mesh.as_ref().expect("checked: exactly one shape");
+        let path = self.relative(m.get_ref());
+        let closed = read_closed_mesh(&path).map_err(|err| {
+            self.build_error(format!(
+                "[[{table}]] entry {} (line {}): {err}",
+                i + 1,
+                self.line(m.span().start)
+            ))
+        })?;
+        // metres to cell units
+        let (mut pos, tris) = closed.mesh().clone().into_parts();
+        for p in &mut pos {
+            *p /= dx;
+        }
+        let mesh = crate::geometry::TriMesh::new(pos, tris).map_err(|e| self.build_error(e.to_string()))?;
+        let closed = crate::geometry::ClosedMesh::new(mesh).map_err(|e| self.build_error(e.to_string()))?;
+        Ok(Shape::Mesh(Arc::new(closed)))
+    }
+
+    fn mask(&self, s: &LbmSolver, e: &ShapeEntry, table: &str, i: usize, par: &Par) -> Result<Vec<bool>, SceneError> {
+        let shape = self.shape(e, table, i)?;
+        // cell units: origin 0, cell size 1
+        shape_mask(s, &shape, Vec3::ZERO, 1.0, par).map_err(|e| self.build_error(e.to_string()))
+    }
+
+    /// The lattice at its initial state.
+    ///
+    /// # Errors
+    /// [`SceneError`] naming the entry that cannot be built.
+    pub fn solver(&self, par: &Par) -> Result<LbmSolver, SceneError> {
+        let u = self.units()?;
+        let f = &self.file;
+        let face = |k: FaceKind| match k {
+            FaceKind::Wall => [Face::Wall; 2],
+            FaceKind::Periodic => [Face::Periodic; 2],
+        };
+        let mut collision = Collision::bgk(u.tau as f32);
+        if self.les() {
+            collision = collision.with_les(0.1);
+        }
+        let cfg = LbmConfig {
+            size: self.cells(),
+            faces: [face(f.domain.faces.x), face(f.domain.faces.y), face(f.domain.faces.z)],
+            collision,
+            body_force: u.gravity.map(|g| g as f32),
+            force_field: f.control.as_ref().is_some_and(|c| !c.set.is_empty()),
+        };
+        let mut s = LbmSolver::new(cfg).map_err(|e| self.build_error(e.to_string()))?;
+        let [nx, ny, _] = self.cells();
+        let at = |m: &[bool], x: usize, y: usize, z: usize| m[x + nx * (y + ny * z)];
+        for (i, e) in f.obstacle.iter().enumerate() {
+            let m = self.mask(&s, e, "obstacle", i, par)?;
+            s.add_obstacle(|x, y, z| at(&m, x, y, z));
+        }
+        for (i, e) in f.inflow.iter().enumerate() {
+            let m = self.mask(&s, e, "inflow", i, par)?;
+            let v = e.velocity.expect("checked").map(|c| u.speed_to_lattice(c) as f32);
+            s.add_inflow(|x, y, z| at(&m, x, y, z), v)
+                .map_err(|err| self.build_error(format!("[[inflow]] entry {}: {err}", i + 1)))?;
+        }
+        for (i, e) in f.outflow.iter().enumerate() {
+            let m = self.mask(&s, e, "outflow", i, par)?;
+            s.add_outflow(|x, y, z| at(&m, x, y, z));
+        }
+        if f.fluid.free_surface {
+            let masks = f
+                .liquid
+                .iter()
+                .enumerate()
+                .map(|(i, e)| self.mask(&s, e, "liquid", i, par))
+                .collect::<Result<Vec<_>, _>>()?;
+            if masks.is_empty() {
+                return Err(self.build_error("a free surface needs at least one [[liquid]] shape"));
+            }
+            s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
+                if masks.iter().any(|m| at(m, x, y, z)) {
+                    Phase::Liquid
+                } else {
+                    Phase::Gas
+                }
+            });
+        }
+        Ok(s)
+    }
+
+    fn set(&self, e: &SetEntry, u: &LatticeUnits, par: &Par) -> Result<ControlSet, SceneError> {
+        let (dx, dt) = (u.dx, u.dt);
+        let cells = |p: [f64; 3]| p.map(|c| (c / dx) as f32);
+        let bad = |what: String| self.build_error(format!("[[control.set]] `{}`: {what}", e.name));
+        // velocities of points and spheres: cells per second of track time
+        let vel = e.velocity.map(|c| (c / dx) as f32);
+        let spacing = e.spacing.as_ref().map(|s| (*s.get_ref() / dx) as f32);
+        let motion = if let Some(pts) = &e.points {
+            let p: Vec<[f32; 3]> = pts.iter().map(|&p| cells(p)).collect();
+            let n = p.len();
+            Motion::Keys(
+                Keys::fixed(&p)
+                    .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
+                    .map_err(|err| bad(err.to_string()))?,
+            )
+        } else if let Some(g) = &e.grid {
+            let c = g.count.get_ref().map(|k| k as usize);
+            let mut p = Vec::with_capacity(c[0] * c[1] * c[2]);
+            let at = |a: usize, i: usize| {
+                if c[a] == 1 {
+                    0.5 * (g.min[a] + g.max[a])
+                } else {
+                    g.min[a] + (g.max[a] - g.min[a]) * i as f64 / (c[a] - 1) as f64
+                }
+            };
+            for k in 0..c[2] {
+                for j in 0..c[1] {
+                    for i in 0..c[0] {
+                        p.push(cells([at(0, i), at(1, j), at(2, k)]));
+                    }
+                }
+            }
+            let n = p.len();
+            Motion::Keys(
+                Keys::fixed(&p)
+                    .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
+                    .map_err(|err| bad(err.to_string()))?,
+            )
+        } else if let Some(sp) = &e.sphere {
+            let s = MovingSphere::new(
+                cells(sp.centre),
+                (*sp.radius.get_ref() / dx) as f32,
+                vel,
+                spacing.unwrap_or(2.0),
+            )
+            .map_err(|err| bad(err.to_string()))?;
+            Motion::Function(Box::new(s))
+        } else if let Some(m) = &e.mesh {
+            let path = self.relative(m.get_ref());
+            let mesh = crate::geometry::read_mesh(&path).map_err(|err| bad(err.to_string()))?;
+            let (mut pos, tris) = mesh.into_parts();
+            for p in &mut pos {
+                *p /= dx as f32;
+            }
+            let mesh = crate::geometry::TriMesh::new(pos, tris).map_err(|err| bad(err.to_string()))?;
+            let target =
+                MeshTarget::new(&mesh, spacing.unwrap_or(2.0), 1.0, par).map_err(|err| bad(err.to_string()))?;
+            let samples: Vec<[f32; 3]> = target.samples().iter().map(|p| p.to_array()).collect();
+            Motion::Keys(Keys::fixed(&samples).map_err(|err| bad(err.to_string()))?)
+        } else {
+            let r = e.recording.as_ref().expect("checked: exactly one source");
+            let path = self.relative(&r.file);
+            let every = *r.every.get_ref() as u64;
+            let rec = read_recording(&path, &r.field, &Selection::Every(every as usize))
+                .map_err(|err| bad(err.to_string()))?;
+            let rec = rec.scaled((r.scale / dx) as f32, r.offset.map(|o| (o / dx) as f32));
+            Motion::Keys(rec.into_keys().map_err(|err| bad(err.to_string()))?)
+        };
+        let steps = |s: f64| s / dt;
+        let params = SetParams {
+            radius: e.radius.as_ref().map(|r| (*r.get_ref() / dx) as f32),
+            spacing,
+            w_a: (e.w_a * dt * dt / dx) as f32,
+            w_v: (*e.w_v.get_ref() * dt) as f32,
+            timing: Timing {
+                start: steps(e.start),
+                end: e.end.map_or(f64::INFINITY, steps),
+                offset: e.offset,
+                scale: dt * *e.scale.get_ref(),
+                reverse: e.reverse,
+                fade_in: steps(e.fade_in),
+                fade_out: steps(e.fade_out),
+            },
+        };
+        ControlSet::new(&e.name, motion, params).map_err(|err| self.build_error(err.to_string()))
+    }
+
+    /// The control layer, when the scene declares control sets.
+    ///
+    /// # Errors
+    /// [`SceneError`] naming the set that cannot be built.
+    pub fn control(&self, lbm: &LbmSolver, par: &Par) -> Result<Option<LbmControl>, SceneError> {
+        let Some(c) = &self.file.control else {
+            return Ok(None);
+        };
+        if c.set.is_empty() {
+            return Ok(None);
+        }
+        let u = self.units()?;
+        let sets = c
+            .set
+            .iter()
+            .map(|e| self.set(e, &u, par))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mode = match c.mode.as_str() {
+            "off" => ControlMode::Off,
+            "direct" => ControlMode::Direct,
+            _ => ControlMode::DetailPreserving,
+        };
+        let config = ControlConfig {
+            mode,
+            interval: *c.interval.get_ref() as u64,
+            fade_gravity: c.fade_gravity,
+            ..ControlConfig::lbm()
+        };
+        LbmControl::new(sets, config, lbm)
+            .map(Some)
+            .map_err(|e| self.build_error(e.to_string()))
+    }
+}

@@ -1,0 +1,535 @@
+//! Scene files (TOML, schema version 1): what a run simulates, in physical
+//! units, read with every unknown key, wrong type and out-of-range value
+//! refused with the file, line, key and the accepted range.
+//!
+//! ```toml
+//! solver = "lbm"            # the lattice Boltzmann solver (SPH scenes: library API for now)
+//! duration = 1.0            # simulated time in s
+//!
+//! [domain]
+//! size = [2.4, 1.2, 1.2]    # m; the domain spans [0, size]
+//! resolution = 120          # cells along x (cell size = size[0] / resolution)
+//! faces = { x = "wall", y = "wall", z = "wall" }   # "wall" or "periodic" per axis
+//!
+//! [fluid]
+//! viscosity = 1e-6          # m²/s
+//! gravity = [0.0, -9.81, 0.0]   # m/s²
+//! max_speed = 3.0           # m/s, the fastest flow expected: sets the time step
+//! free_surface = true       # liquid only inside [[liquid]] shapes (false: the whole domain is fluid)
+//! les = true                # Smagorinsky LES (default true with a free surface)
+//!
+//! [[liquid]]                # initial liquid: box, sphere or closed mesh (OBJ/STL, metres)
+//! box = { min = [0.9, 0.6, 0.4], max = [1.5, 1.15, 0.8] }
+//!
+//! [[obstacle]]
+//! sphere = { centre = [0.4, 0.2, 0.6], radius = 0.1 }
+//!
+//! [control]
+//! mode = "detail_preserving"    # off | direct | detail_preserving
+//! interval = 32                  # steps between force updates
+//! fade_gravity = false
+//!
+//! [[control.set]]
+//! name = "left"
+//! points = [[0.3, 0.1, 0.6], [0.5, 0.1, 0.6]]   # or: grid = { min, max, count }, sphere = { centre, radius },
+//!                                               # mesh = "target.obj", recording = { file, field, every, scale, offset }
+//! velocity = [-1.0, 0.0, 0.0]   # m/s (points and spheres)
+//! spacing = 0.1                 # m, sample spacing (default: measured); radius = 2.5 × spacing
+//! w_a = 0.0                     # m/s², attraction (< 0 repels)
+//! w_v = 20.0                    # 1/s, velocity strength
+//! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
+//!
+//! [output]
+//! fps = 25                  # frames per simulated second in DIR/run.dfd
+//! ```
+//!
+//! Lengths are metres, times seconds, velocities m/s throughout; the
+//! assembly ([`super::assemble`]) converts them to lattice units.
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+use toml::Spanned;
+
+/// A scene file that cannot be used: the message names the file, the line
+/// and the key, and what to change.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read: {source}")]
+    Read { file: String, source: std::io::Error },
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}:{line}: `{key}` = {value}: {what}")]
+    Range {
+        file: String,
+        line: usize,
+        key: String,
+        value: String,
+        what: String,
+    },
+    #[error("{file}: {what}")]
+    Build { file: String, what: String },
+}
+
+/// `wall` or `periodic`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FaceKind {
+    Wall,
+    Periodic,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faces {
+    #[serde(default = "wall")]
+    pub x: FaceKind,
+    #[serde(default = "wall")]
+    pub y: FaceKind,
+    #[serde(default = "wall")]
+    pub z: FaceKind,
+}
+
+fn wall() -> FaceKind {
+    FaceKind::Wall
+}
+
+impl Default for Faces {
+    fn default() -> Self {
+        Self {
+            x: FaceKind::Wall,
+            y: FaceKind::Wall,
+            z: FaceKind::Wall,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub size: Spanned<[f64; 3]>,
+    pub resolution: Spanned<i64>,
+    #[serde(default)]
+    pub faces: Faces,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    pub viscosity: Spanned<f64>,
+    #[serde(default)]
+    pub gravity: [f64; 3],
+    pub max_speed: Spanned<f64>,
+    #[serde(default)]
+    pub dt: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub free_surface: bool,
+    #[serde(default)]
+    pub les: Option<bool>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxShape {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereShape {
+    pub centre: [f64; 3],
+    pub radius: Spanned<f64>,
+}
+
+/// One of `box`, `sphere`, `mesh` (exactly one).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeEntry {
+    #[serde(rename = "box")]
+    pub cuboid: Option<Spanned<BoxShape>>,
+    pub sphere: Option<Spanned<SphereShape>>,
+    pub mesh: Option<Spanned<String>>,
+    /// Inflow velocity in m/s (`[[inflow]]` only).
+    pub velocity: Option<[f64; 3]>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSource {
+    pub centre: [f64; 3],
+    pub radius: Spanned<f64>,
+}
+
+/// A regular lattice of `count` points spanning `min ..= max` (m).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSource {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub count: Spanned<[i64; 3]>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingSource {
+    /// A frame dump of an earlier run (relative to the scene file).
+    pub file: String,
+    /// `tracers` (LBM, cell units of that run) or `positions` (SPH, metres).
+    #[serde(default = "tracers")]
+    pub field: String,
+    /// Keep every k-th particle.
+    #[serde(default = "one")]
+    pub every: Spanned<i64>,
+    /// Metres per unit of the recorded positions (that run's cell size for tracers).
+    #[serde(default = "unit")]
+    pub scale: f64,
+    /// Added after scaling, metres.
+    #[serde(default)]
+    pub offset: [f64; 3],
+}
+
+fn tracers() -> String {
+    "tracers".into()
+}
+fn one() -> Spanned<i64> {
+    Spanned::new(0..0, 1)
+}
+fn unit() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetEntry {
+    pub name: String,
+    pub points: Option<Vec<[f64; 3]>>,
+    pub grid: Option<GridSource>,
+    pub sphere: Option<SphereSource>,
+    pub mesh: Option<Spanned<String>>,
+    pub recording: Option<RecordingSource>,
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    pub spacing: Option<Spanned<f64>>,
+    pub radius: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub w_a: f64,
+    #[serde(default = "zero_spanned")]
+    pub w_v: Spanned<f64>,
+    #[serde(default)]
+    pub start: f64,
+    pub end: Option<f64>,
+    pub offset: Option<f64>,
+    #[serde(default = "unit_spanned")]
+    pub scale: Spanned<f64>,
+    #[serde(default)]
+    pub reverse: bool,
+    #[serde(default)]
+    pub fade_in: f64,
+    #[serde(default)]
+    pub fade_out: f64,
+}
+
+fn zero_spanned() -> Spanned<f64> {
+    Spanned::new(0..0, 0.0)
+}
+
+fn unit_spanned() -> Spanned<f64> {
+    Spanned::new(0..0, 1.0)
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Control {
+    #[serde(default = "detail")]
+    pub mode: String,
+    #[serde(default = "thirty_two")]
+    pub interval: Spanned<i64>,
+    #[serde(default)]
+    pub fade_gravity: bool,
+    #[serde(default)]
+    pub set: Vec<SetEntry>,
+}
+
+fn detail() -> String {
+    "detail_preserving".into()
+}
+fn thirty_two() -> Spanned<i64> {
+    Spanned::new(0..0, 32)
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    #[serde(default = "fps")]
+    pub fps: Spanned<f64>,
+}
+
+fn fps() -> Spanned<f64> {
+    Spanned::new(0..0, 25.0)
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self { fps: fps() }
+    }
+}
+
+/// A parsed scene file (schema version 1).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub solver: Spanned<String>,
+    pub duration: Spanned<f64>,
+    pub domain: Domain,
+    pub fluid: Fluid,
+    #[serde(default)]
+    pub liquid: Vec<ShapeEntry>,
+    #[serde(default)]
+    pub obstacle: Vec<ShapeEntry>,
+    #[serde(default)]
+    pub inflow: Vec<ShapeEntry>,
+    #[serde(default)]
+    pub outflow: Vec<ShapeEntry>,
+    pub control: Option<Control>,
+    #[serde(default)]
+    pub output: Output,
+}
+
+/// The scene, where it came from, and its source text (for line numbers).
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub file: SceneFile,
+    pub path: PathBuf,
+    pub text: String,
+}
+
+impl Scene {
+    /// Read and check `path`.
+    ///
+    /// # Errors
+    /// [`SceneError`] naming the file, line and key.
+    pub fn read(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            file: path.display().to_string(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parse and check scene text (`path` names it in messages and anchors relative files).
+    ///
+    /// # Errors
+    /// [`SceneError`] naming the file, line and key.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
+        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
+            file: path.display().to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let scene = Self {
+            file,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+        };
+        scene.check()?;
+        Ok(scene)
+    }
+
+    /// Line (1-based) of a byte offset.
+    pub fn line(&self, offset: usize) -> usize {
+        1 + self.text[..offset.min(self.text.len())].matches('\n').count()
+    }
+
+    /// A range error at `span`.
+    pub fn range_error(
+        &self,
+        span: std::ops::Range<usize>,
+        key: &str,
+        value: impl std::fmt::Display,
+        what: &str,
+    ) -> SceneError {
+        SceneError::Range {
+            file: self.path.display().to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            value: value.to_string(),
+            what: what.to_string(),
+        }
+    }
+
+    /// A file next to the scene file (absolute paths stay as they are).
+    pub fn relative(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        let f = &self.file;
+        if f.solver.get_ref() != "lbm" {
+            let what = if f.solver.get_ref() == "sph" {
+                "SPH scene files are not supported yet; build SPH scenes with the library (`detailflow::sph`)"
+            } else {
+                "accepted: \"lbm\""
+            };
+            return Err(self.range_error(f.solver.span(), "solver", format!("{:?}", f.solver.get_ref()), what));
+        }
+        let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
+            let v = *s.get_ref();
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(self.range_error(s.span(), key, v, "must be a positive finite number"))
+            }
+        };
+        pos(&f.duration, "duration")?;
+        let size = f.domain.size.get_ref();
+        if size.iter().any(|&c| !(c > 0.0 && c.is_finite())) {
+            return Err(self.range_error(
+                f.domain.size.span(),
+                "domain.size",
+                format!("{size:?}"),
+                "every extent must be positive (m)",
+            ));
+        }
+        let res = *f.domain.resolution.get_ref();
+        if !(4..=4096).contains(&res) {
+            return Err(self.range_error(
+                f.domain.resolution.span(),
+                "domain.resolution",
+                res,
+                "accepted range 4 ..= 4096 cells along x",
+            ));
+        }
+        let dx = size[0] / res as f64;
+        for (a, &c) in size.iter().enumerate().skip(1) {
+            let n = (c / dx).round();
+            if n < 1.0 || n > 4096.0 {
+                return Err(self.range_error(
+                    f.domain.size.span(),
+                    "domain.size",
+                    format!("{size:?}"),
+                    &format!("axis {a} gives {n} cells at dx = {dx:.4e} m; accepted 1 ..= 4096"),
+                ));
+            }
+        }
+        pos(&f.fluid.viscosity, "fluid.viscosity")?;
+        pos(&f.fluid.max_speed, "fluid.max_speed")?;
+        if let Some(dt) = &f.fluid.dt {
+            pos(dt, "fluid.dt")?;
+        }
+        if f.fluid.gravity.iter().any(|g| !g.is_finite()) {
+            return Err(SceneError::Build {
+                file: self.path.display().to_string(),
+                what: "fluid.gravity must be finite".into(),
+            });
+        }
+        for (table, list) in [
+            ("liquid", &f.liquid),
+            ("obstacle", &f.obstacle),
+            ("inflow", &f.inflow),
+            ("outflow", &f.outflow),
+        ] {
+            for (i, e) in list.iter().enumerate() {
+                let n =
+                    usize::from(e.cuboid.is_some()) + usize::from(e.sphere.is_some()) + usize::from(e.mesh.is_some());
+                if n != 1 {
+                    return Err(SceneError::Build {
+                        file: self.path.display().to_string(),
+                        what: format!(
+                            "[[{table}]] entry {}: give exactly one of `box`, `sphere`, `mesh` (got {n})",
+                            i + 1
+                        ),
+                    });
+                }
+                if let Some(s) = &e.sphere {
+                    pos(&s.get_ref().radius, &format!("{table}.sphere.radius"))?;
+                }
+                if (table == "inflow") != e.velocity.is_some() {
+                    return Err(SceneError::Build {
+                        file: self.path.display().to_string(),
+                        what: format!(
+                            "[[{table}]] entry {}: `velocity` belongs to [[inflow]] entries (m/s) and is required there",
+                            i + 1
+                        ),
+                    });
+                }
+            }
+        }
+        if !f.fluid.free_surface && !f.liquid.is_empty() {
+            return Err(SceneError::Build {
+                file: self.path.display().to_string(),
+                what: "[[liquid]] shapes need `fluid.free_surface = true` (without a free surface the whole domain is fluid)".into(),
+            });
+        }
+        pos(&f.output.fps, "output.fps")?;
+        if let Some(c) = &f.control {
+            if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
+                return Err(SceneError::Build {
+                    file: self.path.display().to_string(),
+                    what: format!(
+                        "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
+                        c.mode
+                    ),
+                });
+            }
+            let iv = *c.interval.get_ref();
+            if !(1..=1_000_000).contains(&iv) {
+                return Err(self.range_error(
+                    c.interval.span(),
+                    "control.interval",
+                    iv,
+                    "accepted range 1 ..= 1000000 steps",
+                ));
+            }
+            for s in &c.set {
+                let n = usize::from(s.points.is_some())
+                    + usize::from(s.grid.is_some())
+                    + usize::from(s.sphere.is_some())
+                    + usize::from(s.mesh.is_some())
+                    + usize::from(s.recording.is_some());
+                if n != 1 {
+                    return Err(SceneError::Build {
+                        file: self.path.display().to_string(),
+                        what: format!(
+                            "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
+                            s.name
+                        ),
+                    });
+                }
+                if let Some(g) = &s.grid {
+                    let c = g.count.get_ref();
+                    if c.iter().any(|&k| !(1..=1000).contains(&k)) {
+                        return Err(self.range_error(
+                            g.count.span(),
+                            "grid.count",
+                            format!("{c:?}"),
+                            "each count in 1 ..= 1000",
+                        ));
+                    }
+                }
+                if let Some(sp) = &s.spacing {
+                    pos(sp, &format!("control.set `{}` spacing", s.name))?;
+                }
+                if let Some(r) = &s.radius {
+                    pos(r, &format!("control.set `{}` radius", s.name))?;
+                }
+                pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
+                let wv = *s.w_v.get_ref();
+                if !(wv >= 0.0 && wv.is_finite()) {
+                    return Err(self.range_error(s.w_v.span(), "w_v", wv, "must be ≥ 0 and finite (1/s)"));
+                }
+                if let Some(r) = &s.recording {
+                    let e = *r.every.get_ref();
+                    if e < 1 {
+                        return Err(self.range_error(r.every.span(), "recording.every", e, "must be ≥ 1"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

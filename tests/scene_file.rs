@@ -1,0 +1,152 @@
+//! Scene files: the examples in `data/scenes/` assemble; unknown keys, wrong
+//! types, missing keys and out-of-range values are refused with the file,
+//! the line and the key; assembly builds only what the scene declares.
+
+use detailflow::par::Par;
+use detailflow::scene::Scene;
+use std::path::Path;
+
+const BASE: &str = r#"
+solver = "lbm"
+duration = 0.1
+
+[domain]
+size = [0.4, 0.2, 0.2]
+resolution = 32
+
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+max_speed = 2.0
+free_surface = true
+
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }
+"#;
+
+fn parse(text: &str) -> Result<Scene, String> {
+    Scene::parse(text, Path::new("test.toml")).map_err(|e| e.to_string())
+}
+
+#[test]
+fn example_scenes_assemble() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    let small = Scene::read(&root.join("t_junction.toml")).unwrap();
+    assert_eq!(small.cells(), [96, 48, 48]);
+    let par = Par::threads(2).unwrap();
+    let lbm = small.solver(&par).unwrap();
+    assert!(lbm.free_surface().is_some() && lbm.config().force_field);
+    let ctl = small.control(&lbm, &par).unwrap().unwrap();
+    assert_eq!(ctl.sets()[0].len(), 216);
+    let large = Scene::read(&root.join("t_junction_large.toml")).unwrap();
+    assert_eq!(large.cells(), [240, 120, 120]);
+    assert!(large.steps().unwrap() > small.steps().unwrap());
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let s = Scene::read(&p).unwrap_or_else(|e| panic!("{e}"));
+            s.units().unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
+
+#[test]
+fn a_scene_without_control_or_free_surface_builds_neither() {
+    let s = parse(BASE).unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    assert!(!lbm.config().force_field, "no control sets: no force field");
+    assert!(s.control(&lbm, &Par::Seq).unwrap().is_none());
+    let full = BASE
+        .replace("free_surface = true", "free_surface = false\nles = true")
+        .replace(
+            "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\n",
+            "",
+        );
+    let s = parse(&full).unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    assert!(lbm.free_surface().is_none());
+    let with_fs = parse(BASE).unwrap().solver(&Par::Seq).unwrap();
+    assert!(with_fs.bytes_allocated() > lbm.bytes_allocated());
+}
+
+#[test]
+fn unknown_keys_are_refused_with_line_and_key() {
+    let e = parse(&BASE.replace("viscosity = 1e-6", "viscosty = 1e-6")).unwrap_err();
+    assert!(
+        e.contains("test.toml") && e.contains("viscosty") && e.contains("line 10"),
+        "{e}"
+    );
+    let e = parse(&format!("{BASE}\n[output]\nfps = 25\nformat = \"vtk\"\n")).unwrap_err();
+    assert!(e.contains("format") && e.contains("line 20"), "{e}");
+}
+
+#[test]
+fn wrong_types_and_missing_keys_are_refused() {
+    let e = parse(&BASE.replace("resolution = 32", "resolution = \"32\"")).unwrap_err();
+    assert!(e.contains("line 7") && e.contains("resolution"), "{e}");
+    let e = parse(&BASE.replace("max_speed = 2.0\n", "")).unwrap_err();
+    assert!(e.contains("max_speed"), "{e}");
+}
+
+#[test]
+fn out_of_range_values_name_the_line_and_the_range() {
+    let e = parse(&BASE.replace("resolution = 32", "resolution = 2")).unwrap_err();
+    assert!(
+        e.contains("test.toml:7:") && e.contains("domain.resolution") && e.contains("4 ..= 4096"),
+        "{e}"
+    );
+    let e = parse(&BASE.replace("duration = 0.1", "duration = -1.0")).unwrap_err();
+    assert!(e.contains("test.toml:3:") && e.contains("duration"), "{e}");
+    let e = parse(&BASE.replace("viscosity = 1e-6", "viscosity = 0.0")).unwrap_err();
+    assert!(e.contains("test.toml:10:") && e.contains("fluid.viscosity"), "{e}");
+    let ctl = format!(
+        "{BASE}\n[control]\ninterval = 0\n[[control.set]]\nname = \"a\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n"
+    );
+    let e = parse(&ctl).unwrap_err();
+    assert!(e.contains("control.interval") && e.contains("test.toml:19:"), "{e}");
+    let e = parse(&BASE.replace("solver = \"lbm\"", "solver = \"fem\"")).unwrap_err();
+    assert!(e.contains("test.toml:2:") && e.contains("\"lbm\""), "{e}");
+}
+
+#[test]
+fn shapes_and_sets_need_exactly_one_source() {
+    let two = BASE.replace(
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }",
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\nsphere = { centre = [0.1, 0.1, 0.1], radius = 0.05 }",
+    );
+    let e = parse(&two).unwrap_err();
+    assert!(e.contains("[[liquid]] entry 1") && e.contains("exactly one"), "{e}");
+    let none = format!("{BASE}\n[control]\n[[control.set]]\nname = \"empty\"\nw_v = 1.0\n");
+    let e = parse(&none).unwrap_err();
+    assert!(e.contains("`empty`") && e.contains("exactly one source"), "{e}");
+}
+
+#[test]
+fn a_missing_mesh_names_the_file() {
+    let s = parse(&format!("{BASE}\n[[obstacle]]\nmesh = \"no_such_mesh.obj\"\n")).unwrap();
+    let e = s.solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("no_such_mesh.obj") && e.contains("[[obstacle]] entry 1"),
+        "{e}"
+    );
+}
+
+#[test]
+fn control_strengths_convert_to_lattice_units() {
+    let s = parse(&format!(
+        "{BASE}\n[control]\n[[control.set]]\nname = \"p\"\npoints = [[0.1, 0.1, 0.1], [0.15, 0.1, 0.1]]\n\
+         velocity = [1.0, 0.0, 0.0]\nw_v = 10.0\nw_a = 2.0\n"
+    ))
+    .unwrap();
+    let u = s.units().unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    let mut ctl = s.control(&lbm, &Par::Seq).unwrap().unwrap();
+    let set = &mut ctl.sets_mut()[0];
+    assert!((set.params.w_v as f64 - 10.0 * u.dt).abs() < 1e-9);
+    let w_a = 2.0 * u.dt * u.dt / u.dx;
+    assert!((set.params.w_a as f64 - w_a).abs() < 1e-6 * w_a);
+    assert!(set.evaluate(0.0));
+    // positions in cells, velocity in cells per step
+    assert!((set.x[0] as f64 - 0.1 / u.dx).abs() < 1e-4);
+    assert!((set.vx[0] as f64 - u.dt / u.dx).abs() < 1e-7);
+}
