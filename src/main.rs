@@ -56,6 +56,25 @@ enum Command {
         #[arg(long)]
         control: Option<String>,
     },
+    /// Run several scenes one after the other (scene files or built-in names), each into
+    /// OUT/NN_NAME/, with one result row each, a summary table and OUT/batch.json. A scene
+    /// that fails or stops is reported and the others still run.
+    Batch {
+        /// Scene files (.toml) or built-in scene names.
+        scenes: Vec<String>,
+        /// Output folder.
+        #[arg(long, default_value = "batch")]
+        out: PathBuf,
+        /// Worker threads per run.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Simulated time to stop each run at, in s (default: each scene's duration).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Frames per simulated second (default: each scene's).
+        #[arg(long)]
+        fps: Option<f64>,
+    },
     /// Benchmark kernels against the memory roofline measured in the same run.
     Bench {
         /// One case (default: all). Available: lbm_fluid.
@@ -176,16 +195,29 @@ fn dispatch(command: Command) -> Result<()> {
             resolution,
             reynolds,
             control,
-        } => run(
-            &scene,
+        } => {
+            let row = run(
+                &scene,
+                out,
+                fps,
+                threads,
+                until,
+                resolution,
+                reynolds,
+                control.as_deref(),
+            )?;
+            if row.outcome != "completed" {
+                bail!("{}", row.outcome);
+            }
+            Ok(())
+        }
+        Command::Batch {
+            scenes,
             out,
-            fps,
             threads,
             until,
-            resolution,
-            reynolds,
-            control.as_deref(),
-        ),
+            fps,
+        } => batch(&scenes, out, threads, until, fps),
         Command::Bench {
             case,
             quick,
@@ -304,7 +336,7 @@ fn run(
     resolution: Option<usize>,
     reynolds: f64,
     control: Option<&str>,
-) -> Result<()> {
+) -> Result<RunRow> {
     let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
         if resolution.is_some() || control.is_some() {
             bail!("--resolution and --control apply to built-in scenes; set them in the scene file {scene}");
@@ -490,8 +522,112 @@ fn run(
         std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote          {}", path.display());
     }
-    if outcome != "completed" {
-        bail!("{outcome}");
+    Ok(RunRow {
+        scene: prepared.name().to_string(),
+        outcome,
+        steps: done,
+        wall,
+        mlups,
+        control_share: world.timers.share(Stage::Control),
+        mass_drift,
+        bytes_per_cell: bytes as f64 / lattice_cells as f64,
+        frames: frames_written.unwrap_or(0),
+    })
+}
+
+/// What one run gives a batch.
+struct RunRow {
+    scene: String,
+    outcome: String,
+    steps: u64,
+    wall: f64,
+    mlups: f64,
+    control_share: f64,
+    mass_drift: f64,
+    bytes_per_cell: f64,
+    frames: u64,
+}
+
+/// `detailflow batch`: every scene in turn, each into its own folder; a
+/// failed scene is reported and the others still run.
+fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>, fps: Option<f64>) -> Result<()> {
+    if scenes.is_empty() {
+        bail!("batch: give at least one scene file or built-in scene name");
+    }
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mut rows: Vec<(String, Result<RunRow, String>)> = Vec::new();
+    for (k, scene) in scenes.iter().enumerate() {
+        let stem = std::path::Path::new(scene)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scene")
+            .to_string();
+        let dir = out.join(format!("{:02}_{stem}", k + 1));
+        eprintln!("== batch {}/{}: {scene} -> {}", k + 1, scenes.len(), dir.display());
+        let r = run(scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
+        if let Err(e) = &r {
+            eprintln!("   failed: {e}");
+        }
+        rows.push((scene.clone(), r));
+    }
+    println!();
+    println!(
+        "{:<40} {:<10} {:>8} {:>9} {:>8} {:>9} {:>11} {:>7}",
+        "scene", "outcome", "steps", "wall s", "MLUPS", "control", "mass drift", "frames"
+    );
+    let mut records = Vec::new();
+    let mut failed = 0;
+    for (scene, r) in &rows {
+        match r {
+            Ok(row) => {
+                let short = if row.outcome == "completed" {
+                    "completed"
+                } else {
+                    "stopped"
+                };
+                failed += usize::from(row.outcome != "completed");
+                println!(
+                    "{:<40} {:<10} {:>8} {:>9.2} {:>8.1} {:>8.2}% {:>11.2e} {:>7}",
+                    scene,
+                    short,
+                    row.steps,
+                    row.wall,
+                    row.mlups,
+                    100.0 * row.control_share,
+                    row.mass_drift,
+                    row.frames
+                );
+                records.push(
+                    Json::obj()
+                        .with("scene", scene.as_str())
+                        .with("name", row.scene.as_str())
+                        .with("outcome", row.outcome.as_str())
+                        .with("steps", row.steps)
+                        .with("wall_seconds", row.wall)
+                        .with("mlups", row.mlups)
+                        .with("control_share", row.control_share)
+                        .with("mass_drift", row.mass_drift)
+                        .with("bytes_per_cell", row.bytes_per_cell)
+                        .with("frames", row.frames),
+                );
+            }
+            Err(e) => {
+                failed += 1;
+                println!("{scene:<40} {:<10} {e}", "failed");
+                records.push(
+                    Json::obj()
+                        .with("scene", scene.as_str())
+                        .with("outcome", format!("failed: {e}").as_str()),
+                );
+            }
+        }
+    }
+    let path = out.join("batch.json");
+    std::fs::write(&path, format!("{}\n", Json::Arr(records)))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    if failed > 0 {
+        bail!("{failed} of {} scene(s) did not complete", rows.len());
     }
     Ok(())
 }

@@ -139,3 +139,38 @@ fn sph_bench_json_follows_the_contract() {
         }
     }
 }
+
+/// `batch` runs every scene, reports a failing one and still runs the rest;
+/// `batch.json` has one record per scene; a scene file with control writes
+/// its control block into `summary.json`.
+#[test]
+fn batch_reports_a_failed_scene_and_runs_the_others() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-batch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "solver = \"lbm\"\nduration = 0.1\nresolutoin = 3\n").unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/t_junction.toml");
+    let out = dir.join("out");
+    let o = detailflow(&[
+        "batch",
+        scene,
+        bad.to_str().unwrap(),
+        "cavity",
+        "--until",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success(), "one scene failed, so the batch reports failure");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("failed") && stdout.contains("resolutoin"), "{stdout}");
+    let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
+    assert_eq!(json.matches("\"scene\"").count(), 3, "{json}");
+    assert_eq!(json.matches("\"outcome\":\"completed\"").count(), 2, "{json}");
+    let summary = std::fs::read_to_string(out.join("01_t_junction").join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"control\"") && summary.contains("\"detail_preserving\""),
+        "{summary}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
