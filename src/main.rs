@@ -147,6 +147,29 @@ enum Command {
         #[arg(long)]
         frame: Option<u64>,
     },
+    /// Compare two LBM dumps of one lattice frame by frame: DIR/compare.csv (RMS and maximum
+    /// difference of a field per frame) and PNG triptychs of a slice (a | b | |a − b|).
+    Compare {
+        /// First dump.
+        a: PathBuf,
+        /// Second dump.
+        b: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Field to compare (vector fields by magnitude in the images).
+        #[arg(long, default_value = "velocity")]
+        field: String,
+        /// Axis normal to the slice: 0 (x), 1 (y) or 2 (z).
+        #[arg(long, default_value_t = 2)]
+        axis: usize,
+        /// Cell index along the axis (default: the middle).
+        #[arg(long)]
+        index: Option<usize>,
+        /// Pixels per cell.
+        #[arg(long, default_value_t = 4)]
+        scale: usize,
+    },
     /// Developer tools (used by the test suite).
     #[command(hide = true)]
     Debug {
@@ -237,6 +260,32 @@ fn dispatch(command: Command) -> Result<()> {
             format,
             frame,
         } => export(dump, out, &format, frame),
+        Command::Compare {
+            a,
+            b,
+            out,
+            field,
+            axis,
+            index,
+            scale,
+        } => {
+            let slice = detailflow::io::render::Slice {
+                field,
+                axis,
+                index,
+                scale,
+            };
+            let rows = detailflow::io::compare::compare(&a, &b, &out, &slice).map_err(anyhow::Error::msg)?;
+            println!("frame     time a     time b     rms diff     max diff        rms a");
+            for r in &rows {
+                println!(
+                    "{:>5} {:>10.4} {:>10.4} {:>12.4e} {:>12.4e} {:>12.4e}",
+                    r.frame, r.time_a, r.time_b, r.rms_diff, r.max_diff, r.rms_a
+                );
+            }
+            println!("wrote {} and {} images", out.join("compare.csv").display(), rows.len());
+            Ok(())
+        }
         Command::Render {
             dump,
             out,

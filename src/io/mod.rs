@@ -4,6 +4,7 @@
 //! the machine-readable outputs (`bench --json`, `summary.json`, `inspect --json`).
 //! Mesh input and exporters land here with their issues.
 
+pub mod compare;
 pub mod dump;
 pub mod export;
 pub mod frames;

@@ -53,11 +53,7 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
     let available = reader.frames().len() as u64;
     let list: Vec<u64> = frames.map_or_else(|| (0..available).collect(), <[u64]>::to_vec);
     // the slice's two in-plane axes: image x along `a`, image y along `b` (flipped: up is +b)
-    let (a, b) = match slice.axis {
-        0 => (1, 2),
-        1 => (0, 2),
-        _ => (0, 1),
-    };
+    let (a, b) = plane_axes(slice.axis);
     let (w, h) = (dims[a], dims[b]);
     let scale = slice.scale.max(1);
     let mut written = Vec::new();
@@ -68,36 +64,7 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
                 dump.display()
             ));
         }
-        let planes: Vec<Plane<'_>> = (0..comps)
-            .map(|c| reader.plane(k, field, c))
-            .collect::<Result<_, DumpError>>()
-            .map_err(|e| e.to_string())?;
-        let value = |p: [usize; 3]| -> f32 {
-            let idx = p[0] + dims[0] * (p[1] + dims[1] * p[2]);
-            let v: Vec<f32> = planes
-                .iter()
-                .map(|pl| match pl {
-                    Plane::F32(s) => s[idx],
-                    Plane::U8(s) => s[idx] as f32,
-                    Plane::U32(s) => s[idx] as f32,
-                })
-                .collect();
-            if v.len() == 1 {
-                v[0]
-            } else {
-                v.iter().map(|x| x * x).sum::<f32>().sqrt()
-            }
-        };
-        let mut vals = vec![0.0f32; w * h];
-        for j in 0..h {
-            for i in 0..w {
-                let mut p = [0usize; 3];
-                p[slice.axis] = index;
-                p[a] = i;
-                p[b] = j;
-                vals[i + w * j] = value(p);
-            }
-        }
+        let vals = slice_values(&reader, k, field, comps, dims, slice.axis, index)?;
         let (lo, hi) = vals
             .iter()
             .filter(|v| v.is_finite())
@@ -117,4 +84,67 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
         written.push(path);
     }
     Ok(written)
+}
+
+/// The in-plane axes of a slice normal to `axis`: image x along the first,
+/// image y along the second.
+pub fn plane_axes(axis: usize) -> (usize, usize) {
+    match axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    }
+}
+
+/// Values of field `field` (`comps` components, vectors by magnitude) of
+/// frame `k` on the slice `index` normal to `axis`, row by row
+/// (`w × h`, see [`plane_axes`]).
+///
+/// # Errors
+/// A reader error, as text.
+pub fn slice_values(
+    reader: &FrameReader,
+    k: u64,
+    field: usize,
+    comps: usize,
+    dims: [usize; 3],
+    axis: usize,
+    index: usize,
+) -> Result<Vec<f32>, String> {
+    let (a, b) = plane_axes(axis);
+    let (w, h) = (dims[a], dims[b]);
+    let planes: Vec<Plane<'_>> = (0..comps)
+        .map(|c| reader.plane(k, field, c))
+        .collect::<Result<_, DumpError>>()
+        .map_err(|e| e.to_string())?;
+    let value = |p: [usize; 3]| -> f32 {
+        let idx = p[0] + dims[0] * (p[1] + dims[1] * p[2]);
+        let mut sq = 0.0f32;
+        let mut one = 0.0f32;
+        for pl in &planes {
+            let v = match pl {
+                Plane::F32(s) => s[idx],
+                Plane::U8(s) => s[idx] as f32,
+                Plane::U32(s) => s[idx] as f32,
+            };
+            one = v;
+            sq += v * v;
+        }
+        if planes.len() == 1 {
+            one
+        } else {
+            sq.sqrt()
+        }
+    };
+    let mut vals = vec![0.0f32; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            let mut p = [0usize; 3];
+            p[axis] = index;
+            p[a] = i;
+            p[b] = j;
+            vals[i + w * j] = value(p);
+        }
+    }
+    Ok(vals)
 }

@@ -1,0 +1,77 @@
+//! `compare`: two dumps of the same run differ by exactly zero; two runs that
+//! differ give the RMS and maximum of the difference (checked against a
+//! direct computation from the readers, to 1e-9); lattices of different
+//! sizes are refused with both names.
+
+use detailflow::io::compare::compare;
+use detailflow::io::dump::FrameReader;
+use detailflow::io::frames::LbmFrames;
+use detailflow::io::render::Slice;
+use detailflow::lbm::{LbmConfig, LbmSolver};
+use detailflow::par::Par;
+use std::path::{Path, PathBuf};
+
+fn dump(path: &Path, size: [usize; 3], speed: f32) {
+    let mut s = LbmSolver::new(LbmConfig::periodic(size, 0.7)).unwrap();
+    s.initialise(|x, y, _| (1.0, [speed * (x as f32 * 0.5).sin(), 0.01 * (y as f32).cos(), 0.0]));
+    let mut f = LbmFrames::create(path, &s, 1, 5).unwrap();
+    f.write(&s, None, 0.0).unwrap();
+    for step in 1..=10u64 {
+        s.step(&Par::Seq);
+        if f.due(step) {
+            f.write(&s, None, step as f64).unwrap();
+        }
+    }
+    f.finish().unwrap();
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("detailflow-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+#[test]
+fn differences_are_measured_and_written() {
+    let (a, b, c) = (temp("a.dfd"), temp("b.dfd"), temp("c.dfd"));
+    dump(&a, [12, 10, 4], 0.02);
+    dump(&b, [12, 10, 4], 0.03);
+    dump(&c, [12, 10, 4], 0.02);
+    let slice = Slice {
+        field: "velocity".into(),
+        axis: 2,
+        index: None,
+        scale: 2,
+    };
+    let same = compare(&a, &c, &temp("same"), &slice).unwrap();
+    assert_eq!(same.len(), 3);
+    assert!(same.iter().all(|r| r.rms_diff == 0.0 && r.max_diff == 0.0));
+    let out = temp("diff");
+    let rows = compare(&a, &b, &out, &slice).unwrap();
+    let (ra, rb) = (FrameReader::open(&a).unwrap(), FrameReader::open(&b).unwrap());
+    for r in &rows {
+        let (mut s, mut m, mut n) = (0.0f64, 0.0f64, 0usize);
+        for comp in 0..3 {
+            let (x, y) = (
+                ra.f32(r.frame, "velocity", comp).unwrap(),
+                rb.f32(r.frame, "velocity", comp).unwrap(),
+            );
+            for (p, q) in x.iter().zip(y) {
+                let d = *p as f64 - *q as f64;
+                s += d * d;
+                m = m.max(d.abs());
+                n += 1;
+            }
+        }
+        assert!(((s / n as f64).sqrt() - r.rms_diff).abs() < 1e-9 && (m - r.max_diff).abs() < 1e-9);
+        assert!(r.rms_diff > 0.0);
+    }
+    assert!(out.join("compare.csv").is_file() && out.join("compare_velocity_0002.png").is_file());
+    let d = temp("d.dfd");
+    dump(&d, [10, 10, 4], 0.02);
+    let e = compare(&a, &d, &temp("bad"), &slice).unwrap_err();
+    assert!(
+        e.contains("a.dfd") && e.contains("d.dfd") && e.contains("same lattice"),
+        "{e}"
+    );
+}
