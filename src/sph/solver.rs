@@ -157,8 +157,13 @@ pub enum SphError {
     },
     #[error(
         "density of particle {particle} at ({:.4}, {:.4}, {:.4}) is {ratio:.3} rho0 at step {step}, outside \
-         {band:?}: the pressure solve failed there (tunnelled through a wall?); lower `dt_max`",
-        position[0], position[1], position[2]
+         {band:?}: {}", position[0], position[1], position[2],
+        if *step == 0 {
+            "the particle starts inside a wall or on top of another particle; place the fluid at least one spacing \
+             from the walls and without overlaps"
+        } else {
+            "the pressure solve failed there (tunnelled through a wall?); lower `dt_max` (for WCSPH below 0.4 h / c)"
+        }
     )]
     DensityOutOfBand {
         step: u64,
