@@ -117,7 +117,8 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// `vti` or `obj`.
+        /// `vti` (lattice fields), `obj` (liquid surface), `ply` (SPH particles or LBM tracers as
+        /// point clouds) or `vtu` (SPH particles for ParaView).
         #[arg(long, default_value = "vti")]
         format: String,
         /// One frame (default: all).
@@ -339,7 +340,12 @@ fn export(dump: PathBuf, out: PathBuf, format: &str, frame: Option<u64>) -> Resu
     let format = match format {
         "vti" => Format::Vti,
         "obj" => Format::Obj,
-        other => bail!("unknown export format `{other}`: use `vti` (fields) or `obj` (liquid surface)"),
+        "ply" => Format::Ply,
+        "vtu" => Format::Vtu,
+        other => bail!(
+            "unknown export format `{other}`: use `vti` (lattice fields), `obj` (liquid surface), `ply` (particles or \
+             tracers as points) or `vtu` (particles)"
+        ),
     };
     let frames = frame.map(|f| vec![f]);
     let (written, damage) = export(&dump, &out, format, frames.as_deref())?;

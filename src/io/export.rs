@@ -1,7 +1,11 @@
-//! Export of LBM frame dumps for other tools: VTK ImageData (`.vti`, for
-//! ParaView) with every f32 field per frame, and the liquid surface as OBJ
-//! (marching cubes on the `fill` field) per frame, into numbered files
-//! (`frame_0000.vti`, `surface_0000.obj`, …).
+//! Export of frame dumps for other tools, into numbered files per frame:
+//!
+//! * LBM: VTK ImageData (`frame_0000.vti`, for ParaView) with every f32
+//!   field, the liquid surface as OBJ (`surface_0000.obj`, marching cubes on
+//!   `fill`), tracers as PLY point clouds (`tracers_0000.ply`);
+//! * SPH: particles as PLY point clouds (`particles_0000.ply`: position,
+//!   velocity, density; Blender, Houdini, MeshLab) or VTK UnstructuredGrid
+//!   (`particles_0000.vtu`, ParaView).
 //!
 //! Frames are read through the validating reader in recovery mode: a damaged
 //! dump exports its intact frames and the damage is reported.
@@ -20,6 +24,10 @@ pub enum Format {
     Vti,
     /// Liquid surface mesh.
     Obj,
+    /// Point cloud, binary little-endian PLY: SPH particles or LBM tracers.
+    Ply,
+    /// VTK XML UnstructuredGrid of SPH particles, ASCII.
+    Vtu,
 }
 
 /// An export that cannot be done.
@@ -31,6 +39,10 @@ pub enum ExportError {
     Io { path: PathBuf, what: String },
     #[error("{0}: not an LBM dump; VTI and OBJ export need a lattice")]
     NotLattice(PathBuf),
+    #[error("{0}: not an SPH dump; VTU export needs particles (PLY exports LBM tracers)")]
+    NotParticles(PathBuf),
+    #[error("{path}: the dump has no `{field}` field to export as points")]
+    NoPoints { path: PathBuf, field: &'static str },
     #[error("{0}: the dump has no `fill` field (a run without a free surface has no liquid surface to export)")]
     NoFill(PathBuf),
     #[error("{path}: frame {frame} does not exist (the dump has {frames} frames)")]
@@ -51,8 +63,11 @@ pub fn export(
 ) -> Result<(Vec<PathBuf>, Option<String>), ExportError> {
     let reader = FrameReader::recover(dump)?;
     let spec = reader.spec();
-    if spec.solver != SolverKind::Lbm {
-        return Err(ExportError::NotLattice(dump.to_path_buf()));
+    let lattice = spec.solver == SolverKind::Lbm;
+    match format {
+        Format::Vti | Format::Obj if !lattice => return Err(ExportError::NotLattice(dump.to_path_buf())),
+        Format::Vtu if lattice => return Err(ExportError::NotParticles(dump.to_path_buf())),
+        _ => {}
     }
     let dims = spec.dims.map(|d| d as usize);
     std::fs::create_dir_all(out).map_err(|e| ExportError::Io {
@@ -89,6 +104,34 @@ pub fn export(
                 })?;
                 let p = out.join(format!("surface_{k:04}.obj"));
                 write_obj(&mesh, &p).map_err(|e| ExportError::Io {
+                    path: p.clone(),
+                    what: e.to_string(),
+                })?;
+                p
+            }
+            Format::Ply | Format::Vtu => {
+                let (field, stem) = if lattice {
+                    ("tracers", "tracers")
+                } else {
+                    ("positions", "particles")
+                };
+                let pos: Vec<&[f32]> = (0..3)
+                    .map(|c| reader.f32(k, field, c))
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| ExportError::NoPoints {
+                        path: dump.to_path_buf(),
+                        field,
+                    })?;
+                let vel: Option<Vec<&[f32]>> = (0..3).map(|c| reader.f32(k, "velocities", c).ok()).collect();
+                let rho = reader.f32(k, "densities", 0).ok();
+                let ext = if format == Format::Ply { "ply" } else { "vtu" };
+                let p = out.join(format!("{stem}_{k:04}.{ext}"));
+                let bytes = if format == Format::Ply {
+                    points_ply(&pos, vel.as_deref(), rho)
+                } else {
+                    points_vtu(&pos, vel.as_deref(), rho).into_bytes()
+                };
+                std::fs::write(&p, bytes).map_err(|e| ExportError::Io {
                     path: p.clone(),
                     what: e.to_string(),
                 })?;
@@ -153,4 +196,106 @@ fn write_vti(reader: &FrameReader, frame: u64, [nx, ny, nz]: [usize; 3], path: &
         path: path.to_path_buf(),
         what: e.to_string(),
     })
+}
+
+/// Points with optional velocity and density as binary little-endian PLY.
+fn points_ply(pos: &[&[f32]], vel: Option<&[&[f32]]>, rho: Option<&[f32]>) -> Vec<u8> {
+    let n = pos[0].len();
+    let mut head = format!("ply\nformat binary_little_endian 1.0\nelement vertex {n}\n");
+    for c in ["x", "y", "z"] {
+        head.push_str(&format!("property float {c}\n"));
+    }
+    if vel.is_some() {
+        for c in ["vx", "vy", "vz"] {
+            head.push_str(&format!("property float {c}\n"));
+        }
+    }
+    if rho.is_some() {
+        head.push_str("property float density\n");
+    }
+    head.push_str("end_header\n");
+    let per = 3 + if vel.is_some() { 3 } else { 0 } + usize::from(rho.is_some());
+    let mut out = Vec::with_capacity(head.len() + 4 * per * n);
+    out.extend_from_slice(head.as_bytes());
+    for i in 0..n {
+        for c in pos {
+            out.extend_from_slice(&c[i].to_le_bytes());
+        }
+        if let Some(v) = vel {
+            for c in v {
+                out.extend_from_slice(&c[i].to_le_bytes());
+            }
+        }
+        if let Some(r) = rho {
+            out.extend_from_slice(&r[i].to_le_bytes());
+        }
+    }
+    out
+}
+
+/// Points as a VTK XML UnstructuredGrid of vertex cells, ASCII.
+fn points_vtu(pos: &[&[f32]], vel: Option<&[&[f32]]>, rho: Option<&[f32]>) -> String {
+    let n = pos[0].len();
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">"
+    );
+    let _ = writeln!(
+        s,
+        "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
+    );
+    let _ = writeln!(
+        s,
+        "      <Points>\n        <DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">"
+    );
+    for i in 0..n {
+        let _ = writeln!(s, "{} {} {}", pos[0][i], pos[1][i], pos[2][i]);
+    }
+    let _ = writeln!(s, "        </DataArray>\n      </Points>");
+    let _ = writeln!(
+        s,
+        "      <Cells>\n        <DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">"
+    );
+    for i in 0..n {
+        let _ = writeln!(s, "{i}");
+    }
+    let _ = writeln!(
+        s,
+        "        </DataArray>\n        <DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">"
+    );
+    for i in 0..n {
+        let _ = writeln!(s, "{}", i + 1);
+    }
+    let _ = writeln!(
+        s,
+        "        </DataArray>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
+    );
+    for _ in 0..n {
+        let _ = writeln!(s, "1");
+    }
+    let _ = writeln!(s, "        </DataArray>\n      </Cells>\n      <PointData>");
+    if let Some(v) = vel {
+        let _ = writeln!(
+            s,
+            "        <DataArray type=\"Float32\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">"
+        );
+        for i in 0..n {
+            let _ = writeln!(s, "{} {} {}", v[0][i], v[1][i], v[2][i]);
+        }
+        let _ = writeln!(s, "        </DataArray>");
+    }
+    if let Some(r) = rho {
+        let _ = writeln!(
+            s,
+            "        <DataArray type=\"Float32\" Name=\"density\" format=\"ascii\">"
+        );
+        for x in r {
+            let _ = writeln!(s, "{x}");
+        }
+        let _ = writeln!(s, "        </DataArray>");
+    }
+    let _ = writeln!(s, "      </PointData>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>");
+    s
 }
