@@ -123,17 +123,23 @@ impl DamBreak {
     }
 }
 
-/// Martin & Moyce's front position Z at dimensionless time `t` for the column
-/// of `a_inch` (1.125 or 2.25), linearly interpolated; `None` outside the data.
-pub fn martin_moyce(a_inch: f64, t: f64) -> Option<f64> {
-    let pts: Vec<(f64, f64)> = MARTIN_MOYCE
+/// Martin & Moyce's tabulated (T, Z) points for the column of `a_inch` (1.125 or 2.25), in order of T; empty for
+/// another size.
+pub fn martin_moyce_points(a_inch: f64) -> Vec<(f64, f64)> {
+    MARTIN_MOYCE
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("a_inch"))
         .filter_map(|l| {
             let f: Vec<f64> = l.split(',').filter_map(|v| v.trim().parse().ok()).collect();
             (f.len() == 3 && (f[0] - a_inch).abs() < 1e-9).then(|| (f[1], f[2]))
         })
-        .collect();
+        .collect()
+}
+
+/// Martin & Moyce's front position Z at dimensionless time `t` for the column
+/// of `a_inch` (1.125 or 2.25), linearly interpolated; `None` outside the data.
+pub fn martin_moyce(a_inch: f64, t: f64) -> Option<f64> {
+    let pts = martin_moyce_points(a_inch);
     pts.windows(2).find(|w| (w[0].0..=w[1].0).contains(&t)).map(|w| {
         let s = (t - w[0].0) / (w[1].0 - w[0].0);
         w[0].1 + s * (w[1].1 - w[0].1)
