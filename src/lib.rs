@@ -13,6 +13,7 @@
 //! * [`sph`] — SPH solver: cell-linked lists, kernels, WCSPH / DFSPH, Akinci boundaries;
 //! * [`metrics`] — stage timers and error norms;
 //! * [`bench`] — the machine-readable benchmark behind `detailflow bench`;
+//! * [`report`] — `detailflow report accuracy`: every validation error next to its wall time and memory;
 //! * [`par`] — the caller-chosen parallelism every parallel stage takes;
 //! * [`mem`] — 64-byte aligned structure-of-arrays storage.
 //!
@@ -40,6 +41,7 @@ pub mod lbm;
 pub mod mem;
 pub mod metrics;
 pub mod par;
+pub mod report;
 pub mod scene;
 pub mod sph;
 pub mod world;
