@@ -1,4 +1,5 @@
-//! `detailflow` command line: run a scene, benchmark the kernels, inspect a frame dump.
+//! `detailflow` command line: run a scene, benchmark the kernels, report accuracy against cost, inspect a frame
+//! dump.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -71,6 +72,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Reports that run the validation cases (`report accuracy`).
+    Report {
+        #[command(subcommand)]
+        report: ReportKind,
+    },
     /// List a frame dump's frames and fields with per-field min/max/mean,
     /// or print one field of one frame (`--frame N --field NAME`).
     Inspect {
@@ -137,6 +143,36 @@ enum Command {
 }
 
 #[derive(Subcommand)]
+enum ReportKind {
+    /// Every accuracy figure next to what it cost: run each validation case
+    /// for each solver variant over a ladder of resolutions (and time-step
+    /// factors for SPH), and write the error against the reference beside
+    /// the wall time and the bytes the solver allocated.
+    ///
+    /// Writes DIR/accuracy.csv (one line per run), DIR/accuracy.md (a table
+    /// per case with observed orders of convergence) and DIR/CASE.svg (error
+    /// against wall time, log-log, one line per variant, Pareto front
+    /// marked). One progress line per run on stderr.
+    Accuracy {
+        /// Small ladder (the whole report in well under two minutes on two
+        /// cores); the full ladder takes much longer.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Worker threads of every run (1 runs on the calling thread).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Cases to run, comma-separated (default: all). Available:
+        /// poiseuille, taylor_green, cavity, hydrostatic, standing_wave,
+        /// dam_break.
+        #[arg(long)]
+        case: Option<String>,
+    },
+}
+
+#[derive(Subcommand)]
 enum DebugTool {
     /// Write a synthetic dump frame by frame, printing `frame K` after each.
     WriteDump {
@@ -192,6 +228,15 @@ fn dispatch(command: Command) -> Result<()> {
             threads,
             json,
         } => bench(case, quick, threads, json),
+        Command::Report {
+            report:
+                ReportKind::Accuracy {
+                    quick,
+                    out,
+                    threads,
+                    case,
+                },
+        } => report_accuracy(quick, out, threads, case),
         Command::Inspect {
             dump,
             frame,
@@ -291,6 +336,39 @@ fn bench(case: Option<String>, quick: bool, threads: Option<usize>, json: bool) 
         println!("{}", Json::Arr(records));
     } else {
         print!("{}", detailflow::bench::table(&records));
+    }
+    Ok(())
+}
+
+fn report_accuracy(quick: bool, out: PathBuf, threads: usize, case: Option<String>) -> Result<()> {
+    use detailflow::report;
+    if threads == 0 {
+        bail!("--threads must be at least 1");
+    }
+    let opts = report::Options {
+        quick,
+        threads,
+        cases: case.into_iter().collect(),
+    };
+    // refuse unknown names and an unusable folder before anything runs
+    report::select(&opts.cases)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let t0 = Instant::now();
+    let rows = report::run_accuracy(&opts, &mut |line| eprintln!("{line}"))?;
+    let written = report::write_report(&out, &opts, &rows)?;
+    let failed = rows.iter().filter(|r| !r.error.is_finite()).count();
+    println!(
+        "{} runs in {:.1} s{}",
+        rows.len(),
+        t0.elapsed().as_secs_f64(),
+        if failed > 0 {
+            format!(", {failed} stopped (see their notes)")
+        } else {
+            String::new()
+        }
+    );
+    for p in written {
+        println!("wrote {}", p.display());
     }
     Ok(())
 }

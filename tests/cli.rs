@@ -63,11 +63,15 @@ fn run_writes_a_summary_with_the_contract_fields() {
 
 #[test]
 fn bad_input_is_refused_with_a_message_naming_it() {
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["run", "nosuchscene"], "unknown scene `nosuchscene`"),
         (&["run", "--until=-1"], "--until must be a positive time"),
         (&["run", "--resolution", "2"], "--resolution 2 is too small"),
         (&["bench", "--case", "nope", "--quick"], "unknown benchmark case `nope`"),
+        (
+            &["report", "accuracy", "--case", "nope", "--quick"],
+            "unknown accuracy case `nope`; known cases: poiseuille",
+        ),
     ];
     for (args, msg) in cases {
         let out = detailflow(args);
