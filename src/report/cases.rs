@@ -198,6 +198,19 @@ pub struct Measured {
     pub profile: Vec<f64>,
 }
 
+impl Measured {
+    /// A run that stopped after `steps` steps: NaN error, the reason as the note.
+    pub fn stopped(reason: String, steps: u64, bytes: usize) -> Self {
+        Self {
+            error: f64::NAN,
+            steps,
+            bytes,
+            note: format!("stopped: {reason}"),
+            ..Self::default()
+        }
+    }
+}
+
 /// Run the plan of `cases`, one progress line per run.
 pub(crate) fn run(cases: &[Case], quick: bool, par: &Par, log: &mut dyn FnMut(&str)) -> Vec<Row> {
     let plan: Vec<Spec> = cases.iter().flat_map(|c| c.ladder(quick)).collect();

@@ -64,7 +64,7 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
     if spec.resolution < 4 {
         anyhow::bail!("dam_break: resolution must be at least 4 across the column");
     }
-    let (front, steps, bytes) = match spec.variant {
+    let run = match spec.variant {
         "LBM BGK+LES" => lbm(spec.resolution, par)?,
         "SPH DFSPH" => {
             let f = spec.dt_factor as f32;
@@ -75,12 +75,15 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
         }
         v => anyhow::bail!("dam_break: unknown variant `{v}`; known: {}", VARIANTS.join(", ")),
     };
-    let (max, rms) = compare(&front)?;
+    if let Some(reason) = run.stopped {
+        return Ok(Measured::stopped(reason, run.steps, run.bytes));
+    }
+    let (max, rms) = compare(&run.front)?;
     Ok(Measured {
         error: max,
         extra: vec![("rms_err", rms)],
-        steps,
-        bytes,
+        steps: run.steps,
+        bytes: run.bytes,
         note: String::new(),
         profile: Vec::new(),
     })
@@ -112,8 +115,15 @@ fn compare(front: &[(f64, f64)]) -> anyhow::Result<(f64, f64)> {
     Ok((max, rms))
 }
 
-/// A run's (T, Z) record after every step, its steps and the solver's bytes.
-type Record = (Vec<(f64, f64)>, u64, usize);
+/// What a dam-break run recorded.
+struct Record {
+    /// (T, Z) after every step.
+    front: Vec<(f64, f64)>,
+    steps: u64,
+    bytes: usize,
+    /// Why the run stopped early, if it did.
+    stopped: Option<String>,
+}
 
 /// The free-surface LBM slab.
 fn lbm(a: usize, par: &Par) -> anyhow::Result<Record> {
@@ -144,14 +154,21 @@ fn lbm(a: usize, par: &Par) -> anyhow::Result<Record> {
             .max()
             .map_or(0.0, |x| x as f64 + 1.0);
         record.push((t as f64 / t_scale, front / a as f64));
-        if t % 200 == 0 && s.first_non_finite().is_some() {
-            anyhow::bail!("non-finite state at step {t}");
+        if (t % 200 == 0 || t == steps) && s.first_non_finite().is_some() {
+            return Ok(Record {
+                front: record,
+                steps: t,
+                bytes: s.bytes_allocated(),
+                stopped: Some(format!("non-finite state at step {t}")),
+            });
         }
     }
-    if s.first_non_finite().is_some() {
-        anyhow::bail!("non-finite state at step {steps}");
-    }
-    Ok((record, s.time(), s.bytes_allocated()))
+    Ok(Record {
+        front: record,
+        steps: s.time(),
+        bytes: s.bytes_allocated(),
+        stopped: None,
+    })
 }
 
 /// The DFSPH slab.
@@ -171,10 +188,19 @@ fn sph(res: usize, f: f32, par: &Par) -> anyhow::Result<Record> {
     sph.add_fluid(&box_lattice([0.0; 3], [A, 2.0 * A, depth], d), |_| [0.0; 3])?;
     let t_scale = (2.0 * G / A).sqrt() as f64;
     let mut record = vec![(0.0, 1.0)];
+    let mut stopped = None;
     while sph.time() * t_scale < 3.2 {
-        sph.step(par)?;
+        if let Err(e) = sph.step(par) {
+            stopped = Some(e.to_string());
+            break;
+        }
         let front = sph.particles().plane(core::X).iter().fold(0.0f32, |m, &x| m.max(x)) + 0.5 * d;
         record.push((sph.time() * t_scale, (front / A) as f64));
     }
-    Ok((record, sph.steps(), sph.bytes()))
+    Ok(Record {
+        front: record,
+        steps: sph.steps(),
+        bytes: sph.bytes(),
+        stopped,
+    })
 }

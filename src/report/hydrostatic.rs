@@ -103,7 +103,10 @@ fn settle<P: PressureSolver>(solver: P, d: f32, dt_max: f32, f: f32, par: &Par) 
     while sph.time() < 1.5 {
         let ramp = (sph.time() / 0.5).min(1.0) as f32;
         sph.set_gravity([0.0, -G * ramp, 0.0]);
-        let rep = sph.step(par)?;
+        let rep = match sph.step(par) {
+            Ok(r) => r,
+            Err(e) => return Ok(Measured::stopped(e.to_string(), sph.steps(), sph.bytes())),
+        };
         if sph.time() <= 1.25 {
             continue;
         }

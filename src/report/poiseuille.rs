@@ -71,7 +71,8 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
         let change = linf(&now, &last);
         last = now;
         if !change.is_finite() {
-            anyhow::bail!("non-finite velocity after {} steps", s.time());
+            let reason = format!("non-finite velocity after {} steps", s.time());
+            return Ok(Measured::stopped(reason, s.time(), s.bytes_allocated()));
         }
         if change < STEADY_REL * CENTRE_SPEED {
             break;

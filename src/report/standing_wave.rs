@@ -81,16 +81,15 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
             crossings.push(t as f64 - 1.0 + prev / (prev - d));
         }
         prev = d;
-        if t % 500 == 0 && s.first_non_finite().is_some() {
-            anyhow::bail!("non-finite state at step {t}");
+        if (t % 500 == 0 || t == steps) && s.first_non_finite().is_some() {
+            let reason = format!("non-finite state at step {t}");
+            return Ok(Measured::stopped(reason, t, s.bytes_allocated()));
         }
-    }
-    if s.first_non_finite().is_some() {
-        anyhow::bail!("non-finite state at step {steps}");
     }
     let n = crossings.len();
     if n < 3 {
-        anyhow::bail!("only {n} zero crossings in {steps} steps: the wave did not oscillate");
+        let reason = format!("only {n} zero crossings in {steps} steps: the wave did not oscillate");
+        return Ok(Measured::stopped(reason, steps, s.bytes_allocated()));
     }
     let measured = 2.0 * (crossings[n - 1] - crossings[0]) / (n - 1) as f64;
     Ok(Measured {

@@ -189,8 +189,10 @@ pub fn markdown(rows: &[Row], opts: &Options) -> String {
                 );
             }
             cells.push(seconds(r.seconds));
-            cells.push(r.bytes.to_string());
-            cells.push(r.steps.to_string());
+            // a run that stopped before its solver existed has no cost figures
+            let measured = r.steps > 0 || r.error.is_finite();
+            cells.push(if measured { r.bytes.to_string() } else { "—".into() });
+            cells.push(if measured { r.steps.to_string() } else { "—".into() });
             cells.push(if r.pareto { "*".into() } else { String::new() });
             if with_note {
                 cells.push(md_cell(&r.note));

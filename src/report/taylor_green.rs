@@ -110,7 +110,8 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
     }
     let a2 = amplitude(&s, n);
     if s.first_non_finite().is_some() || !(a1 > 0.0 && a2 > 0.0) {
-        anyhow::bail!("non-finite or vanished mode after {} steps", s.time());
+        let reason = format!("non-finite or vanished mode after {} steps", s.time());
+        return Ok(Measured::stopped(reason, s.time(), s.bytes_allocated()));
     }
     let rate = (a1 / a2).ln() / (t2 - t1) as f64;
     Ok(Measured {
