@@ -153,6 +153,12 @@ enum Command {
         /// One frame (default: all).
         #[arg(long)]
         frame: Option<u64>,
+        /// One contact sheet of all frames (FIELD_sheet.png, one colour scale) instead of one image per frame.
+        #[arg(long)]
+        sheet: bool,
+        /// Frames per row of the contact sheet.
+        #[arg(long, default_value_t = 6)]
+        columns: usize,
     },
     /// Compare two LBM dumps of one lattice frame by frame: DIR/compare.csv (RMS and maximum
     /// difference of a field per frame) and PNG triptychs of a slice (a | b | |a − b|).
@@ -340,6 +346,8 @@ fn dispatch(command: Command) -> Result<()> {
             index,
             scale,
             frame,
+            sheet,
+            columns,
         } => {
             let slice = detailflow::io::render::Slice {
                 field,
@@ -348,6 +356,12 @@ fn dispatch(command: Command) -> Result<()> {
                 scale,
             };
             let frames = frame.map(|f| vec![f]);
+            if sheet {
+                let p = detailflow::io::render::contact_sheet(&dump, &out, &slice, frames.as_deref(), columns)
+                    .map_err(anyhow::Error::msg)?;
+                println!("wrote {}", p.display());
+                return Ok(());
+            }
             let written =
                 detailflow::io::render::render(&dump, &out, &slice, frames.as_deref()).map_err(anyhow::Error::msg)?;
             println!("wrote {} image(s) to {}", written.len(), out.display());

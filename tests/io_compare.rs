@@ -75,3 +75,25 @@ fn differences_are_measured_and_written() {
         "{e}"
     );
 }
+
+/// The contact sheet tiles every frame's slice: 3 frames of a 12 × 10
+/// slice at 2 pixels per cell in 2 columns give a 2 × 2 grid with 2-pixel
+/// gaps (50 × 42 pixels, read from the PNG header).
+#[test]
+fn contact_sheet_tiles_the_frames() {
+    let a = temp("sheet.dfd");
+    dump(&a, [12, 10, 4], 0.02);
+    let slice = Slice {
+        field: "density".into(),
+        axis: 2,
+        index: None,
+        scale: 2,
+    };
+    let p = detailflow::io::render::contact_sheet(&a, &temp("sheet"), &slice, None, 2).unwrap();
+    let png = std::fs::read(&p).unwrap();
+    let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    assert_eq!((w, h), (2 * 24 + 2, 2 * 20 + 2));
+    let e = detailflow::io::render::contact_sheet(&a, &temp("sheet2"), &slice, Some(&[7]), 2).unwrap_err();
+    assert!(e.contains("frame 7"), "{e}");
+}

@@ -148,3 +148,90 @@ pub fn slice_values(
     }
     Ok(vals)
 }
+
+/// All frames (or `frames`) of `dump` as one contact sheet,
+/// `out/{field}_sheet.png`: the slice of each frame in reading order,
+/// `columns` per row, on one colour scale (the range over all frames shown),
+/// so a run's evolution reads at a glance.
+///
+/// # Errors
+/// As [`render`].
+pub fn contact_sheet(
+    dump: &Path,
+    out: &Path,
+    slice: &Slice,
+    frames: Option<&[u64]>,
+    columns: usize,
+) -> Result<PathBuf, String> {
+    let reader = FrameReader::recover(dump).map_err(|e| e.to_string())?;
+    let spec = reader.spec();
+    if spec.solver != SolverKind::Lbm {
+        return Err(format!("{}: not an LBM dump; render needs a lattice", dump.display()));
+    }
+    let dims = spec.dims.map(|d| d as usize);
+    if slice.axis > 2 {
+        return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
+    }
+    let index = slice.index.unwrap_or(dims[slice.axis] / 2);
+    if index >= dims[slice.axis] {
+        return Err(format!(
+            "--index {index} is outside the lattice: axis {} has {} cells",
+            slice.axis, dims[slice.axis]
+        ));
+    }
+    let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
+        let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
+        format!(
+            "{}: no field `{}`; fields: {}",
+            dump.display(),
+            slice.field,
+            names.join(", ")
+        )
+    })?;
+    let comps = spec.fields[field].components as usize;
+    let available = reader.frames().len() as u64;
+    let list: Vec<u64> = frames.map_or_else(|| (0..available).collect(), <[u64]>::to_vec);
+    if list.is_empty() {
+        return Err(format!("{}: no frames to show", dump.display()));
+    }
+    if let Some(&k) = list.iter().find(|&&k| k >= available) {
+        return Err(format!(
+            "{}: frame {k} does not exist (the dump has {available} frames)",
+            dump.display()
+        ));
+    }
+    let slices = list
+        .iter()
+        .map(|&k| slice_values(&reader, k, field, comps, dims, slice.axis, index))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (lo, hi) = slices
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold((f32::MAX, f32::MIN), |(l, u), &v| (l.min(v), u.max(v)));
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let (a, b) = plane_axes(slice.axis);
+    let (w, h) = (dims[a], dims[b]);
+    let scale = slice.scale.max(1);
+    let cols = columns.clamp(1, list.len());
+    let rows = list.len().div_ceil(cols);
+    let gap = 2;
+    let (tw, th) = (w * scale + gap, h * scale + gap);
+    let (iw, ih) = (cols * tw - gap, rows * th - gap);
+    let mut rgb = vec![255u8; iw * ih * 3];
+    for (t, vals) in slices.iter().enumerate() {
+        let (x0, y0) = ((t % cols) * tw, (t / cols) * th);
+        for y in 0..h * scale {
+            for x in 0..w * scale {
+                let v = vals[x / scale + w * (h - 1 - y / scale)];
+                let c = png::colour((v - lo) / span);
+                let o = 3 * (x0 + x + iw * (y0 + y));
+                rgb[o..o + 3].copy_from_slice(&c);
+            }
+        }
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let path = out.join(format!("{}_sheet.png", slice.field));
+    png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
