@@ -42,6 +42,18 @@ use crate::lbm::LbmSolver;
 use crate::par::Par;
 
 const NONE: u32 = u32::MAX;
+
+/// Run `f` compiled for AVX2 + FMA when the machine has them (pulp's V3
+/// level), else as it is: the 8-lane loops of the row kernels inlined into
+/// it then become single 256-bit operations instead of pairs of SSE2 ones.
+/// (AVX-512 brings nothing to 8-lane rows.)
+#[inline(always)]
+fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    match pulp::x86::V3::try_new() {
+        Some(v3) => v3.vectorize(f),
+        None => f(),
+    }
+}
 /// Sample planes per block: u_x, u_y, u_z, fill, ρ.
 const SAMPLE_PLANES: usize = 5;
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
@@ -378,53 +390,61 @@ impl LbmControl {
             let reject = self.config.early_reject;
             let (x, y, z) = (&set.x, &set.y, &set.z);
             par.for_each_chunk_mut(&mut self.gathered, 256, |first, out| {
-                for (j, o) in out.iter_mut().enumerate() {
-                    let i = first + j;
-                    let bx = &bins.boxes[i];
-                    if is_empty(bx) {
-                        continue;
-                    }
-                    let p = [x[i], y[i], z[i]];
-                    let mut acc = [[0.0f32; BLOCK]; 4];
-                    for bz in bx[2] as usize / BLOCK..=bx[5] as usize / BLOCK {
-                        for by in bx[1] as usize / BLOCK..=bx[4] as usize / BLOCK {
-                            for bxx in bx[0] as usize / BLOCK..=bx[3] as usize / BLOCK {
-                                let b = bxx + nb[0] * (by + nb[1] * bz);
-                                let mask = rows[slot[b] as usize];
-                                if mask == 0 {
-                                    continue; // no liquid in the block
-                                }
-                                let s = &sample[slot[b] as usize * SLOT..][..SLOT];
-                                let o3 = [bxx, by, bz].map(|c| c * BLOCK);
-                                let x0 = p[0] - (o3[0] as f32 + 0.5);
-                                for cz in (bx[2] as usize).max(o3[2])..=(bx[5] as usize).min(o3[2] + BLOCK - 1) {
-                                    let dz = cz as f32 + 0.5 - p[2];
-                                    for cy in (bx[1] as usize).max(o3[1])..=(bx[4] as usize).min(o3[1] + BLOCK - 1) {
-                                        let dy = cy as f32 + 0.5 - p[1];
-                                        let dyz2 = dy * dy + dz * dz;
-                                        if reject && dyz2 >= k.radius2() {
-                                            continue;
+                avx2(
+                    #[inline(always)]
+                    move || {
+                        for (j, o) in out.iter_mut().enumerate() {
+                            let i = first + j;
+                            let bx = &bins.boxes[i];
+                            if is_empty(bx) {
+                                continue;
+                            }
+                            let p = [x[i], y[i], z[i]];
+                            let mut acc = [[0.0f32; BLOCK]; 4];
+                            for bz in bx[2] as usize / BLOCK..=bx[5] as usize / BLOCK {
+                                for by in bx[1] as usize / BLOCK..=bx[4] as usize / BLOCK {
+                                    for bxx in bx[0] as usize / BLOCK..=bx[3] as usize / BLOCK {
+                                        let b = bxx + nb[0] * (by + nb[1] * bz);
+                                        let mask = rows[slot[b] as usize];
+                                        if mask == 0 {
+                                            continue; // no liquid in the block
                                         }
-                                        let r = (cy - o3[1]) + BLOCK * (cz - o3[2]);
-                                        if mask >> r & 1 == 0 {
-                                            continue;
+                                        let s = &sample[slot[b] as usize * SLOT..][..SLOT];
+                                        let o3 = [bxx, by, bz].map(|c| c * BLOCK);
+                                        let x0 = p[0] - (o3[0] as f32 + 0.5);
+                                        for cz in (bx[2] as usize).max(o3[2])..=(bx[5] as usize).min(o3[2] + BLOCK - 1)
+                                        {
+                                            let dz = cz as f32 + 0.5 - p[2];
+                                            for cy in
+                                                (bx[1] as usize).max(o3[1])..=(bx[4] as usize).min(o3[1] + BLOCK - 1)
+                                            {
+                                                let dy = cy as f32 + 0.5 - p[1];
+                                                let dyz2 = dy * dy + dz * dz;
+                                                if reject && dyz2 >= k.radius2() {
+                                                    continue;
+                                                }
+                                                let r = (cy - o3[1]) + BLOCK * (cz - o3[2]);
+                                                if mask >> r & 1 == 0 {
+                                                    continue;
+                                                }
+                                                let row = BLOCK * r;
+                                                let lane = |pl: usize| -> &[f32; BLOCK] {
+                                                    s[pl * BLOCK_CELLS + row..][..BLOCK].try_into().unwrap()
+                                                };
+                                                let rs = RowSample {
+                                                    u: [lane(0), lane(1), lane(2)],
+                                                    fill: lane(3),
+                                                };
+                                                gather_row(&k, RowParticle { x0, dyz2 }, &rs, &mut acc);
+                                            }
                                         }
-                                        let row = BLOCK * r;
-                                        let lane = |pl: usize| -> &[f32; BLOCK] {
-                                            s[pl * BLOCK_CELLS + row..][..BLOCK].try_into().unwrap()
-                                        };
-                                        let rs = RowSample {
-                                            u: [lane(0), lane(1), lane(2)],
-                                            fill: lane(3),
-                                        };
-                                        gather_row(&k, RowParticle { x0, dyz2 }, &rs, &mut acc);
                                     }
                                 }
                             }
+                            *o = [0, 1, 2, 3].map(|c| acc[c].iter().sum());
                         }
-                    }
-                    *o = [0, 1, 2, 3].map(|c| acc[c].iter().sum());
-                }
+                    },
+                )
             });
             for (i, g) in self.gathered.iter().enumerate() {
                 set.alpha[i] = 1.0 - g[0].min(1.0);
@@ -481,155 +501,166 @@ impl LbmControl {
         let this = &*self;
         let span = this.config.interval as f32;
         par.for_each(this.active.len(), |s_idx| {
-            let b = this.active[s_idx] as usize;
-            let o = this.block_coords(b).map(|c| c * BLOCK);
-            let sample = &this.sample[s_idx * SLOT..][..SLOT];
-            let mask = this.rows[s_idx];
-            if mask == 0 {
-                // No liquid: gravity alone, written only if forces were there.
-                if this.forced[b] {
-                    for z in o[2]..(o[2] + BLOCK).min(this.size[2]) {
-                        for y in o[1]..(o[1] + BLOCK).min(this.size[1]) {
-                            for x in o[0]..(o[0] + BLOCK).min(this.size[0]) {
-                                let idx = d.interior(x, y, z);
-                                for a in 0..3 {
-                                    // SAFETY: each block's cells are written by this block's item only.
-                                    unsafe { *fp[a].get().add(idx) = g[a] };
+            avx2(
+                #[inline(always)]
+                move || {
+                    let b = this.active[s_idx] as usize;
+                    let o = this.block_coords(b).map(|c| c * BLOCK);
+                    let sample = &this.sample[s_idx * SLOT..][..SLOT];
+                    let mask = this.rows[s_idx];
+                    if mask == 0 {
+                        // No liquid: gravity alone, written only if forces were there.
+                        if this.forced[b] {
+                            for z in o[2]..(o[2] + BLOCK).min(this.size[2]) {
+                                for y in o[1]..(o[1] + BLOCK).min(this.size[1]) {
+                                    for x in o[0]..(o[0] + BLOCK).min(this.size[0]) {
+                                        let idx = d.interior(x, y, z);
+                                        for a in 0..3 {
+                                            // SAFETY: each block's cells are written by this block's item only.
+                                            unsafe { *fp[a].get().add(idx) = g[a] };
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        return;
+                    }
+                    let mut comb = [Combined::default(); BLOCK_CELLS];
+                    let mut chi_all = [0.0f32; BLOCK_CELLS];
+                    let mut t_all = [[0.0f32; 3]; BLOCK_CELLS];
+                    let mut chi_att = [0.0f32; BLOCK_CELLS];
+                    let mut acc: [[ScatterAcc; BLOCK]; BLOCK] = [[[[0.0; BLOCK]; 10]; BLOCK]; BLOCK];
+                    for (set, bins) in this.sets.iter().zip(&this.bins) {
+                        if !bins.active || mask == 0 {
+                            continue;
+                        }
+                        let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
+                        if list.is_empty() {
+                            continue;
+                        }
+                        for plane in acc.iter_mut().flatten() {
+                            *plane = [[0.0; BLOCK]; 10];
+                        }
+                        let k = *set.kernel();
+                        let force = SetForce {
+                            w_a: set.params.w_a * set.strength(),
+                            w_v: set.params.w_v * set.strength(),
+                        };
+                        let attract = force.w_a != 0.0;
+                        for &i in list {
+                            let i = i as usize;
+                            let bx = &bins.boxes[i];
+                            let p = [set.x[i], set.y[i], set.z[i]];
+                            let x0 = p[0] - (o[0] as f32 + 0.5);
+                            let mut e = Emitter {
+                                weight: set.volume() * set.influence[i],
+                                v: [set.vx[i], set.vy[i], set.vz[i]],
+                                t: [set.tx[i], set.ty[i], set.tz[i]],
+                                alpha: set.alpha[i],
+                                dy: 0.0,
+                                dz: 0.0,
+                            };
+                            let attract = attract && e.alpha > 0.0;
+                            for cz in (bx[2] as usize).max(o[2])..=(bx[5] as usize).min(o[2] + BLOCK - 1) {
+                                e.dz = p[2] - (cz as f32 + 0.5);
+                                for cy in (bx[1] as usize).max(o[1])..=(bx[4] as usize).min(o[1] + BLOCK - 1) {
+                                    e.dy = p[1] - (cy as f32 + 0.5);
+                                    let dyz2 = e.dy * e.dy + e.dz * e.dz;
+                                    if this.config.early_reject && dyz2 >= k.radius2() {
+                                        continue;
+                                    }
+                                    if mask >> ((cy - o[1]) + BLOCK * (cz - o[2])) & 1 == 0 {
+                                        continue; // no liquid in the row
+                                    }
+                                    scatter_row(
+                                        &k,
+                                        RowParticle { x0, dyz2 },
+                                        &e,
+                                        attract,
+                                        &mut acc[cz - o[2]][cy - o[1]],
+                                    );
+                                }
+                            }
+                        }
+                        for lz in 0..BLOCK {
+                            for ly in 0..BLOCK {
+                                let a = &acc[lz][ly];
+                                for l in 0..BLOCK {
+                                    let chi = a[0][l];
+                                    if !(chi > 0.0) {
+                                        continue;
+                                    }
+                                    let c = l + BLOCK * (ly + BLOCK * lz);
+                                    let sums = Sums {
+                                        chi,
+                                        v: [a[1][l], a[2][l], a[3][l]],
+                                        t: [a[4][l], a[5][l], a[6][l]],
+                                        a: [a[7][l], a[8][l], a[9][l]],
+                                    };
+                                    let fill = sample[3 * BLOCK_CELLS + c];
+                                    if !(fill > 0.0) {
+                                        continue; // only liquid cells are controlled
+                                    }
+                                    let v_e = [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]];
+                                    let ch = element_change(
+                                        &sums,
+                                        v_e,
+                                        this.config.mode,
+                                        force,
+                                        span,
+                                        this.config.attraction_speed,
+                                    );
+                                    comb[c].add(&ch);
+                                    chi_all[c] += chi;
+                                    for q in 0..3 {
+                                        t_all[c][q] += sums.t[q];
+                                    }
+                                    if force.w_a > 0.0 {
+                                        chi_att[c] += chi;
+                                    }
                                 }
                             }
                         }
                     }
-                }
-                return;
-            }
-            let mut comb = [Combined::default(); BLOCK_CELLS];
-            let mut chi_all = [0.0f32; BLOCK_CELLS];
-            let mut t_all = [[0.0f32; 3]; BLOCK_CELLS];
-            let mut chi_att = [0.0f32; BLOCK_CELLS];
-            let mut acc: [[ScatterAcc; BLOCK]; BLOCK] = [[[[0.0; BLOCK]; 10]; BLOCK]; BLOCK];
-            for (set, bins) in this.sets.iter().zip(&this.bins) {
-                if !bins.active || mask == 0 {
-                    continue;
-                }
-                let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
-                if list.is_empty() {
-                    continue;
-                }
-                for plane in acc.iter_mut().flatten() {
-                    *plane = [[0.0; BLOCK]; 10];
-                }
-                let k = *set.kernel();
-                let force = SetForce {
-                    w_a: set.params.w_a * set.strength(),
-                    w_v: set.params.w_v * set.strength(),
-                };
-                let attract = force.w_a != 0.0;
-                for &i in list {
-                    let i = i as usize;
-                    let bx = &bins.boxes[i];
-                    let p = [set.x[i], set.y[i], set.z[i]];
-                    let x0 = p[0] - (o[0] as f32 + 0.5);
-                    let mut e = Emitter {
-                        weight: set.volume() * set.influence[i],
-                        v: [set.vx[i], set.vy[i], set.vz[i]],
-                        t: [set.tx[i], set.ty[i], set.tz[i]],
-                        alpha: set.alpha[i],
-                        dy: 0.0,
-                        dz: 0.0,
-                    };
-                    let attract = attract && e.alpha > 0.0;
-                    for cz in (bx[2] as usize).max(o[2])..=(bx[5] as usize).min(o[2] + BLOCK - 1) {
-                        e.dz = p[2] - (cz as f32 + 0.5);
-                        for cy in (bx[1] as usize).max(o[1])..=(bx[4] as usize).min(o[1] + BLOCK - 1) {
-                            e.dy = p[1] - (cy as f32 + 0.5);
-                            let dyz2 = e.dy * e.dy + e.dz * e.dz;
-                            if this.config.early_reject && dyz2 >= k.radius2() {
-                                continue;
+                    let mut energy = 0.0f64;
+                    let mut cells = 0.0f64;
+                    for lz in 0..BLOCK.min(this.size[2] - o[2]) {
+                        for ly in 0..BLOCK.min(this.size[1] - o[1]) {
+                            if mask >> (ly + BLOCK * lz) & 1 == 0 && !this.forced[b] {
+                                continue; // a row without liquid that holds gravity already
                             }
-                            if mask >> ((cy - o[1]) + BLOCK * (cz - o[2])) & 1 == 0 {
-                                continue; // no liquid in the row
-                            }
-                            scatter_row(
-                                &k,
-                                RowParticle { x0, dyz2 },
-                                &e,
-                                attract,
-                                &mut acc[cz - o[2]][cy - o[1]],
-                            );
-                        }
-                    }
-                }
-                for lz in 0..BLOCK {
-                    for ly in 0..BLOCK {
-                        let a = &acc[lz][ly];
-                        for l in 0..BLOCK {
-                            let chi = a[0][l];
-                            if !(chi > 0.0) {
-                                continue;
-                            }
-                            let c = l + BLOCK * (ly + BLOCK * lz);
-                            let sums = Sums {
-                                chi,
-                                v: [a[1][l], a[2][l], a[3][l]],
-                                t: [a[4][l], a[5][l], a[6][l]],
-                                a: [a[7][l], a[8][l], a[9][l]],
-                            };
-                            let fill = sample[3 * BLOCK_CELLS + c];
-                            if !(fill > 0.0) {
-                                continue; // only liquid cells are controlled
-                            }
-                            let v_e = [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]];
-                            let ch =
-                                element_change(&sums, v_e, this.config.mode, force, span, this.config.attraction_speed);
-                            comb[c].add(&ch);
-                            chi_all[c] += chi;
-                            for q in 0..3 {
-                                t_all[c][q] += sums.t[q];
-                            }
-                            if force.w_a > 0.0 {
-                                chi_att[c] += chi;
+                            for l in 0..BLOCK.min(this.size[0] - o[0]) {
+                                let c = l + BLOCK * (ly + BLOCK * lz);
+                                let total = comb[c].total();
+                                let rho = sample[4 * BLOCK_CELLS + c];
+                                let keep = if this.config.fade_gravity {
+                                    1.0 - chi_att[c].min(1.0)
+                                } else {
+                                    1.0
+                                };
+                                let idx = d.interior(o[0] + l, o[1] + ly, o[2] + lz);
+                                for a in 0..3 {
+                                    let f = rho * total[a] / span + g[a] * keep;
+                                    // SAFETY: each block's cells are written by this block's item only.
+                                    unsafe { *fp[a].get().add(idx) = f };
+                                }
+                                let fill = sample[3 * BLOCK_CELLS + c];
+                                if this.config.measure && chi_all[c] > 0.0 && fill > 0.0 {
+                                    let mut e2 = 0.0f32;
+                                    for q in 0..3 {
+                                        let hp = sample[q * BLOCK_CELLS + c] - t_all[c][q] / chi_all[c];
+                                        e2 += hp * hp;
+                                    }
+                                    energy += 0.5 * (fill * e2) as f64;
+                                    cells += 1.0;
+                                }
                             }
                         }
                     }
-                }
-            }
-            let mut energy = 0.0f64;
-            let mut cells = 0.0f64;
-            for lz in 0..BLOCK.min(this.size[2] - o[2]) {
-                for ly in 0..BLOCK.min(this.size[1] - o[1]) {
-                    if mask >> (ly + BLOCK * lz) & 1 == 0 && !this.forced[b] {
-                        continue; // a row without liquid that holds gravity already
-                    }
-                    for l in 0..BLOCK.min(this.size[0] - o[0]) {
-                        let c = l + BLOCK * (ly + BLOCK * lz);
-                        let total = comb[c].total();
-                        let rho = sample[4 * BLOCK_CELLS + c];
-                        let keep = if this.config.fade_gravity {
-                            1.0 - chi_att[c].min(1.0)
-                        } else {
-                            1.0
-                        };
-                        let idx = d.interior(o[0] + l, o[1] + ly, o[2] + lz);
-                        for a in 0..3 {
-                            let f = rho * total[a] / span + g[a] * keep;
-                            // SAFETY: each block's cells are written by this block's item only.
-                            unsafe { *fp[a].get().add(idx) = f };
-                        }
-                        let fill = sample[3 * BLOCK_CELLS + c];
-                        if this.config.measure && chi_all[c] > 0.0 && fill > 0.0 {
-                            let mut e2 = 0.0f32;
-                            for q in 0..3 {
-                                let hp = sample[q * BLOCK_CELLS + c] - t_all[c][q] / chi_all[c];
-                                e2 += hp * hp;
-                            }
-                            energy += 0.5 * (fill * e2) as f64;
-                            cells += 1.0;
-                        }
-                    }
-                }
-            }
-            // SAFETY: one writer per slot.
-            unsafe { *pb.get().add(s_idx) = [energy, cells, 1.0] };
+                    // SAFETY: one writer per slot.
+                    unsafe { *pb.get().add(s_idx) = [energy, cells, 1.0] };
+                },
+            )
         });
         for (k, v) in self.per_block.iter().enumerate() {
             self.forced[self.active[k] as usize] = v[2] > 0.0;
