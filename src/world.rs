@@ -76,7 +76,7 @@ impl World {
         timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
         timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));
         if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {
-            timers.time(Stage::StabilityCheck, || check(lbm))?;
+            timers.time(Stage::StabilityCheck, || check_with(lbm, par))?;
         }
         Ok(())
     }
@@ -92,7 +92,23 @@ impl World {
     }
 }
 
-/// Scan the fluid state; see [`Unstable`].
+/// Scan the fluid state in one parallel pass; see [`Unstable`].
+pub fn check_with(lbm: &LbmSolver, par: &Par) -> Result<(), Unstable> {
+    let (speed, bad) = lbm.scan(par);
+    if let Some(cell) = bad {
+        return Err(Unstable::NonFinite { step: lbm.time(), cell });
+    }
+    if speed > MAX_LATTICE_SPEED {
+        return Err(Unstable::TooFast {
+            step: lbm.time(),
+            speed,
+            limit: MAX_LATTICE_SPEED,
+        });
+    }
+    Ok(())
+}
+
+/// Scan the fluid state on the calling thread; see [`Unstable`].
 pub fn check(lbm: &LbmSolver) -> Result<(), Unstable> {
     if let Some(cell) = lbm.first_non_finite() {
         return Err(Unstable::NonFinite { step: lbm.time(), cell });

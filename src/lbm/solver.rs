@@ -587,6 +587,67 @@ impl LbmSolver {
         m2.sqrt()
     }
 
+    /// The stability scan in one parallel pass over the fluid runs: the
+    /// largest lattice speed, and the first fluid cell (0-based interior
+    /// coordinates, in run order) holding a non-finite population. A
+    /// non-finite population makes the cell's density non-finite, so the
+    /// speed pass finds it; the cell is located only then.
+    pub fn scan(&self, par: &Par) -> (f32, Option<[usize; 3]>) {
+        let runs = self.sweep.runs();
+        let odd = self.time % 2 == 1;
+        let chunk = runs.len().div_ceil(8 * par.thread_count()).max(64);
+        let mut parts = [(0.0f32, u32::MAX); 64];
+        let n = runs.len().div_ceil(chunk);
+        let parts = &mut parts[..n.min(64)];
+        let per = runs.len().div_ceil(parts.len().max(1)).max(1);
+        par.for_each_chunk_mut(parts, 1, |k, out| {
+            let (mut m2, mut bad) = (0.0f32, u32::MAX);
+            for (j, r) in runs.iter().enumerate().skip(k * per).take(per) {
+                let (start, len) = (r.start as usize, r.len as usize);
+                let f: [&[f32]; Q] = core::array::from_fn(|i| {
+                    if odd {
+                        let from = self.lattice.neighbour(start, OPP[i]);
+                        &self.lattice.plane(OPP[i])[from..from + len]
+                    } else {
+                        &self.lattice.plane(i)[start..start + len]
+                    }
+                });
+                let v = match &self.force_field {
+                    Some([x, y, z]) => {
+                        let (x, y, z) = (
+                            &x.as_slice()[start..start + len],
+                            &y.as_slice()[start..],
+                            &z.as_slice()[start..],
+                        );
+                        run_max_speed2(f, |k| [x[k], y[k], z[k]])
+                    }
+                    None => run_max_speed2(f, |_| self.config.body_force),
+                };
+                if !v.is_finite() && bad == u32::MAX {
+                    bad = j as u32;
+                }
+                m2 = m2.max(v);
+            }
+            out[0] = (m2, bad);
+        });
+        let m2 = parts
+            .iter()
+            .fold(0.0f32, |m, p| if p.0.is_finite() { m.max(p.0) } else { m });
+        let bad = parts.iter().map(|p| p.1).min().filter(|&b| b != u32::MAX);
+        let cell = bad.map(|j| {
+            let r = &runs[j as usize];
+            let (start, len) = (r.start as usize, r.len as usize);
+            let d = self.lattice.dims;
+            // the first slot of the run that is not finite (any plane, AA slot of this parity)
+            let k = (0..len)
+                .find(|&k| (0..Q).any(|i| !self.population(start + k, i).is_finite()))
+                .unwrap_or(0);
+            let p = d.coords(start + k);
+            [p[0] - 1, p[1] - 1, p[2] - 1]
+        });
+        (m2.sqrt(), cell)
+    }
+
     /// First fluid cell (0-based interior coordinates) whose slots hold a
     /// non-finite value, or `None` when the whole fluid state is finite.
     pub fn first_non_finite(&self) -> Option<[usize; 3]> {
@@ -620,6 +681,7 @@ fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
     // equal, known lengths let the cell loop run without bounds checks and vectorise
     let f: [&[f32]; Q] = f.map(|p| &p[..len]);
     let mut m2 = 0.0f32;
+    let mut bad = false;
     for k in 0..len {
         let g: [f32; Q] = core::array::from_fn(|i| f[i][k]);
         let (rho, [jx, jy, jz]) = density_momentum(&g);
@@ -629,9 +691,16 @@ fn run_max_speed2(f: [&[f32]; Q], force: impl Fn(usize) -> [f32; 3]) -> f32 {
             (jy + 0.5 * fo[1]) / rho,
             (jz + 0.5 * fo[2]) / rho,
         );
-        m2 = m2.max(ux * ux + uy * uy + uz * uz);
+        let u2 = ux * ux + uy * uy + uz * uz;
+        // `max` drops NaN: count non-finite cells apart, branch-free
+        bad |= !u2.is_finite();
+        m2 = m2.max(u2);
     }
-    m2
+    if bad {
+        f32::NAN
+    } else {
+        m2
+    }
 }
 
 /// The id of boundary velocity `v` in the table, registering it if new (at most 15).
