@@ -327,7 +327,11 @@ impl FreeSurface {
                 // mass, so nothing moves it and nothing stops it.
                 let (mut fluid_nb, mut gas_nb, mut liquid_nb) = (false, false, false);
                 for i in 1..Q {
-                    let k = resolve(lattice, lattice.neighbour(x as usize, i)).1;
+                    let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
+                    if n == x as usize {
+                        // its own periodic image (a one-cell-thick periodic axis) is no neighbour
+                        continue;
+                    }
                     fluid_nb |= k == cell::FLUID;
                     gas_nb |= k == cell::GAS;
                     liquid_nb |= cell::is_liquid(k);
