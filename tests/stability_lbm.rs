@@ -10,7 +10,7 @@
 //! | body force 0.1 per cell | stops as too fast within a few steps |
 //! | τ = 0.5 (zero viscosity) | refused when the solver is built |
 //! | one-cell-thin plate in a channel | finite, max speed < 0.35 |
-//! //! | free-surface column hitting the far wall and lid | finite, mass within 1 % (used to stop: a droplet on the one-cell periodic axis counted its own image as a neighbour and was never emptied; fixed) |
+//! | free-surface column hitting the far wall and lid | finite, mass within 1 % (used to stop: a droplet on the one-cell periodic axis counted its own image as a neighbour and was never emptied; fixed) |
 
 use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmError, LbmSolver, Phase};
 use detailflow::par::Par;
