@@ -253,6 +253,8 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         par.install(|| -> anyhow::Result<()> {
             ctl.step(&mut sph, &par)?;
             sph.timers = Default::default();
+            ctl.stats.phase_seconds = [0.0; 4];
+            ctl.stats.updates = 0;
             for _ in 0..steps {
                 ctl.step(&mut sph, &par)?;
             }
@@ -267,6 +269,14 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
              mean coverage {:.3}",
             100.0 * share,
             ctl.stats.mean_coverage
+        ));
+        let phases = ctl
+            .stats
+            .phase_seconds
+            .map(|p| 1e3 * p / ctl.stats.updates.max(1) as f64);
+        log(&format!(
+            "  per update: bin {:.2} ms, gather {:.2} ms, scatter {:.2} ms, apply {:.2} ms",
+            phases[0], phases[1], phases[2], phases[3]
         ));
         out.push(
             Json::obj()

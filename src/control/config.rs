@@ -86,6 +86,6 @@ pub struct ControlStats {
     pub blocks_visited: usize,
     pub blocks_total: usize,
     /// Seconds spent per phase over all updates: evaluate + bin, sample,
-    /// gather, scatter (LBM); evaluate + gather, scatter (SPH, two entries).
+    /// gather, scatter (LBM); bin, evaluate + gather, scatter, apply (SPH).
     pub phase_seconds: [f64; 4],
 }

@@ -119,6 +119,7 @@ impl SphControl {
         let mut covered = 0usize;
         let mut coverage = 0.0f64;
         let mut counted = 0usize;
+        let clock = std::time::Instant::now();
         // 1–2: evaluate and gather.
         for (s, set) in self.sets.iter_mut().enumerate() {
             self.active[s] = set.evaluate(t);
@@ -191,6 +192,7 @@ impl SphControl {
             0.0
         };
         self.stats.mean_coverage = if counted > 0 { coverage / counted as f64 } else { 0.0 };
+        let gathered = clock.elapsed().as_secs_f64();
         // 3: scatter per fluid particle.
         let n = sph.particles().len();
         self.dv.clear();
@@ -263,6 +265,7 @@ impl SphControl {
             });
             self.dv = dv;
         }
+        let scattered = clock.elapsed().as_secs_f64();
         let p = sph.particles_mut();
         let mut energy = 0.0f64;
         let mut controlled = 0usize;
@@ -278,6 +281,10 @@ impl SphControl {
                 controlled += 1;
             }
         }
+        let applied = clock.elapsed().as_secs_f64();
+        self.stats.phase_seconds[1] += gathered;
+        self.stats.phase_seconds[2] += scattered - gathered;
+        self.stats.phase_seconds[3] += applied - scattered;
         let u = self.stats.updates as f64;
         self.stats.high_pass_energy = energy;
         self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * u + energy) / (u + 1.0);
