@@ -2,7 +2,7 @@
 //! into a target through the neighbour grid, and extreme strengths.
 
 use detailflow::control::functions::MovingSphere;
-use detailflow::control::{ControlConfig, ControlMode, ControlSet, Keys, Motion, SetParams, SphControl};
+use detailflow::control::{ControlConfig, ControlMode, ControlSet, Keys, Motion, SetParams, SphControl, SphMethod};
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
 
@@ -110,7 +110,7 @@ fn eq9_on_particles() {
 /// Water resting in a 40 cm tank (spacing 2.5 cm, DFSPH) and a target sphere
 /// (radius 8 cm, centre 10 cm above the surface) sampled every 4 cm.
 /// Returns the particles inside the target after `steps`.
-fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize) -> usize {
+fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize, interval: u64) -> usize {
     let d = 0.025;
     let par = Par::threads(2).unwrap();
     let mut walls = Boundary::new();
@@ -136,6 +136,7 @@ fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize) -> usize {
         vec![set],
         ControlConfig {
             mode,
+            interval,
             fade_gravity: true,
             ..ControlConfig::sph()
         },
@@ -160,22 +161,174 @@ fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize) -> usize {
 /// Attraction (w_a = 300 m/s², gravity faded inside the target) lifts water
 /// into the empty target touching the surface from above: after 200 steps
 /// (≈ 0.4 s) more than 40 particles sit inside it (its volume holds ~137 at
-/// rest spacing).
+/// rest spacing), with updates every step and every 4 steps (change held in
+/// between).
 #[test]
 fn attraction_draws_particles_into_a_target() {
-    let inside = tank_target(300.0, 0.0, ControlMode::DetailPreserving, 200);
-    eprintln!("{inside} particles in the target");
-    assert!(inside > 40, "{inside} particles in the target");
+    for interval in [1, 4] {
+        let inside = tank_target(300.0, 0.0, ControlMode::DetailPreserving, 200, interval);
+        eprintln!("interval {interval}: {inside} particles in the target");
+        assert!(inside > 40, "interval {interval}: {inside} particles in the target");
+    }
 }
 
 /// Strengths up to 1e6 in both modes run 120 steps without tripping the
-/// SPH stability guard (finite, in the domain, density in band).
+/// SPH stability guard (finite, in the domain, density in band), also with
+/// the change held over 4 steps.
 #[test]
 fn extreme_strengths_on_particles_stay_finite() {
-    for (w_a, w_v, mode) in [
-        (1e6, 1e6, ControlMode::Direct),
-        (-1e6, 1e6, ControlMode::DetailPreserving),
+    for (w_a, w_v, mode, interval) in [
+        (1e6, 1e6, ControlMode::Direct, 1),
+        (-1e6, 1e6, ControlMode::DetailPreserving, 1),
+        (1e6, 1e6, ControlMode::DetailPreserving, 4),
     ] {
-        tank_target(w_a, w_v, mode, 120);
+        tank_target(w_a, w_v, mode, 120, interval);
+    }
+}
+
+/// A small linear congruential generator (uniform in [0, 1)).
+struct Rng(u64);
+impl Rng {
+    fn f(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+}
+
+/// Per particle velocity change, per set `[α_i, ṽ_i]`, controlled count, high-pass energy.
+type Outcome = (Vec<[f32; 3]>, Vec<Vec<[f32; 4]>>, usize, f64);
+
+/// A random configuration: a jittered block of 24³ fluid particles (spacing
+/// 2 cm) with holes and random velocities, moved by two DFSPH steps, and 3000
+/// control particles scattered over a box that pokes out of the fluid (a
+/// corner of the fluid is out of reach), with
+/// random velocities, influences and two kernel radii (two sets, one
+/// repelling), built afresh per call. Returns what one update with
+/// `method` did.
+fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcome {
+    let d = 0.02f32;
+    let par = Par::threads(2).unwrap();
+    let mut rng = Rng(2024);
+    let mut cfg = SphConfig::water(d, ([-0.3; 3], [0.8; 3]));
+    cfg.gravity = [0.0; 3];
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), Boundary::new(), &par).unwrap();
+    let mut pts = Vec::new();
+    for p in box_lattice([0.0; 3], [0.48; 3], d) {
+        if rng.f() < 0.15 {
+            continue; // holes: coverage below 1, attraction acts
+        }
+        pts.push(p.map(|c| c + 0.2 * d * (rng.f() - 0.5)));
+    }
+    let vel: Vec<[f32; 3]> = (0..pts.len())
+        .map(|_| [0; 3].map(|_: i32| 0.2 * (rng.f() - 0.5)))
+        .collect();
+    let index = std::cell::Cell::new(0usize);
+    sph.add_fluid(&pts, |_| {
+        let i = index.get();
+        index.set(i + 1);
+        vel[i]
+    })
+    .unwrap();
+    for _ in 0..2 {
+        sph.step(&par).unwrap();
+    }
+    let mut sets = Vec::new();
+    for (name, n, h, w_a) in [("a", 2000usize, 0.07f32, 30.0f32), ("b", 1000, 0.11, -10.0)] {
+        let cp: Vec<[f32; 3]> = (0..n).map(|_| [0; 3].map(|_: i32| 0.15 + 0.6 * rng.f())).collect();
+        let cv: Vec<[f32; 3]> = (0..n).map(|_| [0; 3].map(|_: i32| rng.f() - 0.5)).collect();
+        let mut set = ControlSet::new(
+            name,
+            Motion::Keys(Keys::fixed(&cp).unwrap().with_velocities(vec![cv]).unwrap()),
+            SetParams {
+                radius: Some(h),
+                spacing: Some(0.03),
+                w_a,
+                w_v: 8.0,
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        for v in set.influence.iter_mut() {
+            *v = 0.5 + rng.f();
+        }
+        sets.push(set);
+    }
+    let config = ControlConfig {
+        mode,
+        interval,
+        fade_gravity: true,
+        ..ControlConfig::sph()
+    };
+    let mut ctl = SphControl::with_method(sets, config, &sph, method).unwrap();
+    let before: Vec<[f32; 3]> = (0..sph.particles().len())
+        .map(|i| sph.particles().velocity(i))
+        .collect();
+    ctl.update(&mut sph, &par);
+    let p = sph.particles();
+    let change = (0..p.len())
+        .map(|i| {
+            let v = p.velocity(i);
+            [0, 1, 2].map(|a| v[a] - before[i][a])
+        })
+        .collect();
+    let per_set = ctl
+        .sets()
+        .iter()
+        .map(|s| (0..s.len()).map(|i| [s.alpha[i], s.tx[i], s.ty[i], s.tz[i]]).collect())
+        .collect();
+    (
+        change,
+        per_set,
+        ctl.stats.controlled_elements,
+        ctl.stats.high_pass_energy,
+    )
+}
+
+/// The binned pair search (the default) against the pairwise reference on a
+/// random configuration, both modes, every step and held over 4 steps: both
+/// visit the same pairs with the same weights and differ only in f32
+/// summation order. Every particle's velocity change agrees within 1e-4 of
+/// the largest change (plus 1e-7 m/s), every α_i and ṽ_i within 1e-4, the
+/// controlled count within 0.1 % and the high-pass energy within 1e-3.
+#[test]
+fn binned_matches_pairwise_on_a_random_configuration() {
+    for (mode, interval) in [
+        (ControlMode::DetailPreserving, 1),
+        (ControlMode::Direct, 1),
+        (ControlMode::DetailPreserving, 4),
+    ] {
+        let (fast, fast_sets, fast_n, fast_e) = random_changes(SphMethod::Binned, mode, interval);
+        let (exact, exact_sets, exact_n, exact_e) = random_changes(SphMethod::Pairwise, mode, interval);
+        let norm = |v: &[f32; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let largest = exact.iter().map(norm).fold(0.0f32, f32::max);
+        let worst = fast
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| norm(&[a[0] - b[0], a[1] - b[1], a[2] - b[2]]))
+            .fold(0.0f32, f32::max);
+        let moved = exact.iter().filter(|v| norm(v) > 0.0).count();
+        eprintln!(
+            "{mode:?} interval {interval}: {moved} of {} particles changed, largest change {largest:.3e} m/s, worst \
+             deviation {worst:.3e} ({:.2e} of it); controlled {fast_n} vs {exact_n}; energy {fast_e:.5e} vs {exact_e:.5e}",
+            exact.len(),
+            worst / largest
+        );
+        assert!(
+            largest > 1e-3 && moved > exact.len() / 2 && moved < exact.len(),
+            "the configuration must be partly controlled"
+        );
+        assert!(worst <= 1e-4 * largest + 1e-7, "worst deviation {worst} of {largest}");
+        let mut set_worst = 0.0f32;
+        for (a, b) in fast_sets.iter().flatten().zip(exact_sets.iter().flatten()) {
+            for c in 0..4 {
+                set_worst = set_worst.max((a[c] - b[c]).abs());
+            }
+        }
+        assert!(set_worst <= 1e-4, "alpha / filtered velocity deviate by {set_worst}");
+        assert!(fast_n.abs_diff(exact_n) * 1000 <= exact_n, "{fast_n} vs {exact_n}");
+        assert!((fast_e - exact_e).abs() <= 1e-3 * exact_e, "{fast_e} vs {exact_e}");
     }
 }

@@ -194,106 +194,156 @@ pub fn raster(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyh
     Ok(out)
 }
 
-/// `control_sph`: the horse of paper Fig. 6 in numbers — 266k fluid
-/// particles (a 64³ block resting in a tank, DFSPH) and 69k control
-/// particles (41³ at 1.5 spacings, h = 3.75 spacings) filling the block and
-/// turning slowly about the vertical axis, forces every step.
-/// `control_share` is the control stage's share of the step time.
-///
-/// # Errors
-/// Thread start-up, set-up, or an unstable step.
-pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
+/// Update interval of the second `control_sph` measurement.
+const HELD_INTERVAL: u64 = 8;
+
+/// What one `control_sph` run measured.
+struct SphRun {
+    share: f64,
+    control_ms: f64,
+    step_ms: f64,
+    particle_steps: f64,
+    seconds: f64,
+    coverage: f64,
+    /// Per update: bin, gather, scatter, combine + apply (ms).
+    phases: [f64; 4],
+    fluid: usize,
+    boundary: usize,
+}
+
+/// One `control_sph` run: set up, one step, then `steps` timed steps.
+fn sph_run(quick: bool, par: &Par, interval: u64, steps: usize) -> anyhow::Result<SphRun> {
     use crate::control::SphControl;
     use crate::sph::{box_lattice, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
     let (side, per_axis) = if quick { (32usize, 21usize) } else { (64, 41) };
     let d = 0.01f32;
     let l = side as f32 * d;
+    let mut walls = Boundary::new();
+    walls.add_tank([0.0; 3], [l, 1.5 * l, l], d, 2, false);
+    let mut cfg = SphConfig::water(d, ([-0.1 * l; 3], [1.1 * l, 1.6 * l, 1.1 * l]));
+    cfg.dt_max = 1e-3;
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, par)?;
+    sph.add_fluid(&box_lattice([0.0; 3], [l, l, l], d), |_| [0.0; 3])?;
+    let s = 1.5 * d;
+    let c = 0.5 * l;
+    let pts: Vec<[f32; 3]> = (0..per_axis.pow(3))
+        .map(|i| {
+            let q = [i % per_axis, (i / per_axis) % per_axis, i / (per_axis * per_axis)];
+            q.map(|k| c + (k as f32 - (per_axis - 1) as f32 / 2.0) * s)
+        })
+        .collect();
+    let omega = 0.5f32;
+    let vel: Vec<[f32; 3]> = pts
+        .iter()
+        .map(|p| [-omega * (p[2] - c), 0.0, omega * (p[0] - c)])
+        .collect();
+    let set = ControlSet::new(
+        "horse",
+        Motion::Keys(Keys::fixed(&pts)?.with_velocities(vec![vel])?),
+        SetParams {
+            w_a: 5.0,
+            w_v: 5.0,
+            ..SetParams::default()
+        },
+    )?;
+    let config = ControlConfig {
+        interval,
+        ..ControlConfig::sph()
+    };
+    let mut ctl = SphControl::new(vec![set], config, &sph)?;
+    let t0 = Instant::now();
+    par.install(|| -> anyhow::Result<()> {
+        ctl.step(&mut sph, par)?;
+        sph.timers = Default::default();
+        ctl.stats.phase_seconds = [0.0; 4];
+        ctl.stats.updates = 0;
+        for _ in 0..steps {
+            ctl.step(&mut sph, par)?;
+        }
+        Ok(())
+    })?;
+    let total = sph.timers.total().as_secs_f64();
+    Ok(SphRun {
+        share: sph.timers.share(Stage::Control),
+        control_ms: 1e3 * sph.timers.seconds(Stage::Control) / steps as f64,
+        step_ms: 1e3 * total / steps as f64,
+        particle_steps: sph.particles().len() as f64 * steps as f64 / total,
+        seconds: t0.elapsed().as_secs_f64(),
+        coverage: ctl.stats.mean_coverage,
+        phases: ctl
+            .stats
+            .phase_seconds
+            .map(|p| 1e3 * p / ctl.stats.updates.max(1) as f64),
+        fluid: sph.particles().len(),
+        boundary: sph.boundary().len(),
+    })
+}
+
+/// `control_sph`: the horse of paper Fig. 6 in numbers — 262k fluid
+/// particles (a 64³ block resting in a tank, DFSPH) and 69k control
+/// particles (41³ at 1.5 spacings, h = 3.75 spacings) filling the block and
+/// turning slowly about the vertical axis, forces every step.
+/// `control_share` is the control stage's share of the step time; the
+/// per-update pass times are `bin_ms`, `gather_ms`, `scatter_ms`, `apply_ms`
+/// (combine and apply). A second run of the same scene updates every
+/// `held_interval` steps and holds the change in between
+/// (`held_control_share`, `held_control_ms_per_step`); both runs time the
+/// same steps (after one warm-up step, before the block starts to settle).
+///
+/// # Errors
+/// Thread start-up, set-up, or an unstable step.
+pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
     let steps = if quick { 6 } else { 8 };
+    let control_particles = if quick { 21usize.pow(3) } else { 41usize.pow(3) };
     let mut out = Vec::new();
     for &t in threads {
         let par = Par::threads(t)?;
-        let mut walls = Boundary::new();
-        walls.add_tank([0.0; 3], [l, 1.5 * l, l], d, 2, false);
-        let mut cfg = SphConfig::water(d, ([-0.1 * l; 3], [1.1 * l, 1.6 * l, 1.1 * l]));
-        cfg.dt_max = 1e-3;
-        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par)?;
-        sph.add_fluid(&box_lattice([0.0; 3], [l, l, l], d), |_| [0.0; 3])?;
-        let s = 1.5 * d;
-        let c = 0.5 * l;
-        let pts: Vec<[f32; 3]> = (0..per_axis.pow(3))
-            .map(|i| {
-                let q = [i % per_axis, (i / per_axis) % per_axis, i / (per_axis * per_axis)];
-                q.map(|k| c + (k as f32 - (per_axis - 1) as f32 / 2.0) * s)
-            })
-            .collect();
-        let omega = 0.5f32;
-        let vel: Vec<[f32; 3]> = pts
-            .iter()
-            .map(|p| [-omega * (p[2] - c), 0.0, omega * (p[0] - c)])
-            .collect();
-        let set = ControlSet::new(
-            "horse",
-            Motion::Keys(Keys::fixed(&pts)?.with_velocities(vec![vel])?),
-            SetParams {
-                w_a: 5.0,
-                w_v: 5.0,
-                ..SetParams::default()
-            },
-        )?;
-        let h = set.kernel().radius();
-        let mut ctl = SphControl::new(vec![set], ControlConfig::sph(), &sph)?;
-        let n = sph.particles().len();
+        let every = sph_run(quick, &par, 1, steps)?;
+        let held = sph_run(quick, &par, HELD_INTERVAL, HELD_INTERVAL as usize)?;
         log(&format!(
-            "control_sph: {n} fluid + {} boundary particles, {} control particles (h {:.2} spacings), {steps} steps",
-            sph.boundary().len(),
-            pts.len(),
-            h / d
+            "control_sph: {} fluid + {} boundary particles, {control_particles} control particles (h 3.75 \
+             spacings), {steps} steps",
+            every.fluid, every.boundary
         ));
-        let t0 = Instant::now();
-        par.install(|| -> anyhow::Result<()> {
-            ctl.step(&mut sph, &par)?;
-            sph.timers = Default::default();
-            ctl.stats.phase_seconds = [0.0; 4];
-            ctl.stats.updates = 0;
-            for _ in 0..steps {
-                ctl.step(&mut sph, &par)?;
-            }
-            Ok(())
-        })?;
-        let secs = t0.elapsed().as_secs_f64();
-        let share = sph.timers.share(Stage::Control);
-        let step_ms = 1e3 * sph.timers.total().as_secs_f64() / steps as f64;
-        let control_ms = 1e3 * sph.timers.seconds(Stage::Control) / steps as f64;
         log(&format!(
-            "  {t} thread(s): control {:.1} % of the step time ({control_ms:.1} ms of {step_ms:.1} ms per step), \
-             mean coverage {:.3}",
-            100.0 * share,
-            ctl.stats.mean_coverage
+            "  {t} thread(s): control {:.1} % of the step time ({:.1} ms of {:.1} ms per step), mean coverage {:.3}",
+            100.0 * every.share,
+            every.control_ms,
+            every.step_ms,
+            every.coverage
         ));
-        let phases = ctl
-            .stats
-            .phase_seconds
-            .map(|p| 1e3 * p / ctl.stats.updates.max(1) as f64);
+        let p = every.phases;
         log(&format!(
-            "  per update: bin {:.2} ms, gather {:.2} ms, scatter {:.2} ms, apply {:.2} ms",
-            phases[0], phases[1], phases[2], phases[3]
+            "  per update: bin {:.2} ms, gather {:.2} ms, scatter {:.2} ms, combine + apply {:.2} ms",
+            p[0], p[1], p[2], p[3]
+        ));
+        log(&format!(
+            "  update every {HELD_INTERVAL} steps, change held in between: control {:.1} % of the step time \
+             ({:.1} ms of {:.1} ms per step)",
+            100.0 * held.share,
+            held.control_ms,
+            held.step_ms
         ));
         out.push(
             Json::obj()
                 .with("case", "control_sph")
                 .with("threads", t)
-                .with("control_share", share)
-                .with("control_ms_per_step", control_ms)
-                .with("step_ms", step_ms)
-                .with(
-                    "particle_steps_per_s",
-                    n as f64 * steps as f64 / sph.timers.total().as_secs_f64(),
-                )
-                .with("fluid_particles", n)
-                .with("control_particles", pts.len())
+                .with("control_share", every.share)
+                .with("control_ms_per_step", every.control_ms)
+                .with("step_ms", every.step_ms)
+                .with("particle_steps_per_s", every.particle_steps)
+                .with("fluid_particles", every.fluid)
+                .with("control_particles", control_particles)
                 .with("steps", steps)
-                .with("seconds", secs)
-                .with("quick", quick),
+                .with("seconds", every.seconds)
+                .with("quick", quick)
+                .with("bin_ms", p[0])
+                .with("gather_ms", p[1])
+                .with("scatter_ms", p[2])
+                .with("apply_ms", p[3])
+                .with("held_interval", HELD_INTERVAL)
+                .with("held_control_share", held.share)
+                .with("held_control_ms_per_step", held.control_ms),
         );
     }
     Ok(out)

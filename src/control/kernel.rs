@@ -36,6 +36,12 @@ impl ControlKernel {
         self.h2
     }
 
+    /// The normalisation `315 / (64 π h⁹)`: `W = norm · (h² − d²)³` inside `h`.
+    #[inline(always)]
+    pub fn norm(&self) -> f32 {
+        self.norm
+    }
+
     /// `W(d, h)` from `d²`.
     #[inline(always)]
     pub fn w(&self, d2: f32) -> f32 {

@@ -12,7 +12,8 @@
 //! | `forces.rs` | eqs. 6–9 on one element: bounded velocity blend, normalised attraction; [`ControlMode`] | eqs. 6–9 |
 //! | `raster.rs` | block-row kernels of the lattice raster (vector body + scalar twin) | §4 |
 //! | `lbm.rs` | [`LbmControl`]: bin to blocks with early reject, sample, gather α_i/ṽ_i, scatter forces | eqs. 4, 8; §4 |
-//! | `sph.rs` | [`SphControl`]: the same through the SPH neighbour grid | §4 |
+//! | `bins.rs` | fluid particles binned into padded rows for the SPH passes; SIMD gather and scatter over row runs | §4 |
+//! | `sph.rs` | [`SphControl`]: bin, gather α_i/ṽ_i, scatter element sums, combine; pairwise reference; held change for `interval > 1` | eqs. 4, 9; §4 |
 //! | `mvc.rs` | [`mvc::MeanValueCoords`]: mean value coordinates of points against a closed mesh (Ju, Schaefer, Warren 2005) | §3.1 (b) |
 //! | `mesh_target.rs` | [`mesh_target::MeshTarget`]: regular interior samples of a closed mesh moved with an animated mesh through MVC; mesh sequences | §3.1 (b) |
 //! | `recorded.rs` | [`recorded::read_recording`]: SPH particle subsets (by id) or LBM tracers read back from a frame dump | §3.1 (c) |
@@ -22,6 +23,7 @@
 //! cells and steps; SPH: metres and seconds); see [`set`] for what `w_a` and
 //! `w_v` measure.
 
+pub mod bins;
 pub mod config;
 pub mod error;
 pub mod forces;
@@ -42,5 +44,5 @@ pub use forces::ControlMode;
 pub use kernel::ControlKernel;
 pub use lbm::LbmControl;
 pub use set::{ControlFunction, ControlSet, Motion, SetParams};
-pub use sph::SphControl;
+pub use sph::{SphControl, SphMethod};
 pub use track::{Keys, Timing};

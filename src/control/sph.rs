@@ -2,48 +2,255 @@
 //! acceleration structures can be used to efficiently query fluid particles
 //! in the neighborhood of a control particle").
 //!
-//! One [`SphControl::update`] (after an SPH step, every `interval` steps):
+//! One [`SphControl::update`] (after the first SPH step, then every
+//! `interval` steps):
 //!
 //! 1. **evaluate** each set's time track at the solver's time;
-//! 2. **gather** per control particle through the SPH neighbour grid
-//!    ([`crate::sph::Grid::for_each_within`]): coverage `α_i` (eq. 4 with
-//!    `V_e` the particle volume `m/ρ₀`) and the filtered velocity
-//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3). The grid holds the positions of
-//!    the step's start, so the query reaches one spacing further and the
-//!    distance is taken from the current positions;
-//! 3. **scatter** per fluid particle through a cell grid over the control
-//!    particles (cell = `h`, built per update, reused): the element sums of
-//!    [`super::forces`], the bounded change of eqs. 6, 7, 9 over
-//!    `span = interval · dt`, added to the particle's velocity ("integrating
-//!    f(e) gives the new velocity v'(e) that is then used for the next SPH
-//!    step", §3.2). With gravity fading, `−g min(1, χ) span` is added inside
-//!    attraction zones.
+//! 2. **bin** the fluid particles within reach of the sets (their bounding
+//!    box grown by `h`) into padded rows of cells along x, positions and
+//!    velocities copied in row order ([`super::bins`]; cells `d × 2d × 2d`,
+//!    `d` the fluid spacing). Particles outside the box are rejected there;
+//! 3. **gather** per control particle: coverage `α_i` (eq. 4 with `V_e` the
+//!    particle volume `m/ρ₀`) and the filtered velocity
+//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), over the fluid within `h` as a
+//!    few contiguous runs of the rows its kernel ball reaches, a SIMD vector
+//!    at a time;
+//! 4. **scatter** per control particle the element sums of
+//!    [`super::forces`] (χ, control velocity, filtered velocity, attraction
+//!    direction) into per-particle planes in row order, over the same runs.
+//!    Control particles are sorted into tiles of `2h + 6d` in (y, z); tiles
+//!    of one of four colours reach disjoint rows and run in parallel;
+//! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
+//!    over `span = interval · dt` ([`super::forces::element_change`], sets
+//!    combined as a convex blend), added to the particle's velocity
+//!    ("integrating f(e) gives the new velocity v'(e) that is then used for
+//!    the next SPH step", §3.2). With gravity fading, `−g min(1, χ) span` is
+//!    added inside attraction zones.
+//!
+//! **Exactness.** Nothing is approximated: the binned search visits exactly
+//! the pairs with `d < h` (current positions) with the weights of eq. 5, so
+//! it differs from the pairwise reference ([`SphMethod::Pairwise`]: per
+//! control particle through the SPH grid, per fluid particle through a cell
+//! grid over the control particles) only in f32 summation order — on a
+//! random configuration every particle's change agrees within ~1e-6 of the
+//! largest change (`tests/control_sph.rs` asserts 1e-4).
+//!
+//! **Cost** (`bench --case control_sph`, 262k fluid and 69k control
+//! particles, `h` = 3.75 d, 2 threads): the reference spends ~2700 SPH-grid
+//! candidates per control particle in the gather and ~420 per fluid
+//! particle in the scatter; the runs take ~53 vectors of 16 lanes per
+//! control particle and pass, ~4–5× less time in all. With every step
+//! updated the control stays the larger part of an SPH step's cost at this
+//! density (each fluid particle sees ~65 control particles); see below.
+//!
+//! **Interval.** With `interval > 1` the change over `span = interval · dt`
+//! is computed once and its `1/interval` share is held per particle in
+//! [`Attr::ControlX`]… (allocated only then; the planes follow the solver's
+//! reorders and removals) and added at this and each following step until
+//! the next update, as the lattice holds its forces (§4). In between, a step
+//! costs one pass over the velocities.
 //!
 //! Units are SI: positions in metres, velocities in m/s, `w_a` in m/s²,
-//! `w_v` in 1/s. With `interval > 1` the change of the whole interval is
-//! applied at once (an impulse); the default is every step.
+//! `w_v` in 1/s. Memory once warm: the bins (7 floats per binned particle),
+//! [`PLANES`] floats per binned particle and set, and nothing allocated per
+//! step.
 
+// Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::bins::{self, Emitter, FluidBins, Planes, SyncPtr, NONE, PLANES};
 use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
-use super::forces::{element_change, Combined, SetForce, Sums};
+use super::forces::{element_change, Combined, ControlMode, SetForce, Sums};
 use super::set::ControlSet;
 use crate::metrics::Stage;
 use crate::par::Par;
-use crate::sph::{core, Grid, Kernel, PressureSolver, SphError, SphSolver, StepReport};
+use crate::sph::{core, Attr, Grid, Kernel, PressureSolver, SphError, SphSolver, StepReport};
+use std::time::Instant;
+
+/// How [`SphControl`] finds the pairs of fluid and control particles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SphMethod {
+    /// Fluid binned into padded rows of cells each update, SIMD runs per
+    /// control particle for both passes ([`super::bins`]).
+    #[default]
+    Binned,
+    /// The reference: per control particle through the SPH neighbour grid,
+    /// per fluid particle through a cell grid over the control particles.
+    Pairwise,
+}
+
+/// Row cells are this many fluid spacings across in y and z (x: one).
+const ROW_CELL: f32 = 2.0;
+/// The held per-step change (`interval > 1`).
+const HELD: [Attr; 3] = [Attr::ControlX, Attr::ControlY, Attr::ControlZ];
+/// Slots per work item of the final pass.
+const FINISH_CHUNK: usize = 4096;
 
 /// The control layer of an SPH run.
 pub struct SphControl {
     pub config: ControlConfig,
+    /// Pair search; both give the same result to f32 rounding.
+    pub method: SphMethod,
     sets: Vec<ControlSet>,
-    /// Per set: a grid over the domain grown by `h`, cell `h`.
+    active: Vec<bool>,
+    forces: Vec<SetForce>,
+    gathered: Vec<[f32; 4]>,
+    // binned
+    bins: FluidBins,
+    /// Per set: [`PLANES`] planes of element sums in slot order.
+    acc: Planes,
+    keys: Vec<u32>,
+    order: Vec<u32>,
+    tile_start: Vec<u32>,
+    partials: Vec<(f64, usize)>,
+    // pairwise
+    /// Per set: a grid over the domain grown by `h`, cell `h` (built on first use).
     grids: Vec<Grid>,
     /// Per set: indices of the particles inside that grid at the last update.
     inside: Vec<Vec<u32>>,
-    active: Vec<bool>,
     scratch: [Vec<f32>; 3],
-    gathered: Vec<[f32; 4]>,
     dv: Vec<[f32; 4]>,
+    /// The solver's step count at the last update.
+    last_update: Option<u64>,
     pub stats: ControlStats,
+}
+
+/// What the per-element combination of the sets needs.
+#[derive(Clone, Copy)]
+struct Finish {
+    mode: ControlMode,
+    span: f32,
+    attraction_speed: f32,
+    fade: bool,
+    gravity: [f32; 3],
+}
+
+impl Finish {
+    /// The velocity change of one element and its high-pass energy density
+    /// `|v_e − ṽ_f|²`, or `None` outside every set's reach. `sums(s)` gives
+    /// set `s`'s element sums.
+    #[inline(always)]
+    fn element(
+        &self,
+        forces: &[SetForce],
+        active: &[bool],
+        v_e: [f32; 3],
+        mut sums: impl FnMut(usize) -> Sums,
+    ) -> Option<([f32; 3], f32)> {
+        let mut comb = Combined::default();
+        let (mut chi_all, mut t_all, mut chi_att) = (0.0f32, [0.0f32; 3], 0.0f32);
+        for (s, &force) in forces.iter().enumerate() {
+            if !active[s] {
+                continue;
+            }
+            let sums = sums(s);
+            if !(sums.chi > 0.0) {
+                continue;
+            }
+            comb.add(&element_change(
+                &sums,
+                v_e,
+                self.mode,
+                force,
+                self.span,
+                self.attraction_speed,
+            ));
+            chi_all += sums.chi;
+            for a in 0..3 {
+                t_all[a] += sums.t[a];
+            }
+            if force.w_a > 0.0 {
+                chi_att += sums.chi;
+            }
+        }
+        if !(chi_all > 0.0) {
+            return None;
+        }
+        let mut d = comb.total();
+        if self.fade {
+            for a in 0..3 {
+                d[a] -= self.gravity[a] * chi_att.min(1.0) * self.span;
+            }
+        }
+        let hp: f32 = (0..3).map(|a| (v_e[a] - t_all[a] / chi_all).powi(2)).sum();
+        Some((d, hp))
+    }
+}
+
+/// Coverage `α_i` and filtered velocity `ṽ_i` from the gathered fluid sums
+/// `[Σ V_e W, Σ V_e W v_e]` (times `scale`); returns the well-covered count
+/// and the coverage sum.
+fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]], scale: f32) -> (usize, f64) {
+    let (mut covered, mut coverage) = (0usize, 0.0f64);
+    for (i, g) in gathered.iter().enumerate() {
+        let g = g.map(|x| x * scale);
+        set.alpha[i] = 1.0 - g[0].min(1.0);
+        let tv = if g[0] > 0.0 {
+            [g[1] / g[0], g[2] / g[0], g[3] / g[0]]
+        } else {
+            [set.vx[i], set.vy[i], set.vz[i]]
+        };
+        (set.tx[i], set.ty[i], set.tz[i]) = (tv[0], tv[1], tv[2]);
+        covered += usize::from(set.alpha[i] < 0.1);
+        coverage += 1.0 - set.alpha[i] as f64;
+    }
+    (covered, coverage)
+}
+
+/// The gather of a chunk of control particles, in one SIMD dispatch.
+struct GatherChunk<'a> {
+    bins: &'a FluidBins,
+    pos: [&'a [f32]; 3],
+    first: usize,
+    out: &'a mut [[f32; 4]],
+    h2: f32,
+    reach: f32,
+}
+
+impl pulp::WithSimd for GatherChunk<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let [x, y, z] = self.pos;
+        for (j, o) in self.out.iter_mut().enumerate() {
+            let i = self.first + j;
+            *o = bins::gather(simd, self.bins, [x[i], y[i], z[i]], self.h2, self.reach);
+        }
+    }
+}
+
+/// The scatter of one tile's control particles, in one SIMD dispatch.
+struct ScatterTile<'a> {
+    bins: &'a FluidBins,
+    set: &'a ControlSet,
+    ids: &'a [u32],
+    acc: [SyncPtr; PLANES],
+    h2: f32,
+    reach: f32,
+    attract: bool,
+}
+
+impl pulp::WithSimd for ScatterTile<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let set = self.set;
+        let norm = set.volume() * set.kernel().norm();
+        for &i in self.ids {
+            let i = i as usize;
+            let e = Emitter {
+                p: [set.x[i], set.y[i], set.z[i]],
+                weight: norm * set.influence[i],
+                v: [set.vx[i], set.vy[i], set.vz[i]],
+                t: [set.tx[i], set.ty[i], set.tz[i]],
+                alpha: set.alpha[i],
+            };
+            // SAFETY: see `SphControl::scatter_set`: tiles of one colour run
+            // together and reach disjoint rows of cells.
+            unsafe { bins::scatter(simd, self.bins, &e, self.h2, self.reach, self.attract, &self.acc) };
+        }
+    }
 }
 
 impl SphControl {
@@ -52,28 +259,44 @@ impl SphControl {
     pub fn new<K: Kernel, P: PressureSolver>(
         sets: Vec<ControlSet>,
         config: ControlConfig,
-        sph: &SphSolver<K, P>,
+        _sph: &SphSolver<K, P>,
     ) -> Result<Self, ControlError> {
         config.validate()?;
-        let (lo, hi) = sph.config().domain;
-        let grids = sets
-            .iter()
-            .map(|s| {
-                let h = s.kernel().radius();
-                Grid::new(lo.map(|c| c - h), hi.map(|c| c + h), h)
-            })
-            .collect();
         Ok(Self {
             config,
+            method: SphMethod::default(),
             inside: sets.iter().map(|_| Vec::new()).collect(),
             active: vec![false; sets.len()],
+            forces: vec![SetForce { w_a: 0.0, w_v: 0.0 }; sets.len()],
             sets,
-            grids,
-            scratch: Default::default(),
             gathered: Vec::new(),
+            bins: FluidBins::default(),
+            acc: Planes::default(),
+            keys: Vec::new(),
+            order: Vec::new(),
+            tile_start: Vec::new(),
+            partials: Vec::new(),
+            grids: Vec::new(),
+            scratch: Default::default(),
             dv: Vec::new(),
+            last_update: None,
             stats: ControlStats::default(),
         })
+    }
+
+    /// The same with pair search `method`.
+    ///
+    /// # Errors
+    /// [`ControlError::Config`] for a bad configuration.
+    pub fn with_method<K: Kernel, P: PressureSolver>(
+        sets: Vec<ControlSet>,
+        config: ControlConfig,
+        sph: &SphSolver<K, P>,
+        method: SphMethod,
+    ) -> Result<Self, ControlError> {
+        let mut c = Self::new(sets, config, sph)?;
+        c.method = method;
+        Ok(c)
     }
 
     pub fn sets(&self) -> &[ControlSet] {
@@ -83,14 +306,19 @@ impl SphControl {
     /// Bytes held by the control layer.
     pub fn bytes(&self) -> usize {
         self.sets.iter().map(ControlSet::bytes).sum::<usize>()
+            + self.bins.bytes()
+            + self.acc.bytes()
+            + 4 * (self.keys.capacity() + self.order.capacity() + self.tile_start.capacity())
             + self.grids.iter().map(Grid::bytes).sum::<usize>()
             + self.inside.iter().map(|v| v.capacity() * 4).sum::<usize>()
             + self.scratch.iter().map(|v| v.capacity() * 4).sum::<usize>()
             + (self.gathered.capacity() + self.dv.capacity()) * 16
     }
 
-    /// One SPH step followed by the control update when due; the update is
-    /// charged to the solver's [`Stage::Control`] timer.
+    /// One SPH step followed by the control update when due (after the
+    /// first step, then every `interval` steps), or else by the held change
+    /// of the last update (`interval > 1`); charged to the solver's
+    /// [`Stage::Control`] timer.
     ///
     /// # Errors
     /// The solver's [`SphError`].
@@ -100,29 +328,353 @@ impl SphControl {
         par: &Par,
     ) -> Result<StepReport, SphError> {
         let r = sph.step(par)?;
-        if sph.steps() % self.config.interval == 0 {
+        let due = self
+            .last_update
+            .is_none_or(|s| sph.steps() < s || sph.steps() - s >= self.config.interval);
+        if due || self.config.interval > 1 {
             let mut timers = std::mem::take(&mut sph.timers);
-            timers.time(Stage::Control, || self.update(sph, par));
+            timers.time(Stage::Control, || {
+                if due {
+                    self.update(sph, par)
+                } else {
+                    Self::apply_held(sph, par)
+                }
+            });
             sph.timers = timers;
         }
         Ok(r)
     }
 
-    /// Compute the control change for the current state and add it to the
-    /// fluid velocities (see the module docs).
+    /// Add the held per-step change to the fluid velocities (a no-op before
+    /// the first update with `interval > 1`).
+    pub fn apply_held<K: Kernel, P: PressureSolver>(sph: &mut SphSolver<K, P>, par: &Par) {
+        let p = sph.particles_mut();
+        if !p.has(HELD[0]) {
+            return;
+        }
+        let (c, mut extra) = p.split_mut();
+        for (a, k) in [core::VX, core::VY, core::VZ].into_iter().enumerate() {
+            let Some(held) = extra[HELD[a] as usize].as_deref_mut() else {
+                continue;
+            };
+            let held = &*held;
+            par.for_each_chunk_mut(&mut *c[k], 1 << 14, |first, v| {
+                for (v, d) in v.iter_mut().zip(&held[first..]) {
+                    *v += d;
+                }
+            });
+        }
+    }
+
+    /// Compute the control change for the current state over
+    /// `span = interval · dt` and add it to the fluid velocities; with
+    /// `interval > 1` its `1/interval` share is held per particle
+    /// ([`Attr::ControlX`]…) and added now and at each [`SphControl::step`]
+    /// until the next update (see the module docs).
     pub fn update<K: Kernel, P: PressureSolver>(&mut self, sph: &mut SphSolver<K, P>, par: &Par) {
+        let clock = Instant::now();
+        self.last_update = Some(sph.steps());
+        if self.config.interval > 1 {
+            let p = sph.particles_mut();
+            for a in HELD {
+                p.ensure(a);
+            }
+            let (_, mut extra) = p.split_mut();
+            for a in HELD {
+                if let Some(h) = extra[a as usize].as_deref_mut() {
+                    par.for_each_chunk_mut(h, 1 << 16, |_, h| h.fill(0.0));
+                }
+            }
+        }
         let t = sph.time();
-        let span = sph.dt() * self.config.interval as f32;
-        let volume = sph.volume();
-        let spacing = sph.config().spacing;
-        let gravity = sph.config().gravity;
-        let mut covered = 0usize;
-        let mut coverage = 0.0f64;
-        let mut counted = 0usize;
-        let clock = std::time::Instant::now();
-        // 1–2: evaluate and gather.
         for (s, set) in self.sets.iter_mut().enumerate() {
             self.active[s] = set.evaluate(t);
+            self.forces[s] = SetForce {
+                w_a: set.params.w_a * set.strength(),
+                w_v: set.params.w_v * set.strength(),
+            };
+        }
+        let fin = Finish {
+            mode: self.config.mode,
+            span: sph.dt() * self.config.interval as f32,
+            attraction_speed: self.config.attraction_speed,
+            fade: self.config.fade_gravity,
+            gravity: sph.config().gravity,
+        };
+        let (energy, controlled) = match self.method {
+            SphMethod::Binned => self.update_binned(sph, par, fin, clock),
+            SphMethod::Pairwise => self.update_pairwise(sph, par, fin, clock),
+        };
+        if self.config.interval > 1 {
+            let t0 = clock.elapsed().as_secs_f64();
+            Self::apply_held(sph, par);
+            self.stats.phase_seconds[3] += clock.elapsed().as_secs_f64() - t0;
+        }
+        let u = self.stats.updates as f64;
+        self.stats.high_pass_energy = energy;
+        self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * u + energy) / (u + 1.0);
+        self.stats.controlled_elements = controlled;
+        self.stats.updates += 1;
+    }
+
+    fn record_coverage(&mut self, covered: usize, coverage: f64) {
+        let counted: usize = (0..self.sets.len())
+            .filter(|&s| self.active[s])
+            .map(|s| self.sets[s].len())
+            .sum();
+        self.stats.particles = counted;
+        self.stats.covered_share = if counted > 0 {
+            covered as f64 / counted as f64
+        } else {
+            0.0
+        };
+        self.stats.mean_coverage = if counted > 0 { coverage / counted as f64 } else { 0.0 };
+    }
+
+    /// [`SphMethod::Binned`]; returns the high-pass energy and the controlled count.
+    fn update_binned<K: Kernel, P: PressureSolver>(
+        &mut self,
+        sph: &mut SphSolver<K, P>,
+        par: &Par,
+        fin: Finish,
+        clock: Instant,
+    ) -> (f64, usize) {
+        let volume = sph.volume();
+        let spacing = sph.config().spacing;
+        let margin = 1e-3 * spacing;
+        // 1: bin the fluid inside the sets' reach.
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for (s, set) in self.sets.iter().enumerate() {
+            if !self.active[s] {
+                continue;
+            }
+            let h = set.kernel().radius() + margin;
+            for (a, c) in [&set.x, &set.y, &set.z].into_iter().enumerate() {
+                for &c in c.iter() {
+                    lo[a] = lo[a].min(c - h);
+                    hi[a] = hi[a].max(c + h);
+                }
+            }
+        }
+        let (dlo, dhi) = sph.config().domain;
+        for a in 0..3 {
+            lo[a] = lo[a].max(dlo[a]);
+            hi[a] = hi[a].min(dhi[a]);
+        }
+        let built = {
+            let p = sph.particles();
+            let vel = [p.plane(core::VX), p.plane(core::VY), p.plane(core::VZ)];
+            let cell = [spacing, ROW_CELL * spacing, ROW_CELL * spacing];
+            self.bins.build(lo, hi, cell, p.positions(), vel, par)
+        };
+        let t_bin = clock.elapsed().as_secs_f64();
+        // 2: gather per control particle.
+        let (mut covered, mut coverage) = (0usize, 0.0f64);
+        for (s, set) in self.sets.iter_mut().enumerate() {
+            if !self.active[s] {
+                continue;
+            }
+            let k = *set.kernel();
+            self.gathered.clear();
+            self.gathered.resize(set.len(), [0.0; 4]);
+            if built {
+                let bins = &self.bins;
+                let pos = [&set.x[..], &set.y[..], &set.z[..]];
+                par.for_each_chunk_mut(&mut self.gathered, 256, |first, out| {
+                    pulp::Arch::new().dispatch(GatherChunk {
+                        bins,
+                        pos,
+                        first,
+                        out,
+                        h2: k.radius2(),
+                        reach: k.radius() + margin,
+                    })
+                });
+            }
+            let (c, v) = take_gathered(set, &self.gathered, volume * k.norm());
+            covered += c;
+            coverage += v;
+        }
+        self.record_coverage(covered, coverage);
+        let t_gather = clock.elapsed().as_secs_f64();
+        if !built || self.bins.binned() == 0 {
+            self.stats.phase_seconds[0] += t_bin;
+            self.stats.phase_seconds[1] += t_gather - t_bin;
+            return (0.0, 0);
+        }
+        // 3: scatter the element sums per control particle.
+        let slots = self.bins.slots();
+        self.acc.resize(self.sets.len() * PLANES, slots);
+        for s in 0..self.sets.len() {
+            if self.active[s] {
+                self.scatter_set(s, lo, hi, margin, spacing, par);
+            }
+        }
+        let t_scatter = clock.elapsed().as_secs_f64();
+        // 4: combine per fluid particle and apply.
+        let mut partials = std::mem::take(&mut self.partials);
+        partials.clear();
+        partials.resize(slots.div_ceil(FINISH_CHUNK), (0.0, 0));
+        {
+            // the velocities, or with `interval > 1` the held per-step change
+            let share = 1.0 / self.config.interval as f32;
+            let held = self.config.interval > 1;
+            let (mut c, mut extra) = sph.particles_mut().split_mut();
+            let mut out = [core::VX, core::VY, core::VZ].map(|k| SyncPtr(c[k].as_mut_ptr()));
+            if held {
+                for a in 0..3 {
+                    if let Some(h) = extra[HELD[a] as usize].as_deref_mut() {
+                        out[a] = SyncPtr(h.as_mut_ptr());
+                    }
+                }
+            }
+            let (bins, acc, forces, active) = (&self.bins, &self.acc, &self.forces[..], &self.active[..]);
+            let d = &bins.data;
+            let (vx, vy, vz) = (d.plane(bins::VX), d.plane(bins::VX + 1), d.plane(bins::VX + 2));
+            par.for_each_chunk_mut(&mut partials, 1, |c, part| {
+                let (mut energy, mut count) = (0.0f64, 0usize);
+                for slot in c * FINISH_CHUNK..((c + 1) * FINISH_CHUNK).min(slots) {
+                    let e = bins.idx[slot];
+                    if e == NONE {
+                        continue;
+                    }
+                    let v_e = [vx[slot], vy[slot], vz[slot]];
+                    let r = fin.element(forces, active, v_e, |s| {
+                        let at = |c: usize| acc.plane(s * PLANES + c)[slot];
+                        Sums {
+                            chi: at(0),
+                            v: [at(1), at(2), at(3)],
+                            t: [at(4), at(5), at(6)],
+                            a: if forces[s].w_a != 0.0 {
+                                [at(7), at(8), at(9)]
+                            } else {
+                                [0.0; 3]
+                            },
+                        }
+                    });
+                    if let Some((d, hp)) = r {
+                        for a in 0..3 {
+                            let x = if held { d[a] * share } else { v_e[a] + d[a] };
+                            // SAFETY: every particle has at most one slot, so
+                            // each index e is written by one work item only.
+                            unsafe { *out[a].get().add(e as usize) = x };
+                        }
+                        energy += (0.5 * volume * hp) as f64;
+                        count += 1;
+                    }
+                }
+                part[0] = (energy, count);
+            });
+        }
+        let (energy, controlled) = partials.iter().fold((0.0, 0), |a, p| (a.0 + p.0, a.1 + p.1));
+        self.partials = partials;
+        let t_finish = clock.elapsed().as_secs_f64();
+        let ps = &mut self.stats.phase_seconds;
+        ps[0] += t_bin;
+        ps[1] += t_gather - t_bin;
+        ps[2] += t_scatter - t_gather;
+        ps[3] += t_finish - t_scatter;
+        (energy, controlled)
+    }
+
+    /// Scatter set `s` into its element-sum planes. Control particles are
+    /// counting-sorted into tiles of edge `T = 2 reach + 3 c_yz` in (y, z),
+    /// coloured by tile parity; the tiles of one colour run in parallel. Two
+    /// tiles of one colour are at least one tile apart in y or z, so the rows
+    /// of cells their particles reach (within `reach + c_yz` of the tile) are
+    /// disjoint, and so are the slots they write.
+    fn scatter_set(&mut self, s: usize, lo: [f32; 3], hi: [f32; 3], margin: f32, spacing: f32, par: &Par) {
+        let set = &self.sets[s];
+        let k = *set.kernel();
+        let reach = k.radius() + margin;
+        let attract = self.forces[s].w_a != 0.0;
+        let used = if attract { PLANES } else { 7 };
+        par.for_each_chunk_mut(self.acc.planes_mut(s * PLANES, s * PLANES + used), 1 << 16, |_, b| {
+            b.fill(0.0)
+        });
+        let tile = 2.0 * reach + 3.0 * ROW_CELL * spacing;
+        let nt = [1, 2].map(|a| (((hi[a] - lo[a]) / tile).ceil().max(1.0) as usize).min(1 << 12));
+        let ntiles = nt[0] * nt[1];
+        self.keys.clear();
+        self.tile_start.clear();
+        self.tile_start.resize(4 * ntiles + 1, 0);
+        for i in 0..set.len() {
+            let t = [(set.y[i], 1usize), (set.z[i], 2)].map(|(c, a)| {
+                let f = ((c - lo[a]) / tile).floor();
+                // NaN and far outside clamp to the border tiles
+                if f >= 0.0 {
+                    (f.min((nt[a - 1] - 1) as f32)) as usize
+                } else {
+                    0
+                }
+            });
+            let colour = (t[0] & 1) + 2 * (t[1] & 1);
+            let key = colour * ntiles + t[0] + nt[0] * t[1];
+            self.keys.push(key as u32);
+            self.tile_start[key + 1] += 1;
+        }
+        let mut acc = 0u32;
+        for v in self.tile_start.iter_mut() {
+            acc += *v;
+            *v = acc;
+        }
+        self.order.clear();
+        self.order.resize(set.len(), 0);
+        for (i, &key) in self.keys.iter().enumerate() {
+            let slot = &mut self.tile_start[key as usize];
+            self.order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        // tile_start[key] now holds the end of tile `key`: shift back.
+        for key in (1..self.tile_start.len()).rev() {
+            self.tile_start[key] = self.tile_start[key - 1];
+        }
+        self.tile_start[0] = 0;
+        let planes: [SyncPtr; PLANES] = self.acc.ptrs(s * PLANES);
+        let (bins, order, starts) = (&self.bins, &self.order[..], &self.tile_start[..]);
+        for colour in 0..4 {
+            par.for_each(ntiles, |t| {
+                let key = colour * ntiles + t;
+                let ids = &order[starts[key] as usize..starts[key + 1] as usize];
+                if !ids.is_empty() {
+                    pulp::Arch::new().dispatch(ScatterTile {
+                        bins,
+                        set,
+                        ids,
+                        acc: planes,
+                        h2: k.radius2(),
+                        reach,
+                        attract,
+                    });
+                }
+            });
+        }
+    }
+
+    /// [`SphMethod::Pairwise`]; returns the high-pass energy and the controlled count.
+    fn update_pairwise<K: Kernel, P: PressureSolver>(
+        &mut self,
+        sph: &mut SphSolver<K, P>,
+        par: &Par,
+        fin: Finish,
+        clock: Instant,
+    ) -> (f64, usize) {
+        let volume = sph.volume();
+        let spacing = sph.config().spacing;
+        if self.grids.len() != self.sets.len() {
+            let (lo, hi) = sph.config().domain;
+            self.grids = self
+                .sets
+                .iter()
+                .map(|s| {
+                    let h = s.kernel().radius();
+                    Grid::new(lo.map(|c| c - h), hi.map(|c| c + h), h)
+                })
+                .collect();
+        }
+        let (mut covered, mut coverage) = (0usize, 0.0f64);
+        // 2: gather through the SPH grid.
+        for (s, set) in self.sets.iter_mut().enumerate() {
             if !self.active[s] {
                 continue;
             }
@@ -153,18 +705,9 @@ impl SphControl {
                     *o = acc;
                 }
             });
-            for (i, g) in self.gathered.iter().enumerate() {
-                set.alpha[i] = 1.0 - g[0].min(1.0);
-                let tv = if g[0] > 0.0 {
-                    [g[1] / g[0], g[2] / g[0], g[3] / g[0]]
-                } else {
-                    [set.vx[i], set.vy[i], set.vz[i]]
-                };
-                (set.tx[i], set.ty[i], set.tz[i]) = (tv[0], tv[1], tv[2]);
-                covered += usize::from(set.alpha[i] < 0.1);
-                coverage += 1.0 - set.alpha[i] as f64;
-            }
-            counted += set.len();
+            let (c, v) = take_gathered(set, &self.gathered, 1.0);
+            covered += c;
+            coverage += v;
             // Control grid for the scatter: the particles that can reach the domain.
             let ins = &mut self.inside[s];
             ins.clear();
@@ -185,13 +728,7 @@ impl SphControl {
             // Every position was checked against the box above.
             let _ = self.grids[s].build(pos, par);
         }
-        self.stats.particles = counted;
-        self.stats.covered_share = if counted > 0 {
-            covered as f64 / counted as f64
-        } else {
-            0.0
-        };
-        self.stats.mean_coverage = if counted > 0 { coverage / counted as f64 } else { 0.0 };
+        self.record_coverage(covered, coverage);
         let gathered = clock.elapsed().as_secs_f64();
         // 3: scatter per fluid particle.
         let n = sph.particles().len();
@@ -203,22 +740,19 @@ impl SphControl {
             let (vx, vy, vz) = (p.plane(core::VX), p.plane(core::VY), p.plane(core::VZ));
             let mut dv = std::mem::take(&mut self.dv);
             let this = &*self;
-            let (mode, attraction_speed, fade) =
-                (this.config.mode, this.config.attraction_speed, this.config.fade_gravity);
             par.for_each_chunk_mut(&mut dv, 512, |first, out| {
                 for (j, o) in out.iter_mut().enumerate() {
                     let e = first + j;
                     let x = [px[e], py[e], pz[e]];
                     let v_e = [vx[e], vy[e], vz[e]];
-                    let mut comb = Combined::default();
-                    let (mut chi_all, mut t_all, mut chi_att) = (0.0f32, [0.0f32; 3], 0.0f32);
-                    for (s, set) in this.sets.iter().enumerate() {
-                        if !this.active[s] || this.inside[s].is_empty() {
-                            continue;
-                        }
+                    let r = fin.element(&this.forces, &this.active, v_e, |s| {
+                        let set = &this.sets[s];
                         let k = *set.kernel();
                         let ins = &this.inside[s];
                         let mut sums = Sums::default();
+                        if ins.is_empty() {
+                            return sums;
+                        }
                         this.grids[s].for_each_within(x, k.radius(), |q, d2| {
                             let i = ins[q as usize] as usize;
                             let w = set.volume() * set.influence[i] * k.w(d2);
@@ -234,33 +768,11 @@ impl SphControl {
                                 sums.a[a] += w * inv * r[a];
                             }
                         });
-                        if !(sums.chi > 0.0) {
-                            continue;
-                        }
-                        let force = SetForce {
-                            w_a: set.params.w_a * set.strength(),
-                            w_v: set.params.w_v * set.strength(),
-                        };
-                        comb.add(&element_change(&sums, v_e, mode, force, span, attraction_speed));
-                        chi_all += sums.chi;
-                        for a in 0..3 {
-                            t_all[a] += sums.t[a];
-                        }
-                        if force.w_a > 0.0 {
-                            chi_att += sums.chi;
-                        }
+                        sums
+                    });
+                    if let Some((d, hp)) = r {
+                        *o = [d[0], d[1], d[2], 0.5 * volume * hp];
                     }
-                    if !(chi_all > 0.0) {
-                        continue;
-                    }
-                    let mut d = comb.total();
-                    if fade {
-                        for a in 0..3 {
-                            d[a] -= gravity[a] * chi_att.min(1.0) * span;
-                        }
-                    }
-                    let hp: f32 = (0..3).map(|a| (v_e[a] - t_all[a] / chi_all).powi(2)).sum();
-                    *o = [d[0], d[1], d[2], 0.5 * volume * hp];
                 }
             });
             self.dv = dv;
@@ -269,10 +781,18 @@ impl SphControl {
         let p = sph.particles_mut();
         let mut energy = 0.0f64;
         let mut controlled = 0usize;
+        let interval = self.config.interval;
         for (a, plane) in [core::VX, core::VY, core::VZ].into_iter().enumerate() {
-            let v = p.plane_mut(plane);
-            for (v, d) in v.iter_mut().zip(&self.dv) {
-                *v += d[a];
+            if interval > 1 {
+                let h = p.attr_mut(HELD[a]);
+                for (h, d) in h.iter_mut().zip(&self.dv) {
+                    *h = d[a] / interval as f32;
+                }
+            } else {
+                let v = p.plane_mut(plane);
+                for (v, d) in v.iter_mut().zip(&self.dv) {
+                    *v += d[a];
+                }
             }
         }
         for d in &self.dv {
@@ -282,13 +802,10 @@ impl SphControl {
             }
         }
         let applied = clock.elapsed().as_secs_f64();
-        self.stats.phase_seconds[1] += gathered;
-        self.stats.phase_seconds[2] += scattered - gathered;
-        self.stats.phase_seconds[3] += applied - scattered;
-        let u = self.stats.updates as f64;
-        self.stats.high_pass_energy = energy;
-        self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * u + energy) / (u + 1.0);
-        self.stats.controlled_elements = controlled;
-        self.stats.updates += 1;
+        let ps = &mut self.stats.phase_seconds;
+        ps[1] += gathered;
+        ps[2] += scattered - gathered;
+        ps[3] += applied - scattered;
+        (energy, controlled)
     }
 }

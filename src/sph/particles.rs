@@ -38,10 +38,16 @@ pub enum Attr {
     /// Stable particle id: a `u32` stored as its bit pattern (`f32::from_bits`), assigned in
     /// insertion order by [`Particles::push`]; read it through [`Particles::ids`].
     Id,
+    /// Control velocity change applied at every step until the next control
+    /// update, x/y/z (allocated by the SPH control layer only when it updates
+    /// less often than every step).
+    ControlX,
+    ControlY,
+    ControlZ,
 }
 
 impl Attr {
-    pub const COUNT: usize = 10;
+    pub const COUNT: usize = 13;
     pub const ALL: [Attr; Attr::COUNT] = [
         Attr::Pressure,
         Attr::Factor,
@@ -53,6 +59,9 @@ impl Attr {
         Attr::XsphY,
         Attr::XsphZ,
         Attr::Id,
+        Attr::ControlX,
+        Attr::ControlY,
+        Attr::ControlZ,
     ];
     fn slot(self) -> usize {
         self as usize

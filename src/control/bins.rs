@@ -1,0 +1,603 @@
+//! Fluid particles binned for the SPH control passes ([`super::sph`]).
+//!
+//! Each update counting-sorts the fluid particles inside the control sets'
+//! reach into rows of cells along x (cells `c_x × c_yz × c_yz`, `c_x` the
+//! fluid spacing) and copies their positions and velocities in that order
+//! ("slots", 64-byte aligned planes, [`Planes`]). Every row starts on a
+//! multiple of [`ALIGN`] slots; the gap after its last particle is padding
+//! far away. The fluid within `h` of a control particle is then one
+//! contiguous run per row of cells its kernel ball reaches: the row's cells
+//! from `x_p − h` to `x_p + h`.
+//!
+//! The kernels take a run as the aligned SIMD vectors it touches. The lanes
+//! outside the run hold particles of the same row farther than `h` in x, or
+//! padding: their kernel weight `max(h² − d², 0)³` is exactly 0, so no lane
+//! masks are needed, and a scatter that adds those zeros touches only slots
+//! of the same row. Aligned vectors also mean that consecutive control
+//! particles update the same vectors, never overlapping halves of them.
+//!
+//! * [`gather`] — one control particle's fluid sums (eq. 4 coverage, §3.3
+//!   filtered velocity): `Σ (h² − d²)³` and `Σ (h² − d²)³ v_e` over `d < h`;
+//! * [`scatter`] — one control particle's share of the element sums of
+//!   [`super::forces::Sums`] added into per-slot planes.
+//!
+//! Both visit exactly the pairs with `d² < h²` (to f32 rounding of `d²` at
+//! the border, where the weight is ~0), the same pairs as the pairwise
+//! reference; a test checks them against brute force on scalar and SIMD
+//! lanes.
+
+// Negated comparisons (`!(f >= 0.0)`) reject NaN on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::mem::{round_to_line, AlignedBuf, LINE_F32};
+use crate::par::Par;
+use pulp::Simd;
+
+/// Rows start on multiples of this many slots (one cache line of `f32`, the
+/// widest SIMD vector), and runs are taken as the aligned vectors they touch.
+pub const ALIGN: usize = LINE_F32;
+/// Coordinate of padding slots (its squared distance stays finite).
+const FAR: f32 = 1e18;
+/// Slot index of padding.
+pub const NONE: u32 = u32::MAX;
+
+/// A raw pointer that may cross threads; users uphold disjointness (see the
+/// `SAFETY` notes at each use).
+#[derive(Clone, Copy)]
+pub struct SyncPtr(pub *mut f32);
+// SAFETY: only used for writes to disjoint slots from parallel work items.
+unsafe impl Send for SyncPtr {}
+unsafe impl Sync for SyncPtr {}
+impl SyncPtr {
+    /// The pointer (a method, so closures capture the whole `SyncPtr`).
+    #[inline(always)]
+    pub fn get(self) -> *mut f32 {
+        self.0
+    }
+}
+
+/// `count` planes of `stride` floats each (stride a multiple of [`ALIGN`]),
+/// every plane 64-byte aligned; grows (reallocates) only when asked for more
+/// than it holds.
+#[derive(Default)]
+pub struct Planes {
+    buf: Option<AlignedBuf>,
+    stride: usize,
+    count: usize,
+}
+
+impl Planes {
+    /// Resize to `count` planes of at least `len` floats; contents are unspecified.
+    pub fn resize(&mut self, count: usize, len: usize) {
+        let stride = round_to_line(len);
+        let need = count * stride;
+        let have = self.buf.as_ref().map_or(0, AlignedBuf::len);
+        if need > have {
+            self.buf = Some(AlignedBuf::zeroed(need + need / 4));
+        }
+        (self.stride, self.count) = (stride, count);
+    }
+
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    pub fn bytes(&self) -> usize {
+        self.buf.as_ref().map_or(0, AlignedBuf::bytes)
+    }
+
+    /// Plane `k`.
+    #[inline(always)]
+    pub fn plane(&self, k: usize) -> &[f32] {
+        match &self.buf {
+            Some(b) if k < self.count => &b.as_slice()[k * self.stride..(k + 1) * self.stride],
+            _ => &[],
+        }
+    }
+
+    /// Planes `k0..k1` as one slice.
+    pub fn planes_mut(&mut self, k0: usize, k1: usize) -> &mut [f32] {
+        let (s, c) = (self.stride, self.count);
+        match &mut self.buf {
+            Some(b) if k0 <= k1 && k1 <= c => &mut b.as_mut_slice()[k0 * s..k1 * s],
+            _ => &mut [],
+        }
+    }
+
+    /// Base pointers of planes `k0..k0 + N`.
+    pub fn ptrs<const N: usize>(&mut self, k0: usize) -> [SyncPtr; N] {
+        let s = self.stride;
+        let all = self.planes_mut(k0, k0 + N);
+        assert_eq!(all.len(), N * s, "planes {k0}..{} of {}", k0 + N, s);
+        let base = all.as_mut_ptr();
+        // SAFETY: plane c starts c · s floats into the N · s just borrowed.
+        std::array::from_fn(|c| SyncPtr(unsafe { base.add(c * s) }))
+    }
+}
+
+/// Slot planes: x, y, z, vx, vy, vz.
+pub const X: usize = 0;
+pub const VX: usize = 3;
+
+/// Fluid particles in padded rows of cells (see the module docs).
+#[derive(Default)]
+pub struct FluidBins {
+    lo: [f32; 3],
+    cell: [f32; 3],
+    inv: [f32; 3],
+    /// Cells along x (without the pad cell), rows along y and z.
+    dims: [usize; 3],
+    /// Slot offset of cell `x` of row `(y, z)` at `(z · ny + y) · (nx + 1) + x`;
+    /// entry `nx` of a row is its padding (up to the next multiple of [`ALIGN`]).
+    start: Vec<u32>,
+    cell_of: Vec<u32>,
+    rank: Vec<u32>,
+    /// Positions and velocities per slot ([`X`] + axis, [`VX`] + axis).
+    pub data: Planes,
+    /// Particle index of each slot ([`NONE`] for padding).
+    pub idx: Vec<u32>,
+    binned: usize,
+}
+
+impl FluidBins {
+    /// Slots (binned particles plus padding).
+    pub fn slots(&self) -> usize {
+        self.idx.len()
+    }
+
+    /// Particles binned at the last build.
+    pub fn binned(&self) -> usize {
+        self.binned
+    }
+
+    /// Cells per axis at the last build (x without padding).
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    pub fn bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.cell_of.capacity() + self.rank.capacity() + self.idx.capacity())
+            + self.data.bytes()
+    }
+
+    /// Bin the particles at `pos` (velocities `vel`) inside `[lo, hi)` with
+    /// cell edges `cell`; the cells grow when the box would hold more than
+    /// `4 n + 2¹⁶` of them. Particles outside the box (or not finite) are
+    /// left out. Returns false (and bins nothing) for an empty or
+    /// non-finite box.
+    pub fn build(
+        &mut self,
+        lo: [f32; 3],
+        hi: [f32; 3],
+        cell: [f32; 3],
+        pos: [&[f32]; 3],
+        vel: [&[f32]; 3],
+        par: &Par,
+    ) -> bool {
+        let n = pos[0].len();
+        self.binned = 0;
+        self.idx.clear();
+        let ok = (0..3).all(|a| lo[a].is_finite() && hi[a].is_finite() && hi[a] > lo[a] && cell[a] > 0.0);
+        if !ok || n >= (NONE as usize) / 2 {
+            self.dims = [0; 3];
+            return false;
+        }
+        let count =
+            |c: [f32; 3]| -> [f64; 3] { std::array::from_fn(|a| ((hi[a] - lo[a]) / c[a]).ceil().max(1.0) as f64) };
+        let mut cell = cell;
+        let cap = 4.0 * n as f64 + 65536.0;
+        let d = count(cell);
+        let total = d[0] * d[1] * d[2];
+        if total > cap {
+            let f = (total / cap).cbrt() as f32 * 1.01;
+            cell = cell.map(|c| c * f);
+        }
+        let d = count(cell);
+        self.dims = d.map(|v| v as usize);
+        self.lo = lo;
+        self.cell = cell;
+        self.inv = cell.map(|c| 1.0 / c);
+        let [nx, ny, nz] = self.dims;
+        let rows = ny * nz;
+        let cells = rows * (nx + 1);
+        self.cell_of.resize(n, 0);
+        self.rank.resize(n, 0);
+        let chunk = n.div_ceil(4 * par.thread_count()).max(4096);
+        {
+            let out = SyncPtr(self.cell_of.as_mut_ptr().cast());
+            let this = &*self;
+            par.for_each(n.div_ceil(chunk), |c| {
+                for i in c * chunk..((c + 1) * chunk).min(n) {
+                    let l = this.cell_index([pos[0][i], pos[1][i], pos[2][i]]);
+                    // SAFETY: each index i is written by exactly one chunk; no
+                    // one reads `cell_of` until `for_each` returns.
+                    unsafe { *out.get().cast::<u32>().add(i) = l };
+                }
+            });
+        }
+        self.start.clear();
+        self.start.resize(cells + 1, 0);
+        let starts = &mut self.start;
+        let mut binned = 0usize;
+        for (r, &l) in self.rank.iter_mut().zip(&self.cell_of) {
+            if l != NONE {
+                let s = &mut starts[l as usize];
+                *r = *s;
+                *s += 1;
+                binned += 1;
+            }
+        }
+        // counts to offsets, each row padded to a multiple of ALIGN
+        let mut acc = 0usize;
+        for row in 0..rows {
+            let cells = &mut starts[row * (nx + 1)..(row + 1) * (nx + 1)];
+            let first = acc;
+            for c in cells[..nx].iter_mut() {
+                let k = *c as usize;
+                *c = acc as u32;
+                acc += k;
+            }
+            cells[nx] = acc as u32;
+            acc = first + round_to_line(acc - first);
+        }
+        starts[cells] = acc as u32;
+        self.binned = binned;
+        let slots = acc;
+        self.data.resize(6, slots);
+        self.idx.resize(slots, NONE);
+        {
+            let (cell_of, rank, starts) = (&self.cell_of, &self.rank, &self.start);
+            let dst: [SyncPtr; 6] = self.data.ptrs(0);
+            let idx = SyncPtr(self.idx.as_mut_ptr().cast());
+            par.for_each(n.div_ceil(chunk), |c| {
+                for i in c * chunk..((c + 1) * chunk).min(n) {
+                    let l = cell_of[i];
+                    if l == NONE {
+                        continue;
+                    }
+                    let k = (starts[l as usize] + rank[i]) as usize;
+                    let src = [pos[0][i], pos[1][i], pos[2][i], vel[0][i], vel[1][i], vel[2][i]];
+                    // SAFETY: (cell, rank) pairs are distinct, so each slot k is
+                    // written once; the slot arrays are not read until
+                    // `for_each` returns.
+                    unsafe {
+                        for (d, v) in dst.iter().zip(src) {
+                            *d.get().add(k) = v;
+                        }
+                        *idx.get().cast::<u32>().add(k) = i as u32;
+                    }
+                }
+            });
+        }
+        // padding, and the planes' tails past the last slot
+        let stride = self.data.stride();
+        let data = self.data.planes_mut(0, 6);
+        let mut fill = |s: usize, e: usize| {
+            for p in 0..6 {
+                data[p * stride + s..p * stride + e].fill(if p < VX { FAR } else { 0.0 });
+            }
+        };
+        for row in 0..rows {
+            let (s, e) = (
+                self.start[row * (nx + 1) + nx] as usize,
+                self.start[(row + 1) * (nx + 1)] as usize,
+            );
+            fill(s, e);
+            self.idx[s..e].fill(NONE);
+        }
+        fill(slots, stride);
+        true
+    }
+
+    /// Cell number of a point, [`NONE`] outside the box.
+    #[inline(always)]
+    fn cell_index(&self, p: [f32; 3]) -> u32 {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let f = (p[a] - self.lo[a]) * self.inv[a];
+            // `!(f >= 0)` also rejects NaN.
+            if !(f >= 0.0) || f >= self.dims[a] as f32 {
+                return NONE;
+            }
+            c[a] = (f as usize).min(self.dims[a] - 1);
+        }
+        ((c[2] * self.dims[1] + c[1]) * (self.dims[0] + 1) + c[0]) as u32
+    }
+
+    /// Call `f(first, last)` for the run of each row of cells that may hold
+    /// particles within `r` of `p` (see the module docs): the slots of the
+    /// row's cells from `x_p − r` to `x_p + r`, as the first and last
+    /// multiple of `lanes` (a power of two ≤ [`ALIGN`]) of the vectors they
+    /// touch; rows whose nearest point is farther than `r` are skipped.
+    #[inline(always)]
+    pub fn for_each_run(&self, p: [f32; 3], r: f32, lanes: usize, mut f: impl FnMut(usize, usize)) {
+        let [nx, ny, nz] = self.dims;
+        if nx == 0 || !(r > 0.0) {
+            return;
+        }
+        let range = |a: usize, n: usize| -> Option<(usize, usize)> {
+            let l = ((p[a] - r - self.lo[a]) * self.inv[a]).floor();
+            let h = ((p[a] + r - self.lo[a]) * self.inv[a]).floor();
+            // also false for NaN
+            if !(l <= h && h >= 0.0 && l < n as f32) {
+                return None;
+            }
+            Some((l.max(0.0) as usize, h.min((n - 1) as f32) as usize))
+        };
+        let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (range(0, nx), range(1, ny), range(2, nz)) else {
+            return;
+        };
+        let r2 = r * r;
+        let [_, ly, lz] = self.lo;
+        let [_, cy, cz] = self.cell;
+        let stride = nx + 1;
+        let mask = !(lanes - 1);
+        for iz in z0..=z1 {
+            let zl = lz + iz as f32 * cz;
+            let dz = (zl - p[2]).max(p[2] - (zl + cz)).max(0.0);
+            let rz = r2 - dz * dz;
+            let row = iz * ny;
+            for iy in y0..=y1 {
+                let yl = ly + iy as f32 * cy;
+                let dy = (yl - p[1]).max(p[1] - (yl + cy)).max(0.0);
+                if rz - dy * dy < 0.0 {
+                    continue;
+                }
+                let base = (row + iy) * stride;
+                let (s, e) = (self.start[base + x0] as usize, self.start[base + x1 + 1] as usize);
+                if e > s {
+                    f(s & mask, (e - 1) & mask);
+                }
+            }
+        }
+    }
+}
+
+/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
+/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
+#[inline(always)]
+pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
+    let lanes = S::F32_LANES;
+    let (px, py, pz) = (simd.splat_f32s(p[0]), simd.splat_f32s(p[1]), simd.splat_f32s(p[2]));
+    let (h2v, zero) = (simd.splat_f32s(h2), simd.splat_f32s(0.0));
+    let mut acc = [zero; 4];
+    let d = &bins.data;
+    let planes = [
+        d.plane(X),
+        d.plane(X + 1),
+        d.plane(X + 2),
+        d.plane(VX),
+        d.plane(VX + 1),
+        d.plane(VX + 2),
+    ];
+    let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
+    bins.for_each_run(p, reach, lanes, |first, last| {
+        let mut k = first;
+        loop {
+            let dx = simd.sub_f32s(load(0, k), px);
+            let dy = simd.sub_f32s(load(1, k), py);
+            let dz = simd.sub_f32s(load(2, k), pz);
+            let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
+            let t = simd.max_f32s(simd.sub_f32s(h2v, d2), zero);
+            let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+            acc[0] = simd.add_f32s(acc[0], w);
+            acc[1] = simd.mul_add_f32s(w, load(3, k), acc[1]);
+            acc[2] = simd.mul_add_f32s(w, load(4, k), acc[2]);
+            acc[3] = simd.mul_add_f32s(w, load(5, k), acc[3]);
+            if k >= last {
+                break;
+            }
+            k += lanes;
+        }
+    });
+    acc.map(|a| simd.reduce_sum_f32s(a))
+}
+
+/// What one control particle adds to the element sums.
+#[derive(Clone, Copy, Debug)]
+pub struct Emitter {
+    pub p: [f32; 3],
+    /// `V_c · influence_i` times the kernel's normalisation: the weight is `weight · t³`.
+    pub weight: f32,
+    pub v: [f32; 3],
+    /// Filtered velocity ṽ_i.
+    pub t: [f32; 3],
+    /// α_i; the attraction sums are skipped when 0.
+    pub alpha: f32,
+}
+
+/// Number of element-sum planes: χ, v (3), t (3), a (3).
+pub const PLANES: usize = 10;
+
+/// Add one control particle's share of the element sums to the planes at
+/// `acc` (each at least [`FluidBins::slots`] long rounded up to [`ALIGN`],
+/// in slot order). `attract` adds the attraction direction sums
+/// `Σ w α_i (p_i − x)/|p_i − x|`.
+///
+/// # Safety
+/// `acc` points to [`PLANES`] such planes, and no other thread reads or
+/// writes the slots of the rows of cells within `reach` of `e.p` meanwhile.
+#[inline(always)]
+pub unsafe fn scatter<S: Simd>(
+    simd: S,
+    bins: &FluidBins,
+    e: &Emitter,
+    h2: f32,
+    reach: f32,
+    attract: bool,
+    acc: &[SyncPtr; PLANES],
+) {
+    let lanes = S::F32_LANES;
+    let (px, py, pz) = (
+        simd.splat_f32s(e.p[0]),
+        simd.splat_f32s(e.p[1]),
+        simd.splat_f32s(e.p[2]),
+    );
+    let (h2v, zero, weight) = (simd.splat_f32s(h2), simd.splat_f32s(0.0), simd.splat_f32s(e.weight));
+    let v = e.v.map(|c| simd.splat_f32s(c));
+    let t = e.t.map(|c| simd.splat_f32s(c));
+    let alpha = simd.splat_f32s(e.alpha);
+    let attract = attract && e.alpha > 0.0;
+    let d = &bins.data;
+    let planes = [d.plane(X), d.plane(X + 1), d.plane(X + 2)];
+    let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
+    bins.for_each_run(e.p, reach, lanes, |first, last| {
+        let mut off = first;
+        loop {
+            let rx = simd.sub_f32s(px, load(0, off));
+            let ry = simd.sub_f32s(py, load(1, off));
+            let rz = simd.sub_f32s(pz, load(2, off));
+            let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
+            let q = simd.max_f32s(simd.sub_f32s(h2v, d2), zero);
+            let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), weight);
+            // SAFETY: off is a multiple of `lanes` below the row's end rounded
+            // up to ALIGN, so the vector lies inside the planes; the caller
+            // owns this row's slots.
+            let add = |c: usize, x: S::f32s| unsafe {
+                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
+            };
+            let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
+                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
+            };
+            add(0, w);
+            for a in 0..3 {
+                fma(1 + a, w, v[a]);
+                fma(4 + a, w, t[a]);
+            }
+            if attract {
+                // n̂ = (p − x)/|p − x|, zero at the particle itself
+                let pos = simd.greater_than_f32s(d2, zero);
+                let inv = simd.select_f32s(pos, simd.div_f32s(alpha, simd.sqrt_f32s(d2)), zero);
+                let sw = simd.mul_f32s(w, inv);
+                fma(7, sw, rx);
+                fma(8, sw, ry);
+                fma(9, sw, rz);
+            }
+            if off >= last {
+                break;
+            }
+            off += lanes;
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+    }
+
+    /// Gather and scatter against brute force over every fluid particle, on
+    /// the machine's SIMD level and on scalar lanes.
+    #[test]
+    fn runs_visit_exactly_the_pairs_within_h() {
+        let mut r = Rng(11);
+        let n = 3000;
+        let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
+        let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
+        let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
+        let mut bins = FluidBins::default();
+        // a box cutting through the particles: those outside are left out
+        let (lo, hi) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
+        assert!(bins.build(lo, hi, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
+        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= lo[a] && pos[a][i] < hi[a]);
+        assert_eq!(bins.binned(), (0..n).filter(|&i| inside(i)).count());
+        let slots = bins.slots();
+        for case in 0..60 {
+            let h = 0.03 + 0.2 * r.f();
+            let p = [r.f() * 1.2 - 0.1, r.f(), r.f() * 1.2 - 0.1];
+            let h2 = h * h;
+            let reach = h * (1.0 + 1e-5);
+            let mut want = [0.0f64; 4];
+            let e = Emitter {
+                p,
+                weight: 2.0,
+                v: [0.3, -0.2, 0.1],
+                t: [0.05, 0.4, -0.3],
+                alpha: if case % 3 == 0 { 0.0 } else { r.f() },
+            };
+            let mut want_acc = vec![[0.0f64; PLANES]; n];
+            for i in (0..n).filter(|&i| inside(i)) {
+                let rr = [p[0] - pos[0][i], p[1] - pos[1][i], p[2] - pos[2][i]];
+                let d2 = rr[0] * rr[0] + rr[1] * rr[1] + rr[2] * rr[2];
+                if d2 < h2 {
+                    let w = ((h2 - d2) as f64).powi(3);
+                    want[0] += w;
+                    for a in 0..3 {
+                        want[1 + a] += w * vel[a][i] as f64;
+                    }
+                    let w = w * e.weight as f64;
+                    let o = &mut want_acc[i];
+                    o[0] += w;
+                    for a in 0..3 {
+                        o[1 + a] += w * e.v[a] as f64;
+                        o[4 + a] += w * e.t[a] as f64;
+                        if d2 > 0.0 {
+                            o[7 + a] += w * e.alpha as f64 * rr[a] as f64 / (d2 as f64).sqrt();
+                        }
+                    }
+                }
+            }
+            let scale = h2.powi(3) as f64;
+            let check = |got: &[f32; 4], what: &str| {
+                for c in 0..4 {
+                    assert!(
+                        (got[c] as f64 - want[c]).abs() <= 1e-4 * scale * (1.0 + want[0] / scale),
+                        "{what} case {case} c {c}: {} vs {}",
+                        got[c],
+                        want[c]
+                    );
+                }
+            };
+            check(
+                &pulp::Arch::new().dispatch(|| gather(pulp::Scalar::new(), &bins, p, h2, reach)),
+                "scalar",
+            );
+            struct G<'a>(&'a FluidBins, [f32; 3], f32, f32);
+            impl pulp::WithSimd for G<'_> {
+                type Output = [f32; 4];
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) -> [f32; 4] {
+                    gather(simd, self.0, self.1, self.2, self.3)
+                }
+            }
+            check(&pulp::Arch::new().dispatch(G(&bins, p, h2, reach)), "simd");
+            let mut planes = Planes::default();
+            planes.resize(PLANES, slots);
+            planes.planes_mut(0, PLANES).fill(0.0);
+            let ptrs: [SyncPtr; PLANES] = planes.ptrs(0);
+            struct Sc<'a>(&'a FluidBins, Emitter, f32, f32, [SyncPtr; PLANES]);
+            impl pulp::WithSimd for Sc<'_> {
+                type Output = ();
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) {
+                    // SAFETY: the planes hold PLANES × slots values; one thread.
+                    unsafe { scatter(simd, self.0, &self.1, self.2, self.3, true, &self.4) }
+                }
+            }
+            pulp::Arch::new().dispatch(Sc(&bins, e, h2, reach, ptrs));
+            for s in 0..slots {
+                let i = bins.idx[s];
+                for c in 0..PLANES {
+                    let got = planes.plane(c)[s] as f64;
+                    let want = if i == NONE { 0.0 } else { want_acc[i as usize][c] };
+                    assert!(
+                        (got - want).abs() <= 1e-5 * scale * e.weight as f64,
+                        "scatter case {case} slot {s} c {c}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+}
