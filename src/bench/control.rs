@@ -205,7 +205,7 @@ struct SphRun {
     particle_steps: f64,
     seconds: f64,
     coverage: f64,
-    /// Per update: bin, gather, scatter, combine + apply (ms).
+    /// Per update: bin, tile sort, gather + scatter, combine + apply (ms).
     phases: [f64; 4],
     fluid: usize,
     boundary: usize,
@@ -284,8 +284,8 @@ fn sph_run(quick: bool, par: &Par, interval: u64, steps: usize) -> anyhow::Resul
 /// particles (41³ at 1.5 spacings, h = 3.75 spacings) filling the block and
 /// turning slowly about the vertical axis, forces every step.
 /// `control_share` is the control stage's share of the step time; the
-/// per-update pass times are `bin_ms`, `gather_ms`, `scatter_ms`, `apply_ms`
-/// (combine and apply). A second run of the same scene updates every
+/// per-update pass times are `bin_ms`, `sort_ms` (control particles into
+/// tiles), `gather_scatter_ms` and `combine_ms` (combine and apply). A second run of the same scene updates every
 /// `held_interval` steps and holds the change in between
 /// (`held_control_share`, `held_control_ms_per_step`); both runs time the
 /// same steps (after one warm-up step, before the block starts to settle).
@@ -314,7 +314,7 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         ));
         let p = every.phases;
         log(&format!(
-            "  per update: bin {:.2} ms, gather {:.2} ms, scatter {:.2} ms, combine + apply {:.2} ms",
+            "  per update: bin {:.2} ms, tile sort {:.2} ms, gather + scatter {:.2} ms, combine + apply {:.2} ms",
             p[0], p[1], p[2], p[3]
         ));
         log(&format!(
@@ -338,9 +338,9 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
                 .with("seconds", every.seconds)
                 .with("quick", quick)
                 .with("bin_ms", p[0])
-                .with("gather_ms", p[1])
-                .with("scatter_ms", p[2])
-                .with("apply_ms", p[3])
+                .with("sort_ms", p[1])
+                .with("gather_scatter_ms", p[2])
+                .with("combine_ms", p[3])
                 .with("held_interval", HELD_INTERVAL)
                 .with("held_control_share", held.share)
                 .with("held_control_ms_per_step", held.control_ms),

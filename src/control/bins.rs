@@ -7,11 +7,12 @@
 //! multiple of [`ALIGN`] slots; the gap after its last particle is padding
 //! far away. The fluid within `h` of a control particle is then one
 //! contiguous run per row of cells its kernel ball reaches: the row's cells
-//! from `x_p − h` to `x_p + h`.
+//! from `x_p − c` to `x_p + c`, `c` the ball's half chord at the row's
+//! nearest point.
 //!
 //! The kernels take a run as the aligned SIMD vectors it touches. The lanes
-//! outside the run hold particles of the same row farther than `h` in x, or
-//! padding: their kernel weight `max(h² − d², 0)³` is exactly 0, so no lane
+//! outside the run hold particles of the same row beyond the chord (so
+//! farther than `h`), or padding: their kernel weight `max(h² − d², 0)³` is exactly 0, so no lane
 //! masks are needed, and a scatter that adds those zeros touches only slots
 //! of the same row. Aligned vectors also mean that consecutive control
 //! particles update the same vectors, never overlapping halves of them.
@@ -306,7 +307,7 @@ impl FluidBins {
 
     /// Call `f(first, last)` for the run of each row of cells that may hold
     /// particles within `r` of `p` (see the module docs): the slots of the
-    /// row's cells from `x_p − r` to `x_p + r`, as the first and last
+    /// row's cells within the ball's chord, as the first and last
     /// multiple of `lanes` (a power of two ≤ [`ALIGN`]) of the vectors they
     /// touch; rows whose nearest point is farther than `r` are skipped.
     #[inline(always)]
@@ -340,11 +341,19 @@ impl FluidBins {
             for iy in y0..=y1 {
                 let yl = ly + iy as f32 * cy;
                 let dy = (yl - p[1]).max(p[1] - (yl + cy)).max(0.0);
-                if rz - dy * dy < 0.0 {
+                let rem = rz - dy * dy;
+                if rem < 0.0 {
+                    continue;
+                }
+                // the ball's chord at the row's nearest point
+                let hx = rem.sqrt();
+                let a = ((p[0] - hx - self.lo[0]) * self.inv[0]).floor().max(x0 as f32) as usize;
+                let b = ((p[0] + hx - self.lo[0]) * self.inv[0]).floor().min(x1 as f32) as usize;
+                if a > b {
                     continue;
                 }
                 let base = (row + iy) * stride;
-                let (s, e) = (self.start[base + x0] as usize, self.start[base + x1 + 1] as usize);
+                let (s, e) = (self.start[base + a] as usize, self.start[base + b + 1] as usize);
                 if e > s {
                     f(s & mask, (e - 1) & mask);
                 }
@@ -353,44 +362,74 @@ impl FluidBins {
     }
 }
 
-/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
-/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
-#[inline(always)]
-pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
-    let lanes = S::F32_LANES;
-    let (px, py, pz) = (simd.splat_f32s(p[0]), simd.splat_f32s(p[1]), simd.splat_f32s(p[2]));
-    let (h2v, zero) = (simd.splat_f32s(h2), simd.splat_f32s(0.0));
-    let mut acc = [zero; 4];
-    let d = &bins.data;
-    let planes = [
-        d.plane(X),
-        d.plane(X + 1),
-        d.plane(X + 2),
-        d.plane(VX),
-        d.plane(VX + 1),
-        d.plane(VX + 2),
-    ];
-    let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
-    bins.for_each_run(p, reach, lanes, |first, last| {
+/// A control particle's gather state: its position and `h²` splatted, and
+/// the lane sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`, `t = max(h² − d², 0)`.
+pub struct Gathering<S: Simd> {
+    p: [S::f32s; 3],
+    h2: S::f32s,
+    zero: S::f32s,
+    acc: [S::f32s; 4],
+}
+
+impl<S: Simd> Gathering<S> {
+    #[inline(always)]
+    pub fn new(simd: S, p: [f32; 3], h2: f32) -> Self {
+        let zero = simd.splat_f32s(0.0);
+        Self {
+            p: p.map(|c| simd.splat_f32s(c)),
+            h2: simd.splat_f32s(h2),
+            zero,
+            acc: [zero; 4],
+        }
+    }
+
+    /// Add the run of aligned vectors `first..=last` (as from [`FluidBins::for_each_run`]).
+    #[inline(always)]
+    pub fn run(&mut self, simd: S, bins: &FluidBins, first: usize, last: usize) {
+        let lanes = S::F32_LANES;
+        let d = &bins.data;
+        let planes = [
+            d.plane(X),
+            d.plane(X + 1),
+            d.plane(X + 2),
+            d.plane(VX),
+            d.plane(VX + 1),
+            d.plane(VX + 2),
+        ];
+        let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
         let mut k = first;
         loop {
-            let dx = simd.sub_f32s(load(0, k), px);
-            let dy = simd.sub_f32s(load(1, k), py);
-            let dz = simd.sub_f32s(load(2, k), pz);
+            let dx = simd.sub_f32s(load(0, k), self.p[0]);
+            let dy = simd.sub_f32s(load(1, k), self.p[1]);
+            let dz = simd.sub_f32s(load(2, k), self.p[2]);
             let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
-            let t = simd.max_f32s(simd.sub_f32s(h2v, d2), zero);
+            let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
             let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
-            acc[0] = simd.add_f32s(acc[0], w);
-            acc[1] = simd.mul_add_f32s(w, load(3, k), acc[1]);
-            acc[2] = simd.mul_add_f32s(w, load(4, k), acc[2]);
-            acc[3] = simd.mul_add_f32s(w, load(5, k), acc[3]);
+            self.acc[0] = simd.add_f32s(self.acc[0], w);
+            self.acc[1] = simd.mul_add_f32s(w, load(3, k), self.acc[1]);
+            self.acc[2] = simd.mul_add_f32s(w, load(4, k), self.acc[2]);
+            self.acc[3] = simd.mul_add_f32s(w, load(5, k), self.acc[3]);
             if k >= last {
                 break;
             }
             k += lanes;
         }
-    });
-    acc.map(|a| simd.reduce_sum_f32s(a))
+    }
+
+    /// The sums so far.
+    #[inline(always)]
+    pub fn sums(&self, simd: S) -> [f32; 4] {
+        self.acc.map(|a| simd.reduce_sum_f32s(a))
+    }
+}
+
+/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
+/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
+#[inline(always)]
+pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
+    let mut g = Gathering::new(simd, p, h2);
+    bins.for_each_run(p, reach, S::F32_LANES, |first, last| g.run(simd, bins, first, last));
+    g.sums(simd)
 }
 
 /// What one control particle adds to the element sums.
@@ -408,6 +447,87 @@ pub struct Emitter {
 
 /// Number of element-sum planes: χ, v (3), t (3), a (3).
 pub const PLANES: usize = 10;
+
+/// An [`Emitter`] splatted for the scatter kernel.
+pub struct Emitting<S: Simd> {
+    p: [S::f32s; 3],
+    h2: S::f32s,
+    zero: S::f32s,
+    weight: S::f32s,
+    v: [S::f32s; 3],
+    t: [S::f32s; 3],
+    alpha: S::f32s,
+    attract: bool,
+}
+
+impl<S: Simd> Emitting<S> {
+    /// `attract` adds the attraction direction sums `Σ w α_i (p_i − x)/|p_i − x|`
+    /// (skipped when `α_i = 0`).
+    #[inline(always)]
+    pub fn new(simd: S, e: &Emitter, h2: f32, attract: bool) -> Self {
+        Self {
+            p: e.p.map(|c| simd.splat_f32s(c)),
+            h2: simd.splat_f32s(h2),
+            zero: simd.splat_f32s(0.0),
+            weight: simd.splat_f32s(e.weight),
+            v: e.v.map(|c| simd.splat_f32s(c)),
+            t: e.t.map(|c| simd.splat_f32s(c)),
+            alpha: simd.splat_f32s(e.alpha),
+            attract: attract && e.alpha > 0.0,
+        }
+    }
+
+    /// Add this particle's share over the run of aligned vectors `first..=last`
+    /// to the planes at `acc` (in slot order, see [`scatter`]).
+    ///
+    /// # Safety
+    /// As for [`scatter`]; `first..=last` is a run of `bins` for `lanes = S::F32_LANES`.
+    #[inline(always)]
+    pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &[SyncPtr; PLANES]) {
+        let lanes = S::F32_LANES;
+        let d = &bins.data;
+        let planes = [d.plane(X), d.plane(X + 1), d.plane(X + 2)];
+        let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
+        let mut off = first;
+        loop {
+            let rx = simd.sub_f32s(self.p[0], load(0, off));
+            let ry = simd.sub_f32s(self.p[1], load(1, off));
+            let rz = simd.sub_f32s(self.p[2], load(2, off));
+            let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
+            let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+            let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
+            // SAFETY: off is a multiple of `lanes` below the row's end rounded
+            // up to ALIGN, so the vector lies inside the planes; the caller
+            // owns this row's slots.
+            let add = |c: usize, x: S::f32s| unsafe {
+                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
+            };
+            let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
+                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
+            };
+            add(0, w);
+            for a in 0..3 {
+                fma(1 + a, w, self.v[a]);
+                fma(4 + a, w, self.t[a]);
+            }
+            if self.attract {
+                // n̂ = (p − x)/|p − x|, zero at the particle itself
+                let pos = simd.greater_than_f32s(d2, self.zero);
+                let inv = simd.select_f32s(pos, simd.div_f32s(self.alpha, simd.sqrt_f32s(d2)), self.zero);
+                let sw = simd.mul_f32s(w, inv);
+                fma(7, sw, rx);
+                fma(8, sw, ry);
+                fma(9, sw, rz);
+            }
+            if off >= last {
+                break;
+            }
+            off += lanes;
+        }
+    }
+}
 
 /// Add one control particle's share of the element sums to the planes at
 /// `acc` (each at least [`FluidBins::slots`] long rounded up to [`ALIGN`],
@@ -427,59 +547,10 @@ pub unsafe fn scatter<S: Simd>(
     attract: bool,
     acc: &[SyncPtr; PLANES],
 ) {
-    let lanes = S::F32_LANES;
-    let (px, py, pz) = (
-        simd.splat_f32s(e.p[0]),
-        simd.splat_f32s(e.p[1]),
-        simd.splat_f32s(e.p[2]),
-    );
-    let (h2v, zero, weight) = (simd.splat_f32s(h2), simd.splat_f32s(0.0), simd.splat_f32s(e.weight));
-    let v = e.v.map(|c| simd.splat_f32s(c));
-    let t = e.t.map(|c| simd.splat_f32s(c));
-    let alpha = simd.splat_f32s(e.alpha);
-    let attract = attract && e.alpha > 0.0;
-    let d = &bins.data;
-    let planes = [d.plane(X), d.plane(X + 1), d.plane(X + 2)];
-    let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
-    bins.for_each_run(e.p, reach, lanes, |first, last| {
-        let mut off = first;
-        loop {
-            let rx = simd.sub_f32s(px, load(0, off));
-            let ry = simd.sub_f32s(py, load(1, off));
-            let rz = simd.sub_f32s(pz, load(2, off));
-            let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
-            let q = simd.max_f32s(simd.sub_f32s(h2v, d2), zero);
-            let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), weight);
-            // SAFETY: off is a multiple of `lanes` below the row's end rounded
-            // up to ALIGN, so the vector lies inside the planes; the caller
-            // owns this row's slots.
-            let add = |c: usize, x: S::f32s| unsafe {
-                let ptr = acc[c].get().add(off).cast::<S::f32s>();
-                ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
-            };
-            let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
-                let ptr = acc[c].get().add(off).cast::<S::f32s>();
-                ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
-            };
-            add(0, w);
-            for a in 0..3 {
-                fma(1 + a, w, v[a]);
-                fma(4 + a, w, t[a]);
-            }
-            if attract {
-                // n̂ = (p − x)/|p − x|, zero at the particle itself
-                let pos = simd.greater_than_f32s(d2, zero);
-                let inv = simd.select_f32s(pos, simd.div_f32s(alpha, simd.sqrt_f32s(d2)), zero);
-                let sw = simd.mul_f32s(w, inv);
-                fma(7, sw, rx);
-                fma(8, sw, ry);
-                fma(9, sw, rz);
-            }
-            if off >= last {
-                break;
-            }
-            off += lanes;
-        }
+    let em = Emitting::new(simd, e, h2, attract);
+    // SAFETY: passed on from the caller.
+    bins.for_each_run(e.p, reach, S::F32_LANES, |first, last| unsafe {
+        em.run(simd, bins, first, last, acc)
     });
 }
 

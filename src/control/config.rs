@@ -86,6 +86,8 @@ pub struct ControlStats {
     pub blocks_visited: usize,
     pub blocks_total: usize,
     /// Seconds spent per phase over all updates: evaluate + bin, sample,
-    /// gather, scatter (LBM); bin, evaluate + gather, scatter, apply (SPH).
+    /// gather, scatter (LBM); SPH binned: evaluate + bin, tile sort, gather +
+    /// scatter, combine + apply; SPH pairwise: —, evaluate + gather, scatter,
+    /// apply.
     pub phase_seconds: [f64; 4],
 }

@@ -10,16 +10,17 @@
 //!    box grown by `h`) into padded rows of cells along x, positions and
 //!    velocities copied in row order ([`super::bins`]; cells `d × 2d × 2d`,
 //!    `d` the fluid spacing). Particles outside the box are rejected there;
-//! 3. **gather** per control particle: coverage `α_i` (eq. 4 with `V_e` the
-//!    particle volume `m/ρ₀`) and the filtered velocity
-//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), over the fluid within `h` as a
-//!    few contiguous runs of the rows its kernel ball reaches, a SIMD vector
-//!    at a time;
-//! 4. **scatter** per control particle the element sums of
-//!    [`super::forces`] (χ, control velocity, filtered velocity, attraction
-//!    direction) into per-particle planes in row order, over the same runs.
-//!    Control particles are sorted into tiles of `2h + 6d` in (y, z); tiles
-//!    of one of four colours reach disjoint rows and run in parallel;
+//! 3. **sort** the control particles into tiles of `≥ 2h + 4d` in (y, z),
+//!    and inside a tile into bricks of ~`h`. Tiles of one of four colours
+//!    (tile parity) reach disjoint rows of cells and run in parallel;
+//! 4. **gather, then scatter** per control particle, over the fluid within
+//!    `h` taken as a few contiguous runs of the rows its kernel ball
+//!    reaches, a SIMD vector at a time: first its coverage `α_i` (eq. 4 with
+//!    `V_e` the particle volume `m/ρ₀`) and filtered velocity
+//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), then — needing only its own
+//!    `α_i`, `ṽ_i` — its share of the element sums of [`super::forces`]
+//!    (χ, control velocity, filtered velocity, attraction direction) added
+//!    into per-particle planes in row order;
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
 //!    over `span = interval · dt` ([`super::forces::element_change`], sets
 //!    combined as a convex blend), added to the particle's velocity
@@ -35,13 +36,17 @@
 //! random configuration every particle's change agrees within ~1e-6 of the
 //! largest change (`tests/control_sph.rs` asserts 1e-4).
 //!
-//! **Cost** (`bench --case control_sph`, 262k fluid and 69k control
-//! particles, `h` = 3.75 d, 2 threads): the reference spends ~2700 SPH-grid
-//! candidates per control particle in the gather and ~420 per fluid
-//! particle in the scatter; the runs take ~53 vectors of 16 lanes per
-//! control particle and pass, ~4–5× less time in all. With every step
-//! updated the control stays the larger part of an SPH step's cost at this
-//! density (each fluid particle sees ~65 control particles); see below.
+//! **Cost** (`bench --case control_sph`: 262k fluid and 69k control
+//! particles, `h` = 3.75 d, so each fluid particle sees ~65 control
+//! particles and each control particle ~220 fluid particles; 2 threads).
+//! The reference scans ~2700 SPH-grid candidates per control particle in
+//! the gather and ~420 per fluid particle in the scatter: ~430–630 ms per
+//! update, 70 % of a step. The binned path takes ~60 ms (bin 3, sort 2,
+//! gather + scatter 46, combine + apply 7): ~25 % of a step when updated
+//! every step. The gather + scatter is SIMD arithmetic and element-sum
+//! traffic (10 planes read and written per vector), not candidate search:
+//! runs cover each ball with ~50 vectors of 16 lanes at ~25 % occupancy.
+//! Held over 8 steps (below) the control costs ~4–5 % of a step.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed once and its `1/interval` share is held per particle in
@@ -179,18 +184,13 @@ impl Finish {
 }
 
 /// Coverage `α_i` and filtered velocity `ṽ_i` from the gathered fluid sums
-/// `[Σ V_e W, Σ V_e W v_e]` (times `scale`); returns the well-covered count
+/// `[Σ V_e W, Σ V_e W v_e]` per control particle; returns the well-covered count
 /// and the coverage sum.
-fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]], scale: f32) -> (usize, f64) {
+fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]]) -> (usize, f64) {
     let (mut covered, mut coverage) = (0usize, 0.0f64);
     for (i, g) in gathered.iter().enumerate() {
-        let g = g.map(|x| x * scale);
-        set.alpha[i] = 1.0 - g[0].min(1.0);
-        let tv = if g[0] > 0.0 {
-            [g[1] / g[0], g[2] / g[0], g[3] / g[0]]
-        } else {
-            [set.vx[i], set.vy[i], set.vz[i]]
-        };
+        let (alpha, tv) = alpha_and_filtered(set, i, g);
+        set.alpha[i] = alpha;
         (set.tx[i], set.ty[i], set.tz[i]) = (tv[0], tv[1], tv[2]);
         covered += usize::from(set.alpha[i] < 0.1);
         coverage += 1.0 - set.alpha[i] as f64;
@@ -198,59 +198,92 @@ fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]], scale: f32) -> (us
     (covered, coverage)
 }
 
-/// The gather of a chunk of control particles, in one SIMD dispatch.
-struct GatherChunk<'a> {
-    bins: &'a FluidBins,
-    pos: [&'a [f32]; 3],
-    first: usize,
-    out: &'a mut [[f32; 4]],
-    h2: f32,
-    reach: f32,
-}
+/// Runs recorded per control particle for its scatter (more are enumerated again).
+const MAX_RUNS: usize = 64;
 
-impl pulp::WithSimd for GatherChunk<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let [x, y, z] = self.pos;
-        for (j, o) in self.out.iter_mut().enumerate() {
-            let i = self.first + j;
-            *o = bins::gather(simd, self.bins, [x[i], y[i], z[i]], self.h2, self.reach);
-        }
-    }
-}
-
-/// The scatter of one tile's control particles, in one SIMD dispatch.
-struct ScatterTile<'a> {
+/// Gather and scatter of one tile's control particles, in one SIMD
+/// dispatch: each particle's gather gives its `α_i`, `ṽ_i` (also written to
+/// `gathered`), then its scatter goes over the same runs.
+struct TileOp<'a> {
     bins: &'a FluidBins,
     set: &'a ControlSet,
     ids: &'a [u32],
     acc: [SyncPtr; PLANES],
+    /// `[Σ V_e W, Σ V_e W v_e]` per control particle.
+    gathered: SyncPtr,
+    /// `V_e` times the kernel normalisation.
+    scale: f32,
     h2: f32,
     reach: f32,
     attract: bool,
 }
 
-impl pulp::WithSimd for ScatterTile<'_> {
+impl pulp::WithSimd for TileOp<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let set = self.set;
-        let norm = set.volume() * set.kernel().norm();
+        let (set, bins) = (self.set, self.bins);
+        let weight = set.volume() * set.kernel().norm();
+        let lanes = S::F32_LANES;
+        let mut runs = [(0u32, 0u32); MAX_RUNS];
         for &i in self.ids {
             let i = i as usize;
+            let p = [set.x[i], set.y[i], set.z[i]];
+            let mut g = bins::Gathering::new(simd, p, self.h2);
+            let mut n = 0usize;
+            bins.for_each_run(p, self.reach, lanes, |first, last| {
+                g.run(simd, bins, first, last);
+                if n < MAX_RUNS {
+                    runs[n] = (first as u32, last as u32);
+                }
+                n += 1;
+            });
+            let sums = g.sums(simd).map(|x| x * self.scale);
+            // SAFETY: control particle i belongs to this tile only, so entry i
+            // is written once; `gathered` holds 4 floats per particle.
+            unsafe {
+                for (c, x) in sums.into_iter().enumerate() {
+                    *self.gathered.get().add(4 * i + c) = x;
+                }
+            }
+            let (alpha, t) = alpha_and_filtered(set, i, &sums);
             let e = Emitter {
-                p: [set.x[i], set.y[i], set.z[i]],
-                weight: norm * set.influence[i],
+                p,
+                weight: weight * set.influence[i],
                 v: [set.vx[i], set.vy[i], set.vz[i]],
-                t: [set.tx[i], set.ty[i], set.tz[i]],
-                alpha: set.alpha[i],
+                t,
+                alpha,
             };
-            // SAFETY: see `SphControl::scatter_set`: tiles of one colour run
+            let em = bins::Emitting::new(simd, &e, self.h2, self.attract);
+            // SAFETY: see `SphControl::tiles`: tiles of one colour run
             // together and reach disjoint rows of cells.
-            unsafe { bins::scatter(simd, self.bins, &e, self.h2, self.reach, self.attract, &self.acc) };
+            unsafe {
+                if n <= MAX_RUNS {
+                    for &(first, last) in &runs[..n] {
+                        em.run(simd, bins, first as usize, last as usize, &self.acc);
+                    }
+                } else {
+                    bins.for_each_run(p, self.reach, lanes, |first, last| {
+                        em.run(simd, bins, first, last, &self.acc)
+                    });
+                }
+            }
         }
     }
+}
+
+/// Coverage `α_i` (eq. 4) and filtered velocity `ṽ_i` (§3.3) of control
+/// particle `i` from its fluid sums `[Σ V_e W, Σ V_e W v_e]`; with no fluid
+/// around, `ṽ_i` is the particle's own velocity.
+#[inline(always)]
+fn alpha_and_filtered(set: &ControlSet, i: usize, g: &[f32; 4]) -> (f32, [f32; 3]) {
+    let alpha = 1.0 - g[0].min(1.0);
+    let t = if g[0] > 0.0 {
+        [g[1] / g[0], g[2] / g[0], g[3] / g[0]]
+    } else {
+        [set.vx[i], set.vy[i], set.vz[i]]
+    };
+    (alpha, t)
 }
 
 impl SphControl {
@@ -468,49 +501,35 @@ impl SphControl {
             self.bins.build(lo, hi, cell, p.positions(), vel, par)
         };
         let t_bin = clock.elapsed().as_secs_f64();
-        // 2: gather per control particle.
-        let (mut covered, mut coverage) = (0usize, 0.0f64);
-        for (s, set) in self.sets.iter_mut().enumerate() {
+        // 2–3: per control particle, tile by tile: gather α_i, ṽ_i, then
+        // scatter the element sums.
+        let reached = built && self.bins.binned() > 0;
+        if reached {
+            self.acc.resize(self.sets.len() * PLANES, self.bins.slots());
+        }
+        let (mut covered, mut coverage, mut t_sort) = (0usize, 0.0f64, 0.0f64);
+        for s in 0..self.sets.len() {
             if !self.active[s] {
                 continue;
             }
-            let k = *set.kernel();
             self.gathered.clear();
-            self.gathered.resize(set.len(), [0.0; 4]);
-            if built {
-                let bins = &self.bins;
-                let pos = [&set.x[..], &set.y[..], &set.z[..]];
-                par.for_each_chunk_mut(&mut self.gathered, 256, |first, out| {
-                    pulp::Arch::new().dispatch(GatherChunk {
-                        bins,
-                        pos,
-                        first,
-                        out,
-                        h2: k.radius2(),
-                        reach: k.radius() + margin,
-                    })
-                });
+            self.gathered.resize(self.sets[s].len(), [0.0; 4]);
+            if reached {
+                t_sort += self.tiles(s, lo, hi, margin, spacing, volume, par);
             }
-            let (c, v) = take_gathered(set, &self.gathered, volume * k.norm());
+            let (c, v) = take_gathered(&mut self.sets[s], &self.gathered);
             covered += c;
             coverage += v;
         }
         self.record_coverage(covered, coverage);
-        let t_gather = clock.elapsed().as_secs_f64();
-        if !built || self.bins.binned() == 0 {
-            self.stats.phase_seconds[0] += t_bin;
-            self.stats.phase_seconds[1] += t_gather - t_bin;
+        if !reached {
+            let ps = &mut self.stats.phase_seconds;
+            ps[0] += t_bin;
+            ps[2] += clock.elapsed().as_secs_f64() - t_bin;
             return (0.0, 0);
         }
-        // 3: scatter the element sums per control particle.
-        let slots = self.bins.slots();
-        self.acc.resize(self.sets.len() * PLANES, slots);
-        for s in 0..self.sets.len() {
-            if self.active[s] {
-                self.scatter_set(s, lo, hi, margin, spacing, par);
-            }
-        }
         let t_scatter = clock.elapsed().as_secs_f64();
+        let slots = self.bins.slots();
         // 4: combine per fluid particle and apply.
         let mut partials = std::mem::take(&mut self.partials);
         partials.clear();
@@ -571,19 +590,34 @@ impl SphControl {
         let t_finish = clock.elapsed().as_secs_f64();
         let ps = &mut self.stats.phase_seconds;
         ps[0] += t_bin;
-        ps[1] += t_gather - t_bin;
-        ps[2] += t_scatter - t_gather;
+        ps[1] += t_sort;
+        ps[2] += t_scatter - t_bin - t_sort;
         ps[3] += t_finish - t_scatter;
         (energy, controlled)
     }
 
-    /// Scatter set `s` into its element-sum planes. Control particles are
-    /// counting-sorted into tiles of edge `T = 2 reach + 3 c_yz` in (y, z),
-    /// coloured by tile parity; the tiles of one colour run in parallel. Two
-    /// tiles of one colour are at least one tile apart in y or z, so the rows
-    /// of cells their particles reach (within `reach + c_yz` of the tile) are
-    /// disjoint, and so are the slots they write.
-    fn scatter_set(&mut self, s: usize, lo: [f32; 3], hi: [f32; 3], margin: f32, spacing: f32, par: &Par) {
+    /// Gather and scatter set `s` (into `gathered` and its element-sum
+    /// planes); returns the seconds spent sorting into tiles and zeroing.
+    ///
+    /// Control particles are counting-sorted into tiles of edge
+    /// `T ≥ 2 reach + 2 c_yz` in (y, z), coloured by tile parity; the tiles
+    /// of one colour run in parallel. Two tiles of one colour are at least
+    /// one tile apart in y or z, so the rows of cells their particles reach
+    /// (within `reach + c_yz` of the tile) are disjoint, and so are the slots
+    /// they write. Inside a tile the particles go brick by brick (edge ~`h`),
+    /// so consecutive ones update the same slots while they are in cache.
+    #[allow(clippy::too_many_arguments)]
+    fn tiles(
+        &mut self,
+        s: usize,
+        lo: [f32; 3],
+        hi: [f32; 3],
+        margin: f32,
+        spacing: f32,
+        volume: f32,
+        par: &Par,
+    ) -> f64 {
+        let clock = Instant::now();
         let set = &self.sets[s];
         let k = *set.kernel();
         let reach = k.radius() + margin;
@@ -592,24 +626,40 @@ impl SphControl {
         par.for_each_chunk_mut(self.acc.planes_mut(s * PLANES, s * PLANES + used), 1 << 16, |_, b| {
             b.fill(0.0)
         });
-        let tile = 2.0 * reach + 3.0 * ROW_CELL * spacing;
-        let nt = [1, 2].map(|a| (((hi[a] - lo[a]) / tile).ceil().max(1.0) as usize).min(1 << 12));
+        // Tiles (at least 2 reach + 2 c_yz) and bricks inside them (about h,
+        // x fastest), both grown until the buckets number at most
+        // 4 len + 4096.
+        let cap = 4 * set.len() + 4096;
+        let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
+        let mut tile = 2.0 * reach + 2.0 * ROW_CELL * spacing;
+        let count = |e: f32, c: f32| ((e / c).ceil().max(1.0) as usize).min(1 << 16);
+        while count(extent[1], tile).saturating_mul(4 * count(extent[2], tile)) > cap {
+            tile *= 1.5;
+        }
+        let nt = [count(extent[1], tile), count(extent[2], tile)];
         let ntiles = nt[0] * nt[1];
+        let mut brick = reach;
+        let bricks = |b: f32| [count(extent[0], b), count(tile, b), count(tile, b)];
+        while bricks(brick).iter().fold(4 * ntiles, |p, &n| p.saturating_mul(n)) > cap {
+            brick *= 1.5;
+        }
+        let nb = bricks(brick);
+        let per_tile = nb[0] * nb[1] * nb[2];
         self.keys.clear();
         self.tile_start.clear();
-        self.tile_start.resize(4 * ntiles + 1, 0);
+        self.tile_start.resize(4 * ntiles * per_tile + 1, 0);
+        let clamp = |f: f32, n: usize| if f >= 0.0 { f.min((n - 1) as f32) as usize } else { 0 };
         for i in 0..set.len() {
-            let t = [(set.y[i], 1usize), (set.z[i], 2)].map(|(c, a)| {
-                let f = ((c - lo[a]) / tile).floor();
-                // NaN and far outside clamp to the border tiles
-                if f >= 0.0 {
-                    (f.min((nt[a - 1] - 1) as f32)) as usize
-                } else {
-                    0
-                }
-            });
+            let c = [set.x[i], set.y[i], set.z[i]];
+            let t = [1, 2].map(|a| clamp(((c[a] - lo[a]) / tile).floor(), nt[a - 1]));
             let colour = (t[0] & 1) + 2 * (t[1] & 1);
-            let key = colour * ntiles + t[0] + nt[0] * t[1];
+            let tile_key = colour * ntiles + t[0] + nt[0] * t[1];
+            let bx = clamp(((c[0] - lo[0]) / brick).floor(), nb[0]);
+            let b = [1, 2].map(|a| {
+                let origin = lo[a] + t[a - 1] as f32 * tile;
+                clamp(((c[a] - origin) / brick).floor(), nb[a])
+            });
+            let key = tile_key * per_tile + bx + nb[0] * (b[0] + nb[1] * b[1]);
             self.keys.push(key as u32);
             self.tile_start[key + 1] += 1;
         }
@@ -625,23 +675,27 @@ impl SphControl {
             self.order[*slot as usize] = i as u32;
             *slot += 1;
         }
-        // tile_start[key] now holds the end of tile `key`: shift back.
+        // tile_start[key] now holds the end of bucket `key`: shift back.
         for key in (1..self.tile_start.len()).rev() {
             self.tile_start[key] = self.tile_start[key - 1];
         }
         self.tile_start[0] = 0;
+        let sorted = clock.elapsed().as_secs_f64();
         let planes: [SyncPtr; PLANES] = self.acc.ptrs(s * PLANES);
+        let gathered = SyncPtr(self.gathered.as_mut_ptr().cast());
         let (bins, order, starts) = (&self.bins, &self.order[..], &self.tile_start[..]);
         for colour in 0..4 {
             par.for_each(ntiles, |t| {
-                let key = colour * ntiles + t;
-                let ids = &order[starts[key] as usize..starts[key + 1] as usize];
+                let key = (colour * ntiles + t) * per_tile;
+                let ids = &order[starts[key] as usize..starts[key + per_tile] as usize];
                 if !ids.is_empty() {
-                    pulp::Arch::new().dispatch(ScatterTile {
+                    pulp::Arch::new().dispatch(TileOp {
                         bins,
                         set,
                         ids,
                         acc: planes,
+                        gathered,
+                        scale: volume * k.norm(),
                         h2: k.radius2(),
                         reach,
                         attract,
@@ -649,6 +703,7 @@ impl SphControl {
                 }
             });
         }
+        sorted
     }
 
     /// [`SphMethod::Pairwise`]; returns the high-pass energy and the controlled count.
@@ -705,7 +760,7 @@ impl SphControl {
                     *o = acc;
                 }
             });
-            let (c, v) = take_gathered(set, &self.gathered, 1.0);
+            let (c, v) = take_gathered(set, &self.gathered);
             covered += c;
             coverage += v;
             // Control grid for the scatter: the particles that can reach the domain.
