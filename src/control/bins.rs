@@ -96,6 +96,15 @@ impl Planes {
         }
     }
 
+    /// All planes as one slice (plane `k` at `k · stride()`).
+    #[inline(always)]
+    pub fn all(&self) -> &[f32] {
+        match &self.buf {
+            Some(b) => &b.as_slice()[..self.count * self.stride],
+            None => &[],
+        }
+    }
+
     /// Planes `k0..k1` as one slice.
     pub fn planes_mut(&mut self, k0: usize, k1: usize) -> &mut [f32] {
         let (s, c) = (self.stride, self.count);

@@ -550,6 +550,7 @@ impl SphControl {
             let (bins, acc, forces, active) = (&self.bins, &self.acc, &self.forces[..], &self.active[..]);
             let d = &bins.data;
             let (vx, vy, vz) = (d.plane(bins::VX), d.plane(bins::VX + 1), d.plane(bins::VX + 2));
+            let (sums, stride) = (acc.all(), acc.stride());
             par.for_each_chunk_mut(&mut partials, 1, |c, part| {
                 let (mut energy, mut count) = (0.0f64, 0usize);
                 for slot in c * FINISH_CHUNK..((c + 1) * FINISH_CHUNK).min(slots) {
@@ -559,7 +560,7 @@ impl SphControl {
                     }
                     let v_e = [vx[slot], vy[slot], vz[slot]];
                     let r = fin.element(forces, active, v_e, |s| {
-                        let at = |c: usize| acc.plane(s * PLANES + c)[slot];
+                        let at = |c: usize| sums[(s * PLANES + c) * stride + slot];
                         Sums {
                             chi: at(0),
                             v: [at(1), at(2), at(3)],
