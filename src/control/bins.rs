@@ -3,7 +3,7 @@
 //! Each update counting-sorts the fluid particles inside the control sets'
 //! reach into rows of cells along x (cells `c_x × c_yz × c_yz`, `c_x` the
 //! fluid spacing) and copies their positions and velocities in that order
-//! ("slots", 64-byte aligned planes, [`Planes`]). Every row starts on a
+//! ("slots", 64-byte aligned planes interleaved in blocks, [`Planes`]). Every row starts on a
 //! multiple of [`ALIGN`] slots; the gap after its last particle is padding
 //! far away. The fluid within `h` of a control particle is then one
 //! contiguous run per row of cells its kernel ball reaches: the row's cells
@@ -57,71 +57,108 @@ impl SyncPtr {
     }
 }
 
-/// `count` planes of `stride` floats each (stride a multiple of [`ALIGN`]),
-/// every plane 64-byte aligned; grows (reallocates) only when asked for more
-/// than it holds.
+/// `count` planes of `len` slots (rounded up to [`ALIGN`]) interleaved in
+/// blocks of [`ALIGN`] slots: slot `i` of plane `k` is at
+/// `(i / ALIGN) · ALIGN · count + k · ALIGN + i % ALIGN`. A SIMD vector of
+/// one plane is contiguous, and the vectors of all planes at one slot
+/// share a few cache lines and one page (so a kernel touching all planes
+/// along a run stays within a few pages). Grows (reallocates) only when
+/// asked for more than it holds.
 #[derive(Default)]
 pub struct Planes {
     buf: Option<AlignedBuf>,
-    stride: usize,
     count: usize,
+    len: usize,
 }
 
 impl Planes {
-    /// Resize to `count` planes of at least `len` floats; contents are unspecified.
+    /// Resize to `count` planes of at least `len` slots; contents are unspecified.
     pub fn resize(&mut self, count: usize, len: usize) {
-        let stride = round_to_line(len);
-        let need = count * stride;
+        let len = round_to_line(len);
+        let need = count * len;
         let have = self.buf.as_ref().map_or(0, AlignedBuf::len);
         if need > have {
             self.buf = Some(AlignedBuf::zeroed(need + need / 4));
         }
-        (self.stride, self.count) = (stride, count);
+        (self.count, self.len) = (count, len);
     }
 
-    pub fn stride(&self) -> usize {
-        self.stride
+    /// Planes.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Slots per plane (a multiple of [`ALIGN`]).
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
     }
 
     pub fn bytes(&self) -> usize {
         self.buf.as_ref().map_or(0, AlignedBuf::bytes)
     }
 
-    /// Plane `k`.
+    /// Position of slot `i` of plane `k` in [`Planes::all`].
     #[inline(always)]
-    pub fn plane(&self, k: usize) -> &[f32] {
-        match &self.buf {
-            Some(b) if k < self.count => &b.as_slice()[k * self.stride..(k + 1) * self.stride],
-            _ => &[],
-        }
+    pub fn index(&self, k: usize, i: usize) -> usize {
+        block_index(self.count, k, i)
     }
 
-    /// All planes as one slice (plane `k` at `k · stride()`).
+    /// Everything, in block order.
     #[inline(always)]
     pub fn all(&self) -> &[f32] {
         match &self.buf {
-            Some(b) => &b.as_slice()[..self.count * self.stride],
+            Some(b) => &b.as_slice()[..self.count * self.len],
             None => &[],
         }
     }
 
-    /// Planes `k0..k1` as one slice.
-    pub fn planes_mut(&mut self, k0: usize, k1: usize) -> &mut [f32] {
-        let (s, c) = (self.stride, self.count);
+    pub fn all_mut(&mut self) -> &mut [f32] {
+        let n = self.count * self.len;
         match &mut self.buf {
-            Some(b) if k0 <= k1 && k1 <= c => &mut b.as_mut_slice()[k0 * s..k1 * s],
-            _ => &mut [],
+            Some(b) => &mut b.as_mut_slice()[..n],
+            None => &mut [],
         }
     }
 
-    /// Base pointers of planes `k0..k0 + N`.
-    pub fn ptrs<const N: usize>(&mut self, k0: usize) -> [SyncPtr; N] {
-        let s = self.stride;
-        let all = self.planes_mut(k0, k0 + N);
-        assert_eq!(all.len(), N * s, "planes {k0}..{} of {}", k0 + N, s);
-        let base = all.as_mut_ptr();
-        // SAFETY: plane c starts c · s floats into the N · s just borrowed.
-        std::array::from_fn(|c| SyncPtr(unsafe { base.add(c * s) }))
+    /// Slot `i` of plane `k`.
+    #[inline(always)]
+    pub fn get(&self, k: usize, i: usize) -> f32 {
+        self.all()[self.index(k, i)]
+    }
+}
+
+/// Position of slot `i` of plane `k` among `count` blocked planes (see [`Planes`]).
+#[inline(always)]
+pub fn block_index(count: usize, k: usize, i: usize) -> usize {
+    (i / ALIGN) * ALIGN * count + k * ALIGN + i % ALIGN
+}
+
+/// Element-sum planes of one set inside a [`Planes`]: planes
+/// `first..first + PLANES` of `count`, from `base`.
+#[derive(Clone, Copy)]
+pub struct SumPlanes {
+    pub base: SyncPtr,
+    pub count: usize,
+    pub first: usize,
+}
+
+impl SumPlanes {
+    /// The set's planes in `planes`, starting at plane `first`.
+    pub fn of(planes: &mut Planes, first: usize) -> Self {
+        assert!(
+            first + PLANES <= planes.count(),
+            "planes {first}.. of {}",
+            planes.count()
+        );
+        Self {
+            base: SyncPtr(planes.all_mut().as_mut_ptr()),
+            count: planes.count(),
+            first,
+        }
     }
 }
 
@@ -257,7 +294,7 @@ impl FluidBins {
         self.idx.resize(slots, NONE);
         {
             let (cell_of, rank, starts) = (&self.cell_of, &self.rank, &self.start);
-            let dst: [SyncPtr; 6] = self.data.ptrs(0);
+            let dst = SyncPtr(self.data.all_mut().as_mut_ptr());
             let idx = SyncPtr(self.idx.as_mut_ptr().cast());
             par.for_each(n.div_ceil(chunk), |c| {
                 for i in c * chunk..((c + 1) * chunk).min(n) {
@@ -271,8 +308,8 @@ impl FluidBins {
                     // written once; the slot arrays are not read until
                     // `for_each` returns.
                     unsafe {
-                        for (d, v) in dst.iter().zip(src) {
-                            *d.get().add(k) = v;
+                        for (p, v) in src.into_iter().enumerate() {
+                            *dst.get().add(block_index(6, p, k)) = v;
                         }
                         *idx.get().cast::<u32>().add(k) = i as u32;
                     }
@@ -280,11 +317,13 @@ impl FluidBins {
             });
         }
         // padding, and the planes' tails past the last slot
-        let stride = self.data.stride();
-        let data = self.data.planes_mut(0, 6);
+        let len = self.data.len();
+        let data = self.data.all_mut();
         let mut fill = |s: usize, e: usize| {
-            for p in 0..6 {
-                data[p * stride + s..p * stride + e].fill(if p < VX { FAR } else { 0.0 });
+            for k in s..e {
+                for p in 0..6 {
+                    data[block_index(6, p, k)] = if p < VX { FAR } else { 0.0 };
+                }
             }
         };
         for row in 0..rows {
@@ -295,7 +334,7 @@ impl FluidBins {
             fill(s, e);
             self.idx[s..e].fill(NONE);
         }
-        fill(slots, stride);
+        fill(slots, len);
         true
     }
 
@@ -396,16 +435,11 @@ impl<S: Simd> Gathering<S> {
     #[inline(always)]
     pub fn run(&mut self, simd: S, bins: &FluidBins, first: usize, last: usize) {
         let lanes = S::F32_LANES;
-        let d = &bins.data;
-        let planes = [
-            d.plane(X),
-            d.plane(X + 1),
-            d.plane(X + 2),
-            d.plane(VX),
-            d.plane(VX + 1),
-            d.plane(VX + 2),
-        ];
-        let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
+        let all = bins.data.all();
+        let load = |p: usize, k: usize| {
+            let i = block_index(6, p, k);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
         let mut k = first;
         loop {
             let dx = simd.sub_f32s(load(0, k), self.p[0]);
@@ -492,11 +526,13 @@ impl<S: Simd> Emitting<S> {
     /// # Safety
     /// As for [`scatter`]; `first..=last` is a run of `bins` for `lanes = S::F32_LANES`.
     #[inline(always)]
-    pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &[SyncPtr; PLANES]) {
+    pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &SumPlanes) {
         let lanes = S::F32_LANES;
-        let d = &bins.data;
-        let planes = [d.plane(X), d.plane(X + 1), d.plane(X + 2)];
-        let load = |p: usize, k: usize| S::as_simd_f32s(&planes[p][k..k + lanes]).0[0];
+        let all = bins.data.all();
+        let load = |p: usize, k: usize| {
+            let i = block_index(6, p, k);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
         let mut off = first;
         loop {
             let rx = simd.sub_f32s(self.p[0], load(0, off));
@@ -505,15 +541,16 @@ impl<S: Simd> Emitting<S> {
             let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
             let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
             let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
-            // SAFETY: off is a multiple of `lanes` below the row's end rounded
-            // up to ALIGN, so the vector lies inside the planes; the caller
-            // owns this row's slots.
+            // SAFETY: off is a multiple of `lanes` (which divides ALIGN) below
+            // the row's end rounded up to ALIGN, so the vector lies inside one
+            // block of the planes; the caller owns this row's slots.
+            let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
             let add = |c: usize, x: S::f32s| unsafe {
-                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
                 ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
             };
             let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
-                let ptr = acc[c].get().add(off).cast::<S::f32s>();
+                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
                 ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
             };
             add(0, w);
@@ -538,14 +575,14 @@ impl<S: Simd> Emitting<S> {
     }
 }
 
-/// Add one control particle's share of the element sums to the planes at
-/// `acc` (each at least [`FluidBins::slots`] long rounded up to [`ALIGN`],
-/// in slot order). `attract` adds the attraction direction sums
+/// Add one control particle's share of the element sums to the planes
+/// `acc` (of a [`Planes`] at least [`FluidBins::slots`] long, in slot
+/// order). `attract` adds the attraction direction sums
 /// `Σ w α_i (p_i − x)/|p_i − x|`.
 ///
 /// # Safety
-/// `acc` points to [`PLANES`] such planes, and no other thread reads or
-/// writes the slots of the rows of cells within `reach` of `e.p` meanwhile.
+/// `acc` is live, and no other thread reads or writes the slots of the rows
+/// of cells within `reach` of `e.p` meanwhile.
 #[inline(always)]
 pub unsafe fn scatter<S: Simd>(
     simd: S,
@@ -554,7 +591,7 @@ pub unsafe fn scatter<S: Simd>(
     h2: f32,
     reach: f32,
     attract: bool,
-    acc: &[SyncPtr; PLANES],
+    acc: &SumPlanes,
 ) {
     let em = Emitting::new(simd, e, h2, attract);
     // SAFETY: passed on from the caller.
@@ -654,10 +691,10 @@ mod tests {
             }
             check(&pulp::Arch::new().dispatch(G(&bins, p, h2, reach)), "simd");
             let mut planes = Planes::default();
-            planes.resize(PLANES, slots);
-            planes.planes_mut(0, PLANES).fill(0.0);
-            let ptrs: [SyncPtr; PLANES] = planes.ptrs(0);
-            struct Sc<'a>(&'a FluidBins, Emitter, f32, f32, [SyncPtr; PLANES]);
+            planes.resize(PLANES + 3, slots);
+            planes.all_mut().fill(0.0);
+            let ptrs = SumPlanes::of(&mut planes, 2);
+            struct Sc<'a>(&'a FluidBins, Emitter, f32, f32, SumPlanes);
             impl pulp::WithSimd for Sc<'_> {
                 type Output = ();
                 #[inline(always)]
@@ -670,7 +707,7 @@ mod tests {
             for s in 0..slots {
                 let i = bins.idx[s];
                 for c in 0..PLANES {
-                    let got = planes.plane(c)[s] as f64;
+                    let got = planes.get(2 + c, s) as f64;
                     let want = if i == NONE { 0.0 } else { want_acc[i as usize][c] };
                     assert!(
                         (got - want).abs() <= 1e-5 * scale * e.weight as f64,

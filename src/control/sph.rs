@@ -63,7 +63,7 @@
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::bins::{self, Emitter, FluidBins, Planes, SyncPtr, NONE, PLANES};
+use super::bins::{self, block_index, Emitter, FluidBins, Planes, SumPlanes, SyncPtr, NONE, PLANES};
 use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
 use super::forces::{element_change, Combined, ControlMode, SetForce, Sums};
@@ -208,7 +208,7 @@ struct TileOp<'a> {
     bins: &'a FluidBins,
     set: &'a ControlSet,
     ids: &'a [u32],
-    acc: [SyncPtr; PLANES],
+    acc: SumPlanes,
     /// `[Σ V_e W, Σ V_e W v_e]` per control particle.
     gathered: SyncPtr,
     /// `V_e` times the kernel normalisation.
@@ -506,6 +506,7 @@ impl SphControl {
         let reached = built && self.bins.binned() > 0;
         if reached {
             self.acc.resize(self.sets.len() * PLANES, self.bins.slots());
+            par.for_each_chunk_mut(self.acc.all_mut(), 1 << 16, |_, b| b.fill(0.0));
         }
         let (mut covered, mut coverage, mut t_sort) = (0usize, 0.0f64, 0.0f64);
         for s in 0..self.sets.len() {
@@ -548,9 +549,7 @@ impl SphControl {
                 }
             }
             let (bins, acc, forces, active) = (&self.bins, &self.acc, &self.forces[..], &self.active[..]);
-            let d = &bins.data;
-            let (vx, vy, vz) = (d.plane(bins::VX), d.plane(bins::VX + 1), d.plane(bins::VX + 2));
-            let (sums, stride) = (acc.all(), acc.stride());
+            let (data, sums, nplanes) = (bins.data.all(), acc.all(), acc.count());
             par.for_each_chunk_mut(&mut partials, 1, |c, part| {
                 let (mut energy, mut count) = (0.0f64, 0usize);
                 for slot in c * FINISH_CHUNK..((c + 1) * FINISH_CHUNK).min(slots) {
@@ -558,9 +557,10 @@ impl SphControl {
                     if e == NONE {
                         continue;
                     }
-                    let v_e = [vx[slot], vy[slot], vz[slot]];
+                    let v_e = [0, 1, 2].map(|a| data[block_index(6, bins::VX + a, slot)]);
+                    let at_slot = block_index(nplanes, 0, slot);
                     let r = fin.element(forces, active, v_e, |s| {
-                        let at = |c: usize| sums[(s * PLANES + c) * stride + slot];
+                        let at = |c: usize| sums[at_slot + (s * PLANES + c) * bins::ALIGN];
                         Sums {
                             chi: at(0),
                             v: [at(1), at(2), at(3)],
@@ -598,7 +598,7 @@ impl SphControl {
     }
 
     /// Gather and scatter set `s` (into `gathered` and its element-sum
-    /// planes); returns the seconds spent sorting into tiles and zeroing.
+    /// planes, zeroed before); returns the seconds spent sorting into tiles.
     ///
     /// Control particles are counting-sorted into tiles of edge
     /// `T ≥ 2 reach + 2 c_yz` in (y, z), coloured by tile parity; the tiles
@@ -623,10 +623,6 @@ impl SphControl {
         let k = *set.kernel();
         let reach = k.radius() + margin;
         let attract = self.forces[s].w_a != 0.0;
-        let used = if attract { PLANES } else { 7 };
-        par.for_each_chunk_mut(self.acc.planes_mut(s * PLANES, s * PLANES + used), 1 << 16, |_, b| {
-            b.fill(0.0)
-        });
         // Tiles (at least 2 reach + 2 c_yz) and bricks inside them (about h,
         // x fastest), both grown until the buckets number at most
         // 4 len + 4096.
@@ -682,7 +678,7 @@ impl SphControl {
         }
         self.tile_start[0] = 0;
         let sorted = clock.elapsed().as_secs_f64();
-        let planes: [SyncPtr; PLANES] = self.acc.ptrs(s * PLANES);
+        let planes = SumPlanes::of(&mut self.acc, s * PLANES);
         let gathered = SyncPtr(self.gathered.as_mut_ptr().cast());
         let (bins, order, starts) = (&self.bins, &self.order[..], &self.tile_start[..]);
         for colour in 0..4 {
