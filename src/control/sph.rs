@@ -38,15 +38,17 @@
 //!
 //! **Cost** (`bench --case control_sph`: 262k fluid and 69k control
 //! particles, `h` = 3.75 d, so each fluid particle sees ~65 control
-//! particles and each control particle ~220 fluid particles; 2 threads).
-//! The reference scans ~2700 SPH-grid candidates per control particle in
-//! the gather and ~420 per fluid particle in the scatter: ~430–630 ms per
-//! update, 70 % of a step. The binned path takes ~60 ms (bin 3, sort 2,
-//! gather + scatter 46, combine + apply 7): ~25 % of a step when updated
-//! every step. The gather + scatter is SIMD arithmetic and element-sum
-//! traffic (10 planes read and written per vector), not candidate search:
-//! runs cover each ball with ~50 vectors of 16 lanes at ~25 % occupancy.
-//! Held over 8 steps (below) the control costs ~4–5 % of a step.
+//! particles and each control particle ~220 fluid particles; 2 threads, a
+//! shared machine, so ±30 %). The reference scans ~2700 SPH-grid
+//! candidates per control particle in the gather and ~420 per fluid
+//! particle in the scatter: 430–630 ms per update, 66–71 % of a step. The
+//! binned path takes 50–60 ms (bin 3–4, tile sort 2–3, gather + scatter
+//! 40–50, combine + apply 4–6): 25–29 % of a step when updated every step.
+//! What remains is SIMD arithmetic and element-sum traffic (10 sums read
+//! and written per vector; runs cover each ball with ~50 vectors of 16
+//! lanes at ~25 % occupancy), not candidate search; the slot and sum planes
+//! are interleaved in blocks of 16 slots so that traffic stays within few
+//! pages. Held over 8 steps (below) the control costs 3.3–4.9 % of a step.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed once and its `1/interval` share is held per particle in
