@@ -522,13 +522,19 @@ fn run(
         Some(f) => Some(((1.0 / f) / units.dt).round().max(1.0) as u64),
         None => Some((steps / 25).max(1)),
     };
+    let mut tracers = prepared
+        .tracer_stride()
+        .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
     let mut frames = match (&out, frames_every) {
         (Some(dir), Some(every)) => {
             let path = dir.join("run.dfd");
             let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
-            let mut f = LbmFrames::create(&path, &solver, hash, every)
-                .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
-            f.write(&solver, None, 0.0)
+            let mut f = match &tracers {
+                Some(t) => LbmFrames::create_with_tracers(&path, &solver, hash, every, t.len()),
+                None => LbmFrames::create(&path, &solver, hash, every),
+            }
+            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+            f.write(&solver, tracers.as_ref(), 0.0)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some(f)
         }
@@ -550,12 +556,15 @@ fn run(
             if let Err(e) = world.step() {
                 return format!("stopped: {e}");
             }
+            if let Some(t) = tracers.as_mut() {
+                t.advect(&world.lbm);
+            }
             if let Some(f) = frames.as_mut().filter(|f| f.due(s)) {
                 // never a bad frame: the state is checked before it is written
-                if let Err(e) = detailflow::world::check(&world.lbm) {
+                if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
                     return format!("stopped: {e}");
                 }
-                if let Err(e) = f.write(&world.lbm, None, s as f64 * units.dt) {
+                if let Err(e) = f.write(&world.lbm, tracers.as_ref(), s as f64 * units.dt) {
                     return format!("stopped: frame dump: {e}");
                 }
             }

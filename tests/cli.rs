@@ -178,3 +178,42 @@ fn batch_reports_a_failed_scene_and_runs_the_others() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Paper §3.1 from the command line: a scene records tracers (`output.tracers`)
+/// into its dump, and a second scene replays that recording reversed as a
+/// control set (`recording = { file, field = "tracers", scale = dx }`).
+#[test]
+fn a_recorded_run_drives_a_second_scene_reversed() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = "solver = \"lbm\"\nduration = 0.1\n[domain]\nsize = [0.32, 0.16, 0.16]\nresolution = 32\n\
+                [fluid]\nviscosity = 1e-6\ngravity = [0.0, -9.81, 0.0]\nmax_speed = 2.0\nfree_surface = true\n\
+                [[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.12, 0.16] }\n";
+    let first = dir.join("down.toml");
+    std::fs::write(&first, format!("{base}[output]\nfps = 100\ntracers = 2\n")).unwrap();
+    let out1 = dir.join("down");
+    let o = detailflow(&["run", first.to_str().unwrap(), "--out", out1.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dump = out1.join("run.dfd");
+    let o = detailflow(&["inspect", dump.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("tracers"));
+    let second = dir.join("up.toml");
+    std::fs::write(
+        &second,
+        format!(
+            "{base}[control]\n[[control.set]]\nname = \"reversed\"\nrecording = {{ file = \"{}\", field = \"tracers\", \
+             every = 4, scale = 0.01 }}\nradius = 0.03\nw_v = 5.0\nreverse = true\n",
+            dump.display()
+        ),
+    )
+    .unwrap();
+    let out2 = dir.join("up");
+    let o = detailflow(&["run", second.to_str().unwrap(), "--out", out2.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(out2.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"control\"") && summary.contains("\"updates\""),
+        "{summary}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

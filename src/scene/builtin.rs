@@ -264,6 +264,14 @@ impl Prepared {
         Ok(Prepared::File(Box::new(scene)))
     }
 
+    /// Tracer stride the scene asks for (scene files with `output.tracers`).
+    pub fn tracer_stride(&self) -> Option<usize> {
+        match self {
+            Prepared::File(f) => f.file.output.tracers.as_ref().map(|t| *t.get_ref() as usize),
+            _ => None,
+        }
+    }
+
     /// Frames per simulated second the scene asks for (scene files).
     pub fn fps(&self) -> Option<f64> {
         match self {

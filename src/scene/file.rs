@@ -41,6 +41,7 @@
 //!
 //! [output]
 //! fps = 25                  # frames per simulated second in DIR/run.dfd
+//! tracers = 2               # optional: a tracer in every 2nd liquid cell per axis, written per frame
 //! ```
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
@@ -263,6 +264,12 @@ fn thirty_two() -> Spanned<i64> {
 pub struct Output {
     #[serde(default = "fps")]
     pub fps: Spanned<f64>,
+    /// Record massless tracers, one in every `tracers`-th liquid cell along
+    /// each axis at the start, advected each step and written with every
+    /// frame (field `tracers`, cell units): a run whose dump can drive
+    /// another through a `recording` control set (paper §3.1).
+    #[serde(default)]
+    pub tracers: Option<Spanned<i64>>,
 }
 
 fn fps() -> Spanned<f64> {
@@ -271,7 +278,10 @@ fn fps() -> Spanned<f64> {
 
 impl Default for Output {
     fn default() -> Self {
-        Self { fps: fps() }
+        Self {
+            fps: fps(),
+            tracers: None,
+        }
     }
 }
 
@@ -466,6 +476,17 @@ impl Scene {
             });
         }
         pos(&f.output.fps, "output.fps")?;
+        if let Some(t) = &f.output.tracers {
+            let v = *t.get_ref();
+            if !(1..=64).contains(&v) {
+                return Err(self.range_error(
+                    t.span(),
+                    "output.tracers",
+                    v,
+                    "accepted range 1 ..= 64 (one tracer per that many cells along each axis)",
+                ));
+            }
+        }
         if let Some(c) = &f.control {
             if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
                 return Err(SceneError::Build {
