@@ -7,6 +7,7 @@
 //! | τ = 0.5 + 1e-4, no LES, lid 0.1 on 48² | stops: non-finite or too fast, names the lid speed / τ / LES |
 //! | the same with LES | stops as too fast (0.351 at a lid corner near step 2550), names the remedy |
 //! | lid at lattice speed 0.3 (32², TRT τ = 0.6) | finite, stays under 0.35 (measured) |
+//! | lid at lattice speed 0.45 (24², TRT τ = 0.6), beyond the stable range | stops as too fast, names the remedy |
 //! | body force 0.1 per cell | stops as too fast within a few steps |
 //! | τ = 0.5 (zero viscosity) | refused when the solver is built |
 //! | one-cell-thin plate in a channel | finite, max speed < 0.35 |
@@ -91,6 +92,20 @@ fn a_lid_at_lattice_speed_0_3_stops_or_stays_in_band() {
         }
         None => assert!(w.lbm.max_speed() < MAX_LATTICE_SPEED && w.lbm.first_non_finite().is_none()),
     }
+}
+
+/// Beyond the stable range: a lid at lattice speed 0.45 must stop as too
+/// fast (the lid itself moves past the 0.35 limit the check enforces).
+#[test]
+fn a_lid_beyond_the_stable_speed_stops_as_too_fast() {
+    let (_, stop) = run(cavity(24, 0.45, Collision::trt(0.6)), 2_000, 10);
+    eprintln!("outcome: {stop:?}");
+    let e = stop.expect("a lid at 0.45 cannot stay under 0.35");
+    assert!(
+        matches!(e, Unstable::TooFast { .. } | Unstable::NonFinite { .. }),
+        "{e:?}"
+    );
+    assert_names_a_remedy(&e);
 }
 
 #[test]
