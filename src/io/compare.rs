@@ -5,9 +5,8 @@
 //! triptychs of a slice: `a | b | |a − b|`, the first two on one colour
 //! scale, the difference on its own.
 
-use super::dump::{FrameReader, SolverKind};
 use super::png;
-use super::render::{plane_axes, slice_values, Slice};
+use super::render::{plane_axes, slice_values, Slice, SliceOf};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -22,66 +21,30 @@ pub struct FrameDiff {
     pub rms_a: f64,
 }
 
-fn open(path: &Path) -> Result<FrameReader, String> {
-    let r = FrameReader::recover(path).map_err(|e| e.to_string())?;
-    if r.spec().solver != SolverKind::Lbm {
-        return Err(format!(
-            "{}: not an LBM dump; compare needs two lattices",
-            path.display()
-        ));
-    }
-    Ok(r)
-}
-
 /// Compare `a` and `b` frame by frame (as many frames as both hold) on
 /// `slice.field`; write `out/compare.csv` and `out/compare_{field}_{frame:04}.png`.
 ///
 /// # Errors
 /// A message naming the dump and what differs (lattice size, missing field).
 pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<FrameDiff>, String> {
-    let (ra, rb) = (open(a)?, open(b)?);
-    let (da, db) = (ra.spec().dims, rb.spec().dims);
-    if da != db {
+    let (sa, sb) = (SliceOf::open(a, slice)?, SliceOf::open(b, slice)?);
+    if sa.dims != sb.dims {
         return Err(format!(
-            "{} has a {da:?} lattice but {} has {db:?}: compare needs runs of the same lattice",
+            "{} has a {:?} lattice but {} has {:?}: compare needs runs of the same lattice",
             a.display(),
-            b.display()
+            sa.dims,
+            b.display(),
+            sb.dims
         ));
     }
-    let dims = da.map(|d| d as usize);
-    let field_of = |r: &FrameReader, p: &Path| {
-        r.spec()
-            .fields
-            .iter()
-            .position(|f| f.name == slice.field)
-            .ok_or_else(|| {
-                let names: Vec<&str> = r.spec().fields.iter().map(|f| f.name.as_str()).collect();
-                format!(
-                    "{}: no field `{}`; fields: {}",
-                    p.display(),
-                    slice.field,
-                    names.join(", ")
-                )
-            })
-    };
-    let (fa, fb) = (field_of(&ra, a)?, field_of(&rb, b)?);
-    let comps = ra.spec().fields[fa].components as usize;
-    if rb.spec().fields[fb].components as usize != comps {
+    if sa.comps != sb.comps {
         return Err(format!(
             "field `{}` has different component counts in the two dumps",
             slice.field
         ));
     }
-    if slice.axis > 2 {
-        return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
-    }
-    let index = slice.index.unwrap_or(dims[slice.axis] / 2);
-    if index >= dims[slice.axis] {
-        return Err(format!(
-            "--index {index} is outside the lattice: axis {} has {} cells",
-            slice.axis, dims[slice.axis]
-        ));
-    }
+    let (dims, index, comps) = (sa.dims, sa.index, sa.comps);
+    let (ra, fa, rb, fb) = (&sa.reader, sa.field, &sb.reader, sb.field);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let frames = ra.frames().len().min(rb.frames().len()) as u64;
     let (pa, pb) = plane_axes(slice.axis);
@@ -114,8 +77,8 @@ pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<Fram
             rms_a: (s_a / n.max(1) as f64).sqrt(),
         };
         // the triptych
-        let sa = slice_values(&ra, k, fa, comps, dims, slice.axis, index)?;
-        let sb = slice_values(&rb, k, fb, comps, dims, slice.axis, index)?;
+        let sa = slice_values(ra, k, fa, comps, dims, slice.axis, index)?;
+        let sb = slice_values(rb, k, fb, comps, dims, slice.axis, index)?;
         let diff: Vec<f32> = sa.iter().zip(&sb).map(|(x, y)| (x - y).abs()).collect();
         let range = |v: &[f32]| {
             let (lo, hi) = v

@@ -23,32 +23,13 @@ pub struct Slice {
 /// # Errors
 /// A message naming the dump and what is wrong (field, axis, index, frame).
 pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) -> Result<Vec<PathBuf>, String> {
-    let reader = FrameReader::recover(dump).map_err(|e| e.to_string())?;
-    let spec = reader.spec();
-    if spec.solver != SolverKind::Lbm {
-        return Err(format!("{}: not an LBM dump; render needs a lattice", dump.display()));
-    }
-    let dims = spec.dims.map(|d| d as usize);
-    if slice.axis > 2 {
-        return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
-    }
-    let index = slice.index.unwrap_or(dims[slice.axis] / 2);
-    if index >= dims[slice.axis] {
-        return Err(format!(
-            "--index {index} is outside the lattice: axis {} has {} cells",
-            slice.axis, dims[slice.axis]
-        ));
-    }
-    let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
-        let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
-        format!(
-            "{}: no field `{}`; fields: {}",
-            dump.display(),
-            slice.field,
-            names.join(", ")
-        )
-    })?;
-    let comps = spec.fields[field].components as usize;
+    let SliceOf {
+        reader,
+        dims,
+        index,
+        field,
+        comps,
+    } = SliceOf::open(dump, slice)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let available = reader.frames().len() as u64;
     let list: Vec<u64> = frames.map_or_else(|| (0..available).collect(), <[u64]>::to_vec);
@@ -84,6 +65,58 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
         written.push(path);
     }
     Ok(written)
+}
+
+/// A dump opened for slices: the lattice, the slice index and the field,
+/// each checked (shared by `render`, the contact sheet and `compare`).
+pub struct SliceOf {
+    pub reader: FrameReader,
+    pub dims: [usize; 3],
+    pub index: usize,
+    pub field: usize,
+    pub comps: usize,
+}
+
+impl SliceOf {
+    /// Open `dump` (recovering its intact frames) for `slice`.
+    ///
+    /// # Errors
+    /// A message naming the dump and what is wrong (solver, axis, index, field).
+    pub fn open(dump: &Path, slice: &Slice) -> Result<Self, String> {
+        let reader = FrameReader::recover(dump).map_err(|e| e.to_string())?;
+        let spec = reader.spec();
+        if spec.solver != SolverKind::Lbm {
+            return Err(format!("{}: not an LBM dump; slices need a lattice", dump.display()));
+        }
+        let dims = spec.dims.map(|d| d as usize);
+        if slice.axis > 2 {
+            return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
+        }
+        let index = slice.index.unwrap_or(dims[slice.axis] / 2);
+        if index >= dims[slice.axis] {
+            return Err(format!(
+                "--index {index} is outside the lattice: axis {} has {} cells",
+                slice.axis, dims[slice.axis]
+            ));
+        }
+        let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
+            let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
+            format!(
+                "{}: no field `{}`; fields: {}",
+                dump.display(),
+                slice.field,
+                names.join(", ")
+            )
+        })?;
+        let comps = spec.fields[field].components as usize;
+        Ok(Self {
+            reader,
+            dims,
+            index,
+            field,
+            comps,
+        })
+    }
 }
 
 /// The in-plane axes of a slice normal to `axis`: image x along the first,
@@ -163,32 +196,13 @@ pub fn contact_sheet(
     frames: Option<&[u64]>,
     columns: usize,
 ) -> Result<PathBuf, String> {
-    let reader = FrameReader::recover(dump).map_err(|e| e.to_string())?;
-    let spec = reader.spec();
-    if spec.solver != SolverKind::Lbm {
-        return Err(format!("{}: not an LBM dump; render needs a lattice", dump.display()));
-    }
-    let dims = spec.dims.map(|d| d as usize);
-    if slice.axis > 2 {
-        return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
-    }
-    let index = slice.index.unwrap_or(dims[slice.axis] / 2);
-    if index >= dims[slice.axis] {
-        return Err(format!(
-            "--index {index} is outside the lattice: axis {} has {} cells",
-            slice.axis, dims[slice.axis]
-        ));
-    }
-    let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
-        let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
-        format!(
-            "{}: no field `{}`; fields: {}",
-            dump.display(),
-            slice.field,
-            names.join(", ")
-        )
-    })?;
-    let comps = spec.fields[field].components as usize;
+    let SliceOf {
+        reader,
+        dims,
+        index,
+        field,
+        comps,
+    } = SliceOf::open(dump, slice)?;
     let available = reader.frames().len() as u64;
     let list: Vec<u64> = frames.map_or_else(|| (0..available).collect(), <[u64]>::to_vec);
     if list.is_empty() {
