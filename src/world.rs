@@ -110,16 +110,5 @@ pub fn check_with(lbm: &LbmSolver, par: &Par) -> Result<(), Unstable> {
 
 /// Scan the fluid state on the calling thread; see [`Unstable`].
 pub fn check(lbm: &LbmSolver) -> Result<(), Unstable> {
-    if let Some(cell) = lbm.first_non_finite() {
-        return Err(Unstable::NonFinite { step: lbm.time(), cell });
-    }
-    let speed = lbm.max_speed();
-    if speed > MAX_LATTICE_SPEED {
-        return Err(Unstable::TooFast {
-            step: lbm.time(),
-            speed,
-            limit: MAX_LATTICE_SPEED,
-        });
-    }
-    Ok(())
+    check_with(lbm, &Par::Seq)
 }
