@@ -1,0 +1,90 @@
+//! `detailflow batch`: several scenes in turn, one result row each.
+
+use super::run::{run, RunRow};
+use anyhow::{bail, Context, Result};
+use detailflow::io::json::Json;
+use std::path::PathBuf;
+
+/// `detailflow batch`: every scene in turn, each into its own folder; a
+/// failed scene is reported and the others still run.
+pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>, fps: Option<f64>) -> Result<()> {
+    if scenes.is_empty() {
+        bail!("batch: give at least one scene file or built-in scene name");
+    }
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mut rows: Vec<(String, Result<RunRow, String>)> = Vec::new();
+    for (k, scene) in scenes.iter().enumerate() {
+        let stem = std::path::Path::new(scene)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scene")
+            .to_string();
+        let dir = out.join(format!("{:02}_{stem}", k + 1));
+        eprintln!("== batch {}/{}: {scene} -> {}", k + 1, scenes.len(), dir.display());
+        let r = run(scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
+        if let Err(e) = &r {
+            eprintln!("   failed: {e}");
+        }
+        rows.push((scene.clone(), r));
+    }
+    println!();
+    println!(
+        "{:<40} {:<10} {:>8} {:>9} {:>8} {:>9} {:>11} {:>7}",
+        "scene", "outcome", "steps", "wall s", "MLUPS", "control", "mass drift", "frames"
+    );
+    let mut records = Vec::new();
+    let mut failed = 0;
+    for (scene, r) in &rows {
+        match r {
+            Ok(row) => {
+                let short = if row.outcome == "completed" {
+                    "completed"
+                } else {
+                    "stopped"
+                };
+                failed += usize::from(row.outcome != "completed");
+                println!(
+                    "{:<40} {:<10} {:>8} {:>9.2} {:>8.1} {:>8.2}% {:>11.2e} {:>7}",
+                    scene,
+                    short,
+                    row.steps,
+                    row.wall,
+                    row.mlups,
+                    100.0 * row.control_share,
+                    row.mass_drift,
+                    row.frames
+                );
+                records.push(
+                    Json::obj()
+                        .with("scene", scene.as_str())
+                        .with("name", row.scene.as_str())
+                        .with("outcome", row.outcome.as_str())
+                        .with("steps", row.steps)
+                        .with("wall_seconds", row.wall)
+                        .with("mlups", row.mlups)
+                        .with("control_share", row.control_share)
+                        .with("mass_drift", row.mass_drift)
+                        .with("bytes_per_cell", row.bytes_per_cell)
+                        .with("frames", row.frames),
+                );
+            }
+            Err(e) => {
+                failed += 1;
+                println!("{scene:<40} {:<10} {e}", "failed");
+                records.push(
+                    Json::obj()
+                        .with("scene", scene.as_str())
+                        .with("outcome", format!("failed: {e}").as_str()),
+                );
+            }
+        }
+    }
+    let path = out.join("batch.json");
+    std::fs::write(&path, format!("{}\n", Json::Arr(records)))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    if failed > 0 {
+        bail!("{failed} of {} scene(s) did not complete", rows.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,244 @@
+//! `detailflow run`: one scene from set-up to summary (progress bar, frame dump, summary.json).
+
+use super::progress::Progress;
+use anyhow::{bail, Context, Result};
+use detailflow::io::frames::LbmFrames;
+use detailflow::io::json::Json;
+use detailflow::metrics::Stage;
+use detailflow::par::Par;
+use detailflow::scene::builtin::Prepared;
+use detailflow::scene::BuiltinScene;
+use detailflow::world::World;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    scene: &str,
+    out: Option<PathBuf>,
+    fps: Option<f64>,
+    threads: usize,
+    until: Option<f64>,
+    resolution: Option<usize>,
+    reynolds: f64,
+    control: Option<&str>,
+) -> Result<RunRow> {
+    let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
+        if resolution.is_some() || control.is_some() {
+            bail!("--resolution and --control apply to built-in scenes; set them in the scene file {scene}");
+        }
+        Prepared::from_file(std::path::Path::new(scene), until).map_err(anyhow::Error::msg)?
+    } else {
+        let Some(kind) = BuiltinScene::parse(scene) else {
+            bail!(
+                "unknown scene `{scene}`: not a scene file (.toml) and not a built-in scene ({})",
+                BuiltinScene::NAMES.join(", ")
+            );
+        };
+        let control = control
+            .map(detailflow::scene::builtin::parse_control)
+            .transpose()
+            .map_err(anyhow::Error::msg)?;
+        Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?
+    };
+    let fps = fps.or(prepared.fps());
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    }
+    let units = prepared.units().map_err(anyhow::Error::msg)?;
+    let steps = prepared.steps().map_err(anyhow::Error::msg)?;
+    let par = Par::threads(threads).context("cannot start worker threads")?;
+    let solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
+    println!(
+        "{}, {steps} steps, {} thread(s)",
+        prepared.describe(&units),
+        par.thread_count()
+    );
+    let mass0 = solver.total_mass();
+    let frames_every = match fps {
+        Some(f) if !(f.is_finite() && f >= 0.0) => bail!("--fps must be a non-negative number, got {f}"),
+        Some(f) if f == 0.0 => None,
+        Some(f) => Some(((1.0 / f) / units.dt).round().max(1.0) as u64),
+        None => Some((steps / 25).max(1)),
+    };
+    let mut tracers = prepared
+        .tracer_stride()
+        .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
+    let mut frames = match (&out, frames_every) {
+        (Some(dir), Some(every)) => {
+            let path = dir.join("run.dfd");
+            let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
+            let mut f = match &tracers {
+                Some(t) => LbmFrames::create_with_tracers(&path, &solver, hash, every, t.len()),
+                None => LbmFrames::create(&path, &solver, hash, every),
+            }
+            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+            f.write(&solver, tracers.as_ref(), 0.0)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some(f)
+        }
+        _ => None,
+    };
+    let control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    let mut world = World::new(solver, par);
+    if let Some(c) = control {
+        world = world.with_control(c);
+    }
+    let mut progress = Progress::new(steps);
+    let t0 = Instant::now();
+    // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
+    let pool = world.par().clone();
+    let mut cell_updates = 0u64;
+    let mut outcome = pool.install(|| {
+        for s in 1..=steps {
+            cell_updates += world.lbm.fluid_cells() as u64;
+            if let Err(e) = world.step() {
+                return format!("stopped: {e}");
+            }
+            if let Some(t) = tracers.as_mut() {
+                t.advect(&world.lbm);
+            }
+            if let Some(f) = frames.as_mut().filter(|f| f.due(s)) {
+                // never a bad frame: the state is checked before it is written
+                if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
+                    return format!("stopped: {e}");
+                }
+                if let Err(e) = f.write(&world.lbm, tracers.as_ref(), s as f64 * units.dt) {
+                    return format!("stopped: frame dump: {e}");
+                }
+            }
+            progress.update(s, s as f64 * units.dt, cell_updates);
+        }
+        "completed".to_string()
+    });
+    progress.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    // Final state is checked before anything is reported as a result.
+    if outcome == "completed" {
+        if let Err(e) = detailflow::world::check(&world.lbm) {
+            outcome = format!("stopped: {e}");
+        }
+    }
+    let done = world.lbm.time();
+    let cells = world.lbm.fluid_cells();
+    let mass1 = world.lbm.total_mass();
+    let mass_drift = (mass1 - mass0) / mass0;
+    let mlups = cell_updates as f64 / wall / 1e6;
+    let bytes = world.lbm.bytes_allocated() + world.control.as_ref().map_or(0, |c| c.bytes());
+    let lattice_cells = world.lbm.dims().cells();
+    let results = prepared.report(&world.lbm, &units);
+
+    println!("outcome        {outcome}");
+    println!("steps          {done} in {wall:.2} s ({mlups:.1} MLUPS per liquid cell)");
+    println!(
+        "memory         {:.1} MB ({:.1} B per lattice cell)",
+        bytes as f64 / 1e6,
+        bytes as f64 / lattice_cells as f64
+    );
+    println!("mass drift     {mass_drift:.3e} (relative)");
+    println!("max speed      {:.4} (lattice)", world.lbm.max_speed());
+    for (k, v) in &results {
+        println!("{k:<14} {v:.4}");
+    }
+    if let Some(c) = &world.control {
+        let st = c.stats;
+        println!(
+            "control        {} ({} particles): {:.2} % of the run, {} updates, covered {:.1} %, mean coverage {:.3}, \
+             high-pass energy {:.4e} (mean {:.4e})",
+            c.config.mode.name(),
+            st.particles,
+            100.0 * world.timers.share(Stage::Control),
+            st.updates,
+            100.0 * st.covered_share,
+            st.mean_coverage,
+            st.high_pass_energy,
+            st.high_pass_energy_mean
+        );
+    }
+    println!("stage          seconds   share");
+    for (stage, secs, _) in world.timers.rows() {
+        println!(
+            "{:<14} {secs:>8.3} {:>6.1}%",
+            stage.name(),
+            100.0 * world.timers.share(stage)
+        );
+    }
+    let frames_written = match frames {
+        Some(f) => Some(f.finish().context("cannot finish the frame dump")?),
+        None => None,
+    };
+    if let Some(n) = frames_written {
+        println!("frames         {n}");
+    }
+    if let Some(dir) = out {
+        let stages = Json::Obj(
+            Stage::LBM
+                .iter()
+                .map(|&s| (s.name().to_string(), Json::from(world.timers.seconds(s))))
+                .collect(),
+        );
+        let mut summary = Json::obj()
+            .with("scene", prepared.name())
+            .with("solver", "lbm")
+            .with("cells", lattice_cells)
+            .with("liquid_cells", cells)
+            .with("steps", done)
+            .with("threads", world.par().thread_count())
+            .with("wall_seconds", wall)
+            .with("mlups", mlups)
+            .with("bytes_allocated", bytes)
+            .with("bytes_per_cell", bytes as f64 / lattice_cells as f64)
+            .with("stages", stages)
+            .with("control_share", world.timers.share(Stage::Control))
+            .with("mass_drift", mass_drift)
+            .with("frames", frames_written.unwrap_or(0))
+            .with("outcome", outcome.as_str());
+        for (k, v) in results {
+            summary.set(k, v);
+        }
+        if let Some(c) = &world.control {
+            let st = c.stats;
+            summary.set(
+                "control",
+                Json::obj()
+                    .with("mode", c.config.mode.name())
+                    .with("particles", st.particles)
+                    .with("updates", st.updates)
+                    .with("interval", c.config.interval)
+                    .with("covered_share", st.covered_share)
+                    .with("mean_coverage", st.mean_coverage)
+                    .with("high_pass_energy", st.high_pass_energy)
+                    .with("high_pass_energy_mean", st.high_pass_energy_mean)
+                    .with("controlled_cells", st.controlled_elements)
+                    .with("bytes", c.bytes()),
+            );
+        }
+        let path = dir.join("summary.json");
+        std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote          {}", path.display());
+    }
+    Ok(RunRow {
+        scene: prepared.name().to_string(),
+        outcome,
+        steps: done,
+        wall,
+        mlups,
+        control_share: world.timers.share(Stage::Control),
+        mass_drift,
+        bytes_per_cell: bytes as f64 / lattice_cells as f64,
+        frames: frames_written.unwrap_or(0),
+    })
+}
+
+/// What one run gives a batch.
+pub struct RunRow {
+    pub scene: String,
+    pub outcome: String,
+    pub steps: u64,
+    pub wall: f64,
+    pub mlups: f64,
+    pub control_share: f64,
+    pub mass_drift: f64,
+    pub bytes_per_cell: f64,
+    pub frames: u64,
+}
