@@ -67,3 +67,34 @@ fn tracers_sample_the_channel_profile() {
     assert!((v1 - u_wall).abs() < 0.01 * u_centre, "wall tracer {v1} vs {u_wall}");
     assert!(v1 < 0.5 * v0);
 }
+
+/// The threaded advection is the serial one, bit for bit, on a flow with
+/// structure (a decaying shear wave) and more tracers than one work chunk.
+#[test]
+fn threaded_advection_equals_serial() {
+    let size = [24, 20, 12];
+    let mut s = LbmSolver::new(LbmConfig::periodic(size, 0.6)).unwrap();
+    s.initialise(|_, y, z| {
+        let k = std::f32::consts::TAU / 20.0;
+        (1.0, [0.04 * (k * y as f32).sin(), 0.0, 0.02 * (k * z as f32).cos()])
+    });
+    let pts: Vec<[f32; 3]> = (0..1500)
+        .map(|i| {
+            let f = i as f32;
+            [(f * 0.37) % 24.0, (f * 0.53) % 20.0, (f * 0.71) % 12.0]
+        })
+        .collect();
+    let (mut a, mut b) = (Tracers::new(&pts), Tracers::new(&pts));
+    let seq = Par::threads(1).unwrap();
+    let two = Par::threads(2).unwrap();
+    for _ in 0..50 {
+        s.step(&seq);
+        a.advect(&s);
+        b.advect_with(&s, &two);
+    }
+    assert_eq!(a, b);
+    assert!(
+        a.x.iter().zip(&pts).any(|(x, p)| (x - p[0]).abs() > 0.1),
+        "the tracers moved"
+    );
+}

@@ -88,6 +88,7 @@ pub fn run(
     let t0 = Instant::now();
     // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
     let pool = world.par().clone();
+    let par = pool.clone();
     let mut cell_updates = 0u64;
     let mut outcome = pool.install(|| {
         for s in 1..=steps {
@@ -96,7 +97,7 @@ pub fn run(
                 return format!("stopped: {e}");
             }
             if let Some(t) = tracers.as_mut() {
-                t.advect(&world.lbm);
+                world.timers.time(Stage::Tracers, || t.advect_with(&world.lbm, &par));
             }
             if let Some(f) = frames.as_mut().filter(|f| f.due(s)) {
                 // never a bad frame: the state is checked before it is written

@@ -11,6 +11,7 @@
 
 use super::solver::LbmSolver;
 use crate::lbm::Face;
+use crate::par::Par;
 
 /// Tracers in structure of arrays.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -58,25 +59,47 @@ impl Tracers {
 
     /// Advance every tracer by one lattice time step with the solver's current velocity.
     pub fn advect(&mut self, s: &LbmSolver) {
-        let periodic = s.config().faces.map(|f| f[0] == Face::Periodic);
-        let size = s.dims().size().map(|n| n as f32);
-        for k in 0..self.len() {
-            let p = [self.x[k], self.y[k], self.z[k]];
-            let u0 = velocity_at(s, p);
-            let mid = [p[0] + 0.5 * u0[0], p[1] + 0.5 * u0[1], p[2] + 0.5 * u0[2]];
-            let u = velocity_at(s, mid);
-            let mut q = [p[0] + u[0], p[1] + u[1], p[2] + u[2]];
-            for a in 0..3 {
-                if periodic[a] {
-                    q[a] = q[a].rem_euclid(size[a]);
-                } else {
-                    q[a] = q[a].clamp(0.0, size[a] - 1e-4);
-                }
-            }
-            self.x[k] = q[0];
-            self.y[k] = q[1];
-            self.z[k] = q[2];
+        advect_slices(s, &mut self.x, &mut self.y, &mut self.z);
+    }
+
+    /// [`advect`](Self::advect) with the tracers spread over `par`'s threads
+    /// (each tracer reads 16 cells' moments per step: in a run with a few
+    /// thousand tracers this is otherwise a serial tenth of the step). The
+    /// result is the same as the serial pass, bit for bit.
+    pub fn advect_with(&mut self, s: &LbmSolver, par: &Par) {
+        const CHUNK: usize = 256;
+        match par {
+            Par::Rayon(pool) if self.len() > CHUNK => pool.install(|| {
+                use rayon::prelude::*;
+                self.x
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.y.par_chunks_mut(CHUNK))
+                    .zip(self.z.par_chunks_mut(CHUNK))
+                    .for_each(|((x, y), z)| advect_slices(s, x, y, z));
+            }),
+            _ => self.advect(s),
         }
+    }
+}
+
+/// One midpoint step of the tracers at `(x[k], y[k], z[k])`.
+fn advect_slices(s: &LbmSolver, xs: &mut [f32], ys: &mut [f32], zs: &mut [f32]) {
+    let periodic = s.config().faces.map(|f| f[0] == Face::Periodic);
+    let size = s.dims().size().map(|n| n as f32);
+    for ((x, y), z) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()) {
+        let p = [*x, *y, *z];
+        let u0 = velocity_at(s, p);
+        let mid = [p[0] + 0.5 * u0[0], p[1] + 0.5 * u0[1], p[2] + 0.5 * u0[2]];
+        let u = velocity_at(s, mid);
+        let mut q = [p[0] + u[0], p[1] + u[1], p[2] + u[2]];
+        for a in 0..3 {
+            if periodic[a] {
+                q[a] = q[a].rem_euclid(size[a]);
+            } else {
+                q[a] = q[a].clamp(0.0, size[a] - 1e-4);
+            }
+        }
+        [*x, *y, *z] = q;
     }
 }
 

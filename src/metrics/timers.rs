@@ -29,16 +29,19 @@ pub enum Stage {
     SphForces,
     /// SPH: position update.
     SphIntegrate,
+    /// LBM: tracer particles advected with the lattice velocity (runs that record them).
+    Tracers,
 }
 
 impl Stage {
     /// The stages of an LBM step.
-    pub const LBM: [Stage; 5] = [
+    pub const LBM: [Stage; 6] = [
         Stage::FreeSurface,
         Stage::Control,
         Stage::StreamCollide,
         Stage::Boundaries,
         Stage::StabilityCheck,
+        Stage::Tracers,
     ];
     /// The stages of an SPH step.
     pub const SPH: [Stage; 7] = [
@@ -50,7 +53,7 @@ impl Stage {
         Stage::SphIntegrate,
         Stage::StabilityCheck,
     ];
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::FreeSurface,
         Stage::Control,
         Stage::StreamCollide,
@@ -61,6 +64,7 @@ impl Stage {
         Stage::SphPressure,
         Stage::SphForces,
         Stage::SphIntegrate,
+        Stage::Tracers,
     ];
 
     /// Stable name used in summaries and JSON.
@@ -76,6 +80,7 @@ impl Stage {
             Stage::SphPressure => "pressure",
             Stage::SphForces => "forces",
             Stage::SphIntegrate => "integrate",
+            Stage::Tracers => "tracers",
         }
     }
 }
