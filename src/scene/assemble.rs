@@ -242,8 +242,15 @@ impl Scene {
             let r = e.recording.as_ref().expect("checked: exactly one source");
             let path = self.relative(&r.file);
             let every = *r.every.get_ref() as u64;
-            let rec = read_recording(&path, &r.field, &Selection::Every(every as usize))
-                .map_err(|err| bad(err.to_string()))?;
+            let rec = read_recording(&path, &r.field, &Selection::Every(every as usize)).map_err(|err| {
+                let hint = if path.exists() {
+                    ""
+                } else {
+                    " (run the scene that records it first, with `tracers` in its [output], or fix `recording.file`, \
+                     which is relative to this scene file)"
+                };
+                bad(format!("{err}{hint}"))
+            })?;
             let rec = rec.scaled((r.scale / dx) as f32, r.offset.map(|o| (o / dx) as f32));
             Motion::Keys(rec.into_keys().map_err(|err| bad(err.to_string()))?)
         };
