@@ -15,18 +15,52 @@ pub const LINE_F32: usize = 16;
 
 /// A zero-initialised, 64-byte aligned buffer of `f32`.
 ///
-/// Allocation goes through `alloc_zeroed`, so untouched pages cost nothing
-/// until first written (the solver first-touches them from its worker threads).
+/// Buffers of at least [`HUGE_PAGE`] bytes are anonymous memory maps
+/// started on a 2 MiB boundary and advised to the kernel as transparent huge
+/// pages: the free-surface passes, the control raster, tracers and boundary
+/// lists reach into 19 planes of the lattice at scattered cells, and with
+/// 4 KiB pages nearly every such load also misses the TLB. The mapped pages
+/// are zero and cost nothing until first written. Smaller buffers are
+/// ordinary heap vectors of cache lines.
 pub struct AlignedBuf {
-    lines: Vec<Line>,
+    storage: Storage,
     len: usize,
 }
+
+enum Storage {
+    Lines(Vec<Line>),
+    /// The map, and the offset in bytes of the first float (2 MiB aligned).
+    Map(memmap2::MmapMut, usize),
+}
+
+/// Buffers from this many bytes on are mapped and 2 MiB aligned.
+pub const HUGE_PAGE: usize = 2 << 20;
 
 impl AlignedBuf {
     /// A buffer of `len` zeros.
     pub fn zeroed(len: usize) -> Self {
+        let bytes = len.div_ceil(LINE_F32) * std::mem::size_of::<Line>();
+        if bytes >= HUGE_PAGE {
+            if let Some(storage) = Self::huge(bytes) {
+                return Self { storage, len };
+            }
+        }
         let lines = vec![Line::zeroed(); len.div_ceil(LINE_F32)];
-        Self { lines, len }
+        Self {
+            storage: Storage::Lines(lines),
+            len,
+        }
+    }
+
+    /// An anonymous map of `bytes` starting on a huge-page boundary, advised
+    /// as huge pages (`None` when the system refuses the map; the advice is
+    /// only a hint and may be ignored).
+    fn huge(bytes: usize) -> Option<Storage> {
+        let map = memmap2::MmapMut::map_anon(bytes + HUGE_PAGE).ok()?;
+        let offset = map.as_ptr().align_offset(HUGE_PAGE);
+        #[cfg(target_os = "linux")]
+        let _ = map.advise_range(memmap2::Advice::HugePage, offset, bytes);
+        Some(Storage::Map(map, offset))
     }
 
     /// Number of floats.
@@ -39,17 +73,23 @@ impl AlignedBuf {
         self.len == 0
     }
 
-    /// Bytes allocated (rounded up to whole lines).
+    /// Bytes allocated (rounded up to whole lines; the huge-page alignment slack of a map not counted).
     pub fn bytes(&self) -> usize {
-        self.lines.len() * std::mem::size_of::<Line>()
+        self.len.div_ceil(LINE_F32) * std::mem::size_of::<Line>()
     }
 
     pub fn as_slice(&self) -> &[f32] {
-        &bytemuck::cast_slice::<Line, f32>(&self.lines)[..self.len]
+        match &self.storage {
+            Storage::Lines(lines) => &bytemuck::cast_slice::<Line, f32>(lines)[..self.len],
+            Storage::Map(map, offset) => bytemuck::cast_slice(&map[*offset..*offset + 4 * self.len]),
+        }
     }
 
     pub fn as_mut_slice(&mut self) -> &mut [f32] {
-        &mut bytemuck::cast_slice_mut::<Line, f32>(&mut self.lines)[..self.len]
+        match &mut self.storage {
+            Storage::Lines(lines) => &mut bytemuck::cast_slice_mut::<Line, f32>(lines)[..self.len],
+            Storage::Map(map, offset) => bytemuck::cast_slice_mut(&mut map[*offset..*offset + 4 * self.len]),
+        }
     }
 }
 
@@ -71,5 +111,17 @@ mod tests {
         b.as_mut_slice()[999] = 1.0;
         assert_eq!(b.as_slice()[999], 1.0);
         assert_eq!(round_to_line(17), 32);
+    }
+
+    #[test]
+    fn large_buffers_are_huge_page_aligned_and_zeroed() {
+        let n = HUGE_PAGE / 4 * 3 + 5;
+        let mut b = AlignedBuf::zeroed(n);
+        assert_eq!(b.len(), n);
+        assert_eq!(b.as_slice().as_ptr() as usize % HUGE_PAGE, 0);
+        assert!(b.as_slice().iter().all(|&x| x == 0.0));
+        b.as_mut_slice()[n - 1] = 2.0;
+        assert_eq!(b.as_slice()[n - 1], 2.0);
+        assert_eq!(b.bytes(), round_to_line(n) * 4);
     }
 }

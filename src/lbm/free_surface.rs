@@ -281,6 +281,11 @@ impl FreeSurface {
         let view: &Lattice = lattice;
         par.for_each_chunk_mut(&mut self.recon, CHUNK, |first, out| {
             for (k, r) in out.iter_mut().enumerate() {
+                // the cells are scattered over the surface: their populations
+                // are fetched a few cells ahead, so the loads overlap
+                if let Some(&ahead) = interface.get(first + k + PREFETCH_AHEAD) {
+                    prefetch_cell(view, phi, odd, ahead as usize);
+                }
                 *r = survey_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
             }
         });
@@ -325,17 +330,9 @@ impl FreeSurface {
                 // one with no gas neighbour and nearly full fills. Without them an
                 // isolated cell keeps gaining speed from gravity: it exchanges no
                 // mass, so nothing moves it and nothing stops it.
-                let (mut fluid_nb, mut gas_nb, mut liquid_nb) = (false, false, false);
-                for i in 1..Q {
-                    let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
-                    if n == x as usize {
-                        // its own periodic image (a one-cell-thick periodic axis) is no neighbour
-                        continue;
-                    }
-                    fluid_nb |= k == cell::FLUID;
-                    gas_nb |= k == cell::GAS;
-                    liquid_nb |= cell::is_liquid(k);
-                }
+                // (the neighbour kinds were seen by the survey, flags have not changed since)
+                let seen = self.recon[k].neighbours;
+                let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
                 if !liquid_nb || (!fluid_nb && m < 0.1 * rho) {
                     self.emptied.push(x);
                 } else if !gas_nb && m > 0.9 * rho {
@@ -531,6 +528,42 @@ impl FreeSurface {
 /// Interface cells per parallel work item.
 const CHUNK: usize = 1024;
 
+/// How many interface cells ahead [`prefetch_cell`] runs.
+const PREFETCH_AHEAD: usize = 6;
+
+/// Ask for the cache lines [`survey_cell`] will read for cell `x`: what it
+/// received, what its neighbours hold of what it sent, and the flags and
+/// fill fractions of its neighbourhood (a hint only: nothing is read, and
+/// ghosts are fetched where they lie). Without it the pass waits on memory
+/// for most of its time: interface cells lie scattered over the lattice.
+#[inline(always)]
+fn prefetch_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let df = lattice.raw().as_ptr();
+        let flags = lattice.flags.as_ptr();
+        let phi = phi.as_ptr();
+        for i in 0..Q {
+            let n = lattice.neighbour(x, i);
+            let received = lattice.pre_slot(odd, x, i);
+            let sent = lattice.pre_slot(odd, n, i);
+            // SAFETY: prefetching is a hint that never faults, whatever the address
+            unsafe {
+                _mm_prefetch(df.wrapping_add(received).cast::<i8>(), _MM_HINT_T0);
+                _mm_prefetch(df.wrapping_add(sent).cast::<i8>(), _MM_HINT_T0);
+                // the x-neighbours share these lines: one per row of the neighbourhood
+                if C[i][0] == 0 {
+                    _mm_prefetch(flags.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
+                    _mm_prefetch(phi.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
+                }
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (lattice, phi, odd, x);
+}
+
 /// What the surface passes 1–2 find for one interface cell: its mass change,
 /// which incoming populations are rebuilt (`mask`) with their values, and the
 /// cell's density after the rebuild.
@@ -539,8 +572,17 @@ struct Rebuilt {
     dm: f32,
     rho: f32,
     mask: u32,
+    /// Which kinds the cell has among its neighbours ([`FLUID_NB`], [`GAS_NB`], [`LIQUID_NB`]).
+    neighbours: u8,
     values: [f32; Q],
 }
+
+/// [`Rebuilt::neighbours`]: a fluid neighbour.
+const FLUID_NB: u8 = 1;
+/// [`Rebuilt::neighbours`]: a gas neighbour.
+const GAS_NB: u8 = 2;
+/// [`Rebuilt::neighbours`]: a liquid (fluid, interface, inflow or outflow) neighbour.
+const LIQUID_NB: u8 = 4;
 
 /// Passes 1–2 for interface cell `x`, reading only.
 fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
@@ -597,9 +639,19 @@ fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_recon
             normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
         }
     }
+    let mut neighbours = 0u8;
+    for &(n, k) in &nb[1..] {
+        // its own periodic image (a one-cell-thick periodic axis) is no neighbour
+        if n != x {
+            neighbours |= u8::from(k == cell::FLUID) * FLUID_NB
+                | u8::from(k == cell::GAS) * GAS_NB
+                | u8::from(cell::is_liquid(k)) * LIQUID_NB;
+        }
+    }
     let mut r = Rebuilt {
         dm,
         rho: 1.0,
+        neighbours,
         ..Rebuilt::default()
     };
     for i in 0..Q {
