@@ -128,29 +128,54 @@ enum Command {
         #[arg(long)]
         frame: Option<u64>,
     },
-    /// PNG previews of a dump: a slice of one field per frame, colour-mapped.
+    /// PNG previews of a dump, one per frame or a contact sheet: a colour-mapped slice of one
+    /// field (`--view slice`, the default), the shaded liquid surface of an LBM dump (`--view
+    /// surface`) or shaded particles of an SPH dump or an LBM dump's tracers (`--view particles`).
     Render {
         /// The dump (`run.dfd`).
         dump: PathBuf,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// Field to show (vector fields by magnitude).
+        /// `slice` (FIELD_0000.png), `surface` (surface_0000.png) or `particles` (particles_0000.png).
+        #[arg(long, default_value = "slice")]
+        view: String,
+        /// Shaded views: camera angle about the vertical (+y) axis in degrees; 0 looks along −z.
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        azimuth: f32,
+        /// Shaded views: camera angle above the horizontal in degrees (−90 ..= 90).
+        #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
+        elevation: f32,
+        /// Shaded views: image width in pixels (default 640, 320 per tile of a sheet).
+        #[arg(long)]
+        width: Option<usize>,
+        /// Shaded views: image height in pixels (default 480, 240 per tile of a sheet).
+        #[arg(long)]
+        height: Option<usize>,
+        /// Shaded views: perspective camera with this vertical field of view in degrees
+        /// (default: orthographic).
+        #[arg(long)]
+        fov: Option<f32>,
+        /// Particles view: sphere radius in the dump's units (cells for tracers, m for SPH;
+        /// default: a quarter cell, or half the particles' initial spacing).
+        #[arg(long)]
+        radius: Option<f32>,
+        /// Slice view: field to show (vector fields by magnitude).
         #[arg(long, default_value = "density")]
         field: String,
-        /// Axis normal to the slice: 0 (x), 1 (y) or 2 (z).
+        /// Slice view: axis normal to the slice: 0 (x), 1 (y) or 2 (z).
         #[arg(long, default_value_t = 2)]
         axis: usize,
-        /// Cell index along the axis (default: the middle).
+        /// Slice view: cell index along the axis (default: the middle).
         #[arg(long)]
         index: Option<usize>,
-        /// Pixels per cell.
+        /// Slice view: pixels per cell.
         #[arg(long, default_value_t = 4)]
         scale: usize,
         /// One frame (default: all).
         #[arg(long)]
         frame: Option<u64>,
-        /// One contact sheet of all frames (FIELD_sheet.png, one colour scale) instead of one image per frame.
+        /// One contact sheet of all frames (VIEW_sheet.png; slices on one colour scale) instead of one image per frame.
         #[arg(long)]
         sheet: bool,
         /// Frames per row of the contact sheet.
@@ -338,6 +363,13 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Render {
             dump,
             out,
+            view,
+            azimuth,
+            elevation,
+            width,
+            height,
+            fov,
+            radius,
             field,
             axis,
             index,
@@ -346,6 +378,17 @@ fn dispatch(command: Command) -> Result<()> {
             sheet,
             columns,
         } => {
+            if view != "slice" {
+                let camera = cli::render::Camera {
+                    azimuth,
+                    elevation,
+                    width,
+                    height,
+                    fov,
+                    radius,
+                };
+                return cli::render::render_shaded(dump, out, &view, &camera, frame, sheet, columns);
+            }
             let slice = detailflow::io::render::Slice {
                 field,
                 axis,

@@ -2,5 +2,6 @@
 
 pub mod batch;
 pub mod progress;
+pub mod render;
 pub mod replay;
 pub mod run;
