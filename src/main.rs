@@ -54,12 +54,18 @@ enum Command {
         #[arg(long)]
         control: Option<String>,
     },
-    /// Run several scenes one after the other (scene files or built-in names), each into
-    /// OUT/NN_NAME/, with one result row each, a summary table and OUT/batch.json. A scene
-    /// that fails or stops is reported and the others still run.
+    /// Run several scenes one after the other (scene files or built-in names), or every
+    /// combination of a parameter sweep (`--sweep FILE`), each into OUT/NN_NAME/, with one
+    /// result row each, a summary table and OUT/batch.json. A run that fails or stops is
+    /// reported and the others still run.
     Batch {
         /// Scene files (.toml) or built-in scene names.
         scenes: Vec<String>,
+        /// A sweep file: `scene = "base.toml"` and `[vary]` lists of values for dotted scene
+        /// keys (see data/scenes/sweep_t_junction.toml); each combination's resolved scene is
+        /// written to its run folder as scene.toml.
+        #[arg(long)]
+        sweep: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "batch")]
         out: PathBuf,
@@ -301,11 +307,12 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Batch {
             scenes,
+            sweep,
             out,
             threads,
             until,
             fps,
-        } => batch(&scenes, out, threads, until, fps),
+        } => batch(&scenes, sweep.as_deref(), out, threads, until, fps),
         Command::Bench {
             case,
             quick,

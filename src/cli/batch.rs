@@ -1,40 +1,142 @@
-//! `detailflow batch`: several scenes in turn, one result row each.
+//! `detailflow batch`: several scenes in turn, or the combinations of a
+//! parameter sweep, one result row each.
 
 use super::run::{run, RunRow};
 use anyhow::{bail, Context, Result};
 use detailflow::io::json::Json;
-use std::path::PathBuf;
+use detailflow::scene::{Sweep, SweepValue};
+use std::path::{Path, PathBuf};
 
-/// `detailflow batch`: every scene in turn, each into its own folder; a
-/// failed scene is reported and the others still run.
-pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>, fps: Option<f64>) -> Result<()> {
-    if scenes.is_empty() {
-        bail!("batch: give at least one scene file or built-in scene name");
-    }
+/// One run of a batch: what the table calls it, the folder name, the scene
+/// to run (a file or a built-in name) and the swept values.
+struct Entry {
+    label: String,
+    stem: String,
+    /// A sweep's resolved scene text, written into the run folder first.
+    text: Option<String>,
+    scene: String,
+    values: Vec<SweepValue>,
+}
+
+/// `detailflow batch`: every scene in turn (or every combination of
+/// `sweep`), each into its own folder; a failed run is reported and the
+/// others still run.
+pub fn batch(
+    scenes: &[String],
+    sweep: Option<&Path>,
+    out: PathBuf,
+    threads: usize,
+    until: Option<f64>,
+    fps: Option<f64>,
+) -> Result<()> {
+    let (keys, entries) = match sweep {
+        Some(_) if !scenes.is_empty() => bail!("batch: give scene files or --sweep FILE, not both"),
+        Some(file) => {
+            let sw = Sweep::read(file)?;
+            let stem = sw
+                .base
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("scene")
+                .to_string();
+            let entries: Vec<Entry> = sw
+                .runs
+                .into_iter()
+                .map(|r| Entry {
+                    label: stem.clone(),
+                    stem: stem.clone(),
+                    text: Some(r.text),
+                    scene: String::new(),
+                    values: r.values,
+                })
+                .collect();
+            (sw.keys, entries)
+        }
+        None if scenes.is_empty() => {
+            bail!("batch: give at least one scene file or built-in scene name, or --sweep FILE")
+        }
+        None => {
+            let entries: Vec<Entry> = scenes
+                .iter()
+                .map(|s| Entry {
+                    label: s.clone(),
+                    stem: Path::new(s)
+                        .file_stem()
+                        .and_then(|s| s.to_str())
+                        .unwrap_or("scene")
+                        .to_string(),
+                    text: None,
+                    scene: s.clone(),
+                    values: Vec::new(),
+                })
+                .collect();
+            (Vec::new(), entries)
+        }
+    };
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
-    let mut rows: Vec<(String, Result<RunRow, String>)> = Vec::new();
-    for (k, scene) in scenes.iter().enumerate() {
-        let stem = std::path::Path::new(scene)
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("scene")
-            .to_string();
-        let dir = out.join(format!("{:02}_{stem}", k + 1));
-        eprintln!("== batch {}/{}: {scene} -> {}", k + 1, scenes.len(), dir.display());
-        let r = run(scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
+    let mut rows: Vec<(Entry, Result<RunRow, String>)> = Vec::new();
+    let n = entries.len();
+    for (k, mut e) in entries.into_iter().enumerate() {
+        let dir = out.join(format!("{:02}_{}", k + 1, e.stem));
+        if let Some(text) = e.text.take() {
+            // the resolved scene goes into the run folder, so the run can be repeated from it
+            let path = dir.join(format!("{}.toml", e.stem));
+            let written = std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, text));
+            if let Err(err) = written {
+                rows.push((e, Err(format!("cannot write {}: {err}", path.display()))));
+                continue;
+            }
+            e.scene = path.display().to_string();
+        }
+        let values: Vec<String> = keys.iter().zip(&e.values).map(|(k, v)| format!("{k} = {v}")).collect();
+        eprintln!(
+            "== batch {}/{n}: {}{} -> {}",
+            k + 1,
+            e.label,
+            if values.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", values.join(", "))
+            },
+            dir.display()
+        );
+        let r = run(&e.scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
         if let Err(e) = &r {
             eprintln!("   failed: {e}");
         }
-        rows.push((scene.clone(), r));
+        rows.push((e, r));
     }
     println!();
+    let widths: Vec<usize> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            rows.iter()
+                .map(|(e, _)| e.values[i].to_string().len())
+                .chain([k.len()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let swept = |e: &Entry| -> String {
+        e.values
+            .iter()
+            .zip(&widths)
+            .map(|(v, &w)| format!(" {:<w$}", v.to_string()))
+            .collect()
+    };
+    let head: String = keys.iter().zip(&widths).map(|(k, &w)| format!(" {k:<w$}")).collect();
     println!(
-        "{:<40} {:<10} {:>8} {:>9} {:>8} {:>9} {:>11} {:>7}",
+        "{:<40}{head} {:<10} {:>8} {:>9} {:>8} {:>9} {:>11} {:>7}",
         "scene", "outcome", "steps", "wall s", "MLUPS", "control", "mass drift", "frames"
     );
     let mut records = Vec::new();
     let mut failed = 0;
-    for (scene, r) in &rows {
+    for (e, r) in &rows {
+        let mut record = Json::obj().with("scene", e.scene.as_str());
+        for (k, v) in keys.iter().zip(&e.values) {
+            record.set(k, json_of(v));
+        }
         match r {
             Ok(row) => {
                 let short = if row.outcome == "completed" {
@@ -44,8 +146,9 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
                 };
                 failed += usize::from(row.outcome != "completed");
                 println!(
-                    "{:<40} {:<10} {:>8} {:>9.2} {:>8.1} {:>8.2}% {:>11.2e} {:>7}",
-                    scene,
+                    "{:<40}{} {:<10} {:>8} {:>9.2} {:>8.1} {:>8.2}% {:>11.2e} {:>7}",
+                    e.label,
+                    swept(e),
                     short,
                     row.steps,
                     row.wall,
@@ -55,8 +158,7 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
                     row.frames
                 );
                 records.push(
-                    Json::obj()
-                        .with("scene", scene.as_str())
+                    record
                         .with("name", row.scene.as_str())
                         .with("outcome", row.outcome.as_str())
                         .with("steps", row.steps)
@@ -68,14 +170,10 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
                         .with("frames", row.frames),
                 );
             }
-            Err(e) => {
+            Err(err) => {
                 failed += 1;
-                println!("{scene:<40} {:<10} {e}", "failed");
-                records.push(
-                    Json::obj()
-                        .with("scene", scene.as_str())
-                        .with("outcome", format!("failed: {e}").as_str()),
-                );
+                println!("{:<40}{} {:<10} {err}", e.label, swept(e), "failed");
+                records.push(record.with("outcome", format!("failed: {err}").as_str()));
             }
         }
     }
@@ -84,7 +182,16 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
         .with_context(|| format!("cannot write {}", path.display()))?;
     println!("wrote {}", path.display());
     if failed > 0 {
-        bail!("{failed} of {} scene(s) did not complete", rows.len());
+        bail!("{failed} of {} run(s) did not complete", rows.len());
     }
     Ok(())
+}
+
+fn json_of(v: &SweepValue) -> Json {
+    match v {
+        SweepValue::Str(s) | SweepValue::Literal(s) => Json::from(s.as_str()),
+        SweepValue::Int(i) => Json::from(*i as f64),
+        SweepValue::Float(x) => Json::from(*x),
+        SweepValue::Bool(b) => Json::from(*b),
+    }
 }
