@@ -62,7 +62,7 @@ enum Command {
         /// Scene files (.toml) or built-in scene names.
         scenes: Vec<String>,
         /// A sweep file: `scene = "base.toml"` and `[vary]` lists of values for dotted scene
-        /// keys (see data/scenes/sweep_t_junction.toml); each combination's resolved scene is
+        /// keys (see data/sweeps/t_junction_modes.toml); each combination's resolved scene is
         /// written to its run folder as scene.toml.
         #[arg(long)]
         sweep: Option<PathBuf>,
