@@ -99,6 +99,9 @@ pub struct FreeSurface {
     /// Densities the fresh and exposed cells start from.
     fresh_rho: Vec<f32>,
     exposed_rho: Vec<f32>,
+    /// Scratch of [`Self::update_interface_list`]: the joining cells, and the merged list.
+    joined: Vec<u32>,
+    merged: Vec<u32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
     lost: f64,
@@ -142,6 +145,8 @@ impl FreeSurface {
             exposed: Vec::new(),
             fresh_rho: Vec::new(),
             exposed_rho: Vec::new(),
+            joined: Vec::new(),
+            merged: Vec::new(),
             excess: Vec::new(),
             lost: 0.0,
             redistributed: 0.0,
@@ -487,12 +492,18 @@ impl FreeSurface {
 
     /// The interface list after conversions: the old cells still interface,
     /// then the gas cells that joined and the fluid cells that were exposed.
+    ///
+    /// The list stays in memory order, so neighbouring interface cells share
+    /// cache lines in every plane: the cells that stay keep their order, and
+    /// the few that join are sorted and merged in (no full sort per step).
     fn update_interface_list(&mut self, lattice: &Lattice) {
         self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
-        self.interface.extend_from_slice(&self.fresh);
-        self.interface.extend_from_slice(&self.exposed);
-        // in memory order: neighbouring interface cells then share cache lines in every plane
-        self.interface.sort_unstable();
+        self.joined.clear();
+        self.joined.extend_from_slice(&self.fresh);
+        self.joined.extend_from_slice(&self.exposed);
+        self.joined.sort_unstable();
+        merge_sorted(&self.interface, &self.joined, &mut self.merged);
+        std::mem::swap(&mut self.interface, &mut self.merged);
     }
 
     fn collect_interface(&mut self, lattice: &Lattice) {
@@ -523,6 +534,24 @@ impl FreeSurface {
             phi[x as usize] = (mass[x as usize] / rho).clamp(0.0, 1.0);
         }
     }
+}
+
+/// `out` = the sorted union of the sorted, disjoint lists `a` and `b`.
+fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    out.reserve(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] < b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
 }
 
 /// Interface cells per parallel work item.
@@ -710,4 +739,20 @@ fn moments(lattice: &Lattice, odd: bool, idx: usize) -> (f32, [f32; 3]) {
     let g: [f32; Q] = core::array::from_fn(|i| df[lattice.pre_slot(odd, idx, i)]);
     let (rho, j) = density_momentum(&g);
     (rho, j.map(|v| v / rho))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_sorted;
+
+    #[test]
+    fn merging_keeps_memory_order() {
+        let mut out = Vec::new();
+        merge_sorted(&[1, 4, 9, 10], &[0, 5, 11], &mut out);
+        assert_eq!(out, [0, 1, 4, 5, 9, 10, 11]);
+        merge_sorted(&[], &[3], &mut out);
+        assert_eq!(out, [3]);
+        merge_sorted(&[2, 7], &[], &mut out);
+        assert_eq!(out, [2, 7]);
+    }
 }
