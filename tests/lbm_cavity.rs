@@ -224,8 +224,8 @@ fn centre_line_converges_with_resolution() {
 /// (c) At n = 64 the centre-line u matches Ghia et al.'s Table I. The
 /// profile is interpolated (cubic, walls included) to Ghia's 15 interior
 /// points (the two wall points match by construction and are left out).
-/// Measured max |Δu|: 0.0135 U (n = 16), 0.0032 U (n = 32), 0.0046 U
-/// (n = 64, at y = 0.8516; RMS 0.0027 U). The remaining difference is of the
+/// Measured max |Δu|: 0.0310 U (n = 16), 0.0112 U (n = 32), 0.0046 U
+/// (n = 64, at y = 0.8516; RMS 0.0030 U). The remaining difference is of the
 /// order of Ghia's own discretisation error (129² grid) plus the lattice
 /// compressibility at lid Mach number 0.17.
 /// Tolerance: max |Δu| ≤ 0.01 U at n = 64 (about twice the measured value).

@@ -88,7 +88,7 @@ fn dam_break_front_follows_martin_and_moyce() {
 /// Standing gravity wave in a periodic channel: wavelength 128, depth 64,
 /// amplitude 2 cells, g = 1e-4. The period from the zero crossings of the
 /// surface difference between x = 0 and x = λ/2 over about 3.5 periods is
-/// within 3 % of 2π/ω with ω² = g k tanh(k h) (measured −0.1 %).
+/// within 3 % of 2π/ω with ω² = g k tanh(k h) (measured +0.58 %).
 #[test]
 fn standing_wave_period_matches_linear_theory() {
     let (l, h) = (128usize, 64usize);
