@@ -127,7 +127,12 @@ pub fn run(
     let mlups = cell_updates as f64 / wall / 1e6;
     let bytes = world.lbm.bytes_allocated() + world.control.as_ref().map_or(0, |c| c.bytes());
     let lattice_cells = world.lbm.dims().cells();
-    let results = prepared.report(&world.lbm, &units);
+    // Scene results only from a state that passed the check: a stopped run reports none.
+    let results = if outcome == "completed" {
+        prepared.report(&world.lbm, &units)
+    } else {
+        Vec::new()
+    };
 
     println!("outcome        {outcome}");
     println!("steps          {done} in {wall:.2} s ({mlups:.1} MLUPS per liquid cell)");
@@ -138,6 +143,9 @@ pub fn run(
     );
     println!("mass drift     {mass_drift:.3e} (relative)");
     println!("max speed      {:.4} (lattice)", world.lbm.max_speed());
+    if outcome != "completed" {
+        println!("results        none: the run stopped before the end");
+    }
     for (k, v) in &results {
         println!("{k:<14} {v:.4}");
     }
