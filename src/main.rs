@@ -53,6 +53,15 @@ enum Command {
         /// control particles), off, direct or detail_preserving (default).
         #[arg(long)]
         control: Option<String>,
+        /// Write a checkpoint frame (the full solver state, synced to disk) every SECONDS of
+        /// simulated time, rounded to whole frames, and with the last frame (default: the
+        /// scene's `output.checkpoint`, else none).
+        #[arg(long, value_name = "SECONDS")]
+        checkpoint: Option<f64>,
+        /// Continue the run in --out DIR from the last checkpoint frame of DIR/run.dfd (same
+        /// scene and frame rate); later frames are dropped.
+        #[arg(long, requires = "out")]
+        resume: bool,
     },
     /// Run several scenes one after the other (scene files or built-in names), each into
     /// OUT/NN_NAME/, with one result row each, a summary table and OUT/batch.json. A scene
@@ -258,6 +267,8 @@ fn dispatch(command: Command) -> Result<()> {
             resolution,
             reynolds,
             control,
+            checkpoint,
+            resume,
         } => {
             let row = run(
                 &scene,
@@ -268,6 +279,10 @@ fn dispatch(command: Command) -> Result<()> {
                 resolution,
                 reynolds,
                 control.as_deref(),
+                cli::resume::Checkpointing {
+                    every: checkpoint,
+                    resume,
+                },
             )?;
             if row.outcome != "completed" {
                 bail!("{}", row.outcome);

@@ -21,7 +21,18 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
             .to_string();
         let dir = out.join(format!("{:02}_{stem}", k + 1));
         eprintln!("== batch {}/{}: {scene} -> {}", k + 1, scenes.len(), dir.display());
-        let r = run(scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
+        let r = run(
+            scene,
+            Some(dir),
+            fps,
+            threads,
+            until,
+            None,
+            100.0,
+            None,
+            Default::default(),
+        )
+        .map_err(|e| format!("{e:#}"));
         if let Err(e) = &r {
             eprintln!("   failed: {e}");
         }

@@ -3,4 +3,5 @@
 pub mod batch;
 pub mod progress;
 pub mod replay;
+pub mod resume;
 pub mod run;

@@ -1,8 +1,9 @@
 //! `detailflow run`: one scene from set-up to summary (progress bar, frame dump, summary.json).
 
 use super::progress::Progress;
+use super::resume::{self, Checkpointing};
 use anyhow::{bail, Context, Result};
-use detailflow::io::frames::LbmFrames;
+use detailflow::io::checkpoint::RunMeta;
 use detailflow::io::json::Json;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
@@ -22,6 +23,7 @@ pub fn run(
     resolution: Option<usize>,
     reynolds: f64,
     control: Option<&str>,
+    checkpointing: Checkpointing,
 ) -> Result<RunRow> {
     let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
         if resolution.is_some() || control.is_some() {
@@ -48,7 +50,7 @@ pub fn run(
     let units = prepared.units().map_err(anyhow::Error::msg)?;
     let steps = prepared.steps().map_err(anyhow::Error::msg)?;
     let par = Par::threads(threads).context("cannot start worker threads")?;
-    let solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
+    let mut solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
     println!(
         "{}, {steps} steps, {} thread(s)",
         prepared.describe(&units),
@@ -64,22 +66,30 @@ pub fn run(
     let mut tracers = prepared
         .tracer_stride()
         .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
-    let mut frames = match (&out, frames_every) {
-        (Some(dir), Some(every)) => {
-            let path = dir.join("run.dfd");
-            let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
-            let mut f = match &tracers {
-                Some(t) => LbmFrames::create_with_tracers(&path, &solver, hash, every, t.len()),
-                None => LbmFrames::create(&path, &solver, hash, every),
-            }
-            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
-            f.write(&solver, tracers.as_ref(), 0.0)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            Some(f)
-        }
-        _ => None,
+    let mut control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    let checkpointing = Checkpointing {
+        every: checkpointing.every.or(prepared.checkpoint()),
+        ..checkpointing
     };
-    let control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    let (mut frames, first_step, mass0, checkpoint_every) = match (&out, frames_every) {
+        (Some(dir), Some(every)) => {
+            let o = resume::open(
+                dir,
+                &prepared,
+                &units,
+                &mut solver,
+                tracers.as_mut(),
+                control.as_mut(),
+                every,
+                checkpointing,
+            )?;
+            (Some(o.frames), o.first_step, o.mass0, o.checkpoint_every)
+        }
+        _ if checkpointing.resume || checkpointing.every.is_some() => {
+            bail!("--checkpoint and --resume need frames: give --out DIR and a frame rate above 0")
+        }
+        _ => (None, 1, mass0, None),
+    };
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);
@@ -89,8 +99,10 @@ pub fn run(
     // The whole loop runs inside the pool: no per-step job hand-off, no allocation.
     let pool = world.par().clone();
     let mut cell_updates = 0u64;
+    // Frame writing (the fields pass, copy, checksum, and the sync of checkpoints).
+    let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
-        for s in 1..=steps {
+        for s in first_step..=steps {
             cell_updates += world.lbm.fluid_cells() as u64;
             if let Err(e) = world.step() {
                 return format!("stopped: {e}");
@@ -103,7 +115,22 @@ pub fn run(
                 if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
                     return format!("stopped: {e}");
                 }
-                if let Err(e) = f.write(&world.lbm, tracers.as_ref(), s as f64 * units.dt) {
+                let time = s as f64 * units.dt;
+                let tf = Instant::now();
+                let written = match checkpoint_every {
+                    Some(c) if s % c == 0 || s == steps => {
+                        let meta = RunMeta {
+                            step: s,
+                            frame_every: frames_every.unwrap_or(1),
+                            mass0,
+                            checkpoint_every: c,
+                        };
+                        f.write_checkpoint(&world.lbm, tracers.as_ref(), world.control.as_ref(), &meta, time)
+                    }
+                    _ => f.write(&world.lbm, tracers.as_ref(), time),
+                };
+                frame_seconds += tf.elapsed().as_secs_f64();
+                if let Err(e) = written {
                     return format!("stopped: frame dump: {e}");
                 }
             }
@@ -168,7 +195,10 @@ pub fn run(
         None => None,
     };
     if let Some(n) = frames_written {
-        println!("frames         {n}");
+        println!(
+            "frames         {n} ({frame_seconds:.3} s writing, {:.2} % of the run)",
+            100.0 * frame_seconds / wall
+        );
     }
     if let Some(dir) = out {
         let stages = Json::Obj(
@@ -192,6 +222,9 @@ pub fn run(
             .with("control_share", world.timers.share(Stage::Control))
             .with("mass_drift", mass_drift)
             .with("frames", frames_written.unwrap_or(0))
+            .with("frame_seconds", frame_seconds)
+            .with("frame_share", frame_seconds / wall)
+            .with("first_step", first_step)
             .with("outcome", outcome.as_str());
         for (k, v) in results {
             summary.set(k, v);

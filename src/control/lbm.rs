@@ -41,7 +41,10 @@ use crate::lbm::lattice::cell;
 use crate::lbm::LbmSolver;
 use crate::par::Par;
 
+mod checkpoint;
 mod reference;
+
+pub use checkpoint::HeldState;
 
 const NONE: u32 = u32::MAX;
 

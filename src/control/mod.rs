@@ -42,7 +42,7 @@ pub use config::{ControlConfig, ControlStats};
 pub use error::ControlError;
 pub use forces::ControlMode;
 pub use kernel::ControlKernel;
-pub use lbm::LbmControl;
+pub use lbm::{HeldState, LbmControl};
 pub use set::{ControlFunction, ControlSet, Motion, SetParams};
 pub use sph::{SphControl, SphMethod};
 pub use track::{Keys, Timing};

@@ -158,7 +158,13 @@ fn write_vti(reader: &FrameReader, frame: u64, [nx, ny, nz]: [usize; 3], path: &
     );
     let _ = writeln!(s, "    <Piece Extent=\"{ext}\">");
     let _ = writeln!(s, "      <PointData>");
+    let n = nx * ny * nz;
+    let counts = &reader.frame(frame)?.counts;
     for (fi, f) in reader.spec().fields.iter().enumerate() {
+        // lattice fields only: tracers and checkpoint state have other counts
+        if counts[fi] as usize != n {
+            continue;
+        }
         let comps = f.components as usize;
         let vtk_type = match f.elem {
             ElemType::F32 => "Float32",
@@ -173,7 +179,6 @@ fn write_vti(reader: &FrameReader, frame: u64, [nx, ny, nz]: [usize; 3], path: &
         let planes: Vec<Plane<'_>> = (0..comps)
             .map(|c| reader.plane(frame, fi, c))
             .collect::<Result<_, _>>()?;
-        let n = nx * ny * nz;
         for k in 0..n {
             for p in &planes {
                 let _ = match p {

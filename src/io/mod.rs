@@ -1,9 +1,10 @@
 //! Input and output: frame dumps ([`dump`]), the frames of an LBM run
-//! ([`frames`]), exports for ParaView and mesh tools ([`export`]), PNG previews
+//! ([`frames`]) and their checkpoints ([`checkpoint`]), exports for ParaView and mesh tools ([`export`]), PNG previews
 //! ([`render`]) and the small JSON writer behind
 //! the machine-readable outputs (`bench --json`, `summary.json`, `inspect --json`).
 //! Mesh input and exporters land here with their issues.
 
+pub mod checkpoint;
 pub mod compare;
 pub mod dump;
 pub mod export;

@@ -84,8 +84,8 @@ impl Default for FreeSurfaceConfig {
 /// Mass, fill fraction and the work lists of the surface passes.
 pub struct FreeSurface {
     config: FreeSurfaceConfig,
-    mass: AlignedBuf,
-    phi: AlignedBuf,
+    pub(super) mass: AlignedBuf,
+    pub(super) phi: AlignedBuf,
     /// Interface cells (padded indices).
     interface: Vec<u32>,
     /// Per interface cell: rebuilt populations and the density after them.
@@ -101,11 +101,11 @@ pub struct FreeSurface {
     exposed_rho: Vec<f32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
-    lost: f64,
-    redistributed: f64,
+    pub(super) lost: f64,
+    pub(super) redistributed: f64,
     /// Excess of this step with no interface neighbour (spread after the conversions).
     stray: f64,
-    conversions: u64,
+    pub(super) conversions: u64,
 }
 
 /// Neighbourhood classes of interface cells (Thürey 2007), in the flag id.
@@ -498,7 +498,7 @@ impl FreeSurface {
         self.interface.sort_unstable();
     }
 
-    fn collect_interface(&mut self, lattice: &Lattice) {
+    pub(super) fn collect_interface(&mut self, lattice: &Lattice) {
         self.interface.clear();
         let n = lattice.dims.padded_cells();
         self.interface

@@ -11,9 +11,11 @@
 //! | [`tracers`] | massless particles advected with the interpolated lattice velocity |
 //! | [`units`] | physical ↔ lattice units and the stability checks |
 //! | [`shapes`] | shapes and meshes as cell masks; the liquid surface by marching cubes |
+//! | [`checkpoint`] | the solver state between steps: save ([`LbmSolver::state`]) and restore exactly |
 //! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
 
 pub mod boundary;
+pub mod checkpoint;
 pub mod collide;
 pub mod d3q19;
 pub mod free_surface;
@@ -25,6 +27,7 @@ pub mod tracers;
 pub mod units;
 
 pub use boundary::Face;
+pub use checkpoint::{RestoreError, SolverState, SurfaceCounters};
 pub use collide::{Collision, ForcingScheme, Model};
 pub use free_surface::{FreeSurfaceConfig, Phase};
 pub use lattice::Dims;

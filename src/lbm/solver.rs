@@ -71,16 +71,16 @@ pub struct Moments {
 /// The solver.
 pub struct LbmSolver {
     config: LbmConfig,
-    lattice: Lattice,
+    pub(super) lattice: Lattice,
     bounds: Boundaries,
-    sweep: Sweep,
+    pub(super) sweep: Sweep,
     params: KernelParams,
-    force_field: Option<[AlignedBuf; 3]>,
-    free_surface: Option<FreeSurface>,
+    pub(super) force_field: Option<[AlignedBuf; 3]>,
+    pub(super) free_surface: Option<FreeSurface>,
     /// Scratch: rows whose runs change in this step.
     dirty_rows: Vec<u32>,
-    velocities: Vec<[f32; 3]>,
-    time: u64,
+    pub(super) velocities: Vec<[f32; 3]>,
+    pub(super) time: u64,
 }
 
 impl LbmSolver {

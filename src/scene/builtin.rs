@@ -280,6 +280,22 @@ impl Prepared {
         }
     }
 
+    /// Simulated seconds between checkpoint frames the scene asks for (scene files).
+    pub fn checkpoint(&self) -> Option<f64> {
+        match self {
+            Prepared::File(f) => f.file.output.checkpoint.as_ref().map(|c| *c.get_ref()),
+            _ => None,
+        }
+    }
+
+    /// The scene file, for scenes read from one.
+    pub fn file(&self) -> Option<&std::path::Path> {
+        match self {
+            Prepared::File(f) => Some(&f.path),
+            _ => None,
+        }
+    }
+
     /// Scene name (a scene file's stem).
     pub fn name(&self) -> &str {
         match self {

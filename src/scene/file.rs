@@ -42,6 +42,7 @@
 //! [output]
 //! fps = 25                  # frames per simulated second in DIR/run.dfd
 //! tracers = 2               # optional: a tracer in every 2nd liquid cell per axis, written per frame
+//! checkpoint = 2.0          # optional: a checkpoint frame every 2 s of simulated time (`run --resume`)
 //! ```
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
@@ -270,6 +271,10 @@ pub struct Output {
     /// another through a `recording` control set (paper §3.1).
     #[serde(default)]
     pub tracers: Option<Spanned<i64>>,
+    /// Simulated seconds between checkpoint frames (the state `run --resume` continues
+    /// from); none by default.
+    #[serde(default)]
+    pub checkpoint: Option<Spanned<f64>>,
 }
 
 fn fps() -> Spanned<f64> {
@@ -281,6 +286,7 @@ impl Default for Output {
         Self {
             fps: fps(),
             tracers: None,
+            checkpoint: None,
         }
     }
 }
@@ -476,6 +482,9 @@ impl Scene {
             });
         }
         pos(&f.output.fps, "output.fps")?;
+        if let Some(c) = &f.output.checkpoint {
+            pos(c, "output.checkpoint")?;
+        }
         if let Some(t) = &f.output.tracers {
             let v = *t.get_ref();
             if !(1..=64).contains(&v) {

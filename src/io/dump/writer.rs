@@ -199,6 +199,73 @@ impl FrameWriter {
         })
     }
 
+    /// Reopen the dump at `path` to append after its first `keep` frames, which end at byte
+    /// `end` (as a [`FrameReader`](super::FrameReader) found them); everything after `end` is
+    /// cut off. The file's header must be the one `spec` describes. This is the one place a
+    /// dump is shortened: no reader may have it open (see the reader's `# Safety` contract).
+    ///
+    /// # Errors
+    /// [`DumpError::BadHeader`] when the header is not `spec`'s or `end` lies past the file,
+    /// [`DumpError::Io`] when the file cannot be opened, cut or mapped.
+    pub fn reopen(path: impl AsRef<Path>, spec: DumpSpec, keep: u64, end: u64) -> Result<Self, DumpError> {
+        let path = path.as_ref().to_path_buf();
+        spec.check().map_err(DumpError::BadSpec)?;
+        let table: Vec<_> = spec.fields.iter().map(|f| f.to_desc()).collect();
+        let header_len = spec.header_len();
+        let bad = |reason: String| DumpError::BadHeader {
+            path: path.clone(),
+            reason,
+        };
+        let file = File::options()
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(|e| DumpError::io(&path, "open the dump for appending", e))?;
+        let len = file
+            .metadata()
+            .map_err(|e| DumpError::io(&path, "read the dump's size", e))?
+            .len();
+        if end < header_len as u64 || end > len {
+            return Err(bad(format!(
+                "frames to keep end at byte {end}, the file has {len} bytes and a {header_len}-byte header"
+            )));
+        }
+        // SAFETY: the caller's contract: nobody else writes or maps the dump now.
+        let mut head =
+            unsafe { map_mut(&file, 0, header_len) }.map_err(|e| DumpError::io(&path, "map the dump header", e))?;
+        let header: FileHeader = bytemuck::pod_read_unaligned(&head[..format::FILE_HEADER_LEN]);
+        let stored_table = &head[format::FILE_HEADER_LEN..header_len];
+        if header.magic != FILE_MAGIC
+            || header.version != VERSION
+            || header.scene_hash != spec.scene_hash
+            || header.dims != spec.dims
+            || header.field_count as usize != spec.fields.len()
+            || stored_table != bytemuck::cast_slice::<_, u8>(&table)
+        {
+            return Err(bad("the header and field table are not those of this run".into()));
+        }
+        drop(head);
+        file.set_len(end)
+            .map_err(|e| DumpError::io(&path, "cut the dump after the kept frames", e))?;
+        // SAFETY: as above; the file is at least `end ≥ header_len` bytes long.
+        head = unsafe { map_mut(&file, 0, header_len) }.map_err(|e| DumpError::io(&path, "map the dump header", e))?;
+        head[FRAMES_HINT_OFFSET..FRAMES_HINT_OFFSET + 8].copy_from_slice(&keep.to_le_bytes());
+        Ok(Self {
+            path,
+            file,
+            spec,
+            head,
+            win: None,
+            win_start: end,
+            end,
+            file_len: end,
+            frames: keep,
+            grow: DEFAULT_GROW,
+            abandoned: false,
+            closed: false,
+        })
+    }
+
     /// Grow the file by at least `bytes` (at least 1 MiB) whenever a frame does not fit
     /// (default [`DEFAULT_GROW`]); each growth maps a new chunk.
     pub fn set_grow_chunk(&mut self, bytes: u64) {

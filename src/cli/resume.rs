@@ -1,0 +1,154 @@
+//! `run --checkpoint SECONDS` and `run --resume`: opening the frame dump of an LBM run, fresh
+//! or continued after its last checkpoint frame.
+
+use anyhow::{bail, Context, Result};
+use detailflow::control::LbmControl;
+use detailflow::io::checkpoint::{self, RunMeta};
+use detailflow::io::dump::FrameReader;
+use detailflow::io::frames::{FramesLayout, LbmFrames};
+use detailflow::lbm::{LatticeUnits, LbmSolver, Tracers};
+use detailflow::scene::builtin::Prepared;
+use std::path::Path;
+
+/// The checkpoint options of one run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Checkpointing {
+    /// Simulated seconds between checkpoint frames (`--checkpoint`; else the scene's
+    /// `output.checkpoint`; else none, or on resume the interval the dump was written with).
+    pub every: Option<f64>,
+    /// Continue DIR/run.dfd after its last checkpoint.
+    pub resume: bool,
+}
+
+/// The frame dump of a run, ready for the step loop.
+pub struct Opened {
+    pub frames: LbmFrames,
+    /// First step the loop runs (1 for a fresh run).
+    pub first_step: u64,
+    /// Liquid mass at the start of the run.
+    pub mass0: f64,
+    /// Steps between checkpoint frames (a multiple of the frame interval), if any.
+    pub checkpoint_every: Option<u64>,
+}
+
+/// The scene's identity in the dump header: its description and, for a scene file, its bytes,
+/// so a dump of another scene (or of an edited scene file) is refused on resume.
+pub fn scene_hash(prepared: &Prepared, units: &LatticeUnits) -> Result<u64> {
+    let mut bytes = prepared.describe(units).into_bytes();
+    if let Some(path) = prepared.file() {
+        bytes.extend(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?);
+    }
+    Ok(detailflow::io::dump::xxh64(&bytes))
+}
+
+/// Steps between checkpoints for `seconds`, rounded to whole frames of `every` steps.
+fn checkpoint_steps(seconds: f64, every: u64, dt: f64) -> Result<u64> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--checkpoint must be a positive time in s, got {seconds}");
+    }
+    let frames = (seconds / (every as f64 * dt)).round().max(1.0);
+    Ok(every * frames as u64)
+}
+
+/// Create DIR/run.dfd and write frame 0, or with `ck.resume` restore the solver, tracers and
+/// control from the dump's last checkpoint and cut the frames after it.
+#[allow(clippy::too_many_arguments)]
+pub fn open(
+    dir: &Path,
+    prepared: &Prepared,
+    units: &LatticeUnits,
+    solver: &mut LbmSolver,
+    tracers: Option<&mut Tracers>,
+    control: Option<&mut LbmControl>,
+    every: u64,
+    ck: Checkpointing,
+) -> Result<Opened> {
+    let path = dir.join("run.dfd");
+    let hash = scene_hash(prepared, units)?;
+    let mut ck_steps = ck.every.map(|s| checkpoint_steps(s, every, units.dt)).transpose()?;
+    let mut layout = FramesLayout {
+        tracers: tracers.as_ref().map(|t| t.len()),
+        checkpoints: ck_steps.is_some(),
+        control: control.is_some(),
+    };
+    if !ck.resume {
+        let mut frames = LbmFrames::create_with(&path, solver, hash, every, layout)
+            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+        frames
+            .write(solver, tracers.as_deref(), 0.0)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        return Ok(Opened {
+            frames,
+            first_step: 1,
+            mass0: solver.total_mass(),
+            checkpoint_every: ck_steps,
+        });
+    }
+    let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
+    if !path.is_file() {
+        return Err(refuse(format!(
+            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let reader = FrameReader::open(&path).map_err(|e| {
+        refuse(format!(
+            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
+        ))
+    })?;
+    let found = reader.spec().scene_hash;
+    if found != hash {
+        return Err(refuse(format!(
+            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
+             this scene {hash:016x}); run without --resume or choose another --out folder"
+        )));
+    }
+    layout.checkpoints = true;
+    let expected = LbmFrames::spec(solver, hash, layout);
+    if reader.spec().fields != expected.fields {
+        let names = |f: &[detailflow::io::dump::FieldSpec]| f.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
+        return Err(refuse(format!(
+            "its fields [{}] are not those this run writes [{}] (written without --checkpoint, or with other \
+             tracers or control); run the scene again with --checkpoint SECONDS",
+            names(&reader.spec().fields).join(", "),
+            names(&expected.fields).join(", ")
+        )));
+    }
+    let total = reader.frames().len() as u64;
+    let Some(k) = checkpoint::last_checkpoint(&reader) else {
+        return Err(checkpoint::CheckpointError::None {
+            path: path.clone(),
+            frames: total,
+        }
+        .into());
+    };
+    let meta: RunMeta = checkpoint::restore(&reader, k, solver, tracers, control)?;
+    if meta.frame_every != every {
+        bail!(
+            "cannot resume from {}: the dump has a frame every {} steps, this run asks for one every {every} \
+             steps; pass the --fps the dump was written with",
+            path.display(),
+            meta.frame_every
+        );
+    }
+    let entry = reader.frame(k)?;
+    let end = entry.offset + entry.len;
+    let time = entry.time;
+    drop(reader);
+    ck_steps = ck_steps.or((meta.checkpoint_every > 0).then_some(meta.checkpoint_every));
+    let frames = LbmFrames::reopen(&path, solver, hash, every, layout, k + 1, end)
+        .with_context(|| format!("cannot reopen {} for appending", path.display()))?;
+    let dropped = total - (k + 1);
+    println!(
+        "resuming       {} from checkpoint frame {k} (step {}, t = {time:.4} s); {dropped} later frame(s) dropped",
+        path.display(),
+        meta.step
+    );
+    Ok(Opened {
+        frames,
+        first_step: meta.step + 1,
+        mass0: meta.mass0,
+        checkpoint_every: ck_steps,
+    })
+}
