@@ -1,0 +1,279 @@
+//! `run --checkpoint` / `run --resume`: a run stopped after a checkpoint (by `--until`, or by
+//! SIGKILL in the middle of the run) and resumed writes, frame for frame and byte for byte, the
+//! dump an uninterrupted run writes: every field of every frame, the checkpoint state included,
+//! for a free surface with tracers, with control forces held between updates, and across thread
+//! counts. Resume refuses dumps it cannot continue, saying why and which frames are intact.
+
+use detailflow::io::dump::{FrameReader, Plane};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A free-surface dam break with tracers, 40 × 25 × 10 cells, a frame every 60 steps.
+const FREE_SURFACE: &str = r#"
+solver = "lbm"
+duration = 0.4
+[domain]
+size = [0.4, 0.25, 0.1]
+resolution = 40
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+max_speed = 3.0
+free_surface = true
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.2, 0.1] }
+[output]
+fps = 50
+tracers = 3
+"#;
+
+/// Attraction into a sphere (control every 32 steps; frames every 40 steps, so checkpoints fall
+/// between control updates and the held forces must survive).
+const CONTROL: &str = r#"
+solver = "lbm"
+duration = 0.3
+[domain]
+size = [0.48, 0.48, 0.48]
+resolution = 24
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+max_speed = 2.0
+free_surface = true
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.48, 0.16, 0.48] }
+[control]
+mode = "detail_preserving"
+interval = 32
+fade_gravity = true
+[[control.set]]
+name = "target"
+sphere = { centre = [0.24, 0.25, 0.24], radius = 0.08 }
+spacing = 0.04
+w_a = 200.0
+w_v = 5.0
+[output]
+fps = 25
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("detailflow-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn scene(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn detailflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(args)
+        .output()
+        .expect("detailflow runs")
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let o = detailflow(args);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "detailflow {args:?} failed:\n{text}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    text
+}
+
+fn run_err(args: &[&str]) -> String {
+    let o = detailflow(args);
+    assert!(!o.status.success(), "detailflow {args:?} should fail");
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn bytes(p: Plane<'_>) -> Vec<u8> {
+    match p {
+        Plane::F32(s) => bytemuck::cast_slice(s).to_vec(),
+        Plane::U8(s) => s.to_vec(),
+        Plane::U32(s) => bytemuck::cast_slice(s).to_vec(),
+    }
+}
+
+/// Every frame's time, step, flags and every field's every component, byte for byte.
+fn assert_same_frames(a: &Path, b: &Path) -> usize {
+    let (ra, rb) = (FrameReader::open(a).unwrap(), FrameReader::open(b).unwrap());
+    assert_eq!(ra.spec(), rb.spec());
+    assert_eq!(ra.frames().len(), rb.frames().len(), "frame counts");
+    for (fa, fb) in ra.frames().iter().zip(rb.frames()) {
+        assert_eq!(
+            (fa.time, fa.step, fa.flags),
+            (fb.time, fb.step, fb.flags),
+            "frame {}",
+            fa.index
+        );
+        assert_eq!(fa.counts, fb.counts, "frame {}", fa.index);
+        for (k, f) in ra.spec().fields.iter().enumerate() {
+            for c in 0..f.components as usize {
+                let (pa, pb) = (ra.plane(fa.index, k, c).unwrap(), rb.plane(fb.index, k, c).unwrap());
+                assert!(
+                    bytes(pa) == bytes(pb),
+                    "frame {} field {} component {c} differs",
+                    fa.index,
+                    f.name
+                );
+            }
+        }
+    }
+    ra.frames().len()
+}
+
+fn checkpoints(p: &Path) -> Vec<u64> {
+    let r = FrameReader::open(p).unwrap();
+    r.frames()
+        .iter()
+        .filter(|e| e.is_checkpoint())
+        .map(|e| e.index)
+        .collect()
+}
+
+#[test]
+fn resume_after_until_gives_the_frames_of_an_uninterrupted_run_free_surface_tracers() {
+    let dir = scratch("fs");
+    let s = scene(&dir, "fs", FREE_SURFACE);
+    let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
+    let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
+    run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.1", "--threads", "2"]);
+    // stopped at 0.25 s: the checkpoint of 0.2 s is the last; frames at 0.22 and 0.24 s come after
+    run_ok(&[
+        "run",
+        s,
+        "--out",
+        b_s,
+        "--checkpoint",
+        "0.1",
+        "--until",
+        "0.25",
+        "--threads",
+        "1",
+    ]);
+    let out = run_ok(&["run", s, "--out", b_s, "--resume", "--threads", "2"]);
+    assert!(
+        out.contains("from checkpoint frame 10 (step 600") && out.contains("2 later frame(s) dropped"),
+        "{out}"
+    );
+    assert_eq!(assert_same_frames(&a.join("run.dfd"), &b.join("run.dfd")), 21);
+    // 0.1 s = 5 frames; the last frame is a checkpoint too
+    assert_eq!(checkpoints(&a.join("run.dfd")), vec![5, 10, 15, 20]);
+    // a completed run resumes from its last frame and, with a later end, continues
+    run_ok(&["run", s, "--out", b_s, "--resume", "--until", "0.5"]);
+    assert_eq!(FrameReader::open(b.join("run.dfd")).unwrap().frames().len(), 26);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn resume_keeps_held_control_forces() {
+    let dir = scratch("ctl");
+    let s = scene(&dir, "ctl", CONTROL);
+    let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
+    let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
+    run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.04"]);
+    run_ok(&["run", s, "--out", b_s, "--checkpoint", "0.04", "--until", "0.13"]);
+    let out = run_ok(&["run", s, "--out", b_s, "--resume"]);
+    assert!(out.contains("from checkpoint frame 3"), "{out}");
+    let r = FrameReader::open(b.join("run.dfd")).unwrap();
+    let step = r.frame(3).unwrap().step;
+    assert!(
+        step % 32 != 0,
+        "the checkpoint at step {step} lies between control updates"
+    );
+    assert!(r.spec().fields.iter().any(|f| f.name == "state.ctl_forced"));
+    drop(r);
+    assert_same_frames(&a.join("run.dfd"), &b.join("run.dfd"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_run() {
+    let dir = scratch("kill");
+    // 50 × 31 × 12 cells, 0.8 s: a few seconds of stepping, a checkpoint every 0.1 s
+    let text = FREE_SURFACE
+        .replace("duration = 0.4", "duration = 0.8")
+        .replace("resolution = 40", "resolution = 50");
+    let s = scene(&dir, "kill", &text);
+    let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
+    let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(["run", s, "--out", b_s, "--checkpoint", "0.1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // wait for the second checkpoint (frame 10), then kill the run
+    let dump = b.join("run.dfd");
+    let t0 = Instant::now();
+    loop {
+        let n = FrameReader::recover(&dump).map_or(0, |r| checkpoints_in(&r));
+        if n >= 2 {
+            break;
+        }
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("the run ended ({status}) before it could be killed");
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no checkpoint within 60 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().expect("SIGKILL");
+    assert!(!child.wait().unwrap().success(), "the run was killed, not finished");
+    let killed = FrameReader::open(&dump).expect("a killed run's dump opens strictly");
+    let (frames, total) = (killed.frames().len(), 41);
+    drop(killed);
+    assert!(frames < total, "killed after {frames} of {total} frames");
+    run_ok(&["run", s, "--out", b_s, "--resume"]);
+    run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.1"]);
+    assert_eq!(assert_same_frames(&a.join("run.dfd"), &dump), total);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn checkpoints_in(r: &FrameReader) -> usize {
+    r.frames().iter().filter(|e| e.is_checkpoint()).count()
+}
+
+#[test]
+fn resume_refuses_what_it_cannot_continue() {
+    let dir = scratch("refuse");
+    let s = scene(&dir, "fs", FREE_SURFACE);
+    let other = scene(&dir, "other", &FREE_SURFACE.replace("tracers = 3", "tracers = 4"));
+    let (s, other) = (s.to_str().unwrap(), other.to_str().unwrap());
+    let (a, a_s) = (dir.join("a"), dir.join("a").to_str().unwrap().to_string());
+    // nothing there yet
+    let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
+    assert!(e.contains("no dump") && e.contains("--checkpoint"), "{e}");
+    // a dump without checkpoints
+    run_ok(&["run", s, "--out", &a_s, "--until", "0.1"]);
+    let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
+    assert!(e.contains("--checkpoint SECONDS"), "{e}");
+    // a dump of another scene (here: another scene file)
+    run_ok(&["run", s, "--out", &a_s, "--until", "0.1", "--checkpoint", "0.04"]);
+    let dump = a.join("run.dfd");
+    let before = std::fs::read(&dump).unwrap();
+    let e = run_err(&["run", other, "--out", &a_s, "--resume"]);
+    assert!(e.contains("another scene"), "{e}");
+    // a damaged dump: a flipped byte in frame 3; the message names the intact frames
+    let r = FrameReader::open(&dump).unwrap();
+    let f3 = r.frame(3).unwrap().offset as usize + 100;
+    drop(r);
+    let mut bad = before.clone();
+    bad[f3] ^= 0x40;
+    std::fs::write(&dump, &bad).unwrap();
+    let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
+    assert!(e.contains("frame 3") && e.contains("frames 0–2 are intact"), "{e}");
+    assert_eq!(std::fs::read(&dump).unwrap(), bad, "a refused dump is left as it was");
+    // not a dump at all
+    std::fs::write(&dump, b"hello, world, this is no frame dump").unwrap();
+    let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
+    assert!(e.contains("not a detailflow frame dump"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
