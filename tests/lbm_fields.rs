@@ -1,4 +1,5 @@
-//! The bulk field export (frame dumps) equals the per-cell moments.
+//! The bulk field export (frame dumps) equals the per-cell moments, and the threaded export
+//! equals the sequential one bit for bit.
 
 use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
 use detailflow::par::Par;
@@ -35,6 +36,23 @@ fn write_fields_equals_per_cell_moments_at_both_parities() {
             vec![0.0; n],
         );
         s.write_fields(&mut rho, [&mut ux, &mut uy, &mut uz], &mut flags, Some(&mut fill));
+        for threads in [1, 2] {
+            let (mut r2, mut x2, mut y2, mut z2, mut f2, mut p2) = (
+                vec![9.0; n],
+                vec![9.0; n],
+                vec![9.0; n],
+                vec![9.0; n],
+                vec![9u8; n],
+                vec![9.0; n],
+            );
+            let par = Par::threads(threads).unwrap();
+            s.write_fields_par(&mut r2, [&mut x2, &mut y2, &mut z2], &mut f2, Some(&mut p2), &par);
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            for (a, b) in [(&rho, &r2), (&ux, &x2), (&uy, &y2), (&uz, &z2), (&fill, &p2)] {
+                assert_eq!(bits(a), bits(b), "{threads} thread(s)");
+            }
+            assert_eq!(flags, f2);
+        }
         for z in 0..7 {
             for y in 0..9 {
                 for x in 0..10 {

@@ -90,6 +90,9 @@ pub fn run(
         }
         _ => (None, 1, mass0, None),
     };
+    if let Some(f) = frames.as_mut() {
+        f.set_par(par.clone());
+    }
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);
@@ -190,14 +193,17 @@ pub fn run(
             100.0 * world.timers.share(stage)
         );
     }
+    let frame_split = frames.as_ref().map_or([0.0; 2], |f| f.seconds());
     let frames_written = match frames {
         Some(f) => Some(f.finish().context("cannot finish the frame dump")?),
         None => None,
     };
     if let Some(n) = frames_written {
         println!(
-            "frames         {n} ({frame_seconds:.3} s writing, {:.2} % of the run)",
-            100.0 * frame_seconds / wall
+            "frames         {n}: {frame_seconds:.3} s, {:.2} % of the run (fields {:.3} s, dump {:.3} s)",
+            100.0 * frame_seconds / wall,
+            frame_split[0],
+            frame_split[1]
         );
     }
     if let Some(dir) = out {
@@ -224,6 +230,8 @@ pub fn run(
             .with("frames", frames_written.unwrap_or(0))
             .with("frame_seconds", frame_seconds)
             .with("frame_share", frame_seconds / wall)
+            .with("frame_fields_seconds", frame_split[0])
+            .with("frame_dump_seconds", frame_split[1])
             .with("first_step", first_step)
             .with("outcome", outcome.as_str());
         for (k, v) in results {

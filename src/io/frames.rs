@@ -16,6 +16,7 @@ use super::checkpoint::{meta_words, state_data, state_fields, RunMeta};
 use super::dump::{DumpError, DumpSpec, ElemType, FieldData, FieldSpec, FrameWriter};
 use crate::control::LbmControl;
 use crate::lbm::{LbmSolver, Tracers};
+use crate::par::Par;
 use std::path::Path;
 
 /// Name of the tracer field.
@@ -40,10 +41,12 @@ pub struct LbmFrames {
     state: Vec<FieldSpec>,
     meta: Vec<u32>,
     forced: Vec<u8>,
-    rho: Vec<f32>,
-    u: [Vec<f32>; 3],
-    flags: Vec<u8>,
-    fill: Option<Vec<f32>>,
+    /// Seconds in the fields pass and in the dump writer (copy, checksum, checkpoint sync).
+    seconds: [f64; 2],
+    /// The dump has the `fill` field (a free surface).
+    with_fill: bool,
+    /// Threads of the fields pass.
+    par: Par,
     /// Tracer count of the `tracers` field, when the dump has one.
     tracers: Option<usize>,
 }
@@ -135,7 +138,6 @@ impl LbmFrames {
     }
 
     fn around(writer: FrameWriter, solver: &LbmSolver, every: u64, layout: FramesLayout) -> Self {
-        let cells = solver.dims().cells();
         let with_fill = solver.free_surface().is_some();
         let tracers = layout.tracers;
         Self {
@@ -146,14 +148,18 @@ impl LbmFrames {
             },
             meta: Vec::new(),
             forced: Vec::new(),
+            seconds: [0.0; 2],
             writer,
             every: every.max(1),
-            rho: vec![0.0; cells],
-            u: [vec![0.0; cells], vec![0.0; cells], vec![0.0; cells]],
-            flags: vec![0; cells],
-            fill: with_fill.then(|| vec![0.0; cells]),
+            with_fill,
+            par: Par::Seq,
             tracers,
         }
+    }
+
+    /// Compute the fields of each frame on `par`'s threads (default: the calling thread).
+    pub fn set_par(&mut self, par: Par) {
+        self.par = par;
     }
 
     /// True when the dump declares checkpoint state fields.
@@ -241,18 +247,11 @@ impl LbmFrames {
                 }
             }
         }
-        let [ux, uy, uz] = &mut self.u;
-        solver.write_fields(&mut self.rho, [ux, uy, uz], &mut self.flags, self.fill.as_deref_mut());
-        let mut fields = vec![
-            FieldData::F32(&self.rho),
-            FieldData::F32x3([ux, uy, uz]),
-            FieldData::U8(&self.flags),
-        ];
-        if let Some(fill) = &self.fill {
-            fields.push(FieldData::F32(fill));
-        }
+        let t0 = std::time::Instant::now();
+        // The fields that are copied: tracers, then the checkpoint state (empty in other frames).
+        let mut extra = Vec::new();
         if let Some(t) = tracers {
-            fields.push(FieldData::F32x3([&t.x, &t.y, &t.z]));
+            extra.push(FieldData::F32x3([&t.x, &t.y, &t.z]));
         }
         let state = solver.state();
         let held = match checkpoint {
@@ -262,19 +261,70 @@ impl LbmFrames {
         if let Some((_, meta)) = checkpoint {
             meta_words(&mut self.meta, meta, state.surface, held.as_ref());
         }
-        fields.extend(state_data(
+        extra.extend(state_data(
             &state,
             &self.meta,
             held.as_ref(),
             &self.state,
             checkpoint.is_some(),
         ));
-        if checkpoint.is_some() {
-            self.writer.append_checkpoint(time, solver.time(), &fields)?;
-        } else {
-            self.writer.append(time, solver.time(), &fields)?;
+        let lattice_fields = if self.with_fill { 4 } else { 3 };
+        let cells = solver.dims().cells();
+        let specs = &self.writer.spec().fields[lattice_fields..];
+        let mut counts = vec![cells as u64; lattice_fields];
+        for (d, f) in extra.iter().zip(specs) {
+            counts.push(d.count(f.components as usize, &f.name)?);
         }
-        Ok(())
+        let components: Vec<usize> = specs.iter().map(|f| f.components as usize).collect();
+        let mut slot = self.writer.begin_frame(time, solver.time(), &counts)?;
+        let mut planes = slot.planes_mut().into_iter();
+        let mut f32s = || -> Result<&mut [f32], DumpError> {
+            let p = planes.next().expect("one plane per component");
+            bytemuck::try_cast_slice_mut(p).map_err(|e| DumpError::FieldMismatch {
+                field: "*".into(),
+                reason: format!("a mapped plane is not f32-aligned: {e}"),
+            })
+        };
+        let rho = f32s()?;
+        let u = [f32s()?, f32s()?, f32s()?];
+        let flags = planes.next().expect("the flags plane");
+        let fill = match self.with_fill {
+            true => Some(
+                bytemuck::try_cast_slice_mut(planes.next().expect("the fill plane")).map_err(|e| {
+                    DumpError::FieldMismatch {
+                        field: "fill".into(),
+                        reason: format!("the mapped plane is not f32-aligned: {e}"),
+                    }
+                })?,
+            ),
+            false => None,
+        };
+        // the moments pass stores straight into the mapped planes, on every thread
+        solver.write_fields_par(rho, u, flags, fill, &self.par);
+        let t1 = std::time::Instant::now();
+        for ((d, comps), &count) in extra.iter().zip(components).zip(&counts[lattice_fields..]) {
+            for c in 0..comps {
+                planes
+                    .next()
+                    .expect("one plane per component")
+                    .copy_from_slice(d.plane(c, count as usize));
+            }
+        }
+        drop(planes);
+        let done = if checkpoint.is_some() {
+            slot.commit_checkpoint()
+        } else {
+            slot.commit()
+        };
+        self.seconds[0] += (t1 - t0).as_secs_f64();
+        self.seconds[1] += t1.elapsed().as_secs_f64();
+        done.map(|_| ())
+    }
+
+    /// Seconds spent so far computing the fields of frames (the moments pass) and writing
+    /// them into the dump (copy into the map, checksum, and the sync of checkpoint frames).
+    pub fn seconds(&self) -> [f64; 2] {
+        self.seconds
     }
 
     /// Frames written so far.

@@ -7,6 +7,7 @@
 //! | [`collide`] | BGK / TRT (+ Smagorinsky LES) kernels, velocity-shift (eq. 8) and Guo forcing; SIMD + scalar twin |
 //! | [`stream`] | in-place AA-pattern stream–collide sweep over fluid runs, threaded |
 //! | [`boundary`] | bounce-back, moving walls, periodic ghosts, inlet/outlet as passes |
+//! | [`fields`] | the bulk field export of frames on the caller's threads |
 //! | [`free_surface`] | free-surface passes: mass exchange, reconstruction, conversions, fix-up, excess mass |
 //! | [`tracers`] | massless particles advected with the interpolated lattice velocity |
 //! | [`units`] | physical ↔ lattice units and the stability checks |
@@ -18,6 +19,7 @@ pub mod boundary;
 pub mod checkpoint;
 pub mod collide;
 pub mod d3q19;
+pub mod fields;
 pub mod free_surface;
 pub mod lattice;
 pub mod shapes;

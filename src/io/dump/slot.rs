@@ -77,6 +77,30 @@ impl<'w> FrameSlot<'w> {
         Ok(bytemuck::cast_slice_mut(b))
     }
 
+    /// Every plane of the frame at once, in table order (field by field, component by
+    /// component), as bytes to fill in place; each starts 64-byte aligned.
+    pub fn planes_mut(&mut self) -> Vec<&mut [u8]> {
+        let mut spans = Vec::new();
+        let fields = &self.w.spec().fields;
+        for (k, f) in fields.iter().enumerate() {
+            for c in 0..f.components as usize {
+                spans.push(format::plane_offset(fields, &self.counts, k, c).expect("checked on open"));
+            }
+        }
+        let len = FRAME_HEADER_LEN + self.header.payload_len as usize;
+        let mut rest = &mut self.w.frame_bytes(self.off, len)[FRAME_HEADER_LEN..];
+        let mut at = 0u64;
+        let mut planes = Vec::with_capacity(spans.len());
+        for (start, raw) in spans {
+            let (_, tail) = std::mem::take(&mut rest).split_at_mut((start - at) as usize);
+            let (plane, tail) = tail.split_at_mut(raw as usize);
+            planes.push(plane);
+            rest = tail;
+            at = start + raw;
+        }
+        planes
+    }
+
     /// Hash and publish the frame. Planes not written hold zeros.
     pub fn commit(self) -> Result<FrameInfo, DumpError> {
         self.finish(false)

@@ -50,7 +50,10 @@ impl FieldData<'_> {
     }
 
     /// Elements per component, given the field's component count.
-    fn count(&self, components: usize, name: &str) -> Result<u64, DumpError> {
+    ///
+    /// # Errors
+    /// [`DumpError::FieldMismatch`] (naming `name`) when the data is not a whole number of elements.
+    pub fn count(&self, components: usize, name: &str) -> Result<u64, DumpError> {
         let mismatch = |reason: String| DumpError::FieldMismatch {
             field: name.to_string(),
             reason,
@@ -84,8 +87,11 @@ impl FieldData<'_> {
         Ok((len / components) as u64)
     }
 
-    /// Plane `c` as bytes.
-    fn plane(&self, c: usize, count: usize) -> &[u8] {
+    /// Plane `c` of a field of `count` elements per component, as bytes.
+    ///
+    /// # Panics
+    /// When the data holds fewer than `(c + 1) · count` elements.
+    pub fn plane(&self, c: usize, count: usize) -> &[u8] {
         match self {
             FieldData::F32(s) => bytemuck::cast_slice(&s[c * count..(c + 1) * count]),
             FieldData::U8(s) => &s[c * count..(c + 1) * count],
