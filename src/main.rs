@@ -282,6 +282,7 @@ fn dispatch(command: Command) -> Result<()> {
                 cli::resume::Checkpointing {
                     every: checkpoint,
                     resume,
+                    default_frames: false,
                 },
             )?;
             if row.outcome != "completed" {

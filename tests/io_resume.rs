@@ -180,7 +180,18 @@ fn resume_keeps_held_control_forces() {
     let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
     let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
     run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.04"]);
-    run_ok(&["run", s, "--out", b_s, "--checkpoint", "0.04", "--until", "0.13"]);
+    run_ok(&[
+        "run",
+        s,
+        "--out",
+        b_s,
+        "--checkpoint",
+        "0.04",
+        "--until",
+        "0.13",
+        "--threads",
+        "1",
+    ]);
     let out = run_ok(&["run", s, "--out", b_s, "--resume"]);
     assert!(out.contains("from checkpoint frame 3"), "{out}");
     let r = FrameReader::open(b.join("run.dfd")).unwrap();

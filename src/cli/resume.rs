@@ -18,6 +18,9 @@ pub struct Checkpointing {
     pub every: Option<f64>,
     /// Continue DIR/run.dfd after its last checkpoint.
     pub resume: bool,
+    /// The frame interval is the default one (no `--fps`, none in the scene): on resume, the
+    /// dump's own interval is used.
+    pub default_frames: bool,
 }
 
 /// The frame dump of a run, ready for the step loop.
@@ -29,6 +32,8 @@ pub struct Opened {
     pub mass0: f64,
     /// Steps between checkpoint frames (a multiple of the frame interval), if any.
     pub checkpoint_every: Option<u64>,
+    /// Steps between frames.
+    pub every: u64,
 }
 
 /// The scene's identity in the dump header: its description and, for a scene file, its bytes,
@@ -82,6 +87,7 @@ pub fn open(
             first_step: 1,
             mass0: solver.total_mass(),
             checkpoint_every: ck_steps,
+            every,
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
@@ -124,6 +130,8 @@ pub fn open(
         .into());
     };
     let meta: RunMeta = checkpoint::restore(&reader, k, solver, tracers, control)?;
+    let every = if ck.default_frames { meta.frame_every } else { every };
+    ck_steps = ck.every.map(|s| checkpoint_steps(s, every, units.dt)).transpose()?;
     if meta.frame_every != every {
         bail!(
             "cannot resume from {}: the dump has a frame every {} steps, this run asks for one every {every} \
@@ -150,5 +158,6 @@ pub fn open(
         first_step: meta.step + 1,
         mass0: meta.mass0,
         checkpoint_every: ck_steps,
+        every,
     })
 }

@@ -43,6 +43,7 @@ pub fn run(
             .map_err(anyhow::Error::msg)?;
         Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?
     };
+    let default_frames = fps.is_none() && prepared.fps().is_none();
     let fps = fps.or(prepared.fps());
     if let Some(dir) = &out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
@@ -67,8 +68,11 @@ pub fn run(
         .tracer_stride()
         .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
     let mut control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    // the scene's `output.checkpoint` applies when there are frames; the flags need them
+    let asked = checkpointing.resume || checkpointing.every.is_some();
     let checkpointing = Checkpointing {
         every: checkpointing.every.or(prepared.checkpoint()),
+        default_frames,
         ..checkpointing
     };
     let (mut frames, first_step, mass0, checkpoint_every) = match (&out, frames_every) {
@@ -83,9 +87,14 @@ pub fn run(
                 every,
                 checkpointing,
             )?;
-            (Some(o.frames), o.first_step, o.mass0, o.checkpoint_every)
+            (
+                Some(o.frames),
+                o.first_step,
+                o.mass0,
+                o.checkpoint_every.map(|c| (c, o.every)),
+            )
         }
-        _ if checkpointing.resume || checkpointing.every.is_some() => {
+        _ if asked => {
             bail!("--checkpoint and --resume need frames: give --out DIR and a frame rate above 0")
         }
         _ => (None, 1, mass0, None),
@@ -121,10 +130,10 @@ pub fn run(
                 let time = s as f64 * units.dt;
                 let tf = Instant::now();
                 let written = match checkpoint_every {
-                    Some(c) if s % c == 0 || s == steps => {
+                    Some((c, every)) if s % c == 0 || s == steps => {
                         let meta = RunMeta {
                             step: s,
-                            frame_every: frames_every.unwrap_or(1),
+                            frame_every: every,
                             mass0,
                             checkpoint_every: c,
                         };
