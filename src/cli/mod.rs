@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod progress;
+pub mod render;
 pub mod replay;
 pub mod resume;
 pub mod run;

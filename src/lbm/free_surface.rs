@@ -99,6 +99,9 @@ pub struct FreeSurface {
     /// Densities the fresh and exposed cells start from.
     fresh_rho: Vec<f32>,
     exposed_rho: Vec<f32>,
+    /// Scratch of [`Self::update_interface_list`]: the joining cells, and the merged list.
+    joined: Vec<u32>,
+    merged: Vec<u32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
     pub(super) lost: f64,
@@ -142,6 +145,8 @@ impl FreeSurface {
             exposed: Vec::new(),
             fresh_rho: Vec::new(),
             exposed_rho: Vec::new(),
+            joined: Vec::new(),
+            merged: Vec::new(),
             excess: Vec::new(),
             lost: 0.0,
             redistributed: 0.0,
@@ -281,6 +286,11 @@ impl FreeSurface {
         let view: &Lattice = lattice;
         par.for_each_chunk_mut(&mut self.recon, CHUNK, |first, out| {
             for (k, r) in out.iter_mut().enumerate() {
+                // the cells are scattered over the surface: their populations
+                // are fetched a few cells ahead, so the loads overlap
+                if let Some(&ahead) = interface.get(first + k + PREFETCH_AHEAD) {
+                    prefetch_cell(view, phi, odd, ahead as usize);
+                }
                 *r = survey_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
             }
         });
@@ -325,17 +335,9 @@ impl FreeSurface {
                 // one with no gas neighbour and nearly full fills. Without them an
                 // isolated cell keeps gaining speed from gravity: it exchanges no
                 // mass, so nothing moves it and nothing stops it.
-                let (mut fluid_nb, mut gas_nb, mut liquid_nb) = (false, false, false);
-                for i in 1..Q {
-                    let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
-                    if n == x as usize {
-                        // its own periodic image (a one-cell-thick periodic axis) is no neighbour
-                        continue;
-                    }
-                    fluid_nb |= k == cell::FLUID;
-                    gas_nb |= k == cell::GAS;
-                    liquid_nb |= cell::is_liquid(k);
-                }
+                // (the neighbour kinds were seen by the survey, flags have not changed since)
+                let seen = self.recon[k].neighbours;
+                let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
                 if !liquid_nb || (!fluid_nb && m < 0.1 * rho) {
                     self.emptied.push(x);
                 } else if !gas_nb && m > 0.9 * rho {
@@ -490,12 +492,18 @@ impl FreeSurface {
 
     /// The interface list after conversions: the old cells still interface,
     /// then the gas cells that joined and the fluid cells that were exposed.
+    ///
+    /// The list stays in memory order, so neighbouring interface cells share
+    /// cache lines in every plane: the cells that stay keep their order, and
+    /// the few that join are sorted and merged in (no full sort per step).
     fn update_interface_list(&mut self, lattice: &Lattice) {
         self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
-        self.interface.extend_from_slice(&self.fresh);
-        self.interface.extend_from_slice(&self.exposed);
-        // in memory order: neighbouring interface cells then share cache lines in every plane
-        self.interface.sort_unstable();
+        self.joined.clear();
+        self.joined.extend_from_slice(&self.fresh);
+        self.joined.extend_from_slice(&self.exposed);
+        self.joined.sort_unstable();
+        merge_sorted(&self.interface, &self.joined, &mut self.merged);
+        std::mem::swap(&mut self.interface, &mut self.merged);
     }
 
     pub(super) fn collect_interface(&mut self, lattice: &Lattice) {
@@ -528,8 +536,62 @@ impl FreeSurface {
     }
 }
 
+/// `out` = the sorted union of the sorted, disjoint lists `a` and `b`.
+fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    out.reserve(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] < b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
 /// Interface cells per parallel work item.
 const CHUNK: usize = 1024;
+
+/// How many interface cells ahead [`prefetch_cell`] runs.
+const PREFETCH_AHEAD: usize = 6;
+
+/// Ask for the cache lines [`survey_cell`] will read for cell `x`: what it
+/// received, what its neighbours hold of what it sent, and the flags and
+/// fill fractions of its neighbourhood (a hint only: nothing is read, and
+/// ghosts are fetched where they lie). Without it the pass waits on memory
+/// for most of its time: interface cells lie scattered over the lattice.
+#[inline(always)]
+fn prefetch_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let df = lattice.raw().as_ptr();
+        let flags = lattice.flags.as_ptr();
+        let phi = phi.as_ptr();
+        for i in 0..Q {
+            let n = lattice.neighbour(x, i);
+            let received = lattice.pre_slot(odd, x, i);
+            let sent = lattice.pre_slot(odd, n, i);
+            // SAFETY: prefetching is a hint that never faults, whatever the address
+            unsafe {
+                _mm_prefetch(df.wrapping_add(received).cast::<i8>(), _MM_HINT_T0);
+                _mm_prefetch(df.wrapping_add(sent).cast::<i8>(), _MM_HINT_T0);
+                // the x-neighbours share these lines: one per row of the neighbourhood
+                if C[i][0] == 0 {
+                    _mm_prefetch(flags.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
+                    _mm_prefetch(phi.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
+                }
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (lattice, phi, odd, x);
+}
 
 /// What the surface passes 1–2 find for one interface cell: its mass change,
 /// which incoming populations are rebuilt (`mask`) with their values, and the
@@ -539,8 +601,17 @@ struct Rebuilt {
     dm: f32,
     rho: f32,
     mask: u32,
+    /// Which kinds the cell has among its neighbours ([`FLUID_NB`], [`GAS_NB`], [`LIQUID_NB`]).
+    neighbours: u8,
     values: [f32; Q],
 }
+
+/// [`Rebuilt::neighbours`]: a fluid neighbour.
+const FLUID_NB: u8 = 1;
+/// [`Rebuilt::neighbours`]: a gas neighbour.
+const GAS_NB: u8 = 2;
+/// [`Rebuilt::neighbours`]: a liquid (fluid, interface, inflow or outflow) neighbour.
+const LIQUID_NB: u8 = 4;
 
 /// Passes 1–2 for interface cell `x`, reading only.
 fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
@@ -597,9 +668,19 @@ fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_recon
             normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
         }
     }
+    let mut neighbours = 0u8;
+    for &(n, k) in &nb[1..] {
+        // its own periodic image (a one-cell-thick periodic axis) is no neighbour
+        if n != x {
+            neighbours |= u8::from(k == cell::FLUID) * FLUID_NB
+                | u8::from(k == cell::GAS) * GAS_NB
+                | u8::from(cell::is_liquid(k)) * LIQUID_NB;
+        }
+    }
     let mut r = Rebuilt {
         dm,
         rho: 1.0,
+        neighbours,
         ..Rebuilt::default()
     };
     for i in 0..Q {
@@ -658,4 +739,20 @@ fn moments(lattice: &Lattice, odd: bool, idx: usize) -> (f32, [f32; 3]) {
     let g: [f32; Q] = core::array::from_fn(|i| df[lattice.pre_slot(odd, idx, i)]);
     let (rho, j) = density_momentum(&g);
     (rho, j.map(|v| v / rho))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_sorted;
+
+    #[test]
+    fn merging_keeps_memory_order() {
+        let mut out = Vec::new();
+        merge_sorted(&[1, 4, 9, 10], &[0, 5, 11], &mut out);
+        assert_eq!(out, [0, 1, 4, 5, 9, 10, 11]);
+        merge_sorted(&[], &[3], &mut out);
+        assert_eq!(out, [3]);
+        merge_sorted(&[2, 7], &[], &mut out);
+        assert_eq!(out, [2, 7]);
+    }
 }
