@@ -100,7 +100,18 @@ pub fn batch(
             },
             dir.display()
         );
-        let r = run(&e.scene, Some(dir), fps, threads, until, None, 100.0, None).map_err(|e| format!("{e:#}"));
+        let r = run(
+            &e.scene,
+            Some(dir),
+            fps,
+            threads,
+            until,
+            None,
+            100.0,
+            None,
+            Default::default(),
+        )
+        .map_err(|e| format!("{e:#}"));
         if let Err(e) = &r {
             eprintln!("   failed: {e}");
         }

@@ -4,4 +4,5 @@ pub mod batch;
 pub mod progress;
 pub mod render;
 pub mod replay;
+pub mod resume;
 pub mod run;

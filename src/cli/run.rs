@@ -1,8 +1,9 @@
 //! `detailflow run`: one scene from set-up to summary (progress bar, frame dump, summary.json).
 
 use super::progress::Progress;
+use super::resume::{self, Checkpointing};
 use anyhow::{bail, Context, Result};
-use detailflow::io::frames::LbmFrames;
+use detailflow::io::checkpoint::RunMeta;
 use detailflow::io::json::Json;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
@@ -22,6 +23,7 @@ pub fn run(
     resolution: Option<usize>,
     reynolds: f64,
     control: Option<&str>,
+    checkpointing: Checkpointing,
 ) -> Result<RunRow> {
     let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
         if resolution.is_some() || control.is_some() {
@@ -41,6 +43,7 @@ pub fn run(
             .map_err(anyhow::Error::msg)?;
         Prepared::new(kind, resolution, until, reynolds, control).map_err(anyhow::Error::msg)?
     };
+    let default_frames = fps.is_none() && prepared.fps().is_none();
     let fps = fps.or(prepared.fps());
     if let Some(dir) = &out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
@@ -48,7 +51,7 @@ pub fn run(
     let units = prepared.units().map_err(anyhow::Error::msg)?;
     let steps = prepared.steps().map_err(anyhow::Error::msg)?;
     let par = Par::threads(threads).context("cannot start worker threads")?;
-    let solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
+    let mut solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
     println!(
         "{}, {steps} steps, {} thread(s)",
         prepared.describe(&units),
@@ -64,22 +67,41 @@ pub fn run(
     let mut tracers = prepared
         .tracer_stride()
         .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
-    let mut frames = match (&out, frames_every) {
-        (Some(dir), Some(every)) => {
-            let path = dir.join("run.dfd");
-            let hash = detailflow::io::dump::xxh64(prepared.describe(&units).as_bytes());
-            let mut f = match &tracers {
-                Some(t) => LbmFrames::create_with_tracers(&path, &solver, hash, every, t.len()),
-                None => LbmFrames::create(&path, &solver, hash, every),
-            }
-            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
-            f.write(&solver, tracers.as_ref(), 0.0)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            Some(f)
-        }
-        _ => None,
+    let mut control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    // the scene's `output.checkpoint` applies when there are frames; the flags need them
+    let asked = checkpointing.resume || checkpointing.every.is_some();
+    let checkpointing = Checkpointing {
+        every: checkpointing.every.or(prepared.checkpoint()),
+        default_frames,
+        ..checkpointing
     };
-    let control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    let (mut frames, first_step, mass0, checkpoint_every) = match (&out, frames_every) {
+        (Some(dir), Some(every)) => {
+            let o = resume::open(
+                dir,
+                &prepared,
+                &units,
+                &mut solver,
+                tracers.as_mut(),
+                control.as_mut(),
+                every,
+                checkpointing,
+            )?;
+            (
+                Some(o.frames),
+                o.first_step,
+                o.mass0,
+                o.checkpoint_every.map(|c| (c, o.every)),
+            )
+        }
+        _ if asked => {
+            bail!("--checkpoint and --resume need frames: give --out DIR and a frame rate above 0")
+        }
+        _ => (None, 1, mass0, None),
+    };
+    if let Some(f) = frames.as_mut() {
+        f.set_par(par.clone());
+    }
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);
@@ -90,8 +112,10 @@ pub fn run(
     let pool = world.par().clone();
     let par = pool.clone();
     let mut cell_updates = 0u64;
+    // Frame writing (the fields pass, copy, checksum, and the sync of checkpoints).
+    let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
-        for s in 1..=steps {
+        for s in first_step..=steps {
             cell_updates += world.lbm.fluid_cells() as u64;
             if let Err(e) = world.step() {
                 return format!("stopped: {e}");
@@ -104,7 +128,22 @@ pub fn run(
                 if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
                     return format!("stopped: {e}");
                 }
-                if let Err(e) = f.write(&world.lbm, tracers.as_ref(), s as f64 * units.dt) {
+                let time = s as f64 * units.dt;
+                let tf = Instant::now();
+                let written = match checkpoint_every {
+                    Some((c, every)) if s % c == 0 || s == steps => {
+                        let meta = RunMeta {
+                            step: s,
+                            frame_every: every,
+                            mass0,
+                            checkpoint_every: c,
+                        };
+                        f.write_checkpoint(&world.lbm, tracers.as_ref(), world.control.as_ref(), &meta, time)
+                    }
+                    _ => f.write(&world.lbm, tracers.as_ref(), time),
+                };
+                frame_seconds += tf.elapsed().as_secs_f64();
+                if let Err(e) = written {
                     return format!("stopped: frame dump: {e}");
                 }
             }
@@ -172,12 +211,18 @@ pub fn run(
             100.0 * world.timers.share(stage)
         );
     }
+    let frame_split = frames.as_ref().map_or([0.0; 2], |f| f.seconds());
     let frames_written = match frames {
         Some(f) => Some(f.finish().context("cannot finish the frame dump")?),
         None => None,
     };
     if let Some(n) = frames_written {
-        println!("frames         {n}");
+        println!(
+            "frames         {n}: {frame_seconds:.3} s, {:.2} % of the run (fields {:.3} s, dump {:.3} s)",
+            100.0 * frame_seconds / wall,
+            frame_split[0],
+            frame_split[1]
+        );
     }
     if let Some(dir) = out {
         let stages = Json::Obj(
@@ -201,6 +246,11 @@ pub fn run(
             .with("control_share", world.timers.share(Stage::Control))
             .with("mass_drift", mass_drift)
             .with("frames", frames_written.unwrap_or(0))
+            .with("frame_seconds", frame_seconds)
+            .with("frame_share", frame_seconds / wall)
+            .with("frame_fields_seconds", frame_split[0])
+            .with("frame_dump_seconds", frame_split[1])
+            .with("first_step", first_step)
             .with("outcome", outcome.as_str());
         for (k, v) in results {
             summary.set(k, v);

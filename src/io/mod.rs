@@ -1,11 +1,12 @@
 //! Input and output: frame dumps ([`dump`]), the frames of an LBM run
-//! ([`frames`]), exports for ParaView and mesh tools ([`export`]), PNG previews
-//! ([`render`]; shaded views in [`shaded`], drawn by [`shade`] through a
-//! [`camera`]) and the small JSON writer behind
+//! ([`frames`]) and their checkpoints ([`checkpoint`]), exports for ParaView and mesh tools
+//! ([`export`]), PNG previews ([`render`]; shaded views in [`shaded`], drawn by [`shade`]
+//! through a [`camera`]) and the small JSON writer behind
 //! the machine-readable outputs (`bench --json`, `summary.json`, `inspect --json`).
 //! Mesh input and exporters land here with their issues.
 
 pub mod camera;
+pub mod checkpoint;
 pub mod compare;
 pub mod dump;
 pub mod export;

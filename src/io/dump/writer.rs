@@ -50,7 +50,10 @@ impl FieldData<'_> {
     }
 
     /// Elements per component, given the field's component count.
-    fn count(&self, components: usize, name: &str) -> Result<u64, DumpError> {
+    ///
+    /// # Errors
+    /// [`DumpError::FieldMismatch`] (naming `name`) when the data is not a whole number of elements.
+    pub fn count(&self, components: usize, name: &str) -> Result<u64, DumpError> {
         let mismatch = |reason: String| DumpError::FieldMismatch {
             field: name.to_string(),
             reason,
@@ -84,8 +87,11 @@ impl FieldData<'_> {
         Ok((len / components) as u64)
     }
 
-    /// Plane `c` as bytes.
-    fn plane(&self, c: usize, count: usize) -> &[u8] {
+    /// Plane `c` of a field of `count` elements per component, as bytes.
+    ///
+    /// # Panics
+    /// When the data holds fewer than `(c + 1) · count` elements.
+    pub fn plane(&self, c: usize, count: usize) -> &[u8] {
         match self {
             FieldData::F32(s) => bytemuck::cast_slice(&s[c * count..(c + 1) * count]),
             FieldData::U8(s) => &s[c * count..(c + 1) * count],
@@ -193,6 +199,73 @@ impl FrameWriter {
             end: header_len as u64,
             file_len: header_len as u64,
             frames: 0,
+            grow: DEFAULT_GROW,
+            abandoned: false,
+            closed: false,
+        })
+    }
+
+    /// Reopen the dump at `path` to append after its first `keep` frames, which end at byte
+    /// `end` (as a [`FrameReader`](super::FrameReader) found them); everything after `end` is
+    /// cut off. The file's header must be the one `spec` describes. This is the one place a
+    /// dump is shortened: no reader may have it open (see the reader's `# Safety` contract).
+    ///
+    /// # Errors
+    /// [`DumpError::BadHeader`] when the header is not `spec`'s or `end` lies past the file,
+    /// [`DumpError::Io`] when the file cannot be opened, cut or mapped.
+    pub fn reopen(path: impl AsRef<Path>, spec: DumpSpec, keep: u64, end: u64) -> Result<Self, DumpError> {
+        let path = path.as_ref().to_path_buf();
+        spec.check().map_err(DumpError::BadSpec)?;
+        let table: Vec<_> = spec.fields.iter().map(|f| f.to_desc()).collect();
+        let header_len = spec.header_len();
+        let bad = |reason: String| DumpError::BadHeader {
+            path: path.clone(),
+            reason,
+        };
+        let file = File::options()
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(|e| DumpError::io(&path, "open the dump for appending", e))?;
+        let len = file
+            .metadata()
+            .map_err(|e| DumpError::io(&path, "read the dump's size", e))?
+            .len();
+        if end < header_len as u64 || end > len {
+            return Err(bad(format!(
+                "frames to keep end at byte {end}, the file has {len} bytes and a {header_len}-byte header"
+            )));
+        }
+        // SAFETY: the caller's contract: nobody else writes or maps the dump now.
+        let mut head =
+            unsafe { map_mut(&file, 0, header_len) }.map_err(|e| DumpError::io(&path, "map the dump header", e))?;
+        let header: FileHeader = bytemuck::pod_read_unaligned(&head[..format::FILE_HEADER_LEN]);
+        let stored_table = &head[format::FILE_HEADER_LEN..header_len];
+        if header.magic != FILE_MAGIC
+            || header.version != VERSION
+            || header.scene_hash != spec.scene_hash
+            || header.dims != spec.dims
+            || header.field_count as usize != spec.fields.len()
+            || stored_table != bytemuck::cast_slice::<_, u8>(&table)
+        {
+            return Err(bad("the header and field table are not those of this run".into()));
+        }
+        drop(head);
+        file.set_len(end)
+            .map_err(|e| DumpError::io(&path, "cut the dump after the kept frames", e))?;
+        // SAFETY: as above; the file is at least `end ≥ header_len` bytes long.
+        head = unsafe { map_mut(&file, 0, header_len) }.map_err(|e| DumpError::io(&path, "map the dump header", e))?;
+        head[FRAMES_HINT_OFFSET..FRAMES_HINT_OFFSET + 8].copy_from_slice(&keep.to_le_bytes());
+        Ok(Self {
+            path,
+            file,
+            spec,
+            head,
+            win: None,
+            win_start: end,
+            end,
+            file_len: end,
+            frames: keep,
             grow: DEFAULT_GROW,
             abandoned: false,
             closed: false,
