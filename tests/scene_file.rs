@@ -3,7 +3,7 @@
 //! the line and the key; assembly builds only what the scene declares.
 
 use detailflow::par::Par;
-use detailflow::scene::Scene;
+use detailflow::scene::{AnyScene, Scene};
 use std::path::Path;
 
 const BASE: &str = r#"
@@ -44,8 +44,10 @@ fn example_scenes_assemble() {
     for entry in std::fs::read_dir(&root).unwrap() {
         let p = entry.unwrap().path();
         if p.extension().is_some_and(|e| e == "toml") {
-            let s = Scene::read(&p).unwrap_or_else(|e| panic!("{e}"));
-            s.units().unwrap_or_else(|e| panic!("{e}"));
+            // SPH scenes: tests/scene_sph.rs
+            if let AnyScene::Lbm(s) = AnyScene::read(&p).unwrap_or_else(|e| panic!("{e}")) {
+                s.units().unwrap_or_else(|e| panic!("{e}"));
+            }
         }
     }
 }

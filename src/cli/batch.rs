@@ -30,7 +30,7 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
     println!();
     println!(
         "{:<40} {:<10} {:>8} {:>9} {:>8} {:>9} {:>11} {:>7}",
-        "scene", "outcome", "steps", "wall s", "MLUPS", "control", "mass drift", "frames"
+        "scene", "outcome", "steps", "wall s", "rate", "control", "mass drift", "frames"
     );
     let mut records = Vec::new();
     let mut failed = 0;
@@ -43,30 +43,40 @@ pub fn batch(scenes: &[String], out: PathBuf, threads: usize, until: Option<f64>
                     "stopped"
                 };
                 failed += usize::from(row.outcome != "completed");
+                // the rate column: MLUPS (LBM) or M particle-steps/s (SPH, "Mps")
+                let unit = if row.solver == "sph" { "Mps" } else { "" };
                 println!(
-                    "{:<40} {:<10} {:>8} {:>9.2} {:>8.1} {:>8.2}% {:>11.2e} {:>7}",
+                    "{:<40} {:<10} {:>8} {:>9.2} {:>5.1}{unit:<3} {:>8.2}% {:>11.2e} {:>7}",
                     scene,
                     short,
                     row.steps,
                     row.wall,
-                    row.mlups,
+                    row.rate,
                     100.0 * row.control_share,
                     row.mass_drift,
                     row.frames
                 );
-                records.push(
-                    Json::obj()
-                        .with("scene", scene.as_str())
-                        .with("name", row.scene.as_str())
-                        .with("outcome", row.outcome.as_str())
-                        .with("steps", row.steps)
-                        .with("wall_seconds", row.wall)
-                        .with("mlups", row.mlups)
-                        .with("control_share", row.control_share)
-                        .with("mass_drift", row.mass_drift)
-                        .with("bytes_per_cell", row.bytes_per_cell)
-                        .with("frames", row.frames),
-                );
+                let mut rec = Json::obj()
+                    .with("scene", scene.as_str())
+                    .with("name", row.scene.as_str())
+                    .with("solver", row.solver)
+                    .with("outcome", row.outcome.as_str())
+                    .with("steps", row.steps)
+                    .with("wall_seconds", row.wall);
+                if row.solver == "sph" {
+                    rec.set("particle_steps_per_s", row.rate * 1e6);
+                } else {
+                    rec.set("mlups", row.rate);
+                }
+                rec.set("control_share", row.control_share);
+                rec.set("mass_drift", row.mass_drift);
+                if row.solver == "sph" {
+                    rec.set("bytes_per_particle", row.bytes_per_element);
+                } else {
+                    rec.set("bytes_per_cell", row.bytes_per_element);
+                }
+                rec.set("frames", row.frames);
+                records.push(rec);
             }
             Err(e) => {
                 failed += 1;

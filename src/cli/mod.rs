@@ -4,3 +4,4 @@ pub mod batch;
 pub mod progress;
 pub mod replay;
 pub mod run;
+pub mod run_sph;

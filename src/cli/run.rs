@@ -1,13 +1,14 @@
 //! `detailflow run`: one scene from set-up to summary (progress bar, frame dump, summary.json).
 
 use super::progress::Progress;
+use super::run_sph::run_sph;
 use anyhow::{bail, Context, Result};
 use detailflow::io::frames::LbmFrames;
 use detailflow::io::json::Json;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
 use detailflow::scene::builtin::Prepared;
-use detailflow::scene::BuiltinScene;
+use detailflow::scene::{AnyScene, BuiltinScene};
 use detailflow::world::World;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -26,6 +27,10 @@ pub fn run(
     let prepared = if scene.ends_with(".toml") || std::path::Path::new(scene).is_file() {
         if resolution.is_some() || control.is_some() {
             bail!("--resolution and --control apply to built-in scenes; set them in the scene file {scene}");
+        }
+        let path = std::path::Path::new(scene);
+        if let AnyScene::Sph(s) = AnyScene::read(path)? {
+            return run_sph(*s, out, fps, threads, until);
         }
         Prepared::from_file(std::path::Path::new(scene), until).map_err(anyhow::Error::msg)?
     } else {
@@ -219,13 +224,14 @@ pub fn run(
     }
     Ok(RunRow {
         scene: prepared.name().to_string(),
+        solver: "lbm",
         outcome,
         steps: done,
         wall,
-        mlups,
+        rate: mlups,
         control_share: world.timers.share(Stage::Control),
         mass_drift,
-        bytes_per_cell: bytes as f64 / lattice_cells as f64,
+        bytes_per_element: bytes as f64 / lattice_cells as f64,
         frames: frames_written.unwrap_or(0),
     })
 }
@@ -233,12 +239,17 @@ pub fn run(
 /// What one run gives a batch.
 pub struct RunRow {
     pub scene: String,
+    /// "lbm" or "sph".
+    pub solver: &'static str,
     pub outcome: String,
     pub steps: u64,
     pub wall: f64,
-    pub mlups: f64,
+    /// Millions of updates per second: liquid cells (LBM, MLUPS) or fluid particles (SPH).
+    pub rate: f64,
     pub control_share: f64,
+    /// Relative change of the liquid mass (SPH: of the particle count).
     pub mass_drift: f64,
-    pub bytes_per_cell: f64,
+    /// Bytes allocated per lattice cell (LBM) or per fluid particle (SPH).
+    pub bytes_per_element: f64,
     pub frames: u64,
 }

@@ -8,11 +8,9 @@
 //! seconds of track time (`scale` = track seconds per step), windows and
 //! fades in steps.
 
-use super::file::{FaceKind, Scene, SceneError, SetEntry, ShapeEntry};
-use crate::control::functions::MovingSphere;
-use crate::control::mesh_target::MeshTarget;
-use crate::control::recorded::{read_recording, Selection};
-use crate::control::{ControlConfig, ControlMode, ControlSet, Keys, LbmControl, Motion, SetParams, Timing};
+use super::control_sets::{build_set, SceneRef, SetUnits};
+use super::file::{FaceKind, Scene, SceneError, ShapeEntry};
+use crate::control::{ControlConfig, ControlMode, LbmControl};
 use crate::geometry::{read_closed_mesh, Aabb, Shape};
 use crate::lbm::shapes::shape_mask;
 use crate::lbm::{
@@ -179,93 +177,6 @@ impl Scene {
         Ok(s)
     }
 
-    fn set(&self, e: &SetEntry, u: &LatticeUnits, par: &Par) -> Result<ControlSet, SceneError> {
-        let (dx, dt) = (u.dx, u.dt);
-        let cells = |p: [f64; 3]| p.map(|c| (c / dx) as f32);
-        let bad = |what: String| self.build_error(format!("[[control.set]] `{}`: {what}", e.name));
-        // velocities of points and spheres: cells per second of track time
-        let vel = e.velocity.map(|c| (c / dx) as f32);
-        let spacing = e.spacing.as_ref().map(|s| (*s.get_ref() / dx) as f32);
-        let motion = if let Some(pts) = &e.points {
-            let p: Vec<[f32; 3]> = pts.iter().map(|&p| cells(p)).collect();
-            let n = p.len();
-            Motion::Keys(
-                Keys::fixed(&p)
-                    .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
-                    .map_err(|err| bad(err.to_string()))?,
-            )
-        } else if let Some(g) = &e.grid {
-            let c = g.count.get_ref().map(|k| k as usize);
-            let mut p = Vec::with_capacity(c[0] * c[1] * c[2]);
-            let at = |a: usize, i: usize| {
-                if c[a] == 1 {
-                    0.5 * (g.min[a] + g.max[a])
-                } else {
-                    g.min[a] + (g.max[a] - g.min[a]) * i as f64 / (c[a] - 1) as f64
-                }
-            };
-            for k in 0..c[2] {
-                for j in 0..c[1] {
-                    for i in 0..c[0] {
-                        p.push(cells([at(0, i), at(1, j), at(2, k)]));
-                    }
-                }
-            }
-            let n = p.len();
-            Motion::Keys(
-                Keys::fixed(&p)
-                    .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
-                    .map_err(|err| bad(err.to_string()))?,
-            )
-        } else if let Some(sp) = &e.sphere {
-            let s = MovingSphere::new(
-                cells(sp.centre),
-                (*sp.radius.get_ref() / dx) as f32,
-                vel,
-                spacing.unwrap_or(2.0),
-            )
-            .map_err(|err| bad(err.to_string()))?;
-            Motion::Function(Box::new(s))
-        } else if let Some(m) = &e.mesh {
-            let path = self.relative(m.get_ref());
-            let mesh = crate::geometry::read_mesh(&path).map_err(|err| bad(err.to_string()))?;
-            let (mut pos, tris) = mesh.into_parts();
-            for p in &mut pos {
-                *p /= dx as f32;
-            }
-            let mesh = crate::geometry::TriMesh::new(pos, tris).map_err(|err| bad(err.to_string()))?;
-            let target =
-                MeshTarget::new(&mesh, spacing.unwrap_or(2.0), 1.0, par).map_err(|err| bad(err.to_string()))?;
-            let samples: Vec<[f32; 3]> = target.samples().iter().map(|p| p.to_array()).collect();
-            Motion::Keys(Keys::fixed(&samples).map_err(|err| bad(err.to_string()))?)
-        } else {
-            let r = e.recording.as_ref().expect("checked: exactly one source");
-            let path = self.relative(&r.file);
-            let every = *r.every.get_ref() as u64;
-            let rec = read_recording(&path, &r.field, &Selection::Every(every as usize))
-                .map_err(|err| bad(err.to_string()))?;
-            let rec = rec.scaled((r.scale / dx) as f32, r.offset.map(|o| (o / dx) as f32));
-            Motion::Keys(rec.into_keys().map_err(|err| bad(err.to_string()))?)
-        };
-        let steps = |s: f64| s / dt;
-        let params = SetParams {
-            radius: e.radius.as_ref().map(|r| (*r.get_ref() / dx) as f32),
-            spacing,
-            w_a: (e.w_a * dt * dt / dx) as f32,
-            w_v: (*e.w_v.get_ref() * dt) as f32,
-            timing: Timing {
-                start: steps(e.start),
-                end: e.end.map_or(f64::INFINITY, steps),
-                offset: e.offset,
-                scale: dt * *e.scale.get_ref(),
-                reverse: e.reverse,
-                fade_in: steps(e.fade_in),
-                fade_out: steps(e.fade_out),
-            },
-        };
-        ControlSet::new(&e.name, motion, params).map_err(|err| self.build_error(err.to_string()))
-    }
-
     /// The control layer, when the scene declares control sets.
     ///
     /// # Errors
@@ -278,10 +189,20 @@ impl Scene {
             return Ok(None);
         }
         let u = self.units()?;
+        let units = SetUnits {
+            len: u.dx,
+            time: u.dt,
+            default_spacing: 2.0 * u.dx,
+        };
+        let line = |o: usize| self.line(o);
+        let at = SceneRef {
+            path: &self.path,
+            line: &line,
+        };
         let sets = c
             .set
             .iter()
-            .map(|e| self.set(e, &u, par))
+            .map(|e| build_set(e, &units, &at, par))
             .collect::<Result<Vec<_>, _>>()?;
         let mode = match c.mode.as_str() {
             "off" => ControlMode::Off,
@@ -290,7 +211,7 @@ impl Scene {
         };
         let config = ControlConfig {
             mode,
-            interval: *c.interval.get_ref() as u64,
+            interval: c.interval_or(32),
             fade_gravity: c.fade_gravity,
             ..ControlConfig::lbm()
         };

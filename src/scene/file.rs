@@ -3,7 +3,7 @@
 //! refused with the file, line, key and the accepted range.
 //!
 //! ```toml
-//! solver = "lbm"            # the lattice Boltzmann solver (SPH scenes: library API for now)
+//! solver = "lbm"            # the lattice Boltzmann solver ("sph": see [`super::sph_file`])
 //! duration = 1.0            # simulated time in s
 //!
 //! [domain]
@@ -45,8 +45,11 @@
 //! ```
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
-//! assembly ([`super::assemble`]) converts them to lattice units.
+//! assembly ([`super::assemble`]) converts them to lattice units. Keys of SPH
+//! scenes (`[sph]`, `domain.walls`) are refused here with a message saying
+//! they apply only to `solver = "sph"`; [`AnyScene::read`] reads either kind.
 
+use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -70,6 +73,14 @@ pub enum SceneError {
     },
     #[error("{file}: {what}")]
     Build { file: String, what: String },
+    /// A key of the other solver's schema.
+    #[error("{file}:{line}: `{key}`: {what}")]
+    Misplaced {
+        file: String,
+        line: usize,
+        key: String,
+        what: String,
+    },
 }
 
 /// `wall` or `periodic`.
@@ -112,6 +123,8 @@ pub struct Domain {
     pub resolution: Spanned<i64>,
     #[serde(default)]
     pub faces: Faces,
+    /// SPH only (refused here).
+    pub walls: Option<Spanned<IgnoredAny>>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -208,6 +221,8 @@ pub struct SetEntry {
     pub grid: Option<GridSource>,
     pub sphere: Option<SphereSource>,
     pub mesh: Option<Spanned<String>>,
+    /// Animated meshes for a `mesh` set (same connectivity as `mesh`).
+    pub sequence: Option<Spanned<MeshSequence>>,
     pub recording: Option<RecordingSource>,
     #[serde(default)]
     pub velocity: [f64; 3],
@@ -231,6 +246,17 @@ pub struct SetEntry {
     pub fade_out: f64,
 }
 
+/// The frames of an animated target mesh: `pattern` with one frame-number
+/// placeholder (`{}`, `{:03}`, `%03d`, `###`; relative to the scene file),
+/// frames `first ..= last`, frame `k` at track time `(k − first) / fps` s.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSequence {
+    pub pattern: String,
+    pub frames: [u32; 2],
+    pub fps: f64,
+}
+
 fn zero_spanned() -> Spanned<f64> {
     Spanned::new(0..0, 0.0)
 }
@@ -244,8 +270,8 @@ fn unit_spanned() -> Spanned<f64> {
 pub struct Control {
     #[serde(default = "detail")]
     pub mode: String,
-    #[serde(default = "thirty_two")]
-    pub interval: Spanned<i64>,
+    /// Steps between force updates (default 32 on the lattice, 1 for SPH).
+    pub interval: Option<Spanned<i64>>,
     #[serde(default)]
     pub fade_gravity: bool,
     #[serde(default)]
@@ -255,8 +281,12 @@ pub struct Control {
 fn detail() -> String {
     "detail_preserving".into()
 }
-fn thirty_two() -> Spanned<i64> {
-    Spanned::new(0..0, 32)
+
+impl Control {
+    /// The update interval in steps, `default` when the scene leaves it open.
+    pub fn interval_or(&self, default: u64) -> u64 {
+        self.interval.as_ref().map_or(default, |i| *i.get_ref() as u64)
+    }
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -304,6 +334,8 @@ pub struct SceneFile {
     pub control: Option<Control>,
     #[serde(default)]
     pub output: Output,
+    /// SPH only (refused here).
+    pub sph: Option<Spanned<IgnoredAny>>,
 }
 
 /// The scene, where it came from, and its source text (for line numbers).
@@ -381,11 +413,23 @@ impl Scene {
         let f = &self.file;
         if f.solver.get_ref() != "lbm" {
             let what = if f.solver.get_ref() == "sph" {
-                "SPH scene files are not supported yet; build SPH scenes with the library (`detailflow::sph`)"
+                "an SPH scene: read it with `scene::AnyScene::read` or `scene::SphScene::read`"
             } else {
-                "accepted: \"lbm\""
+                "accepted: \"lbm\" or \"sph\""
             };
             return Err(self.range_error(f.solver.span(), "solver", format!("{:?}", f.solver.get_ref()), what));
+        }
+        let sph_only = |key: &str, span: std::ops::Range<usize>| SceneError::Misplaced {
+            file: self.path.display().to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            what: "applies only to SPH scenes (solver = \"sph\"); remove it from this LBM scene".into(),
+        };
+        if let Some(s) = &f.sph {
+            return Err(sph_only("[sph]", s.span()));
+        }
+        if let Some(w) = &f.domain.walls {
+            return Err(sph_only("domain.walls", w.span()));
         }
         let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
             let v = *s.get_ref();
@@ -488,69 +532,120 @@ impl Scene {
             }
         }
         if let Some(c) = &f.control {
-            if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
-                return Err(SceneError::Build {
-                    file: self.path.display().to_string(),
-                    what: format!(
-                        "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
-                        c.mode
-                    ),
-                });
-            }
-            let iv = *c.interval.get_ref();
-            if !(1..=1_000_000).contains(&iv) {
-                return Err(self.range_error(
-                    c.interval.span(),
-                    "control.interval",
-                    iv,
-                    "accepted range 1 ..= 1000000 steps",
-                ));
-            }
-            for s in &c.set {
-                let n = usize::from(s.points.is_some())
-                    + usize::from(s.grid.is_some())
-                    + usize::from(s.sphere.is_some())
-                    + usize::from(s.mesh.is_some())
-                    + usize::from(s.recording.is_some());
-                if n != 1 {
-                    return Err(SceneError::Build {
-                        file: self.path.display().to_string(),
-                        what: format!(
-                            "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
-                            s.name
-                        ),
-                    });
-                }
-                if let Some(g) = &s.grid {
-                    let c = g.count.get_ref();
-                    if c.iter().any(|&k| !(1..=1000).contains(&k)) {
-                        return Err(self.range_error(
-                            g.count.span(),
-                            "grid.count",
-                            format!("{c:?}"),
-                            "each count in 1 ..= 1000",
-                        ));
-                    }
-                }
-                if let Some(sp) = &s.spacing {
-                    pos(sp, &format!("control.set `{}` spacing", s.name))?;
-                }
-                if let Some(r) = &s.radius {
-                    pos(r, &format!("control.set `{}` radius", s.name))?;
-                }
-                pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
-                let wv = *s.w_v.get_ref();
-                if !(wv >= 0.0 && wv.is_finite()) {
-                    return Err(self.range_error(s.w_v.span(), "w_v", wv, "must be ≥ 0 and finite (1/s)"));
-                }
-                if let Some(r) = &s.recording {
-                    let e = *r.every.get_ref();
-                    if e < 1 {
-                        return Err(self.range_error(r.every.span(), "recording.every", e, "must be ≥ 1"));
-                    }
-                }
-            }
+            check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
         }
         Ok(())
     }
+}
+
+/// Makes a range error from (span, key, value, accepted range).
+pub(crate) type RangeErrorFn<'a> = dyn Fn(std::ops::Range<usize>, &str, String, &str) -> SceneError + 'a;
+
+/// Checks of a `[control]` table shared by LBM and SPH scenes.
+pub(crate) fn check_control(
+    c: &Control,
+    range_error: &RangeErrorFn<'_>,
+    path: &Path,
+) -> Result<(), SceneError> {
+    let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
+        let v = *s.get_ref();
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(range_error(
+                s.span(),
+                key,
+                v.to_string(),
+                "must be a positive finite number",
+            ))
+        }
+    };
+    let build = |what: String| SceneError::Build {
+        file: path.display().to_string(),
+        what,
+    };
+    if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
+        return Err(build(format!(
+            "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
+            c.mode
+        )));
+    }
+    if let Some(i) = &c.interval {
+        let iv = *i.get_ref();
+        if !(1..=1_000_000).contains(&iv) {
+            return Err(range_error(
+                i.span(),
+                "control.interval",
+                iv.to_string(),
+                "accepted range 1 ..= 1000000 steps",
+            ));
+        }
+    }
+    for s in &c.set {
+        let n = usize::from(s.points.is_some())
+            + usize::from(s.grid.is_some())
+            + usize::from(s.sphere.is_some())
+            + usize::from(s.mesh.is_some())
+            + usize::from(s.recording.is_some());
+        if n != 1 {
+            return Err(build(format!(
+                        "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
+                        s.name
+                    )));
+        }
+        if let Some(q) = &s.sequence {
+            let q = q.get_ref();
+            if s.mesh.is_none() {
+                return Err(build(format!(
+                    "[[control.set]] `{}`: `sequence` animates a `mesh` set; give `mesh` (its first frame) too",
+                    s.name
+                )));
+            }
+            if q.frames[1] < q.frames[0] || !(q.fps > 0.0 && q.fps.is_finite()) {
+                return Err(build(format!(
+                            "[[control.set]] `{}`: sequence frames {:?} must be [first, last] with first ≤ last and fps = {} positive",
+                            s.name, q.frames, q.fps
+                        )));
+            }
+        }
+        if let Some(g) = &s.grid {
+            let c = g.count.get_ref();
+            if c.iter().any(|&k| !(1..=1000).contains(&k)) {
+                return Err(range_error(
+                    g.count.span(),
+                    "grid.count",
+                    format!("{c:?}"),
+                    "each count in 1 ..= 1000",
+                ));
+            }
+        }
+        if let Some(sp) = &s.spacing {
+            pos(sp, &format!("control.set `{}` spacing", s.name))?;
+        }
+        if let Some(r) = &s.radius {
+            pos(r, &format!("control.set `{}` radius", s.name))?;
+        }
+        pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
+        let wv = *s.w_v.get_ref();
+        if !(wv >= 0.0 && wv.is_finite()) {
+            return Err(range_error(
+                s.w_v.span(),
+                "w_v",
+                wv.to_string(),
+                "must be ≥ 0 and finite (1/s)",
+            ));
+        }
+        if let Some(r) = &s.recording {
+            let e = *r.every.get_ref();
+            if e < 1 {
+                return Err(range_error(
+                    r.every.span(),
+                    "recording.every",
+                    e.to_string(),
+                    "must be ≥ 1",
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -1,13 +1,19 @@
 //! Scenes: what a run simulates — built in ([`builtin`]) or read from a
-//! TOML scene file ([`file`], assembled by [`assemble`]).
+//! TOML scene file ([`file`] for the lattice, [`sph_file`] for SPH; assembled
+//! by [`assemble`] and [`assemble_sph`]).
 
 pub mod assemble;
+pub mod assemble_sph;
 pub mod builtin;
+mod control_sets;
 pub mod dam_break;
 pub mod file;
+pub mod sph_file;
 pub mod t_junction;
 
+pub use assemble_sph::{Pressure, SphWorld};
 pub use builtin::{BuiltinScene, Cavity};
 pub use dam_break::DamBreak;
 pub use file::{Scene, SceneError};
+pub use sph_file::{AnyScene, SphScene};
 pub use t_junction::TJunction;

@@ -56,6 +56,14 @@ impl Boundary {
         self.add(points, normals, false);
     }
 
+    /// Add points that lie on the fluid's lattice (a frozen continuation of
+    /// it, like [`add_tank`](Self::add_tank)'s walls, e.g. a solid obstacle
+    /// sampled `⌈h/d⌉` layers deep): they take the fluid volume V, not
+    /// Akinci's sum. Normals are zero.
+    pub fn add_lattice_points(&mut self, points: &[[f32; 3]]) {
+        self.add(points, &vec![[0.0; 3]; points.len()], true);
+    }
+
     fn add(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]], lattice: bool) {
         assert_eq!(points.len(), normals.len(), "one normal per boundary point");
         self.lattice.extend(std::iter::repeat_n(lattice, points.len()));

@@ -1,0 +1,341 @@
+//! `detailflow run SCENE.toml` for SPH scenes: assembly, the step loop
+//! (inside the pool, nothing allocated per step), a frame every `1/fps`
+//! simulated seconds after a stability check, and the summary (stdout and
+//! `DIR/summary.json`).
+//!
+//! The time step adapts (CFL), so frames and the end are by simulated time:
+//! a frame is written at the first step that reaches its time, and the run
+//! ends at the first step that reaches the duration (overshooting it by less
+//! than one step). `summary.json` keys: `scene`, `solver` ("sph"),
+//! `pressure_solver`, `particles` (fluid, at the end), `boundary_particles`,
+//! `particles_lost`, `steps`, `simulated_time`, `threads`, `wall_seconds`,
+//! `particle_steps_per_s` (fluid particles × steps / wall time),
+//! `bytes_allocated`, `bytes_per_particle` (per fluid particle), `stages`
+//! (seconds per SPH stage), `control_share`, `density_error` (mean over steps
+//! of the mean compression `⟨max(ρ/ρ0 − 1, 0)⟩`), `density_error_max`,
+//! `mass_drift` (relative change of the fluid mass: particles lost),
+//! `frames`, `outcome`; with control sets also `coverage` (at the end: the
+//! share of active control particles with a fluid particle within one sample
+//! spacing, i.e. the share of the target filled, see [`fill_share`]) and a
+//! `control` object (mode, particles, updates, interval, `coverage`,
+//! `coverage_start` (after the first update), `coverage_max` (over the
+//! samples, one per frame time), `covered_share` and `mean_coverage` (the
+//! control layer's own: share with `α_i < 0.1`, mean `1 − α_i`, eq. 4),
+//! high-pass energies, `controlled_particles`, bytes).
+
+use super::progress::Progress;
+use super::run::RunRow;
+use anyhow::{bail, Context, Result};
+use detailflow::control::SphControl;
+use detailflow::io::json::Json;
+use detailflow::io::sph_frames::SphFrames;
+use detailflow::metrics::Stage;
+use detailflow::par::Par;
+use detailflow::scene::{Pressure, SphScene, SphWorld};
+use detailflow::sph::{core, CubicSpline, Dfsph, PressureSolver, SphSolver, StateEquation};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Run an SPH scene; `until` overrides its duration, `fps` its frame rate.
+pub fn run_sph(
+    mut scene: SphScene,
+    out: Option<PathBuf>,
+    fps: Option<f64>,
+    threads: usize,
+    until: Option<f64>,
+) -> Result<RunRow> {
+    if let Some(t) = until {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--until must be a positive time in s, got {t}");
+        }
+        scene.file.duration = toml::Spanned::new(0..0, t);
+    }
+    let par = Par::threads(threads).context("cannot start worker threads")?;
+    match scene.pressure() {
+        Pressure::Dfsph(c) => drive(&scene, Dfsph::new(c), out, fps, par),
+        Pressure::Wcsph(t) => drive(&scene, StateEquation::new(t), out, fps, par),
+        Pressure::Mueller(m) => drive(&scene, StateEquation::new(m), out, fps, par),
+    }
+}
+
+/// The first non-finite position, velocity or density, named.
+fn check_finite<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>) -> Result<(), String> {
+    let p = sph.particles();
+    for (plane, what) in [
+        (core::X, "position"),
+        (core::Y, "position"),
+        (core::Z, "position"),
+        (core::VX, "velocity"),
+        (core::VY, "velocity"),
+        (core::VZ, "velocity"),
+        (core::RHO, "density"),
+    ] {
+        if let Some(i) = p.plane(plane).iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "non-finite {what} of particle {i} at step {} (t = {:.4} s): the run diverged; lower `sph.dt_max` or `sph.cfl`",
+                sph.steps(),
+                sph.time()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Share of the active control particles that have a fluid particle within
+/// one sample spacing `s = V_c^⅓` (fluid positions of the last grid build):
+/// the share of the target filled with water, ≈ 1 when it is full (fluid at
+/// spacing d < s then lies within `d √3 / 2` of every sample). `None` before
+/// the first control update.
+fn fill_share<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>, control: &SphControl) -> Option<f64> {
+    if control.stats.updates == 0 {
+        return None;
+    }
+    let (mut hit, mut n) = (0usize, 0usize);
+    for set in control.sets().iter().filter(|s| s.strength() > 0.0) {
+        let s = set.volume().cbrt();
+        for i in 0..set.len() {
+            let mut found = false;
+            sph.grid()
+                .for_each_within([set.x[i], set.y[i], set.z[i]], s, |_, _| found = true);
+            n += 1;
+            hit += usize::from(found);
+        }
+    }
+    Some(if n > 0 { hit as f64 / n as f64 } else { 0.0 })
+}
+
+/// Coverage of the control particles over the run ([`fill_share`]).
+#[derive(Default)]
+struct Coverage {
+    start: Option<f64>,
+    last: f64,
+    max: f64,
+}
+
+impl Coverage {
+    fn sample<P: PressureSolver>(&mut self, sph: &SphSolver<CubicSpline, P>, control: Option<&SphControl>) {
+        if let Some(f) = control.and_then(|c| fill_share(sph, c)) {
+            self.start.get_or_insert(f);
+            self.last = f;
+            self.max = self.max.max(f);
+        }
+    }
+}
+
+fn drive<P: PressureSolver>(
+    scene: &SphScene,
+    solver: P,
+    out: Option<PathBuf>,
+    fps: Option<f64>,
+    par: Par,
+) -> Result<RunRow> {
+    let duration = *scene.file.duration.get_ref();
+    let fps = fps.unwrap_or(*scene.file.output.fps.get_ref());
+    if !(fps.is_finite() && fps >= 0.0) {
+        bail!("--fps must be a non-negative number, got {fps}");
+    }
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    }
+    let mut world: SphWorld<P> = scene.world(solver, &par)?;
+    let n0 = world.sph.particles().len();
+    let cfg = world.sph.config().clone();
+    let describe = format!(
+        "{}: {n0} fluid + {} boundary particles, spacing {} m, {}, dt {:.1e} .. {:.1e} s, {} control set(s)",
+        scene.path.display(),
+        world.sph.boundary().len(),
+        cfg.spacing,
+        world.sph.pressure_solver().name(),
+        cfg.dt_min,
+        cfg.dt_max,
+        world.control.as_ref().map_or(0, |c| c.sets().len())
+    );
+    println!("{describe}, {duration} s, {} thread(s)", par.thread_count());
+    let mut frames = match &out {
+        Some(dir) if fps > 0.0 => {
+            let path = dir.join("run.dfd");
+            let hash = detailflow::io::dump::xxh64(describe.as_bytes());
+            let mut f = SphFrames::create(&path, &world.sph, hash, 1)
+                .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+            // frame 0 with the initial densities
+            world
+                .sph
+                .update_neighbours(&par)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", scene.path.display()))?;
+            world.sph.update_densities(&par);
+            check_finite(&world.sph).map_err(anyhow::Error::msg)?;
+            f.write(&world.sph)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some(f)
+        }
+        _ => None,
+    };
+    let frame_dt = if fps > 0.0 { 1.0 / fps } else { f64::INFINITY };
+    let mut next_frame = frame_dt;
+    // coverage is sampled at every frame time (25 times per run without frames)
+    let sample_dt = if fps > 0.0 { frame_dt } else { duration / 25.0 };
+    let mut next_sample = sample_dt;
+    let mut progress = Progress::timed(duration, "M particle-steps/s");
+    let (mut particle_steps, mut de_sum, mut de_max) = (0u64, 0.0f64, 0.0f64);
+    let mut coverage = Coverage::default();
+    let t0 = Instant::now();
+    let pool = par.clone();
+    let mut outcome = pool.install(|| {
+        while world.sph.time() < duration {
+            let n = world.sph.particles().len() as u64;
+            match world.step(&par) {
+                Ok(r) => {
+                    de_sum += r.density_error;
+                    de_max = de_max.max(r.density_error);
+                }
+                Err(e) => return format!("stopped: {e}"),
+            }
+            particle_steps += n;
+            let t = world.sph.time();
+            if coverage.start.is_none() || t >= next_sample {
+                coverage.sample(&world.sph, world.control.as_ref());
+                while next_sample <= t {
+                    next_sample += sample_dt;
+                }
+            }
+            if let Some(f) = frames.as_mut().filter(|_| t >= next_frame) {
+                // never a bad frame: the state is checked before it is written
+                if let Err(e) = check_finite(&world.sph) {
+                    return format!("stopped: {e}");
+                }
+                if let Err(e) = f.write(&world.sph) {
+                    return format!("stopped: frame dump: {e}");
+                }
+                while next_frame <= t {
+                    next_frame += frame_dt;
+                }
+            }
+            progress.update(world.sph.steps(), t, particle_steps);
+        }
+        "completed".to_string()
+    });
+    progress.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    if outcome == "completed" {
+        if let Err(e) = check_finite(&world.sph) {
+            outcome = format!("stopped: {e}");
+        }
+    }
+    coverage.sample(&world.sph, world.control.as_ref());
+    let sph = &world.sph;
+    let steps = sph.steps();
+    let n1 = sph.particles().len();
+    let rate = particle_steps as f64 / wall.max(1e-9);
+    let bytes = world.bytes();
+    let per_particle = bytes as f64 / n1.max(1) as f64;
+    let de_mean = de_sum / steps.max(1) as f64;
+    let mass_drift = (n1 as f64 - n0 as f64) / n0.max(1) as f64;
+    let share = sph.timers.share(Stage::Control);
+    println!("outcome        {outcome}");
+    println!(
+        "steps          {steps} to t = {:.4} s in {wall:.2} s ({:.3} M particle-steps/s)",
+        sph.time(),
+        rate / 1e6
+    );
+    println!(
+        "memory         {:.1} MB ({per_particle:.0} B per fluid particle)",
+        bytes as f64 / 1e6
+    );
+    println!("particles      {n1} fluid ({} lost)", n0 - n1.min(n0));
+    println!("density error  mean {de_mean:.3e}, max {de_max:.3e} (mean compression)");
+    if let Some(c) = &world.control {
+        let st = c.stats;
+        println!(
+            "control        {} ({} particles): {:.2} % of the run, {} updates; coverage {:.1} % (first update {:.1} %, max {:.1} %); alpha < 0.1: {:.1} %, mean 1 - alpha {:.3}",
+            c.config.mode.name(),
+            st.particles,
+            100.0 * share,
+            st.updates,
+            100.0 * coverage.last,
+            100.0 * coverage.start.unwrap_or(0.0),
+            100.0 * coverage.max,
+            100.0 * st.covered_share,
+            st.mean_coverage
+        );
+    }
+    println!("stage          seconds   share");
+    for (stage, secs, _) in sph.timers.rows() {
+        println!(
+            "{:<14} {secs:>8.3} {:>6.1}%",
+            stage.name(),
+            100.0 * sph.timers.share(stage)
+        );
+    }
+    let frames_written = match frames {
+        Some(f) => f.finish().context("cannot finish the frame dump")?,
+        None => 0,
+    };
+    if frames_written > 0 {
+        println!("frames         {frames_written}");
+    }
+    if let Some(dir) = out {
+        let stages = Json::Obj(
+            Stage::SPH
+                .iter()
+                .map(|&s| (s.name().to_string(), Json::from(sph.timers.seconds(s))))
+                .collect(),
+        );
+        let mut summary = Json::obj()
+            .with("scene", scene.name())
+            .with("solver", "sph")
+            .with("pressure_solver", sph.pressure_solver().name())
+            .with("particles", n1)
+            .with("boundary_particles", sph.boundary().len())
+            .with("particles_lost", n0 - n1.min(n0))
+            .with("steps", steps)
+            .with("simulated_time", sph.time())
+            .with("threads", par.thread_count())
+            .with("wall_seconds", wall)
+            .with("particle_steps_per_s", rate)
+            .with("bytes_allocated", bytes)
+            .with("bytes_per_particle", per_particle)
+            .with("stages", stages)
+            .with("control_share", share)
+            .with("density_error", de_mean)
+            .with("density_error_max", de_max)
+            .with("mass_drift", mass_drift)
+            .with("frames", frames_written)
+            .with("outcome", outcome.as_str());
+        if let Some(c) = &world.control {
+            let st = c.stats;
+            summary.set("coverage", coverage.last);
+            summary.set(
+                "control",
+                Json::obj()
+                    .with("mode", c.config.mode.name())
+                    .with("particles", st.particles)
+                    .with("updates", st.updates)
+                    .with("interval", c.config.interval)
+                    .with("covered_share", st.covered_share)
+                    .with("coverage", coverage.last)
+                    .with("coverage_start", coverage.start.unwrap_or(0.0))
+                    .with("coverage_max", coverage.max)
+                    .with("mean_coverage", st.mean_coverage)
+                    .with("high_pass_energy", st.high_pass_energy)
+                    .with("high_pass_energy_mean", st.high_pass_energy_mean)
+                    .with("controlled_particles", st.controlled_elements)
+                    .with("bytes", c.bytes()),
+            );
+        }
+        let path = dir.join("summary.json");
+        std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote          {}", path.display());
+    }
+    Ok(RunRow {
+        scene: scene.name().to_string(),
+        solver: "sph",
+        outcome,
+        steps,
+        wall,
+        rate: rate / 1e6,
+        control_share: share,
+        mass_drift,
+        bytes_per_element: per_particle,
+        frames: frames_written,
+    })
+}

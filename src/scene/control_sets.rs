@@ -1,0 +1,163 @@
+//! `[[control.set]]` entries into [`ControlSet`]s, shared by LBM and SPH
+//! scenes. A scene file states everything in metres and seconds; the solver
+//! works in its own units, given here as [`SetUnits`]: `len` metres and `time`
+//! seconds per solver unit (LBM: `dx`, `dt`; SPH: 1, 1). Then positions are
+//! `p / len`, velocities `v / len` per second of track time, `w_a time² / len`,
+//! `w_v time`, windows and fades `t / time`, and `scale` (track seconds per
+//! solver time unit) `time × scale`.
+//!
+//! A `mesh` set samples the first mesh's interior at `spacing`; with a
+//! `sequence` the samples follow the animated meshes through mean value
+//! coordinates ([`MeshTarget::keys`]), frame `k` at track time
+//! `(k − first) / fps` s.
+
+use super::file::{SceneError, SetEntry};
+use crate::control::functions::MovingSphere;
+use crate::control::mesh_target::{frame_paths, read_mesh_sequence, MeshTarget};
+use crate::control::recorded::{read_recording, Selection};
+use crate::control::{ControlSet, Keys, Motion, SetParams, Timing};
+use crate::geometry::TriMesh;
+use crate::par::Par;
+use std::path::{Path, PathBuf};
+
+/// The solver's units, in metres and seconds.
+pub(crate) struct SetUnits {
+    /// Metres per solver length unit.
+    pub len: f64,
+    /// Seconds per solver time unit.
+    pub time: f64,
+    /// Sample spacing of sphere and mesh sets that leave it open, m (other
+    /// sets measure their mean spacing).
+    pub default_spacing: f64,
+}
+
+/// Where a scene's messages point and its relative files are found.
+pub(crate) struct SceneRef<'a> {
+    pub path: &'a Path,
+    pub line: &'a dyn Fn(usize) -> usize,
+}
+
+impl SceneRef<'_> {
+    fn relative(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+fn scaled(mesh: TriMesh, by: f32) -> Result<TriMesh, String> {
+    let (mut pos, tris) = mesh.into_parts();
+    for p in &mut pos {
+        *p /= by;
+    }
+    TriMesh::new(pos, tris).map_err(|e| e.to_string())
+}
+
+/// One control set of a scene file.
+pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par) -> Result<ControlSet, SceneError> {
+    let (len, time) = (u.len, u.time);
+    let cells = |p: [f64; 3]| p.map(|c| (c / len) as f32);
+    let bad = |what: String| SceneError::Build {
+        file: at.path.display().to_string(),
+        what: format!("[[control.set]] `{}`: {what}", e.name),
+    };
+    let vel = e.velocity.map(|c| (c / len) as f32);
+    let spacing = (e.spacing.as_ref().map_or(u.default_spacing, |s| *s.get_ref()) / len) as f32;
+    let motion = if let Some(pts) = &e.points {
+        let p: Vec<[f32; 3]> = pts.iter().map(|&p| cells(p)).collect();
+        let n = p.len();
+        Motion::Keys(
+            Keys::fixed(&p)
+                .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
+                .map_err(|err| bad(err.to_string()))?,
+        )
+    } else if let Some(g) = &e.grid {
+        let c = g.count.get_ref().map(|k| k as usize);
+        let mut p = Vec::with_capacity(c[0] * c[1] * c[2]);
+        let coord = |a: usize, i: usize| {
+            if c[a] == 1 {
+                0.5 * (g.min[a] + g.max[a])
+            } else {
+                g.min[a] + (g.max[a] - g.min[a]) * i as f64 / (c[a] - 1) as f64
+            }
+        };
+        for k in 0..c[2] {
+            for j in 0..c[1] {
+                for i in 0..c[0] {
+                    p.push(cells([coord(0, i), coord(1, j), coord(2, k)]));
+                }
+            }
+        }
+        let n = p.len();
+        Motion::Keys(
+            Keys::fixed(&p)
+                .and_then(|k| k.with_velocities(vec![vec![vel; n]]))
+                .map_err(|err| bad(err.to_string()))?,
+        )
+    } else if let Some(sp) = &e.sphere {
+        let s = MovingSphere::new(cells(sp.centre), (*sp.radius.get_ref() / len) as f32, vel, spacing)
+            .map_err(|err| bad(err.to_string()))?;
+        Motion::Function(Box::new(s))
+    } else if let Some(m) = &e.mesh {
+        let line = (at.line)(m.span().start);
+        let path = at.relative(m.get_ref());
+        let mesh = crate::geometry::read_mesh(&path).map_err(|err| bad(format!("mesh (line {line}): {err}")))?;
+        let mesh = scaled(mesh, len as f32).map_err(bad)?;
+        let target = MeshTarget::new(&mesh, spacing, 1.0, par).map_err(|err| bad(err.to_string()))?;
+        match &e.sequence {
+            None => {
+                let samples: Vec<[f32; 3]> = target.samples().iter().map(|p| p.to_array()).collect();
+                Motion::Keys(Keys::fixed(&samples).map_err(|err| bad(err.to_string()))?)
+            }
+            Some(q) => {
+                let line = (at.line)(q.span().start);
+                let q = q.get_ref();
+                let pattern = at.relative(&q.pattern).display().to_string();
+                let paths = frame_paths(&pattern, q.frames[0]..=q.frames[1])
+                    .map_err(|err| bad(format!("sequence (line {line}): {err}")))?;
+                let meshes = read_mesh_sequence(&paths)
+                    .map_err(|err| bad(format!("sequence (line {line}): {err}")))?
+                    .into_iter()
+                    .map(|m| scaled(m, len as f32))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(bad)?;
+                let times: Vec<f64> = (0..meshes.len()).map(|k| k as f64 / q.fps).collect();
+                Motion::Keys(
+                    target
+                        .keys(&meshes, &times)
+                        .map_err(|err| bad(format!("sequence (line {line}): {err}")))?,
+                )
+            }
+        }
+    } else {
+        let r = e.recording.as_ref().expect("checked: exactly one source");
+        let path = at.relative(&r.file);
+        let every = *r.every.get_ref() as usize;
+        let rec = read_recording(&path, &r.field, &Selection::Every(every)).map_err(|err| bad(err.to_string()))?;
+        let rec = rec.scaled((r.scale / len) as f32, r.offset.map(|o| (o / len) as f32));
+        Motion::Keys(rec.into_keys().map_err(|err| bad(err.to_string()))?)
+    };
+    let steps = |s: f64| s / time;
+    let params = SetParams {
+        radius: e.radius.as_ref().map(|r| (*r.get_ref() / len) as f32),
+        spacing: e.spacing.as_ref().map(|s| (*s.get_ref() / len) as f32),
+        w_a: (e.w_a * time * time / len) as f32,
+        w_v: (*e.w_v.get_ref() * time) as f32,
+        timing: Timing {
+            start: steps(e.start),
+            end: e.end.map_or(f64::INFINITY, steps),
+            offset: e.offset,
+            scale: time * *e.scale.get_ref(),
+            reverse: e.reverse,
+            fade_in: steps(e.fade_in),
+            fade_out: steps(e.fade_out),
+        },
+    };
+    ControlSet::new(&e.name, motion, params).map_err(|err| SceneError::Build {
+        file: at.path.display().to_string(),
+        what: err.to_string(),
+    })
+}
