@@ -217,3 +217,66 @@ fn a_recorded_run_drives_a_second_scene_reversed() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An SPH scene file through `run`: summary keys of the contract, a frame
+/// per 1/fps simulated seconds with finite values, control coverage; and the
+/// same scene in a `batch` next to an LBM scene (rate in particle-steps/s).
+#[test]
+fn run_and_batch_an_sph_scene() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-sph-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("tiny_sph.toml");
+    std::fs::write(
+        &scene,
+        "solver = \"sph\"\nduration = 0.1\n[domain]\nsize = [0.2, 0.2, 0.2]\n[fluid]\nviscosity = 1e-6\n\
+         gravity = [0.0, -9.81, 0.0]\n[sph]\nspacing = 0.02\n[[liquid]]\n\
+         box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }\n[control]\nfade_gravity = true\n\
+         [[control.set]]\nname = \"ball\"\nsphere = { centre = [0.1, 0.12, 0.1], radius = 0.04 }\nw_a = 100.0\n\
+         [output]\nfps = 50\n",
+    )
+    .unwrap();
+    let out = dir.join("run");
+    let o = detailflow(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    for key in [
+        "\"solver\":\"sph\"",
+        "\"particles\":500",
+        "\"particle_steps_per_s\"",
+        "\"bytes_per_particle\"",
+        "\"stages\"",
+        "\"density_error\"",
+        "\"control_share\"",
+        "\"coverage\"",
+        "\"frames\":6",
+        "\"outcome\":\"completed\"",
+    ] {
+        assert!(summary.contains(key), "summary.json lacks {key}: {summary}");
+    }
+    let dump = detailflow::io::dump::FrameReader::open(out.join("run.dfd")).expect("run.dfd opens strictly");
+    assert_eq!(dump.frames().len(), 6, "frames at t = 0, 0.02, ..., 0.1 s");
+    let last = dump.frames().len() as u64 - 1;
+    let rho = dump.f32(last, "densities", 0).unwrap();
+    assert_eq!(rho.len(), 500);
+    assert!(
+        rho.iter().all(|r| r.is_finite() && *r > 0.0 && *r < 1500.0),
+        "densities within the band (0, 1.5 rho0)"
+    );
+    let b = dir.join("batch");
+    let o = detailflow(&[
+        "batch",
+        scene.to_str().unwrap(),
+        "cavity",
+        "--until",
+        "0.02",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json = std::fs::read_to_string(b.join("batch.json")).unwrap();
+    assert!(
+        json.contains("\"solver\":\"sph\"") && json.contains("\"particle_steps_per_s\"") && json.contains("\"mlups\""),
+        "{json}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

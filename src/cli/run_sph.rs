@@ -15,8 +15,8 @@
 //! of the mean compression `⟨max(ρ/ρ0 − 1, 0)⟩`), `density_error_max`,
 //! `mass_drift` (relative change of the fluid mass: particles lost),
 //! `frames`, `outcome`; with control sets also `coverage` (at the end: the
-//! share of active control particles with a fluid particle within one sample
-//! spacing, i.e. the share of the target filled, see [`fill_share`]) and a
+//! share of active control particles with water filling at least half of the
+//! ball of one sample spacing around them, see [`SphWorld::coverage`]) and a
 //! `control` object (mode, particles, updates, interval, `coverage`,
 //! `coverage_start` (after the first update), `coverage_max` (over the
 //! samples, one per frame time), `covered_share` and `mean_coverage` (the
@@ -26,7 +26,6 @@
 use super::progress::Progress;
 use super::run::RunRow;
 use anyhow::{bail, Context, Result};
-use detailflow::control::SphControl;
 use detailflow::io::json::Json;
 use detailflow::io::sph_frames::SphFrames;
 use detailflow::metrics::Stage;
@@ -81,30 +80,7 @@ fn check_finite<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>) -> Result<()
     Ok(())
 }
 
-/// Share of the active control particles that have a fluid particle within
-/// one sample spacing `s = V_c^⅓` (fluid positions of the last grid build):
-/// the share of the target filled with water, ≈ 1 when it is full (fluid at
-/// spacing d < s then lies within `d √3 / 2` of every sample). `None` before
-/// the first control update.
-fn fill_share<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>, control: &SphControl) -> Option<f64> {
-    if control.stats.updates == 0 {
-        return None;
-    }
-    let (mut hit, mut n) = (0usize, 0usize);
-    for set in control.sets().iter().filter(|s| s.strength() > 0.0) {
-        let s = set.volume().cbrt();
-        for i in 0..set.len() {
-            let mut found = false;
-            sph.grid()
-                .for_each_within([set.x[i], set.y[i], set.z[i]], s, |_, _| found = true);
-            n += 1;
-            hit += usize::from(found);
-        }
-    }
-    Some(if n > 0 { hit as f64 / n as f64 } else { 0.0 })
-}
-
-/// Coverage of the control particles over the run ([`fill_share`]).
+/// Coverage of the control particles over the run ([`SphWorld::coverage`]).
 #[derive(Default)]
 struct Coverage {
     start: Option<f64>,
@@ -113,8 +89,8 @@ struct Coverage {
 }
 
 impl Coverage {
-    fn sample<P: PressureSolver>(&mut self, sph: &SphSolver<CubicSpline, P>, control: Option<&SphControl>) {
-        if let Some(f) = control.and_then(|c| fill_share(sph, c)) {
+    fn sample<P: PressureSolver>(&mut self, world: &SphWorld<P>) {
+        if let Some(f) = world.coverage() {
             self.start.get_or_insert(f);
             self.last = f;
             self.max = self.max.max(f);
@@ -193,7 +169,7 @@ fn drive<P: PressureSolver>(
             particle_steps += n;
             let t = world.sph.time();
             if coverage.start.is_none() || t >= next_sample {
-                coverage.sample(&world.sph, world.control.as_ref());
+                coverage.sample(&world);
                 while next_sample <= t {
                     next_sample += sample_dt;
                 }
@@ -221,7 +197,7 @@ fn drive<P: PressureSolver>(
             outcome = format!("stopped: {e}");
         }
     }
-    coverage.sample(&world.sph, world.control.as_ref());
+    coverage.sample(&world);
     let sph = &world.sph;
     let steps = sph.steps();
     let n1 = sph.particles().len();

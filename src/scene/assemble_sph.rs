@@ -65,6 +65,32 @@ impl<P: PressureSolver> SphWorld<P> {
         }
     }
 
+    /// Coverage of the target: the share of the active control particles
+    /// around which water fills at least half of the ball of radius `s` (the
+    /// set's sample spacing, `V_c = s³`), counted as fluid particles within
+    /// `s` (positions of the last grid build) against `½ · (4π/3) s³ / V`
+    /// (V the fluid particle volume). Samples lie on a lattice of spacing `s`
+    /// inside the shape, so a shape full of water at rest has every sample
+    /// covered but those at its corners, a splash or a thin film few.
+    /// `None` without control sets or before the first control update.
+    pub fn coverage(&self) -> Option<f64> {
+        let control = self.control.as_ref().filter(|c| c.stats.updates > 0)?;
+        let (mut hit, mut n) = (0usize, 0usize);
+        for set in control.sets().iter().filter(|s| s.strength() > 0.0) {
+            let s = set.volume().cbrt();
+            let need = 0.5 * (4.0 / 3.0) * std::f32::consts::PI * s * s * s / self.sph.volume();
+            for i in 0..set.len() {
+                let mut count = 0usize;
+                self.sph
+                    .grid()
+                    .for_each_within([set.x[i], set.y[i], set.z[i]], s, |_, _| count += 1);
+                n += 1;
+                hit += usize::from(count as f32 >= need);
+            }
+        }
+        Some(if n > 0 { hit as f64 / n as f64 } else { 0.0 })
+    }
+
     /// Bytes held by the solver and the control layer.
     pub fn bytes(&self) -> usize {
         self.sph.bytes() + self.control.as_ref().map_or(0, SphControl::bytes)
@@ -116,7 +142,8 @@ impl SphScene {
         }
     }
 
-    /// The solver settings.
+    /// The solver settings (WCSPH and Müller: `dt_max` capped at `0.4 h / c`,
+    /// `c` the speed of sound, `√k` for Müller's EOS).
     pub fn config(&self) -> SphConfig {
         let f = &self.file;
         let d = self.spacing() as f32;
@@ -136,6 +163,16 @@ impl SphScene {
         cfg.dt_min = *f.sph.dt_min.get_ref() as f32;
         cfg.dt_max = *f.sph.dt_max.get_ref() as f32;
         cfg.xsph = *f.sph.xsph.get_ref() as f32;
+        // state equations are explicit in the pressure: dt ≤ 0.4 h / c
+        let c = match self.pressure() {
+            Pressure::Dfsph(_) => None,
+            Pressure::Wcsph(t) => Some(t.sound_speed),
+            Pressure::Mueller(m) => Some(m.k.sqrt()),
+        };
+        if let Some(c) = c {
+            cfg.dt_max = cfg.dt_max.min(0.4 * h / c);
+            cfg.dt_min = cfg.dt_min.min(cfg.dt_max);
+        }
         cfg
     }
 

@@ -364,6 +364,15 @@ impl Scene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
+        if let Some(s) = super::sph_file::solver_of(text).filter(|s| s.get_ref() == "sph") {
+            return Err(SceneError::Range {
+                file: path.display().to_string(),
+                line: 1 + text[..s.span().start.min(text.len())].matches('\n').count(),
+                key: "solver".into(),
+                value: "\"sph\"".into(),
+                what: "an SPH scene: read it with `scene::AnyScene::read` or `scene::SphScene::read`".into(),
+            });
+        }
         let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
             file: path.display().to_string(),
             message: e.to_string().trim_end().to_string(),
@@ -542,11 +551,7 @@ impl Scene {
 pub(crate) type RangeErrorFn<'a> = dyn Fn(std::ops::Range<usize>, &str, String, &str) -> SceneError + 'a;
 
 /// Checks of a `[control]` table shared by LBM and SPH scenes.
-pub(crate) fn check_control(
-    c: &Control,
-    range_error: &RangeErrorFn<'_>,
-    path: &Path,
-) -> Result<(), SceneError> {
+pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &Path) -> Result<(), SceneError> {
     let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
         let v = *s.get_ref();
         if v > 0.0 && v.is_finite() {

@@ -24,11 +24,13 @@
 //!                               #   accepted 1e-4 ..= 1 m, 4 ..= 2048 spacings along each axis
 //! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
 //! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
-//! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow)
-//! stiffness = 1000.0            # mueller: gas constant k in m²/s²
+//! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
+//!                               #   default 10 √(2 |g| size[1]))
+//! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
 //! cfl = 0.4                     # CFL number λ of the adaptive time step, (0, 1]
 //! dt_min = 1e-5                 # s, smallest time step
-//! dt_max = 5e-3                 # s, largest time step
+//! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
+//!                               #   c = sound_speed or √stiffness)
 //! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
 //!
 //! [[liquid]]                    # initial liquid: box, sphere or closed mesh (OBJ/STL/PLY, metres),
@@ -200,6 +202,11 @@ pub enum AnyScene {
 #[derive(Deserialize)]
 struct Header {
     solver: Option<Spanned<String>>,
+}
+
+/// The `solver` key of scene text, when the text is TOML and has one.
+pub(crate) fn solver_of(text: &str) -> Option<Spanned<String>> {
+    toml::from_str::<Header>(text).ok().and_then(|h| h.solver)
 }
 
 impl AnyScene {

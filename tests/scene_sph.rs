@@ -1,0 +1,242 @@
+//! SPH scene files: the examples parse and assemble; each kind of bad input
+//! gives its own error naming the file and line; a tiny scene runs finite
+//! and keeps its particles; the target-shape scene fills its shape.
+
+use detailflow::par::Par;
+use detailflow::scene::{AnyScene, Pressure, Scene, SphScene};
+use detailflow::sph::{Attr, Dfsph, StateEquation};
+use std::path::{Path, PathBuf};
+
+const BASE: &str = r#"
+solver = "sph"
+duration = 0.05
+
+[domain]
+size = [0.2, 0.2, 0.2]
+
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+
+[sph]
+spacing = 0.02
+
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }
+"#;
+
+fn parse(text: &str) -> Result<SphScene, String> {
+    SphScene::parse(text, Path::new("test.toml")).map_err(|e| e.to_string())
+}
+
+fn scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes")
+}
+
+#[test]
+fn example_scenes_parse_and_assemble() {
+    let par = Par::threads(2).unwrap();
+    for (name, fluid) in [
+        ("dam_break_sph.toml", 16 * 32 * 16),
+        ("dam_break_sph_large.toml", 32 * 64 * 32),
+        ("target_shape.toml", 40 * 10 * 20),
+    ] {
+        let path = scenes().join(name);
+        let AnyScene::Sph(s) = AnyScene::read(&path).unwrap_or_else(|e| panic!("{e}")) else {
+            panic!("{name} is not read as an SPH scene");
+        };
+        let liquid: usize = s.liquid().unwrap().iter().map(|(p, _)| p.len()).sum();
+        assert_eq!(liquid, fluid, "{name}");
+        assert!(matches!(s.pressure(), Pressure::Dfsph(_)), "{name}");
+        assert!(!s.boundary().unwrap().is_empty(), "{name}: tank walls");
+        if name == "target_shape.toml" {
+            let Pressure::Dfsph(c) = s.pressure() else {
+                unreachable!()
+            };
+            let w = s.world(Dfsph::new(c), &par).unwrap();
+            let ctl = w.control.as_ref().expect("target_shape has a control set");
+            assert!(ctl.sets()[0].len() > 300, "{} samples", ctl.sets()[0].len());
+            assert!(w.sph.particles().has(Attr::ControlX) == (ctl.config.interval > 1));
+        }
+    }
+    // the LBM reader names the right one
+    let e = Scene::read(&scenes().join("dam_break_sph.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("SPH scene") && e.contains("dam_break_sph.toml:7:"), "{e}");
+}
+
+#[test]
+fn unknown_key_names_file_and_line() {
+    let e = parse(&BASE.replace("spacing = 0.02", "spacing = 0.02\nspacng = 0.01")).unwrap_err();
+    assert!(
+        e.contains("test.toml") && e.contains("line 14") && e.contains("spacng"),
+        "{e}"
+    );
+}
+
+#[test]
+fn lbm_only_keys_are_refused_in_sph_scenes() {
+    for (from, to, key, line) in [
+        ("[domain]\n", "[domain]\nresolution = 32\n", "domain.resolution", 6),
+        ("[fluid]\n", "[fluid]\nmax_speed = 2.0\n", "fluid.max_speed", 9),
+        ("[fluid]\n", "[fluid]\nfree_surface = true\n", "fluid.free_surface", 9),
+        ("[fluid]\n", "[fluid]\ndt = 1e-3\n", "fluid.dt", 9),
+    ] {
+        let e = parse(&BASE.replace(from, to)).unwrap_err();
+        assert!(
+            e.contains(&format!("test.toml:{line}: `{key}`")) && e.contains("applies only to LBM scenes"),
+            "{key}: {e}"
+        );
+    }
+    let e = parse(&format!("{BASE}\n[output]\ntracers = 2\n")).unwrap_err();
+    assert!(e.contains("`output.tracers`") && e.contains("only to LBM"), "{e}");
+    let e = parse(&format!(
+        "{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1] }}\nvelocity = [1.0, 0.0, 0.0]\n"
+    ))
+    .unwrap_err();
+    assert!(e.contains("`[[inflow]]`") && e.contains("only to LBM"), "{e}");
+    // and the other way round
+    let lbm = "solver = \"lbm\"\nduration = 0.1\n[domain]\nsize = [0.4, 0.2, 0.2]\nresolution = 32\n\
+               [fluid]\nviscosity = 1e-6\nmax_speed = 2.0\n[sph]\nspacing = 0.01\n";
+    let e = Scene::parse(lbm, Path::new("lbm.toml")).unwrap_err().to_string();
+    assert!(
+        e.contains("lbm.toml:9: `[sph]`") && e.contains("only to SPH scenes"),
+        "{e}"
+    );
+    // a key of another pressure solver
+    let e = parse(&BASE.replace("spacing = 0.02", "spacing = 0.02\nsound_speed = 20.0")).unwrap_err();
+    assert!(
+        e.contains("test.toml:14: `sph.sound_speed`") && e.contains("wcsph"),
+        "{e}"
+    );
+}
+
+#[test]
+fn out_of_range_spacing_names_the_range() {
+    let e = parse(&BASE.replace("spacing = 0.02", "spacing = 2.0")).unwrap_err();
+    assert!(
+        e.contains("test.toml:13: `sph.spacing` = 2: accepted range 1e-4 ..= 1 m"),
+        "{e}"
+    );
+    let e = parse(
+        &BASE
+            .replace("spacing = 0.02", "spacing = 0.0001")
+            .replace("size = [0.2, 0.2, 0.2]", "size = [0.3, 0.2, 0.2]"),
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("test.toml:13: `sph.spacing`") && e.contains("3000 spacings"),
+        "{e}"
+    );
+    let e = parse(&BASE.replace("spacing = 0.02", "spacing = -0.02")).unwrap_err();
+    assert!(e.contains("`sph.spacing` = -0.02"), "{e}");
+    let e = parse(&BASE.replace("[sph]\n", "[sph]\ncfl = 1.5\n")).unwrap_err();
+    assert!(
+        e.contains("test.toml:13: `sph.cfl` = 1.5: accepted range (0, 1]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_mesh_files_name_file_and_line() {
+    let text = BASE.replace(
+        "box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }",
+        "mesh = \"no_such_liquid.obj\"",
+    );
+    let e = parse(&text).unwrap().liquid().unwrap_err().to_string();
+    assert!(
+        e.contains("test.toml") && e.contains("(line 16)") && e.contains("no_such_liquid.obj"),
+        "{e}"
+    );
+    let text =
+        format!("{BASE}\n[control]\n[[control.set]]\nname = \"shape\"\nmesh = \"no_such_target.obj\"\nw_a = 10.0\n");
+    let s = parse(&text).unwrap();
+    let Pressure::Dfsph(c) = s.pressure() else {
+        unreachable!()
+    };
+    let e = s.world(Dfsph::new(c), &Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("test.toml") && e.contains("`shape`") && e.contains("line 21") && e.contains("no_such_target.obj"),
+        "{e}"
+    );
+}
+
+/// 500 particles in a closed 20 cm tank, 30 steps with each pressure solver:
+/// every position, velocity and density finite, no particle lost, and only
+/// the arrays the scene uses (no control, XSPH or id planes).
+#[test]
+fn tiny_scene_runs_finite_and_keeps_its_particles() {
+    let par = Par::threads(2).unwrap();
+    for pressure in ["dfsph", "wcsph", "mueller"] {
+        let s = parse(&BASE.replace("[sph]\n", &format!("[sph]\npressure = \"{pressure}\"\n"))).unwrap();
+        macro_rules! check {
+            ($solver:expr) => {{
+                let mut w = s.world($solver, &par).unwrap();
+                assert!(w.control.is_none());
+                let p = w.sph.particles();
+                assert_eq!(p.len(), 10 * 5 * 10, "{pressure}");
+                assert!(
+                    !p.has(Attr::ControlX) && !p.has(Attr::XsphX) && !p.has(Attr::Id),
+                    "{pressure}"
+                );
+                for k in 0..30 {
+                    w.step(&par)
+                        .unwrap_or_else(|e| panic!("{pressure}: step {k}: {e}"));
+                }
+                let p = w.sph.particles();
+                assert_eq!(p.len(), 500, "{pressure}: particle count");
+                for i in 0..p.len() {
+                    let ok = p.position(i).iter().chain(&p.velocity(i)).all(|v| v.is_finite());
+                    assert!(ok, "{pressure}: particle {i}");
+                }
+                assert!(w.sph.time() > 0.0);
+            }};
+        }
+        match s.pressure() {
+            Pressure::Dfsph(c) => check!(Dfsph::new(c)),
+            Pressure::Wcsph(t) => check!(StateEquation::new(t)),
+            Pressure::Mueller(m) => check!(StateEquation::new(m)),
+        }
+    }
+}
+
+/// `target_shape.toml` at spacing 2 cm (3600 particles) for its first 1.5 s,
+/// while the bar stands still: about a fifth of the bar starts under water
+/// (coverage after the first update ≤ 0.3; measured 0.18); attraction fills
+/// it (coverage ≥ 0.75; measured 0.88), while without control and without
+/// the gravity fade the water stays in the pool (≤ 0.35; measured 0.20).
+#[test]
+fn target_shape_fills_its_shape() {
+    let path = scenes().join("target_shape.toml");
+    let full = std::fs::read_to_string(&path).unwrap();
+    let small = full
+        .replace("spacing = 0.015 ", "spacing = 0.02 ")
+        .replace("duration = 4.0 ", "duration = 1.5 ");
+    assert_ne!(small, full);
+    let off = small
+        .replace("mode = \"detail_preserving\"", "mode = \"off\"")
+        .replace("fade_gravity = true", "fade_gravity = false");
+    let par = Par::threads(2).unwrap();
+    let run = |text: &str| {
+        let s = SphScene::parse(text, &path).unwrap();
+        let Pressure::Dfsph(c) = s.pressure() else {
+            unreachable!()
+        };
+        let mut w = s.world(Dfsph::new(c), &par).unwrap();
+        assert_eq!(w.sph.particles().len(), 30 * 8 * 15);
+        w.step(&par).unwrap();
+        let start = w.coverage().unwrap();
+        while w.sph.time() < 1.5 {
+            w.step(&par).unwrap();
+        }
+        (start, w.coverage().unwrap())
+    };
+    let (start, filled) = par.install(|| run(&small));
+    eprintln!("controlled: coverage {start:.3} -> {filled:.3}");
+    assert!(start <= 0.3, "start {start}");
+    assert!(filled >= 0.75, "filled {filled}");
+    let (_, still) = par.install(|| run(&off));
+    eprintln!("uncontrolled: coverage -> {still:.3}");
+    assert!(still <= 0.35, "uncontrolled {still}");
+}
