@@ -240,3 +240,31 @@ fn target_shape_fills_its_shape() {
     eprintln!("uncontrolled: coverage -> {still:.3}");
     assert!(still <= 0.35, "uncontrolled {still}");
 }
+
+/// A closed mesh as liquid is sampled on the particle lattice (the bar of
+/// `data/meshes/bend/`, 4.75 l: ~1407 particles at 1.5 cm, within 10 %);
+/// a box obstacle becomes two lattice layers of boundary particles and
+/// takes its points out of the liquid; a sphere obstacle adds surface samples.
+#[test]
+fn mesh_liquid_and_obstacles_are_sampled() {
+    let text = "solver = \"sph\"\nduration = 0.1\n[domain]\nsize = [0.6, 0.6, 0.3]\n[sph]\nspacing = 0.015\n\
+                [[liquid]]\nmesh = \"../meshes/bend/bend_000.obj\"\n";
+    let path = scenes().join("inline.toml");
+    let s = SphScene::parse(text, &path).unwrap();
+    let n: usize = s.liquid().unwrap().iter().map(|(p, _)| p.len()).sum();
+    assert!((n as f64 - 1407.0).abs() < 141.0, "{n} particles in the bar");
+    let walls = s.boundary().unwrap().len();
+    let with = format!(
+        "{text}[[obstacle]]\nbox = {{ min = [0.27, 0.0, 0.12], max = [0.33, 0.3, 0.18] }}\n\
+         [[obstacle]]\nsphere = {{ centre = [0.1, 0.4, 0.1], radius = 0.05 }}\n"
+    );
+    let s = SphScene::parse(&with, &path).unwrap();
+    let m: usize = s.liquid().unwrap().iter().map(|(p, _)| p.len()).sum();
+    assert!(m < n, "the box obstacle takes points out of the liquid: {m} of {n}");
+    let added = s.boundary().unwrap().len() - walls;
+    // box: 4 × 20 × 4 lattice points, all within two layers of a face; sphere: ~4π r² / d² samples
+    assert!(
+        added > 4 * 20 * 4 && added < 4 * 20 * 4 + 200,
+        "{added} obstacle particles"
+    );
+}

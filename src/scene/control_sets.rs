@@ -11,7 +11,7 @@
 //! coordinates ([`MeshTarget::keys`]), frame `k` at track time
 //! `(k − first) / fps` s.
 
-use super::file::{SceneError, SetEntry};
+use super::file::{Control, SceneError, SetEntry};
 use crate::control::functions::MovingSphere;
 use crate::control::mesh_target::{frame_paths, read_mesh_sequence, MeshTarget};
 use crate::control::recorded::{read_recording, Selection};
@@ -19,6 +19,7 @@ use crate::control::{ControlSet, Keys, Motion, SetParams, Timing};
 use crate::geometry::TriMesh;
 use crate::par::Par;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
 
 /// The solver's units, in metres and seconds.
 pub(crate) struct SetUnits {
@@ -160,4 +161,112 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         file: at.path.display().to_string(),
         what: err.to_string(),
     })
+}
+
+/// Makes a range error from (span, key, value, accepted range).
+pub(crate) type RangeErrorFn<'a> = dyn Fn(std::ops::Range<usize>, &str, String, &str) -> SceneError + 'a;
+
+/// Checks of a `[control]` table shared by LBM and SPH scenes.
+pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &Path) -> Result<(), SceneError> {
+    let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
+        let v = *s.get_ref();
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(range_error(
+                s.span(),
+                key,
+                v.to_string(),
+                "must be a positive finite number",
+            ))
+        }
+    };
+    let build = |what: String| SceneError::Build {
+        file: path.display().to_string(),
+        what,
+    };
+    if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
+        return Err(build(format!(
+            "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
+            c.mode
+        )));
+    }
+    if let Some(i) = &c.interval {
+        let iv = *i.get_ref();
+        if !(1..=1_000_000).contains(&iv) {
+            return Err(range_error(
+                i.span(),
+                "control.interval",
+                iv.to_string(),
+                "accepted range 1 ..= 1000000 steps",
+            ));
+        }
+    }
+    for s in &c.set {
+        let n = usize::from(s.points.is_some())
+            + usize::from(s.grid.is_some())
+            + usize::from(s.sphere.is_some())
+            + usize::from(s.mesh.is_some())
+            + usize::from(s.recording.is_some());
+        if n != 1 {
+            return Err(build(format!(
+                        "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
+                        s.name
+                    )));
+        }
+        if let Some(q) = &s.sequence {
+            let q = q.get_ref();
+            if s.mesh.is_none() {
+                return Err(build(format!(
+                    "[[control.set]] `{}`: `sequence` animates a `mesh` set; give `mesh` (its first frame) too",
+                    s.name
+                )));
+            }
+            if q.frames[1] < q.frames[0] || !(q.fps > 0.0 && q.fps.is_finite()) {
+                return Err(build(format!(
+                            "[[control.set]] `{}`: sequence frames {:?} must be [first, last] with first ≤ last and fps = {} positive",
+                            s.name, q.frames, q.fps
+                        )));
+            }
+        }
+        if let Some(g) = &s.grid {
+            let c = g.count.get_ref();
+            if c.iter().any(|&k| !(1..=1000).contains(&k)) {
+                return Err(range_error(
+                    g.count.span(),
+                    "grid.count",
+                    format!("{c:?}"),
+                    "each count in 1 ..= 1000",
+                ));
+            }
+        }
+        if let Some(sp) = &s.spacing {
+            pos(sp, &format!("control.set `{}` spacing", s.name))?;
+        }
+        if let Some(r) = &s.radius {
+            pos(r, &format!("control.set `{}` radius", s.name))?;
+        }
+        pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
+        let wv = *s.w_v.get_ref();
+        if !(wv >= 0.0 && wv.is_finite()) {
+            return Err(range_error(
+                s.w_v.span(),
+                "w_v",
+                wv.to_string(),
+                "must be ≥ 0 and finite (1/s)",
+            ));
+        }
+        if let Some(r) = &s.recording {
+            let e = *r.every.get_ref();
+            if e < 1 {
+                return Err(range_error(
+                    r.every.span(),
+                    "recording.every",
+                    e.to_string(),
+                    "must be ≥ 1",
+                ));
+            }
+        }
+    }
+    Ok(())
 }

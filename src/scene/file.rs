@@ -47,7 +47,73 @@
 //! Lengths are metres, times seconds, velocities m/s throughout; the
 //! assembly ([`super::assemble`]) converts them to lattice units. Keys of SPH
 //! scenes (`[sph]`, `domain.walls`) are refused here with a message saying
-//! they apply only to `solver = "sph"`; [`AnyScene::read`] reads either kind.
+//! they apply only to `solver = "sph"`;
+//! [`AnyScene::read`](super::AnyScene::read) reads either kind.
+//!
+//! **SPH scenes** (`solver = "sph"`, read by [`super::sph_file`], assembled by
+//! [`super::assemble_sph`]): the same `duration`, `[[liquid]]`, `[[obstacle]]`,
+//! `[control]`/`[[control.set]]` and `[output]` tables, a tank instead of a
+//! lattice and the solver's own `[sph]` table:
+//!
+//! ```toml
+//! solver = "sph"
+//! duration = 1.0                # simulated time in s
+//!
+//! [domain]
+//! size = [1.6, 0.8, 0.4]        # m; the inside of the tank spans [0, size]
+//! walls = "closed"              # "closed" | "open_top" | "none": tank walls as boundary particles
+//!
+//! [fluid]
+//! viscosity = 1e-6              # m²/s, kinematic (0 leaves the viscosity pass out)
+//! gravity = [0.0, -9.81, 0.0]   # m/s²
+//! density = 1000.0              # kg/m³, rest density ρ0
+//!
+//! [sph]
+//! spacing = 0.02                # m, particle spacing d (support radius h = 2 d);
+//!                               #   accepted 1e-4 ..= 1 m, 4 ..= 2048 spacings along each axis
+//! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
+//! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
+//! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
+//!                               #   default 10 √(2 |g| size[1]))
+//! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
+//! cfl = 0.4                     # CFL number λ of the adaptive time step, (0, 1]
+//! dt_min = 1e-5                 # s, smallest time step
+//! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
+//!                               #   c = sound_speed or √stiffness)
+//! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
+//!
+//! [[liquid]]                    # initial liquid: box, sphere or closed mesh (OBJ/STL/PLY, metres),
+//! box = { min = [0.0, 0.0, 0.0], max = [0.4, 0.8, 0.4] }   # sampled on the particle lattice
+//! velocity = [0.0, 0.0, 0.0]    # m/s, initial velocity (optional)
+//!
+//! [[obstacle]]                  # box: a solid of boundary particles on the lattice, layers h deep;
+//! box = { min = [0.7, 0.0, 0.15], max = [0.8, 0.2, 0.25] }  # sphere / closed mesh: surface samples
+//!
+//! [control]                     # as for LBM scenes (paper §3)
+//! mode = "detail_preserving"    # off | direct | detail_preserving
+//! interval = 1                  # steps between force updates (default 1 for SPH)
+//! fade_gravity = true           # fade gravity inside attraction zones
+//!
+//! [[control.set]]               # points | grid | sphere | mesh (+ sequence) | recording, as for LBM
+//! name = "shape"
+//! mesh = "../meshes/bend/bend_000.obj"
+//! sequence = { pattern = "../meshes/bend/bend_{:03}.obj", frames = [0, 24], fps = 12 }
+//! spacing = 0.02                # m, sample spacing (default 2 d); radius = 2.5 × spacing (m)
+//! w_a = 300.0                   # m/s², attraction
+//! w_v = 10.0                    # 1/s, velocity strength
+//! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
+//!
+//! [output]
+//! fps = 25                      # frames per simulated second in DIR/run.dfd
+//! ```
+//!
+//! Keys that apply only to LBM scenes are refused in SPH scenes, naming the
+//! line and what to use instead: `domain.resolution` (→ `sph.spacing`),
+//! `domain.faces` (→ `domain.walls`), `fluid.max_speed`, `fluid.dt` (→
+//! `sph.cfl`, `sph.dt_min`, `sph.dt_max`), `fluid.free_surface`, `fluid.les`,
+//! `[[inflow]]`, `[[outflow]]`, `output.tracers`; a pressure solver's key
+//! (`density_error`, `sound_speed`, `stiffness`) is refused for another
+//! solver.
 
 use serde::de::IgnoredAny;
 use serde::Deserialize;
@@ -541,116 +607,8 @@ impl Scene {
             }
         }
         if let Some(c) = &f.control {
-            check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
+            super::control_sets::check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
         }
         Ok(())
     }
-}
-
-/// Makes a range error from (span, key, value, accepted range).
-pub(crate) type RangeErrorFn<'a> = dyn Fn(std::ops::Range<usize>, &str, String, &str) -> SceneError + 'a;
-
-/// Checks of a `[control]` table shared by LBM and SPH scenes.
-pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &Path) -> Result<(), SceneError> {
-    let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
-        let v = *s.get_ref();
-        if v > 0.0 && v.is_finite() {
-            Ok(())
-        } else {
-            Err(range_error(
-                s.span(),
-                key,
-                v.to_string(),
-                "must be a positive finite number",
-            ))
-        }
-    };
-    let build = |what: String| SceneError::Build {
-        file: path.display().to_string(),
-        what,
-    };
-    if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
-        return Err(build(format!(
-            "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
-            c.mode
-        )));
-    }
-    if let Some(i) = &c.interval {
-        let iv = *i.get_ref();
-        if !(1..=1_000_000).contains(&iv) {
-            return Err(range_error(
-                i.span(),
-                "control.interval",
-                iv.to_string(),
-                "accepted range 1 ..= 1000000 steps",
-            ));
-        }
-    }
-    for s in &c.set {
-        let n = usize::from(s.points.is_some())
-            + usize::from(s.grid.is_some())
-            + usize::from(s.sphere.is_some())
-            + usize::from(s.mesh.is_some())
-            + usize::from(s.recording.is_some());
-        if n != 1 {
-            return Err(build(format!(
-                        "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
-                        s.name
-                    )));
-        }
-        if let Some(q) = &s.sequence {
-            let q = q.get_ref();
-            if s.mesh.is_none() {
-                return Err(build(format!(
-                    "[[control.set]] `{}`: `sequence` animates a `mesh` set; give `mesh` (its first frame) too",
-                    s.name
-                )));
-            }
-            if q.frames[1] < q.frames[0] || !(q.fps > 0.0 && q.fps.is_finite()) {
-                return Err(build(format!(
-                            "[[control.set]] `{}`: sequence frames {:?} must be [first, last] with first ≤ last and fps = {} positive",
-                            s.name, q.frames, q.fps
-                        )));
-            }
-        }
-        if let Some(g) = &s.grid {
-            let c = g.count.get_ref();
-            if c.iter().any(|&k| !(1..=1000).contains(&k)) {
-                return Err(range_error(
-                    g.count.span(),
-                    "grid.count",
-                    format!("{c:?}"),
-                    "each count in 1 ..= 1000",
-                ));
-            }
-        }
-        if let Some(sp) = &s.spacing {
-            pos(sp, &format!("control.set `{}` spacing", s.name))?;
-        }
-        if let Some(r) = &s.radius {
-            pos(r, &format!("control.set `{}` radius", s.name))?;
-        }
-        pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
-        let wv = *s.w_v.get_ref();
-        if !(wv >= 0.0 && wv.is_finite()) {
-            return Err(range_error(
-                s.w_v.span(),
-                "w_v",
-                wv.to_string(),
-                "must be ≥ 0 and finite (1/s)",
-            ));
-        }
-        if let Some(r) = &s.recording {
-            let e = *r.every.get_ref();
-            if e < 1 {
-                return Err(range_error(
-                    r.every.span(),
-                    "recording.every",
-                    e.to_string(),
-                    "must be ≥ 1",
-                ));
-            }
-        }
-    }
-    Ok(())
 }

@@ -6,57 +6,8 @@
 //! range`, and keys that apply only to LBM scenes are refused with a message
 //! saying so (and the LBM reader refuses `[sph]` and `domain.walls`).
 //!
-//! ```toml
-//! solver = "sph"
-//! duration = 1.0                # simulated time in s
-//!
-//! [domain]
-//! size = [1.6, 0.8, 0.4]        # m; the inside of the tank spans [0, size]
-//! walls = "closed"              # "closed" | "open_top" | "none": tank walls as boundary particles
-//!
-//! [fluid]
-//! viscosity = 1e-6              # m²/s, kinematic (0 leaves the viscosity pass out)
-//! gravity = [0.0, -9.81, 0.0]   # m/s²
-//! density = 1000.0              # kg/m³, rest density ρ0
-//!
-//! [sph]
-//! spacing = 0.02                # m, particle spacing d (support radius h = 2 d);
-//!                               #   accepted 1e-4 ..= 1 m, 4 ..= 2048 spacings along each axis
-//! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
-//! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
-//! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
-//!                               #   default 10 √(2 |g| size[1]))
-//! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
-//! cfl = 0.4                     # CFL number λ of the adaptive time step, (0, 1]
-//! dt_min = 1e-5                 # s, smallest time step
-//! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
-//!                               #   c = sound_speed or √stiffness)
-//! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
-//!
-//! [[liquid]]                    # initial liquid: box, sphere or closed mesh (OBJ/STL/PLY, metres),
-//! box = { min = [0.0, 0.0, 0.0], max = [0.4, 0.8, 0.4] }   # sampled on the particle lattice
-//! velocity = [0.0, 0.0, 0.0]    # m/s, initial velocity (optional)
-//!
-//! [[obstacle]]                  # box: a solid of boundary particles on the lattice, layers h deep;
-//! box = { min = [0.7, 0.0, 0.15], max = [0.8, 0.2, 0.25] }  # sphere / closed mesh: surface samples
-//!
-//! [control]                     # as for LBM scenes (paper §3)
-//! mode = "detail_preserving"    # off | direct | detail_preserving
-//! interval = 1                  # steps between force updates (default 1 for SPH)
-//! fade_gravity = true           # fade gravity inside attraction zones
-//!
-//! [[control.set]]               # points | grid | sphere | mesh (+ sequence) | recording, as for LBM
-//! name = "shape"
-//! mesh = "../meshes/bend/bend_000.obj"
-//! sequence = { pattern = "../meshes/bend/bend_{:03}.obj", frames = [0, 24], fps = 12 }
-//! spacing = 0.02                # m, sample spacing (default 2 d); radius = 2.5 × spacing (m)
-//! w_a = 300.0                   # m/s², attraction
-//! w_v = 10.0                    # 1/s, velocity strength
-//! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
-//!
-//! [output]
-//! fps = 25                      # frames per simulated second in DIR/run.dfd
-//! ```
+//! The keys, with their units, are documented with the LBM schema in
+//! [`super::file`] (section "SPH scenes").
 //!
 //! LBM-only keys, refused here: `domain.resolution`, `domain.faces`,
 //! `fluid.max_speed`, `fluid.dt` (SPH steps adapt: `sph.dt_min`, `sph.dt_max`,
@@ -66,7 +17,8 @@
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::file::{check_control, Control, Output, Scene, SceneError, ShapeEntry};
+use super::control_sets::check_control;
+use super::file::{Control, Output, Scene, SceneError, ShapeEntry};
 use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::ops::Range;
