@@ -262,6 +262,12 @@ fn run_and_batch_an_sph_scene() {
         rho.iter().all(|r| r.is_finite() && *r > 0.0 && *r < 1500.0),
         "densities within the band (0, 1.5 rho0)"
     );
+    // the control particles (a sphere of radius 4 cm at the default spacing 2 d = 4 cm)
+    let ctl = dump.f32(last, "control_positions", 0).unwrap();
+    assert!(
+        !ctl.is_empty() && ctl.iter().all(|x| x.is_finite()),
+        "control positions"
+    );
     let b = dir.join("batch");
     let o = detailflow(&[
         "batch",

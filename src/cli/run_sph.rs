@@ -1,7 +1,9 @@
 //! `detailflow run SCENE.toml` for SPH scenes: assembly, the step loop
 //! (inside the pool, nothing allocated per step), a frame every `1/fps`
 //! simulated seconds after a stability check, and the summary (stdout and
-//! `DIR/summary.json`).
+//! `DIR/summary.json`). With control sets the frames also hold
+//! `control_positions` (the active control particles; frame 0 has none yet,
+//! the sets are first evaluated at the first update).
 //!
 //! The time step adapts (CFL), so frames and the end are by simulated time:
 //! a frame is written at the first step that reaches its time, and the run
@@ -131,8 +133,12 @@ fn drive<P: PressureSolver>(
         Some(dir) if fps > 0.0 => {
             let path = dir.join("run.dfd");
             let hash = detailflow::io::dump::xxh64(describe.as_bytes());
-            let mut f = SphFrames::create(&path, &world.sph, hash, 1)
-                .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+            let mut f = if world.control.is_some() {
+                SphFrames::create_with_control(&path, &world.sph, hash, 1)
+            } else {
+                SphFrames::create(&path, &world.sph, hash, 1)
+            }
+            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
             // frame 0 with the initial densities
             world
                 .sph
@@ -179,7 +185,8 @@ fn drive<P: PressureSolver>(
                 if let Err(e) = check_finite(&world.sph) {
                     return format!("stopped: {e}");
                 }
-                if let Err(e) = f.write(&world.sph) {
+                let sets = world.control.as_ref().map_or(&[][..], |c| c.sets());
+                if let Err(e) = f.write_with_control(&world.sph, sets) {
                     return format!("stopped: frame dump: {e}");
                 }
                 while next_frame <= t {

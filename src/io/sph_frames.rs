@@ -6,6 +6,7 @@
 //! | `velocities` | 3 × f32 | particle velocities (m/s) |
 //! | `densities` | f32 | particle densities (kg/m³) |
 //! | `ids` | u32 | stable particle ids, only when [`SphConfig::track_ids`](crate::sph::SphConfig) is set |
+//! | `control_positions` | 3 × f32 | positions of the active control particles (m), only in dumps made by [`SphFrames::create_with_control`] |
 //!
 //! All fields are per-frame (the stability check may remove particles). Element
 //! `k` of every field is the same particle within a frame; across frames the
@@ -15,6 +16,7 @@
 //! the particle arrays: no copy besides the one into the map.
 
 use super::dump::{DumpError, DumpSpec, ElemType, FieldData, FieldSpec, FrameWriter};
+use crate::control::ControlSet;
 use crate::sph::{core, Kernel, PressureSolver, SphSolver};
 use std::path::Path;
 
@@ -26,12 +28,16 @@ pub const VELOCITIES_FIELD: &str = "velocities";
 pub const DENSITIES_FIELD: &str = "densities";
 /// Name of the id field.
 pub const IDS_FIELD: &str = "ids";
+/// Name of the control-particle field.
+pub const CONTROL_FIELD: &str = "control_positions";
 
 /// Writes the frames of one SPH run.
 pub struct SphFrames {
     writer: FrameWriter,
     every: u64,
     ids: bool,
+    /// Control positions gathered per frame (`create_with_control` only).
+    control: Option<[Vec<f32>; 3]>,
 }
 
 impl SphFrames {
@@ -46,6 +52,31 @@ impl SphFrames {
         scene_hash: u64,
         every: u64,
     ) -> Result<Self, DumpError> {
+        Self::make(path, solver, scene_hash, every, false)
+    }
+
+    /// As [`create`](Self::create), with a `control_positions` field that
+    /// [`write_with_control`](Self::write_with_control) fills with the
+    /// active control particles of each frame.
+    ///
+    /// # Errors
+    /// [`DumpError`] when the file cannot be created.
+    pub fn create_with_control<K: Kernel, P: PressureSolver>(
+        path: &Path,
+        solver: &SphSolver<K, P>,
+        scene_hash: u64,
+        every: u64,
+    ) -> Result<Self, DumpError> {
+        Self::make(path, solver, scene_hash, every, true)
+    }
+
+    fn make<K: Kernel, P: PressureSolver>(
+        path: &Path,
+        solver: &SphSolver<K, P>,
+        scene_hash: u64,
+        every: u64,
+        control: bool,
+    ) -> Result<Self, DumpError> {
         let p = solver.particles();
         let ids = p.ids().is_some();
         let mut spec = DumpSpec::sph(scene_hash, p.len() as u64)
@@ -55,10 +86,14 @@ impl SphFrames {
         if ids {
             spec = spec.with(FieldSpec::per_frame(IDS_FIELD, ElemType::U32, 1));
         }
+        if control {
+            spec = spec.with(FieldSpec::per_frame(CONTROL_FIELD, ElemType::F32, 3));
+        }
         Ok(Self {
             writer: FrameWriter::create(path, spec)?,
             every: every.max(1),
             ids,
+            control: control.then(Default::default),
         })
     }
 
@@ -78,6 +113,30 @@ impl SphFrames {
     /// [`DumpError`] when the file cannot grow, and [`DumpError::FieldMismatch`] when the dump
     /// has an `ids` field but the solver no longer tracks ids (a different solver).
     pub fn write<K: Kernel, P: PressureSolver>(&mut self, solver: &SphSolver<K, P>) -> Result<(), DumpError> {
+        self.write_with_control(solver, &[])
+    }
+
+    /// [`write`](Self::write), with the positions of the active control
+    /// particles of `sets` (strength > 0 at their last evaluation) when the
+    /// dump has a `control_positions` field (else `sets` is ignored).
+    ///
+    /// # Errors
+    /// As [`write`](Self::write).
+    pub fn write_with_control<K: Kernel, P: PressureSolver>(
+        &mut self,
+        solver: &SphSolver<K, P>,
+        sets: &[ControlSet],
+    ) -> Result<(), DumpError> {
+        if let Some(c) = self.control.as_mut() {
+            for v in c.iter_mut() {
+                v.clear();
+            }
+            for set in sets.iter().filter(|s| s.strength() > 0.0) {
+                c[0].extend_from_slice(&set.x);
+                c[1].extend_from_slice(&set.y);
+                c[2].extend_from_slice(&set.z);
+            }
+        }
         let p = solver.particles();
         let mut fields = vec![
             FieldData::F32x3(p.positions()),
@@ -90,6 +149,9 @@ impl SphFrames {
                 reason: "the dump records particle ids but the solver does not track them (set `track_ids`)".into(),
             })?;
             fields.push(FieldData::U32(ids));
+        }
+        if let Some(c) = &self.control {
+            fields.push(FieldData::F32x3([&c[0], &c[1], &c[2]]));
         }
         self.writer.append(solver.time(), solver.steps(), &fields)?;
         Ok(())
