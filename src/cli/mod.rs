@@ -6,3 +6,4 @@ pub mod render;
 pub mod replay;
 pub mod resume;
 pub mod run;
+pub mod run_sph;

@@ -3,7 +3,7 @@
 //! refused with the file, line, key and the accepted range.
 //!
 //! ```toml
-//! solver = "lbm"            # the lattice Boltzmann solver (SPH scenes: library API for now)
+//! solver = "lbm"            # the lattice Boltzmann solver ("sph": see [`super::sph_file`])
 //! duration = 1.0            # simulated time in s
 //!
 //! [domain]
@@ -46,8 +46,77 @@
 //! ```
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
-//! assembly ([`super::assemble`]) converts them to lattice units.
+//! assembly ([`super::assemble`]) converts them to lattice units. Keys of SPH
+//! scenes (`[sph]`, `domain.walls`) are refused here with a message saying
+//! they apply only to `solver = "sph"`;
+//! [`AnyScene::read`](super::AnyScene::read) reads either kind.
+//!
+//! **SPH scenes** (`solver = "sph"`, read by [`super::sph_file`], assembled by
+//! [`super::assemble_sph`]): the same `duration`, `[[liquid]]`, `[[obstacle]]`,
+//! `[control]`/`[[control.set]]` and `[output]` tables, a tank instead of a
+//! lattice and the solver's own `[sph]` table:
+//!
+//! ```toml
+//! solver = "sph"
+//! duration = 1.0                # simulated time in s
+//!
+//! [domain]
+//! size = [1.6, 0.8, 0.4]        # m; the inside of the tank spans [0, size]
+//! walls = "closed"              # "closed" | "open_top" | "none": tank walls as boundary particles
+//!
+//! [fluid]
+//! viscosity = 1e-6              # m²/s, kinematic (0 leaves the viscosity pass out)
+//! gravity = [0.0, -9.81, 0.0]   # m/s²
+//! density = 1000.0              # kg/m³, rest density ρ0
+//!
+//! [sph]
+//! spacing = 0.02                # m, particle spacing d (support radius h = 2 d);
+//!                               #   accepted 1e-4 ..= 1 m, 4 ..= 2048 spacings along each axis
+//! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
+//! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
+//! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
+//!                               #   default 10 √(2 |g| size[1]))
+//! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
+//! cfl = 0.4                     # CFL number λ of the adaptive time step, (0, 1]
+//! dt_min = 1e-5                 # s, smallest time step
+//! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
+//!                               #   c = sound_speed or √stiffness)
+//! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
+//!
+//! [[liquid]]                    # initial liquid: box, sphere or closed mesh (OBJ/STL/PLY, metres),
+//! box = { min = [0.0, 0.0, 0.0], max = [0.4, 0.8, 0.4] }   # sampled on the particle lattice
+//! velocity = [0.0, 0.0, 0.0]    # m/s, initial velocity (optional)
+//!
+//! [[obstacle]]                  # box: a solid of boundary particles on the lattice, layers h deep;
+//! box = { min = [0.7, 0.0, 0.15], max = [0.8, 0.2, 0.25] }  # sphere / closed mesh: surface samples
+//!
+//! [control]                     # as for LBM scenes (paper §3)
+//! mode = "detail_preserving"    # off | direct | detail_preserving
+//! interval = 1                  # steps between force updates (default 1 for SPH)
+//! fade_gravity = true           # fade gravity inside attraction zones
+//!
+//! [[control.set]]               # points | grid | sphere | mesh (+ sequence) | recording, as for LBM
+//! name = "shape"
+//! mesh = "../meshes/bend/bend_000.obj"
+//! sequence = { pattern = "../meshes/bend/bend_{:03}.obj", frames = [0, 24], fps = 12 }
+//! spacing = 0.02                # m, sample spacing (default 2 d); radius = 2.5 × spacing (m)
+//! w_a = 300.0                   # m/s², attraction
+//! w_v = 10.0                    # 1/s, velocity strength
+//! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
+//!
+//! [output]
+//! fps = 25                      # frames per simulated second in DIR/run.dfd
+//! ```
+//!
+//! Keys that apply only to LBM scenes are refused in SPH scenes, naming the
+//! line and what to use instead: `domain.resolution` (→ `sph.spacing`),
+//! `domain.faces` (→ `domain.walls`), `fluid.max_speed`, `fluid.dt` (→
+//! `sph.cfl`, `sph.dt_min`, `sph.dt_max`), `fluid.free_surface`, `fluid.les`,
+//! `[[inflow]]`, `[[outflow]]`, `output.tracers`; a pressure solver's key
+//! (`density_error`, `sound_speed`, `stiffness`) is refused for another
+//! solver.
 
+use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -71,6 +140,14 @@ pub enum SceneError {
     },
     #[error("{file}: {what}")]
     Build { file: String, what: String },
+    /// A key of the other solver's schema.
+    #[error("{file}:{line}: `{key}`: {what}")]
+    Misplaced {
+        file: String,
+        line: usize,
+        key: String,
+        what: String,
+    },
 }
 
 /// `wall` or `periodic`.
@@ -113,6 +190,8 @@ pub struct Domain {
     pub resolution: Spanned<i64>,
     #[serde(default)]
     pub faces: Faces,
+    /// SPH only (refused here).
+    pub walls: Option<Spanned<IgnoredAny>>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -209,6 +288,8 @@ pub struct SetEntry {
     pub grid: Option<GridSource>,
     pub sphere: Option<SphereSource>,
     pub mesh: Option<Spanned<String>>,
+    /// Animated meshes for a `mesh` set (same connectivity as `mesh`).
+    pub sequence: Option<Spanned<MeshSequence>>,
     pub recording: Option<RecordingSource>,
     #[serde(default)]
     pub velocity: [f64; 3],
@@ -232,6 +313,17 @@ pub struct SetEntry {
     pub fade_out: f64,
 }
 
+/// The frames of an animated target mesh: `pattern` with one frame-number
+/// placeholder (`{}`, `{:03}`, `%03d`, `###`; relative to the scene file),
+/// frames `first ..= last`, frame `k` at track time `(k − first) / fps` s.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSequence {
+    pub pattern: String,
+    pub frames: [u32; 2],
+    pub fps: f64,
+}
+
 fn zero_spanned() -> Spanned<f64> {
     Spanned::new(0..0, 0.0)
 }
@@ -245,8 +337,8 @@ fn unit_spanned() -> Spanned<f64> {
 pub struct Control {
     #[serde(default = "detail")]
     pub mode: String,
-    #[serde(default = "thirty_two")]
-    pub interval: Spanned<i64>,
+    /// Steps between force updates (default 32 on the lattice, 1 for SPH).
+    pub interval: Option<Spanned<i64>>,
     #[serde(default)]
     pub fade_gravity: bool,
     #[serde(default)]
@@ -256,8 +348,12 @@ pub struct Control {
 fn detail() -> String {
     "detail_preserving".into()
 }
-fn thirty_two() -> Spanned<i64> {
-    Spanned::new(0..0, 32)
+
+impl Control {
+    /// The update interval in steps, `default` when the scene leaves it open.
+    pub fn interval_or(&self, default: u64) -> u64 {
+        self.interval.as_ref().map_or(default, |i| *i.get_ref() as u64)
+    }
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -310,6 +406,8 @@ pub struct SceneFile {
     pub control: Option<Control>,
     #[serde(default)]
     pub output: Output,
+    /// SPH only (refused here).
+    pub sph: Option<Spanned<IgnoredAny>>,
 }
 
 /// The scene, where it came from, and its source text (for line numbers).
@@ -338,6 +436,15 @@ impl Scene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
+        if let Some(s) = super::sph_file::solver_of(text).filter(|s| s.get_ref() == "sph") {
+            return Err(SceneError::Range {
+                file: path.display().to_string(),
+                line: 1 + text[..s.span().start.min(text.len())].matches('\n').count(),
+                key: "solver".into(),
+                value: "\"sph\"".into(),
+                what: "an SPH scene: read it with `scene::AnyScene::read` or `scene::SphScene::read`".into(),
+            });
+        }
         let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
             file: path.display().to_string(),
             message: e.to_string().trim_end().to_string(),
@@ -387,11 +494,23 @@ impl Scene {
         let f = &self.file;
         if f.solver.get_ref() != "lbm" {
             let what = if f.solver.get_ref() == "sph" {
-                "SPH scene files are not supported yet; build SPH scenes with the library (`detailflow::sph`)"
+                "an SPH scene: read it with `scene::AnyScene::read` or `scene::SphScene::read`"
             } else {
-                "accepted: \"lbm\""
+                "accepted: \"lbm\" or \"sph\""
             };
             return Err(self.range_error(f.solver.span(), "solver", format!("{:?}", f.solver.get_ref()), what));
+        }
+        let sph_only = |key: &str, span: std::ops::Range<usize>| SceneError::Misplaced {
+            file: self.path.display().to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            what: "applies only to SPH scenes (solver = \"sph\"); remove it from this LBM scene".into(),
+        };
+        if let Some(s) = &f.sph {
+            return Err(sph_only("[sph]", s.span()));
+        }
+        if let Some(w) = &f.domain.walls {
+            return Err(sph_only("domain.walls", w.span()));
         }
         let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
             let v = *s.get_ref();
@@ -497,68 +616,7 @@ impl Scene {
             }
         }
         if let Some(c) = &f.control {
-            if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
-                return Err(SceneError::Build {
-                    file: self.path.display().to_string(),
-                    what: format!(
-                        "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
-                        c.mode
-                    ),
-                });
-            }
-            let iv = *c.interval.get_ref();
-            if !(1..=1_000_000).contains(&iv) {
-                return Err(self.range_error(
-                    c.interval.span(),
-                    "control.interval",
-                    iv,
-                    "accepted range 1 ..= 1000000 steps",
-                ));
-            }
-            for s in &c.set {
-                let n = usize::from(s.points.is_some())
-                    + usize::from(s.grid.is_some())
-                    + usize::from(s.sphere.is_some())
-                    + usize::from(s.mesh.is_some())
-                    + usize::from(s.recording.is_some());
-                if n != 1 {
-                    return Err(SceneError::Build {
-                        file: self.path.display().to_string(),
-                        what: format!(
-                            "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
-                            s.name
-                        ),
-                    });
-                }
-                if let Some(g) = &s.grid {
-                    let c = g.count.get_ref();
-                    if c.iter().any(|&k| !(1..=1000).contains(&k)) {
-                        return Err(self.range_error(
-                            g.count.span(),
-                            "grid.count",
-                            format!("{c:?}"),
-                            "each count in 1 ..= 1000",
-                        ));
-                    }
-                }
-                if let Some(sp) = &s.spacing {
-                    pos(sp, &format!("control.set `{}` spacing", s.name))?;
-                }
-                if let Some(r) = &s.radius {
-                    pos(r, &format!("control.set `{}` radius", s.name))?;
-                }
-                pos(&s.scale, &format!("control.set `{}` scale", s.name))?;
-                let wv = *s.w_v.get_ref();
-                if !(wv >= 0.0 && wv.is_finite()) {
-                    return Err(self.range_error(s.w_v.span(), "w_v", wv, "must be ≥ 0 and finite (1/s)"));
-                }
-                if let Some(r) = &s.recording {
-                    let e = *r.every.get_ref();
-                    if e < 1 {
-                        return Err(self.range_error(r.every.span(), "recording.every", e, "must be ≥ 1"));
-                    }
-                }
-            }
+            super::control_sets::check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
         }
         Ok(())
     }
