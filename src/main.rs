@@ -26,8 +26,9 @@ struct Cli {
 enum Command {
     /// Run a scene and print a summary (`--out DIR` also writes DIR/summary.json).
     Run {
-        /// A scene file (`.toml`, see data/scenes/) or a built-in scene: cavity, dam_break, t_junction.
-        #[arg(default_value = "cavity")]
+        /// A scene file (`.toml`, see data/scenes/) or a built-in scene: t_junction (the paper's
+        /// Fig. 5 with detail-preserving control, the default), cavity, dam_break.
+        #[arg(default_value = "t_junction")]
         scene: String,
         /// Output folder: DIR/run.dfd (frame dump) and DIR/summary.json.
         #[arg(long)]
@@ -42,8 +43,9 @@ enum Command {
         /// Simulated time to stop at, in s (default: the scene's duration).
         #[arg(long)]
         until: Option<f64>,
-        /// Cells along each edge of the cavity, or across the dam-break column
-        /// (default: 64 for the cavity, 24 for the dam break).
+        /// Cells along each edge of the cavity, across the dam-break column, or
+        /// n of the 2n × n × n T-junction (default: 64 for the cavity, 24 for
+        /// the dam break, 48 for the T-junction; the paper's is 120).
         #[arg(long)]
         resolution: Option<usize>,
         /// Reynolds number of the cavity.

@@ -84,7 +84,7 @@ fn bad_input_is_refused_with_a_message_naming_it() {
 #[test]
 fn an_unstable_set_up_is_refused_before_running() {
     // Re = 1e6 on 16 cells: tau would sit within 1e-3 of 0.5 without LES.
-    let out = detailflow(&["run", "--resolution", "16", "--reynolds", "1000000"]);
+    let out = detailflow(&["run", "cavity", "--resolution", "16", "--reynolds", "1000000"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -33,7 +33,9 @@ pub fn run(
         let path = std::path::Path::new(scene);
         if let AnyScene::Sph(s) = AnyScene::read(path)? {
             if checkpointing.resume || checkpointing.every.is_some() {
-                bail!("{scene}: --checkpoint and --resume apply to lattice Boltzmann runs; SPH runs start from the scene");
+                bail!(
+                    "{scene}: --checkpoint and --resume apply to lattice Boltzmann runs; SPH runs start from the scene"
+                );
             }
             return run_sph(*s, out, fps, threads, until);
         }

@@ -152,6 +152,10 @@ pub fn parse_control(name: &str) -> Result<Option<ControlMode>, String> {
     }
 }
 
+/// Cells across the built-in T-junction when no resolution is given (the
+/// lattice is 2n × n × n; the paper's is n = 120).
+pub const DEFAULT_T_JUNCTION_RESOLUTION: usize = 48;
+
 /// A built-in scene ready to run: its solver, units, length and how to report it.
 pub enum Prepared {
     Cavity(Cavity),
@@ -221,8 +225,12 @@ impl Prepared {
                 Prepared::DamBreak(d)
             }
             BuiltinScene::TJunction => {
+                // the command's default: 96 × 48 × 48 cells for 0.8 s (seconds on two
+                // cores); `--resolution 120` is the paper's 240 × 120 × 120
                 let mut t = super::TJunction {
                     control,
+                    resolution: DEFAULT_T_JUNCTION_RESOLUTION,
+                    duration: 0.8,
                     ..super::TJunction::default()
                 };
                 if let Some(r) = resolution {
