@@ -284,7 +284,9 @@ impl FreeSurface {
         let normal_reconstruction = self.config.normal_reconstruction;
         self.recon.resize(interface.len(), Rebuilt::default());
         let view: &Lattice = lattice;
-        par.for_each_chunk_mut(&mut self.recon, CHUNK, |first, out| {
+        // a few work items per thread however small the surface, so both threads share it
+        let chunk = interface.len().div_ceil(4 * par.thread_count()).clamp(MIN_CHUNK, MAX_CHUNK);
+        par.for_each_chunk_mut(&mut self.recon, chunk, |first, out| {
             for (k, r) in out.iter_mut().enumerate() {
                 // the cells are scattered over the surface: their populations
                 // are fetched a few cells ahead, so the loads overlap
@@ -554,8 +556,11 @@ fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
     out.extend_from_slice(&b[j..]);
 }
 
-/// Interface cells per parallel work item.
-const CHUNK: usize = 1024;
+/// Interface cells per parallel work item: at least (the hand-off costs a
+/// few microseconds) ...
+const MIN_CHUNK: usize = 128;
+/// ... and at most.
+const MAX_CHUNK: usize = 1024;
 
 /// How many interface cells ahead [`prefetch_cell`] runs.
 const PREFETCH_AHEAD: usize = 6;
