@@ -12,6 +12,7 @@
 //! | `forces.rs` | gravity, viscosity, CFL step, XSPH, integration | Monaghan 2005; CFL |
 //! | `solvers/` | [`PressureSolver`]: Müller EOS, WCSPH Tait, DFSPH | Müller eq. 12; B&T 2007 eq. 6; B&K 2015 |
 //! | `boundary.rs` | [`Boundary`]: Akinci 2012 particles, volumes ψ/ρ0; tank walls; points + normals | Akinci eq. 4 |
+//! | `boundary_mesh.rs` | [`Boundary::add_mesh`]: walls on closed meshes (obstacle or container); [`mesh_lattice`]: fluid in a mesh | Akinci 2012 §3 |
 //! | `solver.rs` | [`SphSolver`]: the step as timed stages; CFL; stability guard | — |
 //!
 //! Units are SI. Storage is `f32`; particle loops run over the chunks of the
@@ -36,6 +37,7 @@
 //! ```
 
 mod boundary;
+mod boundary_mesh;
 mod density;
 mod forces;
 mod grid;
@@ -47,6 +49,7 @@ mod solver;
 pub mod solvers;
 
 pub use boundary::{box_lattice, Boundary};
+pub use boundary_mesh::{mesh_lattice, MeshSampleError, MeshWall};
 pub use density::{compression, densities, BoundaryView};
 pub use forces::cfl_dt;
 pub use grid::{Grid, OutsideGrid};
