@@ -13,6 +13,7 @@
 //! | `solvers/` | [`PressureSolver`]: Müller EOS, WCSPH Tait, DFSPH | Müller eq. 12; B&T 2007 eq. 6; B&K 2015 |
 //! | `boundary.rs` | [`Boundary`]: Akinci 2012 particles, volumes ψ/ρ0; tank walls; points + normals | Akinci eq. 4 |
 //! | `boundary_mesh.rs` | [`Boundary::add_mesh`]: walls on closed meshes (obstacle or container); [`mesh_lattice`]: fluid in a mesh | Akinci 2012 §3 |
+//! | `surface_tension.rs` | optional surface tension: cohesion kernel, normals, curvature, `K_ij` | Akinci 2013 eqs. 1–6 |
 //! | `solver.rs` | [`SphSolver`]: the step as timed stages; CFL; stability guard | — |
 //!
 //! Units are SI. Storage is `f32`; particle loops run over the chunks of the
@@ -47,6 +48,7 @@ mod particles;
 mod shared;
 mod solver;
 pub mod solvers;
+mod surface_tension;
 
 pub use boundary::{box_lattice, Boundary};
 pub use boundary_mesh::{mesh_lattice, MeshSampleError, MeshWall};
@@ -58,3 +60,4 @@ pub use neighbours::{select_scalar, select_simd, Candidates, Chunk, NeighbourLis
 pub use particles::{core, Attr, Particles};
 pub use solver::{OnViolation, SphConfig, SphError, SphSolver, StepReport};
 pub use solvers::{Dfsph, DfsphConfig, Muller, PressureSolver, SolveStats, StateEquation, Tait};
+pub use surface_tension::Cohesion;

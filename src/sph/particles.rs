@@ -44,10 +44,14 @@ pub enum Attr {
     ControlX,
     ControlY,
     ControlZ,
+    /// Surface normal of Akinci et al. 2013, x/y/z (only with surface tension).
+    NormalX,
+    NormalY,
+    NormalZ,
 }
 
 impl Attr {
-    pub const COUNT: usize = 13;
+    pub const COUNT: usize = 16;
     pub const ALL: [Attr; Attr::COUNT] = [
         Attr::Pressure,
         Attr::Factor,
@@ -62,6 +66,9 @@ impl Attr {
         Attr::ControlX,
         Attr::ControlY,
         Attr::ControlZ,
+        Attr::NormalX,
+        Attr::NormalY,
+        Attr::NormalZ,
     ];
     fn slot(self) -> usize {
         self as usize

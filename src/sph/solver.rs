@@ -5,7 +5,7 @@
 //! 2. **density** — densities and per-pair kernel gradients;
 //! 3. **pressure** (first part) — the solver's `before_forces` (DFSPH: α and
 //!    the divergence-free solve);
-//! 4. **forces** — gravity and viscosity, the CFL time step, `v ← v + dt a`;
+//! 4. **forces** — gravity, viscosity and (when asked) surface tension, the CFL time step, `v ← v + dt a`;
 //! 5. **pressure** — the solver corrects `v` (constant density / state equation);
 //! 6. **forces** — XSPH when asked;
 //! 7. **integrate** — `x ← x + dt v`;
@@ -22,6 +22,7 @@ use super::kernels::{lattice_volume, Kernel};
 use super::neighbours::NeighbourLists;
 use super::particles::{core, Attr, Particles};
 use super::solvers::{PressureSolver, SolveCtx, SolveStats};
+use super::surface_tension;
 use crate::metrics::{Stage, StageTimers};
 use crate::par::Par;
 use thiserror::Error;
@@ -64,6 +65,9 @@ pub struct SphConfig {
     /// [`SphSolver::add_fluid`]) that survives reordering and removal; needed to record a
     /// subset of the particles as control particles (paper §3.1). Default false.
     pub track_ids: bool,
+    /// Surface tension γ of Akinci et al. 2013 (`surface_tension.rs`); `None` or 0
+    /// leaves the pass and its normal attributes out. Default `None`.
+    pub surface_tension: Option<f32>,
 }
 
 impl SphConfig {
@@ -84,6 +88,7 @@ impl SphConfig {
             density_band: [0.05, 1.5],
             on_violation: OnViolation::Stop,
             track_ids: false,
+            surface_tension: None,
         }
     }
 
@@ -121,6 +126,11 @@ impl SphConfig {
         }
         if !(self.density_band[0] < 1.0 && self.density_band[1] > 1.0) {
             return bad(format!("density_band {:?} must contain 1", self.density_band));
+        }
+        if let Some(g) = self.surface_tension {
+            if !(g >= 0.0 && g.is_finite()) {
+                return bad(format!("surface_tension = {g} must be a finite γ >= 0 (or left out)"));
+            }
         }
         if self.viscosity < 0.0 || self.xsph < 0.0 {
             return bad("viscosity and xsph must not be negative".into());
@@ -222,6 +232,9 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         }
         if config.track_ids {
             attrs.push(Attr::Id);
+        }
+        if config.surface_tension.is_some_and(|g| g > 0.0) {
+            attrs.extend(surface_tension::ATTRS);
         }
         let (lo, hi) = config.domain;
         Ok(Self {
@@ -401,7 +414,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             solver.before_forces(particles, &ctx, &mut report.solve)
         });
         let dt = t.time(Stage::SphForces, || {
-            let (a2, v2) = forces::non_pressure(
+            let (mut a2, v2) = forces::non_pressure(
                 particles,
                 ctx.lists,
                 c.gravity,
@@ -410,6 +423,10 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                 c.radius(),
                 par,
             );
+            if let Some(gamma) = c.surface_tension.filter(|&g| g > 0.0) {
+                let h = c.radius();
+                a2 = surface_tension::add(particles, ctx.lists, gamma, c.rest_density, self.volume, h, par);
+            }
             let dt = forces::cfl_dt(c.cfl, c.spacing, v2, a2, c.dt_min, c.dt_max);
             forces::kick(particles, dt, par);
             dt
