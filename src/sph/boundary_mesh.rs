@@ -48,8 +48,9 @@
 //! let tank = TriMesh::cuboid(Vec3::ZERO, Vec3::splat(0.4));
 //! let n = walls.add_mesh(&tank, 0.05, MeshWall::Container, 1).unwrap();
 //! assert_eq!(n, walls.len());
-//! // the container's normals point inwards: up on its floor
-//! let floor: Vec<usize> = (0..n).filter(|&b| walls.position(b)[1] == 0.0).collect();
+//! // the container's normals point inwards: up on its floor (away from its edges)
+//! let on_floor = |p: [f32; 3]| p[1] == 0.0 && [p[0], p[2]].iter().all(|&v| v > 0.01 && v < 0.39);
+//! let floor: Vec<usize> = (0..n).filter(|&b| on_floor(walls.position(b))).collect();
 //! assert!(floor.len() > 40 && floor.iter().all(|&b| walls.normal(b)[1] > 0.5));
 //! ```
 
