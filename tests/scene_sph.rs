@@ -131,6 +131,11 @@ fn out_of_range_spacing_names_the_range() {
     );
     let e = parse(&BASE.replace("spacing = 0.02", "spacing = -0.02")).unwrap_err();
     assert!(e.contains("`sph.spacing` = -0.02"), "{e}");
+    let e = parse(&BASE.replace("[sph]\n", "[sph]\nsurface_tension = -1.0\n")).unwrap_err();
+    assert!(
+        e.contains("test.toml:13: `sph.surface_tension` = -1: accepted range 0 ..= 10"),
+        "{e}"
+    );
     let e = parse(&BASE.replace("[sph]\n", "[sph]\ncfl = 1.5\n")).unwrap_err();
     assert!(
         e.contains("test.toml:13: `sph.cfl` = 1.5: accepted range (0, 1]"),
@@ -267,4 +272,22 @@ fn mesh_liquid_and_obstacles_are_sampled() {
         added > 4 * 20 * 4 && added < 4 * 20 * 4 + 200,
         "{added} obstacle particles"
     );
+}
+
+/// `sph.surface_tension` switches the Akinci 2013 pass on, and only then are
+/// the particle normals allocated.
+#[test]
+fn surface_tension_is_allocated_only_when_asked_for() {
+    let par = Par::Seq;
+    for (gamma, want) in [(0.0, false), (0.05, true)] {
+        let s = parse(&BASE.replace("[sph]\n", &format!("[sph]\nsurface_tension = {gamma}\n"))).unwrap();
+        let Pressure::Dfsph(c) = s.pressure() else {
+            panic!("dfsph is the default")
+        };
+        let mut w = s.world(Dfsph::new(c), &par).unwrap();
+        for _ in 0..5 {
+            w.step(&par).unwrap();
+        }
+        assert_eq!(w.sph.particles().has(Attr::NormalX), want, "gamma {gamma}");
+    }
 }

@@ -285,7 +285,10 @@ impl FreeSurface {
         self.recon.resize(interface.len(), Rebuilt::default());
         let view: &Lattice = lattice;
         // a few work items per thread however small the surface, so both threads share it
-        let chunk = interface.len().div_ceil(4 * par.thread_count()).clamp(MIN_CHUNK, MAX_CHUNK);
+        let chunk = interface
+            .len()
+            .div_ceil(4 * par.thread_count())
+            .clamp(MIN_CHUNK, MAX_CHUNK);
         par.for_each_chunk_mut(&mut self.recon, chunk, |first, out| {
             for (k, r) in out.iter_mut().enumerate() {
                 // the cells are scattered over the surface: their populations

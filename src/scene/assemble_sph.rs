@@ -9,7 +9,8 @@
 //!   obstacle), tank walls ([`Boundary::add_tank`]) and box obstacles are the
 //!   same lattice continued `⌈h/d⌉ = 2` layers into the solid, so they take
 //!   the fluid volume V (exact ρ0 next to them). Sphere and mesh obstacles
-//!   are surface samples at `d` with Akinci's volumes.
+//!   are shells of surface samples at `d`, `WALL_LAYERS` deep, with Akinci's
+//!   volumes.
 //! * **Domain.** Particles must stay inside the tank grown by its walls and
 //!   one support radius (`walls = "open_top"`: one more tank height above;
 //!   `"none"`: the box `[0, size]`); a particle that leaves stops the run.
@@ -26,7 +27,8 @@ use crate::control::{ControlConfig, ControlMode, SphControl};
 use crate::geometry::{read_closed_mesh, sample_surface, Aabb, Shape};
 use crate::par::Par;
 use crate::sph::{
-    Boundary, CubicSpline, DfsphConfig, Muller, PressureSolver, SphConfig, SphError, SphSolver, StepReport, Tait,
+    Boundary, CubicSpline, DfsphConfig, MeshWall, Muller, PressureSolver, SphConfig, SphError, SphSolver, StepReport,
+    Tait,
 };
 use glam::Vec3;
 use std::sync::Arc;
@@ -163,6 +165,8 @@ impl SphScene {
         cfg.dt_min = *f.sph.dt_min.get_ref() as f32;
         cfg.dt_max = *f.sph.dt_max.get_ref() as f32;
         cfg.xsph = *f.sph.xsph.get_ref() as f32;
+        let gamma = *f.sph.surface_tension.get_ref() as f32;
+        cfg.surface_tension = (gamma > 0.0).then_some(gamma);
         // state equations are explicit in the pressure: dt ≤ 0.4 h / c
         let c = match self.pressure() {
             Pressure::Dfsph(_) => None,
@@ -264,11 +268,25 @@ impl SphScene {
                     }
                     b.add_lattice_points(&pts);
                 }
-                shape => {
-                    let s = sample_surface(&shape, d)
+                // Curved obstacles are shells of surface samples, WALL_LAYERS deep into the
+                // solid: one sheet lets particles through (the fluid next to it starts ~15 %
+                // too dense, and the pressure solve throws it at the sheet).
+                Shape::Mesh(m) => {
+                    b.add_mesh(m.mesh(), d as f32, MeshWall::Obstacle, WALL_LAYERS)
                         .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
-                    let pts: Vec<[f32; 3]> = s.points.iter().map(|p| p.to_array()).collect();
-                    let nrm: Vec<[f32; 3]> = s.normals.iter().map(|p| p.to_array()).collect();
+                }
+                Shape::Sphere { centre, radius } => {
+                    let (mut pts, mut nrm) = (Vec::new(), Vec::new());
+                    for k in 0..WALL_LAYERS {
+                        let r = radius - k as f32 * d as f32;
+                        if r <= 0.0 {
+                            break;
+                        }
+                        let s = sample_surface(&Shape::Sphere { centre, radius: r }, d as f32)
+                            .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
+                        pts.extend(s.points.iter().map(|p| p.to_array()));
+                        nrm.extend(s.normals.iter().map(|p| p.to_array()));
+                    }
                     b.add_points(&pts, &nrm);
                 }
             }

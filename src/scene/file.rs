@@ -82,6 +82,8 @@
 //! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
 //!                               #   c = sound_speed or √stiffness)
 //! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
+//! surface_tension = 0.0         # Akinci 2013 cohesion + curvature γ, 0 ..= 10 (0 leaves it out;
+//!                               #   the normals are then not allocated)
 //!
 //! [[liquid]]                    # initial liquid: box, sphere or closed mesh (OBJ/STL/PLY, metres),
 //! box = { min = [0.0, 0.0, 0.0], max = [0.4, 0.8, 0.4] }   # sampled on the particle lattice

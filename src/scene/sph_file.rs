@@ -88,6 +88,8 @@ pub struct SphParams {
     pub dt_max: Spanned<f64>,
     #[serde(default = "zero")]
     pub xsph: Spanned<f64>,
+    #[serde(default = "zero")]
+    pub surface_tension: Spanned<f64>,
 }
 
 fn dfsph() -> Spanned<String> {
@@ -444,6 +446,15 @@ impl SphScene {
         let x = *s.xsph.get_ref();
         if !(0.0..=1.0).contains(&x) {
             return Err(self.range_error(s.xsph.span(), "sph.xsph", x, "accepted range 0 ..= 1"));
+        }
+        let st = *s.surface_tension.get_ref();
+        if !(0.0..=10.0).contains(&st) {
+            return Err(self.range_error(
+                s.surface_tension.span(),
+                "sph.surface_tension",
+                st,
+                "accepted range 0 ..= 10 (Akinci 2013 γ; 0 leaves it out)",
+            ));
         }
         if f.liquid.is_empty() {
             return Err(self.build("an SPH scene needs at least one [[liquid]] shape".into()));
