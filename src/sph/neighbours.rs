@@ -106,6 +106,12 @@ impl NeighbourLists {
         &mut self.chunks[..self.used]
     }
 
+    /// Number of particles the lists were built for (every listed fluid
+    /// neighbour index is below it).
+    pub fn particles(&self) -> usize {
+        self.chunks().last().map_or(0, |c| c.end)
+    }
+
     /// Total number of fluid pairs (each unordered pair counts twice).
     pub fn fluid_pairs(&self) -> usize {
         self.chunks().iter().map(|c| c.idx.len()).sum()

@@ -19,11 +19,26 @@
 //!   accumulated stiffness `κ` (B&K 2017 §3.4). The accumulated `κ` of the
 //!   constant-density solve is the pressure: `p_i = −κ_i ρ_i² / ρ0`.
 
+use super::jacobi::{divergence_scalar, divergence_v4, stiffness_scalar, stiffness_v4, Row};
 use super::{PressureSolver, SolveCtx, SolveStats};
 use crate::par::Par;
+use crate::sph::neighbours::Chunk;
 use crate::sph::neighbours::NeighbourLists;
 use crate::sph::particles::{Attr, Particles};
 use crate::sph::shared::{for_chunks, put, Out, PerChunk};
+use pulp::x86::V4;
+use std::ops::Range;
+
+/// The fluid pairs `r` of a chunk.
+#[inline(always)]
+fn row(ch: &Chunk, r: Range<usize>) -> Row<'_> {
+    Row {
+        idx: &ch.idx[r.clone()],
+        gx: &ch.gx[r.clone()],
+        gy: &ch.gy[r.clone()],
+        gz: &ch.gz[r],
+    }
+}
 
 /// DFSPH settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -194,38 +209,48 @@ fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32) -> f64 {
         Mode::Density => 1.0 / (dt * dt),
         Mode::Divergence => 1.0 / dt,
     };
+    let simd = V4::try_new();
+    assert_eq!(ctx.lists.particles(), vx.len(), "neighbour lists of other particles");
     for_chunks(ctx.par, ctx.lists, |ci, ch| {
         // SAFETY: chunks cover disjoint particle ranges.
         let (pred, stiff) = unsafe { (opred.range(ch.begin..ch.end), ostiff.range(ch.begin..ch.end)) };
-        let mut sum = 0.0f64;
-        for k in 0..ch.end - ch.begin {
-            let i = ch.begin + k;
-            let (vix, viy, viz) = (vx[i], vy[i], vz[i]);
-            let mut s = 0.0f32;
-            let fl = ch.fluid(k);
-            let nf = fl.len();
-            let (idx, gx, gy, gz) = (&ch.idx[fl.clone()], &ch.gx[fl.clone()], &ch.gy[fl.clone()], &ch.gz[fl]);
-            for q in 0..nf {
-                let j = idx[q] as usize;
-                s += (vix - vx[j]) * gx[q] + (viy - vy[j]) * gy[q] + (viz - vz[j]) * gz[q];
-            }
-            let nb = ch.boundary(k).len();
-            let sb = vix * ch.bsx[k] + viy * ch.bsy[k] + viz * ch.bsz[k];
-            let div = volume * s + sb;
-            let b = match mode {
-                Mode::Density => (rho[i] * inv_rho0 + dt * div - 1.0).max(0.0),
-                Mode::Divergence => {
-                    if nf + nb < MIN_NEIGHBOURS_DIVERGENCE {
-                        0.0
-                    } else {
-                        div.max(0.0)
-                    }
+        // the particle loop, expanded once per body of the pair sum
+        macro_rules! rows {
+            ($div_of:expr) => {{
+                let div_of = $div_of;
+                let mut sum = 0.0f64;
+                for k in 0..ch.end - ch.begin {
+                    let i = ch.begin + k;
+                    let vi = [vx[i], vy[i], vz[i]];
+                    let fl = ch.fluid(k);
+                    let nf = fl.len();
+                    let s = div_of(row(ch, fl), vi);
+                    let nb = ch.boundary(k).len();
+                    let sb = vi[0] * ch.bsx[k] + vi[1] * ch.bsy[k] + vi[2] * ch.bsz[k];
+                    let div = volume * s + sb;
+                    let b = match mode {
+                        Mode::Density => (rho[i] * inv_rho0 + dt * div - 1.0).max(0.0),
+                        Mode::Divergence => {
+                            if nf + nb < MIN_NEIGHBOURS_DIVERGENCE {
+                                0.0
+                            } else {
+                                div.max(0.0)
+                            }
+                        }
+                    };
+                    pred[k] = b;
+                    stiff[k] = b * alpha[i] * scale;
+                    sum += b as f64;
                 }
-            };
-            pred[k] = b;
-            stiff[k] = b * alpha[i] * scale;
-            sum += b as f64;
+                sum
+            }};
         }
+        let sum = match simd {
+            // SAFETY: the lists were built for these particles (every index <
+            // n), and the density pass sized the gradients to the pairs.
+            Some(simd) => simd.vectorize(|| rows!(|r, vi| unsafe { divergence_v4(simd, r, vi, [vx, vy, vz]) })),
+            None => rows!(|r, vi| divergence_scalar(r, vi, [vx, vy, vz])),
+        };
         put(&osum, ci, sum);
     });
     sums.values(ctx.lists.chunks().len()).iter().sum()
@@ -238,6 +263,8 @@ fn apply(p: &mut Particles, lists: &NeighbourLists, acc: Attr, volume: f32, dt: 
     let stiff = &*extra[Attr::Stiffness as usize].take().unwrap();
     let oacc = Out::new(extra[acc as usize].take().unwrap());
     let (ovx, ovy, ovz) = (Out::new(vx), Out::new(vy), Out::new(vz));
+    let simd = V4::try_new();
+    assert_eq!(lists.particles(), stiff.len(), "neighbour lists of other particles");
     for_chunks(par, lists, |_, ch| {
         // SAFETY: chunks cover disjoint particle ranges; v is only written here.
         let (vx, vy, vz, acc) = unsafe {
@@ -248,22 +275,24 @@ fn apply(p: &mut Particles, lists: &NeighbourLists, acc: Attr, volume: f32, dt: 
                 oacc.range(ch.begin..ch.end),
             )
         };
-        for k in 0..ch.end - ch.begin {
-            let ki = stiff[ch.begin + k];
-            let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
-            let fl = ch.fluid(k);
-            let (idx, gx, gy, gz) = (&ch.idx[fl.clone()], &ch.gx[fl.clone()], &ch.gy[fl.clone()], &ch.gz[fl]);
-            for q in 0..idx.len() {
-                let f = ki + stiff[idx[q] as usize];
-                s0 += f * gx[q];
-                s1 += f * gy[q];
-                s2 += f * gz[q];
-            }
-            let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
-            vx[k] += dt * (volume * s0 + ki * b0);
-            vy[k] += dt * (volume * s1 + ki * b1);
-            vz[k] += dt * (volume * s2 + ki * b2);
-            acc[k] += ki;
+        macro_rules! rows {
+            ($sum_of:expr) => {{
+                let sum_of = $sum_of;
+                for k in 0..ch.end - ch.begin {
+                    let ki = stiff[ch.begin + k];
+                    let [s0, s1, s2] = sum_of(row(ch, ch.fluid(k)), ki);
+                    let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
+                    vx[k] += dt * (volume * s0 + ki * b0);
+                    vy[k] += dt * (volume * s1 + ki * b1);
+                    vz[k] += dt * (volume * s2 + ki * b2);
+                    acc[k] += ki;
+                }
+            }};
+        }
+        match simd {
+            // SAFETY: as in `predict`; `stiff` has one entry per particle.
+            Some(simd) => simd.vectorize(|| rows!(|r, ki| unsafe { stiffness_v4(simd, r, ki, stiff) })),
+            None => rows!(|r, ki| stiffness_scalar(r, ki, stiff)),
         }
     });
 }

@@ -18,6 +18,7 @@
 //! | [`Dfsph`] | `dfsph.rs` | Bender & Koschier 2015: divergence-free + constant-density solves |
 
 mod dfsph;
+pub mod jacobi;
 mod state_equation;
 
 pub use dfsph::{Dfsph, DfsphConfig};
