@@ -227,6 +227,11 @@ impl pulp::WithSimd for BuildChunk<'_> {
 }
 
 /// Candidates of one range: positions, their particle indices, the query.
+///
+/// The candidates are the first `idx.len()` entries; `x`, `y`, `z` may be
+/// longer (the rest of a grid's sorted positions): [`select_simd`] then loads
+/// its last, partial vector whole and masks the lanes past the range off,
+/// instead of a partial load.
 #[derive(Clone, Copy)]
 pub struct Candidates<'a> {
     pub x: &'a [f32],
@@ -324,10 +329,24 @@ pub fn select_simd<S: Simd>(simd: S, c: Candidates<'_>, out: &mut [MaybeUninit<u
     let done = xh.len() * lanes;
     let rem = n - done;
     if rem > 0 {
-        // the remainder as one partial vector (missing lanes masked off)
-        let dx = simd.sub_f32s(simd.partial_load_f32s(&c.x[done..n]), px);
-        let dy = simd.sub_f32s(simd.partial_load_f32s(&c.y[done..n]), py);
-        let dz = simd.sub_f32s(simd.partial_load_f32s(&c.z[done..n]), pz);
+        // the remainder as one vector (lanes past the range masked off below):
+        // a whole load where the position slices reach that far
+        let (dx, dy, dz) = if c.x.len().min(c.y.len()).min(c.z.len()) >= done + lanes {
+            let (xt, _) = S::as_simd_f32s(&c.x[done..done + lanes]);
+            let (yt, _) = S::as_simd_f32s(&c.y[done..done + lanes]);
+            let (zt, _) = S::as_simd_f32s(&c.z[done..done + lanes]);
+            (
+                simd.sub_f32s(xt[0], px),
+                simd.sub_f32s(yt[0], py),
+                simd.sub_f32s(zt[0], pz),
+            )
+        } else {
+            (
+                simd.sub_f32s(simd.partial_load_f32s(&c.x[done..n]), px),
+                simd.sub_f32s(simd.partial_load_f32s(&c.y[done..n]), py),
+                simd.sub_f32s(simd.partial_load_f32s(&c.z[done..n]), pz),
+            )
+        };
         let d2 = simd.add_f32s(
             simd.add_f32s(simd.mul_f32s(dx, dx), simd.mul_f32s(dy, dy)),
             simd.mul_f32s(dz, dz),
@@ -384,9 +403,9 @@ impl CellCache {
             out.reserve(b - a);
             let base = out.len();
             let c = Candidates {
-                x: &sx[a..b],
-                y: &sy[a..b],
-                z: &sz[a..b],
+                x: &sx[a..],
+                y: &sy[a..],
+                z: &sz[a..],
                 idx: &sorted[a..b],
                 p,
                 r2,
@@ -464,9 +483,24 @@ mod tests {
                 r2: 0.16,
                 skip: 4,
             };
+            // the same candidates with position slices running on (whole-vector tail loads)
+            let (xl, yl, zl) = (
+                [&x[..], &[0.5; 40]].concat(),
+                [&y[..], &[0.5; 40]].concat(),
+                [&z[..], &[0.5; 40]].concat(),
+            );
+            let cl = Candidates {
+                x: &xl,
+                y: &yl,
+                z: &zl,
+                ..c
+            };
             let mut a = vec![MaybeUninit::uninit(); n];
             let mut b = vec![MaybeUninit::uninit(); n];
+            let mut bl = vec![MaybeUninit::uninit(); n];
             let ma = select_scalar(c, &mut a);
+            let mbl = pulp::Arch::new().dispatch(Op(cl, &mut bl));
+            assert_eq!(ma, mbl, "n = {n} (long slices)");
             struct Op<'a>(Candidates<'a>, &'a mut [MaybeUninit<u32>]);
             impl pulp::WithSimd for Op<'_> {
                 type Output = usize;
@@ -477,13 +511,15 @@ mod tests {
             let mb = pulp::Arch::new().dispatch(Op(c, &mut b));
             assert_eq!(ma, mb, "n = {n}");
             // SAFETY: both functions initialised their first ma slots.
-            let (a, b): (Vec<u32>, Vec<u32>) = unsafe {
+            let (a, b, bl): (Vec<u32>, Vec<u32>, Vec<u32>) = unsafe {
                 (
                     a[..ma].iter().map(|v| v.assume_init()).collect(),
                     b[..mb].iter().map(|v| v.assume_init()).collect(),
+                    bl[..mbl].iter().map(|v| v.assume_init()).collect(),
                 )
             };
             assert_eq!(a, b, "n = {n}");
+            assert_eq!(a, bl, "n = {n} (long slices)");
         }
     }
 }
