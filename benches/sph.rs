@@ -2,8 +2,8 @@
 //!
 //! * `sph_neighbours`: grid build + neighbour lists for 125 000 particles on a
 //!   jittered lattice, support radius 2 × spacing (~29 neighbours), 1 and 2 threads;
-//! * `sph_candidates`: the SIMD candidate test against its scalar twin on one
-//!   in-cache range;
+//! * `sph_candidates`: the SIMD candidate tests (generic pulp body, AVX-512
+//!   compressed stores) against their scalar twin on one in-cache range;
 //! * `sph_dfsph_dam_break`: one DFSPH step (dt 2 ms) of the dam-break scene of
 //!   `detailflow bench` (16 000 fluid + 33 000 boundary particles), 1 and 2
 //!   threads, measured from a state 0.2 s into the collapse.
@@ -11,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use detailflow::bench::sph::{dam_break_scene, jittered_lattice};
 use detailflow::par::Par;
-use detailflow::sph::{select_scalar, select_simd, Candidates, Grid, NeighbourLists};
+use detailflow::sph::{select_scalar, select_simd, select_v4, Candidates, Grid, NeighbourLists};
 use std::mem::MaybeUninit;
 
 fn neighbours(c: &mut Criterion) {
@@ -53,7 +53,7 @@ fn candidates(c: &mut Criterion) {
         r2: 0.1,
         skip: u32::MAX,
     };
-    let mut out = vec![MaybeUninit::uninit(); n];
+    let mut out = vec![MaybeUninit::uninit(); n + 16];
     let mut g = c.benchmark_group("sph_candidates");
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function("scalar", |b| b.iter(|| select_scalar(cand, &mut out)));
@@ -66,6 +66,11 @@ fn candidates(c: &mut Criterion) {
         }
     }
     g.bench_function("simd", |b| b.iter(|| pulp::Arch::new().dispatch(Op(cand, &mut out))));
+    if let Some(v4) = pulp::x86::V4::try_new() {
+        g.bench_function("v4_compress", |b| {
+            b.iter(|| v4.vectorize(|| select_v4(v4, cand, &mut out)))
+        });
+    }
     g.finish();
 }
 

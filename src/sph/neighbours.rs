@@ -14,12 +14,15 @@
 //! `(dx² + dy²) + dz²`, no fused multiply-add, so every code path and a brute
 //! force agree bit for bit), `j ≠ i`.
 //!
-//! The candidate test is a pulp SIMD kernel ([`select_simd`]) over a grid's
-//! positions in sorted order, with a scalar twin ([`select_scalar`]) and a test
-//! that they agree; it is dispatched once per chunk.
+//! The candidate test is a pulp SIMD kernel over a grid's positions in sorted
+//! order: [`select_v4`] under AVX-512 (selected indices packed with a
+//! compress and stored whole), [`select_simd`] (generic over pulp's SIMD
+//! types) elsewhere, with a scalar twin ([`select_scalar`]) and a test that
+//! all three agree; it is dispatched once per chunk.
 
 use super::grid::Grid;
 use crate::par::Par;
+use pulp::x86::V4;
 use pulp::Simd;
 use std::mem::MaybeUninit;
 
@@ -179,13 +182,19 @@ impl NeighbourLists {
                 ch.boff.clear();
                 ch.bidx.clear();
                 ch.boff.push(0);
-                pulp::Arch::new().dispatch(BuildChunk {
+                let v4 = V4::try_new();
+                let job = BuildChunk {
                     ch,
                     pos,
                     grid,
                     boundary: boundary.map(|b| b.0),
                     r2,
-                });
+                    v4,
+                };
+                match v4 {
+                    Some(v4) => Simd::vectorize(v4, job),
+                    None => pulp::Arch::new().dispatch(job),
+                }
             }
         });
     }
@@ -198,6 +207,8 @@ struct BuildChunk<'a> {
     grid: &'a Grid,
     boundary: Option<&'a Grid>,
     r2: f32,
+    /// Set when running under AVX-512: the candidate test is [`select_v4`].
+    v4: Option<V4>,
 }
 
 impl pulp::WithSimd for BuildChunk<'_> {
@@ -210,16 +221,17 @@ impl pulp::WithSimd for BuildChunk<'_> {
             grid,
             boundary,
             r2,
+            v4,
         } = self;
         let mut fluid = CellCache::default();
         let mut wall = CellCache::default();
         #[allow(clippy::needless_range_loop)]
         for i in ch.begin..ch.end {
             let p = [pos[0][i], pos[1][i], pos[2][i]];
-            fluid.gather(simd, grid, p, r2, i as u32, &mut ch.idx);
+            fluid.gather(simd, v4, grid, p, r2, i as u32, &mut ch.idx);
             ch.off.push(ch.idx.len() as u32);
             if let Some(bg) = boundary {
-                wall.gather(simd, bg, p, r2, u32::MAX, &mut ch.bidx);
+                wall.gather(simd, v4, bg, p, r2, u32::MAX, &mut ch.bidx);
             }
             ch.boff.push(ch.bidx.len() as u32);
         }
@@ -362,6 +374,53 @@ pub fn select_simd<S: Simd>(simd: S, c: Candidates<'_>, out: &mut [MaybeUninit<u
     m
 }
 
+/// AVX-512 body of the candidate test with compressed stores: per vector the
+/// selected indices are packed in a register and stored whole at the output
+/// position, so `out` must hold at least `idx.len() + 16` slots. Same contract
+/// and result as [`select_scalar`] (same arithmetic, no FMA).
+#[inline(always)]
+pub fn select_v4(simd: V4, c: Candidates<'_>, out: &mut [MaybeUninit<u32>]) -> usize {
+    let a = simd.avx512f;
+    let n = c.idx.len();
+    let (x, y, z) = (&c.x[..n], &c.y[..n], &c.z[..n]);
+    let out = &mut out[..n + 16];
+    let (px, py, pz) = (
+        a._mm512_set1_ps(c.p[0]),
+        a._mm512_set1_ps(c.p[1]),
+        a._mm512_set1_ps(c.p[2]),
+    );
+    let r2 = a._mm512_set1_ps(c.r2);
+    let skip = a._mm512_set1_epi32(c.skip as i32);
+    let mut m = 0usize;
+    let mut q = 0usize;
+    while q < n {
+        let rem = n - q;
+        let lanes: u16 = if rem >= 16 {
+            u16::MAX
+        } else {
+            ((1u32 << rem) - 1) as u16
+        };
+        // SAFETY: the masked loads read lanes q..q + rem < n of each slice;
+        // the store writes 16 slots from m ≤ q, within out's n + 16.
+        unsafe {
+            let dx = a._mm512_sub_ps(a._mm512_maskz_loadu_ps(lanes, x.as_ptr().add(q)), px);
+            let dy = a._mm512_sub_ps(a._mm512_maskz_loadu_ps(lanes, y.as_ptr().add(q)), py);
+            let dz = a._mm512_sub_ps(a._mm512_maskz_loadu_ps(lanes, z.as_ptr().add(q)), pz);
+            let d2 = a._mm512_add_ps(
+                a._mm512_add_ps(a._mm512_mul_ps(dx, dx), a._mm512_mul_ps(dy, dy)),
+                a._mm512_mul_ps(dz, dz),
+            );
+            let ids = a._mm512_maskz_loadu_epi32(lanes, c.idx.as_ptr().add(q) as *const i32);
+            let sel = lanes & a._mm512_cmplt_ps_mask(d2, r2) & a._mm512_cmpneq_epi32_mask(ids, skip);
+            let packed = a._mm512_maskz_compress_epi32(sel, ids);
+            a._mm512_storeu_epi32(out.as_mut_ptr().add(m) as *mut i32, packed);
+            m += sel.count_ones() as usize;
+        }
+        q += 16;
+    }
+    m
+}
+
 /// The candidate ranges (in a grid's sorted order) of the 27 cells around the
 /// last cell asked for; consecutive particles mostly share a cell, so the
 /// ranges are computed once per cell, and ranges that follow each other along
@@ -385,7 +444,17 @@ impl Default for CellCache {
 impl CellCache {
     /// Append to `out` the particles of `grid` with `|x_j − p|² < r2`, except `skip`.
     #[inline(always)]
-    fn gather<S: Simd>(&mut self, simd: S, grid: &Grid, p: [f32; 3], r2: f32, skip: u32, out: &mut Vec<u32>) {
+    #[allow(clippy::too_many_arguments)]
+    fn gather<S: Simd>(
+        &mut self,
+        simd: S,
+        v4: Option<V4>,
+        grid: &Grid,
+        p: [f32; 3],
+        r2: f32,
+        skip: u32,
+        out: &mut Vec<u32>,
+    ) {
         let o = grid.origin();
         let inv = 1.0 / grid.cell_size();
         let f = [0, 1, 2].map(|a| ((p[a] - o[a]) * inv).floor());
@@ -400,7 +469,7 @@ impl CellCache {
         let sorted = grid.sorted();
         for &(a, b) in &self.ranges[..self.count] {
             let (a, b) = (a as usize, b as usize);
-            out.reserve(b - a);
+            out.reserve(b - a + 16);
             let base = out.len();
             let c = Candidates {
                 x: &sx[a..],
@@ -411,8 +480,11 @@ impl CellCache {
                 r2,
                 skip,
             };
-            let m = select_simd(simd, c, out.spare_capacity_mut());
-            // SAFETY: select_simd initialised the first m ≤ b − a spare slots.
+            let m = match v4 {
+                Some(v4) => select_v4(v4, c, out.spare_capacity_mut()),
+                None => select_simd(simd, c, out.spare_capacity_mut()),
+            };
+            // SAFETY: the selection initialised the first m ≤ b − a spare slots.
             unsafe { out.set_len(base + m) };
         }
     }
@@ -520,6 +592,13 @@ mod tests {
             };
             assert_eq!(a, b, "n = {n}");
             assert_eq!(a, bl, "n = {n} (long slices)");
+            if let Some(v4) = V4::try_new() {
+                let mut d = vec![MaybeUninit::uninit(); n + 16];
+                let md = v4.vectorize(|| select_v4(v4, c, &mut d));
+                // SAFETY: select_v4 initialised its first md slots.
+                let d: Vec<u32> = unsafe { d[..md].iter().map(|v| v.assume_init()).collect() };
+                assert_eq!(a, d, "n = {n} (compressed stores)");
+            }
         }
     }
 }
