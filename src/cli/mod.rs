@@ -7,3 +7,4 @@ pub mod replay;
 pub mod resume;
 pub mod run;
 pub mod run_sph;
+pub mod summary;

@@ -3,6 +3,7 @@
 use super::progress::Progress;
 use super::resume::{self, Checkpointing};
 use super::run_sph::run_sph;
+use super::summary;
 use anyhow::{bail, Context, Result};
 use detailflow::io::checkpoint::RunMeta;
 use detailflow::io::json::Json;
@@ -266,25 +267,12 @@ pub fn run(
             summary.set(k, v);
         }
         if let Some(c) = &world.control {
-            let st = c.stats;
             summary.set(
                 "control",
-                Json::obj()
-                    .with("mode", c.config.mode.name())
-                    .with("particles", st.particles)
-                    .with("updates", st.updates)
-                    .with("interval", c.config.interval)
-                    .with("covered_share", st.covered_share)
-                    .with("mean_coverage", st.mean_coverage)
-                    .with("high_pass_energy", st.high_pass_energy)
-                    .with("high_pass_energy_mean", st.high_pass_energy_mean)
-                    .with("controlled_cells", st.controlled_elements)
-                    .with("bytes", c.bytes()),
+                summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells"),
             );
         }
-        let path = dir.join("summary.json");
-        std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote          {}", path.display());
+        summary::write_summary(&dir, &summary)?;
     }
     Ok(RunRow {
         scene: prepared.name().to_string(),

@@ -27,6 +27,7 @@
 
 use super::progress::Progress;
 use super::run::RunRow;
+use super::summary;
 use anyhow::{bail, Context, Result};
 use detailflow::io::json::Json;
 use detailflow::io::sph_frames::SphFrames;
@@ -287,27 +288,13 @@ fn drive<P: PressureSolver>(
         if let Some(c) = &world.control {
             let st = c.stats;
             summary.set("coverage", coverage.last);
-            summary.set(
-                "control",
-                Json::obj()
-                    .with("mode", c.config.mode.name())
-                    .with("particles", st.particles)
-                    .with("updates", st.updates)
-                    .with("interval", c.config.interval)
-                    .with("covered_share", st.covered_share)
-                    .with("coverage", coverage.last)
-                    .with("coverage_start", coverage.start.unwrap_or(0.0))
-                    .with("coverage_max", coverage.max)
-                    .with("mean_coverage", st.mean_coverage)
-                    .with("high_pass_energy", st.high_pass_energy)
-                    .with("high_pass_energy_mean", st.high_pass_energy_mean)
-                    .with("controlled_particles", st.controlled_elements)
-                    .with("bytes", c.bytes()),
-            );
+            let mut record = summary::control_record(&c.config, &st, c.bytes(), "controlled_particles");
+            record.set("coverage", coverage.last);
+            record.set("coverage_start", coverage.start.unwrap_or(0.0));
+            record.set("coverage_max", coverage.max);
+            summary.set("control", record);
         }
-        let path = dir.join("summary.json");
-        std::fs::write(&path, format!("{summary}\n")).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote          {}", path.display());
+        summary::write_summary(&dir, &summary)?;
     }
     Ok(RunRow {
         scene: scene.name().to_string(),

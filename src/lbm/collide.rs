@@ -266,27 +266,52 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
         }
     }
 
-    // The remainder (< one vector) with partial loads and stores: the unused
-    // lanes read zeros (a cell at rest) and are never written back.
+    // The remainder (< one vector) through a zeroed vector on the stack: the
+    // unused lanes hold zeros (a cell at rest) and are never written back.
+    // (Cheaper than masked loads and stores: pulp makes each of those an
+    // indirect call, 40 of them per run, and runs along a surface are short.)
     let done = nb * lanes;
     if done < n {
-        let v: [S::f32s; Q] = core::array::from_fn(|p| simd.partial_load_f32s(&f[p][done..]));
+        let rem = n - done;
+        let mut buf = [Tail([0.0; TAIL]); Q];
+        for (b, src) in buf.iter_mut().zip(f.iter()) {
+            for (d, s) in b.0.iter_mut().zip(&src[done..]) {
+                *d = *s;
+            }
+        }
+        let vector = |t: &Tail| S::as_simd_f32s(&t.0[..lanes]).0[0];
+        let v: [S::f32s; Q] = core::array::from_fn(|p| vector(&buf[p]));
         let zero = simd.splat_f32s(0.0);
         let force = match force {
             Force::Uniform(g) => (simd.splat_f32s(g[0]), simd.splat_f32s(g[1]), simd.splat_f32s(g[2])),
-            Force::Field([x, y, z]) => (
-                simd.partial_load_f32s(&x[done..]),
-                simd.partial_load_f32s(&y[done..]),
-                simd.partial_load_f32s(&z[done..]),
-            ),
+            Force::Field(planes) => {
+                let [x, y, z] = planes.map(|c| {
+                    let mut t = Tail([0.0; TAIL]);
+                    t.0[..rem].copy_from_slice(&c[done..]);
+                    vector(&t)
+                });
+                (x, y, z)
+            }
             Force::None => (zero, zero, zero),
         };
         let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force);
         for (p, o) in out.into_iter().enumerate() {
-            simd.partial_store_f32s(&mut f[p][done..], o);
+            let mut t = Tail([0.0; TAIL]);
+            S::as_mut_simd_f32s(&mut t.0[..lanes]).0[0] = o;
+            for (d, s) in f[p][done..].iter_mut().zip(&t.0) {
+                *d = *s;
+            }
         }
     }
 }
+
+/// Floats of the widest vector (AVX-512).
+const TAIL: usize = 16;
+
+/// One vector's worth of floats on the stack, aligned for any vector width.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Tail([f32; TAIL]);
 
 /// The collision of one vector of cells: `v[p]` is what slot `p` holds,
 /// `force` the body force per lane; returns what each slot must hold after.

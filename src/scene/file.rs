@@ -420,16 +420,30 @@ pub struct Scene {
     pub text: String,
 }
 
+/// The text of a scene file, or [`SceneError::Read`] naming it.
+pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Scene text read against the schema `T`: unknown keys and wrong types are
+/// [`SceneError::Parse`] with toml's line, column and snippet.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Parse {
+        file: path.display().to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
 impl Scene {
     /// Read and check `path`.
     ///
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn read(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            file: path.display().to_string(),
-            source,
-        })?;
+        let text = read_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -447,10 +461,7 @@ impl Scene {
                 what: "an SPH scene: read it with `scene::AnyScene::read` or `scene::SphScene::read`".into(),
             });
         }
-        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
-            file: path.display().to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let file: SceneFile = parse_toml(text, path)?;
         let scene = Self {
             file,
             path: path.to_path_buf(),

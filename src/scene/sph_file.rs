@@ -18,7 +18,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::control_sets::check_control;
-use super::file::{Control, Output, Scene, SceneError, ShapeEntry};
+use super::file::{parse_toml, read_text, Control, Output, Scene, SceneError, ShapeEntry};
 use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::ops::Range;
@@ -169,10 +169,7 @@ impl AnyScene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn read(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            file: path.display().to_string(),
-            source,
-        })?;
+        let text = read_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -181,10 +178,7 @@ impl AnyScene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
-        let header: Header = toml::from_str(text).map_err(|e| SceneError::Parse {
-            file: path.display().to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let header: Header = parse_toml(text, path)?;
         match header.solver.as_ref().map(|s| s.get_ref().as_str()) {
             Some("sph") => Ok(Self::Sph(Box::new(SphScene::parse(text, path)?))),
             _ => Ok(Self::Lbm(Box::new(Scene::parse(text, path)?))),
@@ -198,10 +192,7 @@ impl SphScene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn read(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
-            file: path.display().to_string(),
-            source,
-        })?;
+        let text = read_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -210,10 +201,7 @@ impl SphScene {
     /// # Errors
     /// [`SceneError`] naming the file, line and key.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
-        let file: SphSceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
-            file: path.display().to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let file: SphSceneFile = parse_toml(text, path)?;
         let scene = Self {
             file,
             path: path.to_path_buf(),
