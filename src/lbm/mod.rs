@@ -25,6 +25,7 @@ pub mod lattice;
 pub mod shapes;
 pub mod solver;
 pub mod stream;
+mod survey;
 pub mod tracers;
 pub mod units;
 
