@@ -333,7 +333,22 @@ impl FreeSurface {
         for (k, &x) in self.interface.iter().enumerate() {
             let rho = self.recon[k].rho;
             let m = mass[x as usize];
-            if m > (1.0 + kappa) * rho {
+            // (the neighbour kinds were seen by the survey, flags have not changed since)
+            let seen = self.recon[k].neighbours;
+            let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
+            if !liquid_nb {
+                // A one-cell droplet empties whatever its mass (it goes to the
+                // surface as stray excess, counted in `redistributed_mass`). Were it
+                // allowed to fill when m > (1+κ)ρ, its gas neighbours would join as
+                // empty interface cells, empty again and hand their mass back: a
+                // three-step cycle fluid → interface → isolated interface in which
+                // the droplet never empties and gains speed every cycle until the
+                // run diverges (it stopped the large dam break at step 2600).
+                self.emptied.push(x);
+            } else if m > (1.0 + kappa) * rho && (fluid_nb || !gas_nb) {
+                // (a droplet cell without fluid neighbours does not fill either: its
+                // gas neighbours would join empty and the same cycle would start; it
+                // keeps its mass and drains through its interface neighbours)
                 self.filled.push(x);
             } else if m < -kappa * rho {
                 self.emptied.push(x);
@@ -343,10 +358,7 @@ impl FreeSurface {
                 // one with no gas neighbour and nearly full fills. Without them an
                 // isolated cell keeps gaining speed from gravity: it exchanges no
                 // mass, so nothing moves it and nothing stops it.
-                // (the neighbour kinds were seen by the survey, flags have not changed since)
-                let seen = self.recon[k].neighbours;
-                let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
-                if !liquid_nb || (!fluid_nb && m < 0.1 * rho) {
+                if !fluid_nb && m < 0.1 * rho {
                     self.emptied.push(x);
                 } else if !gas_nb && m > 0.9 * rho {
                     self.filled.push(x);
