@@ -8,9 +8,9 @@
 //! seconds of track time (`scale` = track seconds per step), windows and
 //! fades in steps.
 
-use super::control_sets::{build_set, SceneRef, SetUnits};
+use super::control_sets::{build_sets, SceneRef, SetUnits};
 use super::file::{FaceKind, Scene, SceneError, ShapeEntry};
-use crate::control::{ControlConfig, ControlMode, LbmControl};
+use crate::control::{ControlConfig, LbmControl};
 use crate::geometry::{read_closed_mesh, Aabb, Shape};
 use crate::lbm::shapes::shape_mask;
 use crate::lbm::{
@@ -199,16 +199,7 @@ impl Scene {
             path: &self.path,
             line: &line,
         };
-        let sets = c
-            .set
-            .iter()
-            .map(|e| build_set(e, &units, &at, par))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mode = match c.mode.as_str() {
-            "off" => ControlMode::Off,
-            "direct" => ControlMode::Direct,
-            _ => ControlMode::DetailPreserving,
-        };
+        let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {
             mode,
             interval: c.interval_or(32),

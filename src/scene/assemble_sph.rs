@@ -20,10 +20,10 @@
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::control_sets::{build_set, SceneRef, SetUnits};
+use super::control_sets::{build_sets, SceneRef, SetUnits};
 use super::file::{SceneError, ShapeEntry};
 use super::sph_file::{SphScene, Walls};
-use crate::control::{ControlConfig, ControlMode, SphControl};
+use crate::control::{ControlConfig, SphControl};
 use crate::geometry::{read_closed_mesh, sample_surface, Aabb, Shape};
 use crate::par::Par;
 use crate::sph::{
@@ -382,16 +382,7 @@ impl SphScene {
             path: &self.path,
             line: &line,
         };
-        let sets = c
-            .set
-            .iter()
-            .map(|e| build_set(e, &units, &at, par))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mode = match c.mode.as_str() {
-            "off" => ControlMode::Off,
-            "direct" => ControlMode::Direct,
-            _ => ControlMode::DetailPreserving,
-        };
+        let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {
             mode,
             interval: c.interval_or(1),

@@ -15,7 +15,7 @@ use super::file::{Control, SceneError, SetEntry};
 use crate::control::functions::MovingSphere;
 use crate::control::mesh_target::{frame_paths, read_mesh_sequence, MeshTarget};
 use crate::control::recorded::{read_recording, Selection};
-use crate::control::{ControlSet, Keys, Motion, SetParams, Timing};
+use crate::control::{ControlMode, ControlSet, Keys, Motion, SetParams, Timing};
 use crate::geometry::TriMesh;
 use crate::par::Par;
 use std::path::{Path, PathBuf};
@@ -55,6 +55,26 @@ fn scaled(mesh: TriMesh, by: f32) -> Result<TriMesh, String> {
         *p /= by;
     }
     TriMesh::new(pos, tris).map_err(|e| e.to_string())
+}
+
+/// Every `[[control.set]]` of `c` ([`build_set`]) and the control mode it names.
+pub(crate) fn build_sets(
+    c: &Control,
+    u: &SetUnits,
+    at: &SceneRef<'_>,
+    par: &Par,
+) -> Result<(Vec<ControlSet>, ControlMode), SceneError> {
+    let sets = c
+        .set
+        .iter()
+        .map(|e| build_set(e, u, at, par))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mode = match c.mode.as_str() {
+        "off" => ControlMode::Off,
+        "direct" => ControlMode::Direct,
+        _ => ControlMode::DetailPreserving,
+    };
+    Ok((sets, mode))
 }
 
 /// One control set of a scene file.
