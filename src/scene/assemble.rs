@@ -9,16 +9,15 @@
 //! fades in steps.
 
 use super::control_sets::{build_sets, SceneRef, SetUnits};
-use super::file::{FaceKind, Scene, SceneError, ShapeEntry};
+use super::file::{read_shape, FaceKind, Scene, SceneError, ShapeEntry};
 use crate::control::{ControlConfig, LbmControl};
-use crate::geometry::{read_closed_mesh, Aabb, Shape};
+use crate::geometry::Shape;
 use crate::lbm::shapes::shape_mask;
 use crate::lbm::{
     Collision, Face, FreeSurfaceConfig, LatticeUnits, LbmConfig, LbmSolver, Limits, Phase, PhysicalParams,
 };
 use crate::par::Par;
 use glam::Vec3;
-use std::sync::Arc;
 
 impl Scene {
     fn build_error(&self, what: impl Into<String>) -> SceneError {
@@ -71,44 +70,7 @@ impl Scene {
     }
 
     fn shape(&self, e: &ShapeEntry, table: &str, i: usize) -> Result<Shape, SceneError> {
-        let dx = self.dx() as f32;
-        let v = |p: [f64; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / dx;
-        if let Some(b) = &e.cuboid {
-            let b = b.get_ref();
-            if (0..3).any(|a| !(b.max[a] > b.min[a])) {
-                return Err(self.build_error(format!(
-                    "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
-                    i + 1,
-                    b.min,
-                    b.max
-                )));
-            }
-            return Ok(Shape::Box(Aabb::new(v(b.min), v(b.max))));
-        }
-        if let Some(s) = &e.sphere {
-            let s = s.get_ref();
-            return Ok(Shape::Sphere {
-                centre: v(s.centre),
-                radius: (*s.radius.get_ref() / self.dx()) as f32,
-            });
-        }
-        let m = e.mesh.as_ref().expect("checked: exactly one shape");
-        let path = self.relative(m.get_ref());
-        let closed = read_closed_mesh(&path).map_err(|err| {
-            self.build_error(format!(
-                "[[{table}]] entry {} (line {}): {err}",
-                i + 1,
-                self.line(m.span().start)
-            ))
-        })?;
-        // metres to cell units
-        let (mut pos, tris) = closed.mesh().clone().into_parts();
-        for p in &mut pos {
-            *p /= dx;
-        }
-        let mesh = crate::geometry::TriMesh::new(pos, tris).map_err(|e| self.build_error(e.to_string()))?;
-        let closed = crate::geometry::ClosedMesh::new(mesh).map_err(|e| self.build_error(e.to_string()))?;
-        Ok(Shape::Mesh(Arc::new(closed)))
+        read_shape(e, table, i, self.dx(), &self.path, &self.text)
     }
 
     fn mask(&self, s: &LbmSolver, e: &ShapeEntry, table: &str, i: usize, par: &Par) -> Result<Vec<bool>, SceneError> {

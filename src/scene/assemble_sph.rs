@@ -21,17 +21,16 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::control_sets::{build_sets, SceneRef, SetUnits};
-use super::file::{SceneError, ShapeEntry};
+use super::file::{read_shape, SceneError, ShapeEntry};
 use super::sph_file::{SphScene, Walls};
 use crate::control::{ControlConfig, SphControl};
-use crate::geometry::{read_closed_mesh, sample_surface, Aabb, Shape};
+use crate::geometry::{sample_surface, Shape};
 use crate::par::Par;
 use crate::sph::{
     Boundary, CubicSpline, DfsphConfig, MeshWall, Muller, PressureSolver, SphConfig, SphError, SphSolver, StepReport,
     Tait,
 };
 use glam::Vec3;
-use std::sync::Arc;
 
 /// Liquid particles of one `[[liquid]]` entry and their initial velocity.
 pub type LiquidBlock = (Vec<[f32; 3]>, [f32; 3]);
@@ -181,35 +180,7 @@ impl SphScene {
     }
 
     fn shape(&self, e: &ShapeEntry, table: &str, i: usize) -> Result<Shape, SceneError> {
-        let v = |p: [f64; 3]| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
-        if let Some(b) = &e.cuboid {
-            let b = b.get_ref();
-            if (0..3).any(|a| !(b.max[a] > b.min[a])) {
-                return Err(self.err(format!(
-                    "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
-                    i + 1,
-                    b.min,
-                    b.max
-                )));
-            }
-            return Ok(Shape::Box(Aabb::new(v(b.min), v(b.max))));
-        }
-        if let Some(s) = &e.sphere {
-            let s = s.get_ref();
-            return Ok(Shape::Sphere {
-                centre: v(s.centre),
-                radius: *s.radius.get_ref() as f32,
-            });
-        }
-        let m = e.mesh.as_ref().expect("checked: exactly one shape");
-        let closed = read_closed_mesh(self.relative(m.get_ref())).map_err(|err| {
-            self.err(format!(
-                "[[{table}]] entry {} (line {}): {err}",
-                i + 1,
-                self.line(m.span().start)
-            ))
-        })?;
-        Ok(Shape::Mesh(Arc::new(closed)))
+        read_shape(e, table, i, 1.0, &self.path, &self.text)
     }
 
     /// Index range `lo..hi` of the lattice points whose coordinate lies in `[a, b]`.
@@ -272,17 +243,17 @@ impl SphScene {
                 // solid: one sheet lets particles through (the fluid next to it starts ~15 %
                 // too dense, and the pressure solve throws it at the sheet).
                 Shape::Mesh(m) => {
-                    b.add_mesh(m.mesh(), d as f32, MeshWall::Obstacle, WALL_LAYERS)
+                    b.add_mesh(m.mesh(), d, MeshWall::Obstacle, WALL_LAYERS)
                         .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
                 }
                 Shape::Sphere { centre, radius } => {
                     let (mut pts, mut nrm) = (Vec::new(), Vec::new());
                     for k in 0..WALL_LAYERS {
-                        let r = radius - k as f32 * d as f32;
+                        let r = radius - k as f32 * d;
                         if r <= 0.0 {
                             break;
                         }
-                        let s = sample_surface(&Shape::Sphere { centre, radius: r }, d as f32)
+                        let s = sample_surface(&Shape::Sphere { centre, radius: r }, d)
                             .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
                         pts.extend(s.points.iter().map(|p| p.to_array()));
                         nrm.extend(s.normals.iter().map(|p| p.to_array()));

@@ -18,7 +18,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::control_sets::check_control;
-use super::file::{parse_toml, read_text, Control, Output, Scene, SceneError, ShapeEntry};
+use super::file::{
+    line_of, parse_toml, range_error_at, read_text, relative_to, Control, Output, Scene, SceneError, ShapeEntry,
+};
 use serde::de::IgnoredAny;
 use serde::Deserialize;
 use std::ops::Range;
@@ -213,28 +215,17 @@ impl SphScene {
 
     /// Line (1-based) of a byte offset.
     pub fn line(&self, offset: usize) -> usize {
-        1 + self.text[..offset.min(self.text.len())].matches('\n').count()
+        line_of(&self.text, offset)
     }
 
     /// A range error at `span`.
     pub fn range_error(&self, span: Range<usize>, key: &str, value: impl std::fmt::Display, what: &str) -> SceneError {
-        SceneError::Range {
-            file: self.path.display().to_string(),
-            line: self.line(span.start),
-            key: key.to_string(),
-            value: value.to_string(),
-            what: what.to_string(),
-        }
+        range_error_at(&self.path, &self.text, span, key, value, what)
     }
 
     /// A file next to the scene file (absolute paths stay as they are).
     pub fn relative(&self, p: &str) -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            self.path.parent().unwrap_or(Path::new(".")).join(p)
-        }
+        relative_to(&self.path, p)
     }
 
     /// The scene's name (the file stem).
