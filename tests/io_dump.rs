@@ -273,11 +273,11 @@ fn foreign_files_and_newer_versions_are_refused_with_clear_messages() {
 
     let path = temp("newer.dfd");
     let mut b = demo(&path, 1, 4);
-    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    b[8..12].copy_from_slice(&3u32.to_le_bytes());
     std::fs::write(&path, &b).unwrap();
     let msg = FrameReader::open(&path).err().unwrap().to_string();
     assert!(
-        msg.contains("newer.dfd") && msg.contains("version 2") && msg.contains("reads version 1"),
+        msg.contains("newer.dfd") && msg.contains("version 3") && msg.contains("reads versions 1 to 2"),
         "{msg}"
     );
     // A dump cut inside its header.
@@ -469,7 +469,9 @@ fn inspect_lists_frames_and_prints_fields_as_json_and_csv() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert_json(&text);
     for key in [
-        "\"version\":1",
+        "\"version\":2",
+        "\"origin\":[0,0,0]",
+        "\"lattice\":[24,1,1]",
         "\"solver\":\"lbm\"",
         "\"scene_hash\":\"deadbeef0badf00d\"",
         "\"frame_count\":3",
@@ -632,4 +634,46 @@ fn replacing_a_dump_leaves_an_open_reader_its_frames() {
     demo(&path, 1, 16); // replaced while `old` maps it: unlinked, not truncated
     check_demo_frames(&old, 2, 16);
     check_demo_frames(&FrameReader::open(&path).unwrap(), 1, 16);
+}
+
+/// A version-1 dump (no field window: its `origin` and `lattice` words are zero) is still read,
+/// as covering the whole lattice, with the same frames.
+#[test]
+fn version_1_dumps_are_read_as_covering_the_whole_lattice() {
+    use detailflow::io::dump::format::{header_checksum, FieldDesc, FileHeader, FIELD_DESC_LEN, FILE_HEADER_LEN};
+    let path = temp("v1.dfd");
+    let mut b = demo(&path, 3, 24);
+    let mut h: FileHeader = bytemuck::pod_read_unaligned(&b[..FILE_HEADER_LEN]);
+    assert_eq!((h.version, h.origin, h.lattice), (2, [0; 3], [24, 1, 1]));
+    h.version = 1;
+    h.lattice = [0; 3];
+    let n = h.field_count as usize;
+    let table: Vec<FieldDesc> = b[FILE_HEADER_LEN..FILE_HEADER_LEN + n * FIELD_DESC_LEN]
+        .chunks_exact(FIELD_DESC_LEN)
+        .map(bytemuck::pod_read_unaligned)
+        .collect();
+    h.header_checksum = header_checksum(&h, &table);
+    b[..FILE_HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
+    std::fs::write(&path, &b).unwrap();
+    let r = FrameReader::open(&path).unwrap();
+    assert_eq!(r.header().version, 1);
+    assert_eq!(
+        (r.spec().origin, r.spec().lattice, r.spec().dims),
+        ([0; 3], [24, 1, 1], [24, 1, 1])
+    );
+    assert_eq!(r.frames().len(), 3);
+    let f2 = demo_frame(2, 24);
+    assert_eq!(r.f32(2, "density", 0).unwrap(), &f2.density[..]);
+    // a window that leaves the lattice is refused
+    h.version = 2;
+    h.origin = [1, 0, 0];
+    h.lattice = [24, 1, 1];
+    h.header_checksum = header_checksum(&h, &table);
+    b[..FILE_HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
+    std::fs::write(&path, &b).unwrap();
+    let msg = FrameReader::open(&path).err().unwrap().to_string();
+    assert!(
+        msg.contains("v1.dfd") && msg.contains("does not fit the lattice"),
+        "{msg}"
+    );
 }

@@ -52,10 +52,14 @@ fn on_platform(dump: &Path) -> f64 {
     let r = detailflow::io::dump::FrameReader::open(dump).unwrap();
     let last = r.frames().len() as u64 - 1;
     let fill = r.f32(last, "fill", 0).unwrap();
-    let [nx, ny, _] = [48usize, 24, 12];
+    // the dump's field window: cells `origin + (x, y, z)` of the lattice
+    let spec = r.spec();
+    assert_eq!(spec.lattice, [48, 24, 12], "the coarse stairs lattice");
+    let [nx, ny, _] = spec.dims.map(|d| d as usize);
+    let [ox, oy, _] = spec.origin.map(|o| o as usize);
     let (mut top, mut all) = (0.0f64, 0.0f64);
     for (i, &f) in fill.iter().enumerate() {
-        let (x, y) = (i % nx, (i / nx) % ny);
+        let (x, y) = (ox + i % nx, oy + (i / nx) % ny);
         all += f as f64;
         if (x as f64 + 0.5) * DX < 0.2 && (y as f64 + 0.5) * DX >= 0.24 {
             top += f as f64;

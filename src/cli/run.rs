@@ -123,7 +123,8 @@ pub fn run(
     let pool = world.par().clone();
     let par = pool.clone();
     let mut cell_updates = 0u64;
-    // Frame writing (the fields pass, copy, checksum, and the sync of checkpoints).
+    // Frame writing (the state check before each frame, the fields pass, copy, checksum, and
+    // the sync of checkpoints).
     let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
         for s in first_step..=steps {
@@ -135,12 +136,13 @@ pub fn run(
                 world.timers.time(Stage::Tracers, || t.advect_with(&world.lbm, &par));
             }
             if let Some(f) = frames.as_mut().filter(|f| f.due(s)) {
-                // never a bad frame: the state is checked before it is written
+                // never a bad frame: the state is checked before it is written (and the check
+                // counts as frame cost)
+                let tf = Instant::now();
                 if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
                     return format!("stopped: {e}");
                 }
                 let time = s as f64 * units.dt;
-                let tf = Instant::now();
                 let written = match checkpoint_every {
                     Some((c, every)) if s % c == 0 || s == steps => {
                         let meta = RunMeta {

@@ -28,13 +28,15 @@ pub struct FrameDiff {
 /// A message naming the dump and what differs (lattice size, missing field).
 pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<FrameDiff>, String> {
     let (sa, sb) = (SliceOf::open(a, slice)?, SliceOf::open(b, slice)?);
-    if sa.dims != sb.dims {
+    if sa.dims != sb.dims || sa.reader.spec().origin != sb.reader.spec().origin {
         return Err(format!(
-            "{} has a {:?} lattice but {} has {:?}: compare needs runs of the same lattice",
+            "{} has a {:?} field window at {:?} but {} has {:?} at {:?}: compare needs runs of the same lattice",
             a.display(),
             sa.dims,
+            sa.reader.spec().origin,
             b.display(),
-            sb.dims
+            sb.dims,
+            sb.reader.spec().origin
         ));
     }
     if sa.comps != sb.comps {

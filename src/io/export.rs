@@ -12,7 +12,7 @@
 
 use super::dump::{DumpError, ElemType, FrameReader, Plane, SolverKind};
 use crate::geometry::write_obj;
-use crate::lbm::shapes::surface_of_fill;
+use crate::lbm::shapes::surface_of_fill_at;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -91,14 +91,14 @@ pub fn export(
         let path = match format {
             Format::Vti => {
                 let p = out.join(format!("frame_{k:04}.vti"));
-                write_vti(&reader, k, dims, &p)?;
+                write_vti(&reader, k, dims, spec.origin, &p)?;
                 p
             }
             Format::Obj => {
                 let fill = reader
                     .f32(k, "fill", 0)
                     .map_err(|_| ExportError::NoFill(dump.to_path_buf()))?;
-                let mesh = surface_of_fill(fill, dims, 2).map_err(|e| ExportError::Io {
+                let mesh = surface_of_fill_at(fill, dims, spec.origin, 2).map_err(|e| ExportError::Io {
                     path: dump.to_path_buf(),
                     what: e.to_string(),
                 })?;
@@ -144,8 +144,16 @@ pub fn export(
 }
 
 /// One frame as VTK XML ImageData (point data at the cell centres).
-fn write_vti(reader: &FrameReader, frame: u64, [nx, ny, nz]: [usize; 3], path: &Path) -> Result<(), ExportError> {
+fn write_vti(
+    reader: &FrameReader,
+    frame: u64,
+    [nx, ny, nz]: [usize; 3],
+    [ox, oy, oz]: [u32; 3],
+    path: &Path,
+) -> Result<(), ExportError> {
     let mut s = String::new();
+    // the field window's first cell centre, in lattice cell units
+    let origin = format!("{} {} {}", ox as f64 + 0.5, oy as f64 + 0.5, oz as f64 + 0.5);
     let ext = format!("0 {} 0 {} 0 {}", nx - 1, ny - 1, nz - 1);
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
@@ -154,7 +162,7 @@ fn write_vti(reader: &FrameReader, frame: u64, [nx, ny, nz]: [usize; 3], path: &
     );
     let _ = writeln!(
         s,
-        "  <ImageData WholeExtent=\"{ext}\" Origin=\"0.5 0.5 0.5\" Spacing=\"1 1 1\">"
+        "  <ImageData WholeExtent=\"{ext}\" Origin=\"{origin}\" Spacing=\"1 1 1\">"
     );
     let _ = writeln!(s, "    <Piece Extent=\"{ext}\">");
     let _ = writeln!(s, "      <PointData>");

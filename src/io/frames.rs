@@ -1,6 +1,9 @@
 //! Frames of an LBM run into a frame dump (`run.dfd`): density, velocity,
-//! cell flags and, with a free surface, the fill fraction, over the interior
-//! cells (x fastest), every `every` steps.
+//! cell flags and, with a free surface, the fill fraction, over the field
+//! window (x fastest), every `every` steps. The window is the box of interior
+//! cells that are not walls ([`LbmSolver::open_box`]): the slabs of a scene
+//! that are solid for the whole run are left out of every frame (the dump
+//! header records the window's origin and the whole lattice).
 //!
 //! Created with [`LbmFrames::create_with_tracers`], every frame also holds the
 //! field `tracers`: the positions of a fixed set of massless [`Tracers`]
@@ -15,7 +18,7 @@
 use super::checkpoint::{meta_words, state_data, state_fields, RunMeta};
 use super::dump::{DumpError, DumpSpec, ElemType, FieldData, FieldSpec, FrameWriter};
 use crate::control::LbmControl;
-use crate::lbm::{LbmSolver, Tracers};
+use crate::lbm::{CellBox, LbmSolver, Tracers};
 use crate::par::Par;
 use std::path::Path;
 
@@ -49,6 +52,8 @@ pub struct LbmFrames {
     par: Par,
     /// Tracer count of the `tracers` field, when the dump has one.
     tracers: Option<usize>,
+    /// The cells the lattice fields cover (the dump's field window).
+    window: CellBox,
 }
 
 impl LbmFrames {
@@ -82,9 +87,11 @@ impl LbmFrames {
 
     /// The dump layout of a run of `solver` with `layout`.
     pub fn spec(solver: &LbmSolver, scene_hash: u64, layout: FramesLayout) -> DumpSpec {
-        let size = solver.dims().size();
-        let cells = solver.dims().cells();
-        let mut spec = DumpSpec::lbm_standard(scene_hash, size.map(|n| n as u32));
+        let window = solver.open_box();
+        let cells = window.cells();
+        let lattice = solver.dims().size().map(|n| n as u32);
+        let mut spec = DumpSpec::lbm_standard(scene_hash, window.size.map(|n| n as u32))
+            .with_window(window.origin.map(|n| n as u32), lattice);
         if solver.free_surface().is_some() {
             spec = spec.with(FieldSpec::fixed("fill", ElemType::F32, 1, cells as u64));
         }
@@ -154,6 +161,7 @@ impl LbmFrames {
             with_fill,
             par: Par::Seq,
             tracers,
+            window: solver.open_box(),
         }
     }
 
@@ -269,7 +277,7 @@ impl LbmFrames {
             checkpoint.is_some(),
         ));
         let lattice_fields = if self.with_fill { 4 } else { 3 };
-        let cells = solver.dims().cells();
+        let cells = self.window.cells();
         let specs = &self.writer.spec().fields[lattice_fields..];
         let mut counts = vec![cells as u64; lattice_fields];
         for (d, f) in extra.iter().zip(specs) {
@@ -300,7 +308,7 @@ impl LbmFrames {
             false => None,
         };
         // the moments pass stores straight into the mapped planes, on every thread
-        solver.write_fields_par(rho, u, flags, fill, &self.par);
+        solver.write_box_par(self.window, rho, u, flags, fill, &self.par);
         let t1 = std::time::Instant::now();
         for ((d, comps), &count) in extra.iter().zip(components).zip(&counts[lattice_fields..]) {
             for c in 0..comps {

@@ -92,13 +92,27 @@ impl SliceOf {
         if slice.axis > 2 {
             return Err(format!("--axis {} must be 0 (x), 1 (y) or 2 (z)", slice.axis));
         }
-        let index = slice.index.unwrap_or(dims[slice.axis] / 2);
-        if index >= dims[slice.axis] {
+        // --index counts lattice cells; the dump stores the field window (walls left out)
+        let a = slice.axis;
+        let (lo, n, whole) = (spec.origin[a] as usize, dims[a], spec.lattice[a] as usize);
+        let lattice_index = slice.index.unwrap_or(if (lo..lo + n).contains(&(whole / 2)) {
+            whole / 2
+        } else {
+            lo + n / 2
+        });
+        if lattice_index >= whole {
             return Err(format!(
-                "--index {index} is outside the lattice: axis {} has {} cells",
-                slice.axis, dims[slice.axis]
+                "--index {lattice_index} is outside the lattice: axis {a} has {whole} cells"
             ));
         }
+        if !(lo..lo + n).contains(&lattice_index) {
+            return Err(format!(
+                "--index {lattice_index}: the dump stores cells {lo} to {} along axis {a}; the others are walls \
+                 for the whole run",
+                lo + n - 1
+            ));
+        }
+        let index = lattice_index - lo;
         let field = spec.fields.iter().position(|f| f.name == slice.field).ok_or_else(|| {
             let names: Vec<&str> = spec.fields.iter().map(|f| f.name.as_str()).collect();
             format!(

@@ -165,6 +165,8 @@ struct Opened {
     frames: Vec<u64>,
     camera: Camera,
     dims: [usize; 3],
+    /// First cell of the field window in the lattice.
+    origin: Vec3,
     /// Field holding the points (particles view).
     points: &'static str,
     radius: f32,
@@ -176,6 +178,8 @@ impl Opened {
         let spec = reader.spec();
         let lattice = spec.solver == SolverKind::Lbm;
         let dims = spec.dims.map(|d| d as usize);
+        // the field window's first cell: surfaces sit where the tracers are, in lattice cells
+        let origin = Vec3::new(spec.origin[0] as f32, spec.origin[1] as f32, spec.origin[2] as f32);
         let has = |name: &str| spec.fields.iter().any(|f| f.name == name);
         let points = match view.kind {
             ViewKind::Surface if !lattice => {
@@ -223,7 +227,10 @@ impl Opened {
             Ok([p[0], p[1], p[2]])
         };
         let bounds = if lattice {
-            Aabb::new(Vec3::ZERO, Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32))
+            Aabb::new(
+                origin,
+                origin + Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32),
+            )
         } else {
             let mut b: Option<Aabb> = None;
             for &k in &list {
@@ -264,6 +271,7 @@ impl Opened {
             frames: list,
             camera,
             dims,
+            origin,
             points,
             radius,
         })
@@ -275,8 +283,8 @@ impl Opened {
         match self.view.kind {
             ViewKind::Surface => {
                 let fill = self.reader.f32(k, "fill", 0).map_err(|e| e.to_string())?;
-                let mesh =
-                    closed_surface(fill, self.dims).map_err(|e| format!("{}: {e}", self.reader.path().display()))?;
+                let mesh = closed_surface(fill, self.dims, self.origin)
+                    .map_err(|e| format!("{}: {e}", self.reader.path().display()))?;
                 let normals = mesh.vertex_normals();
                 draw_triangles(
                     &mut canvas,
@@ -311,7 +319,7 @@ impl Opened {
 /// padded by one empty cell on every side, so liquid against a wall gets a
 /// face on the wall (where `export --format obj`, on the field itself, leaves
 /// the mesh open). Marching cubes at ½ with light smoothing, cell units.
-fn closed_surface(fill: &[f32], [nx, ny, nz]: [usize; 3]) -> Result<TriMesh, String> {
+fn closed_surface(fill: &[f32], [nx, ny, nz]: [usize; 3], origin: Vec3) -> Result<TriMesh, String> {
     if fill.len() != nx * ny * nz {
         return Err(format!(
             "`fill` has {} values but the lattice {nx}×{ny}×{nz} has {} cells",
@@ -328,7 +336,7 @@ fn closed_surface(fill: &[f32], [nx, ny, nz]: [usize; 3]) -> Result<TriMesh, Str
             padded[o..o + nx].copy_from_slice(row);
         }
     }
-    let grid = Grid::new(Vec3::splat(-0.5), 1.0, [px, py, nz + 2]).map_err(|e| e.to_string())?;
+    let grid = Grid::new(origin - Vec3::splat(0.5), 1.0, [px, py, nz + 2]).map_err(|e| e.to_string())?;
     marching_cubes(
         &padded,
         &grid,

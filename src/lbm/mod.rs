@@ -32,6 +32,7 @@ pub mod units;
 pub use boundary::Face;
 pub use checkpoint::{RestoreError, SolverState, SurfaceCounters};
 pub use collide::{Collision, ForcingScheme, Model};
+pub use fields::CellBox;
 pub use free_surface::{FreeSurfaceConfig, Phase};
 pub use lattice::Dims;
 pub use solver::{LbmConfig, LbmError, LbmSolver, Moments};

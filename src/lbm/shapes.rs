@@ -53,6 +53,21 @@ pub fn liquid_surface(solver: &LbmSolver, smoothing: u32) -> Result<TriMesh, Iso
 /// # Errors
 /// [`IsoError`] when `fill` does not hold `dims` cells.
 pub fn surface_of_fill(fill: &[f32], dims: [usize; 3], smoothing: u32) -> Result<TriMesh, IsoError> {
-    let grid = Grid::new(Vec3::splat(0.5), 1.0, dims).expect("unit spacing is valid");
+    surface_of_fill_at(fill, dims, [0; 3], smoothing)
+}
+
+/// [`surface_of_fill`] of a field that covers the cells `origin .. origin + dims` of the
+/// lattice (a dump's field window): vertices in lattice cell units.
+///
+/// # Errors
+/// As [`surface_of_fill`].
+pub fn surface_of_fill_at(
+    fill: &[f32],
+    dims: [usize; 3],
+    origin: [u32; 3],
+    smoothing: u32,
+) -> Result<TriMesh, IsoError> {
+    let o = Vec3::new(origin[0] as f32, origin[1] as f32, origin[2] as f32);
+    let grid = Grid::new(o + Vec3::splat(0.5), 1.0, dims).expect("unit spacing is valid");
     marching_cubes(fill, &grid, &IsoOptions { level: 0.5, smoothing })
 }

@@ -32,7 +32,7 @@ pub enum DumpError {
     #[error("{}: not a detailflow frame dump (starts with {found:02x?}, expected \"DFLWDUMP\")", path.display())]
     Foreign { path: PathBuf, found: Vec<u8> },
     #[error(
-        "{}: written in frame-dump format version {found}; this build reads version {supported} only: \
+        "{}: written in frame-dump format version {found}; this build reads versions 1 to {supported}: \
          use a newer detailflow",
         path.display()
     )]

@@ -1,4 +1,4 @@
-//! The on-disk layout of a frame dump (`.dfd`), version 1.
+//! The on-disk layout of a frame dump (`.dfd`), version 2 (version 1 is still read).
 //!
 //! ```text
 //! offset 0        FileHeader (128 B)
@@ -22,8 +22,11 @@ compile_error!("frame dumps are stored little-endian through Pod casts; big-endi
 pub const FILE_MAGIC: [u8; 8] = *b"DFLWDUMP";
 /// First 8 bytes of every finished frame block.
 pub const FRAME_MAGIC: [u8; 8] = *b"DFLWFRAM";
-/// The format version this build writes and the only one it reads.
-pub const VERSION: u32 = 1;
+/// The format version this build writes.
+pub const VERSION: u32 = 2;
+/// The oldest version this build reads: version 1 has no field window (its
+/// `origin` and `lattice` words are zero, read as "the whole lattice").
+pub const OLDEST_VERSION: u32 = 1;
 /// Alignment of frame blocks, payload sections and planes.
 pub const ALIGN: usize = 64;
 /// Longest field name in bytes (UTF-8, stored NUL-padded in 32 bytes).
@@ -54,7 +57,7 @@ pub struct FileHeader {
     /// [`SolverKind`] code: 1 = LBM, 2 = SPH.
     pub solver: u32,
     pub field_count: u32,
-    /// Interior lattice cells `[nx, ny, nz]` (LBM); zero for SPH.
+    /// Cells `[nx, ny, nz]` of the lattice fields' grid (LBM): the field window; zero for SPH.
     pub dims: [u32; 3],
     pub reserved0: u32,
     /// Particle count at creation (SPH); zero for LBM.
@@ -63,7 +66,11 @@ pub struct FileHeader {
     pub frames_hint: u64,
     /// XXH64 of this header (hint and checksum as zero) and the field table.
     pub header_checksum: u64,
-    pub reserved: [u64; 7],
+    /// Version 2: the window's first cell in the interior lattice (LBM); zero in version 1.
+    pub origin: [u32; 3],
+    /// Version 2: the whole interior lattice `[nx, ny, nz]` (LBM); zero in version 1.
+    pub lattice: [u32; 3],
+    pub reserved: [u64; 4],
 }
 
 /// One entry of the field table.
@@ -284,8 +291,14 @@ pub struct DumpSpec {
     /// Caller-supplied hash of the scene (lets tools refuse to compare unrelated runs).
     pub scene_hash: u64,
     pub solver: SolverKind,
-    /// Interior lattice cells (LBM); `[0; 3]` for SPH.
+    /// Cells of the lattice fields' grid, the field window (LBM); `[0; 3]` for SPH.
     pub dims: [u32; 3],
+    /// First cell of the window in the interior lattice (LBM): field element `x + nx (y + ny z)`
+    /// is interior cell `origin + (x, y, z)`. The window leaves out the slabs of the lattice
+    /// that are solid for the whole run; `[0; 3]` when it is the whole lattice.
+    pub origin: [u32; 3],
+    /// The whole interior lattice (LBM); equal to `dims` when the window is the whole lattice.
+    pub lattice: [u32; 3],
     /// Particle count at creation (SPH); 0 for LBM.
     pub particles: u64,
     pub fields: Vec<FieldSpec>,
@@ -298,6 +311,8 @@ impl DumpSpec {
             scene_hash,
             solver: SolverKind::Lbm,
             dims,
+            origin: [0; 3],
+            lattice: dims,
             particles: 0,
             fields: Vec::new(),
         }
@@ -309,6 +324,8 @@ impl DumpSpec {
             scene_hash,
             solver: SolverKind::Sph,
             dims: [0; 3],
+            origin: [0; 3],
+            lattice: [0; 3],
             particles,
             fields: Vec::new(),
         }
@@ -329,8 +346,29 @@ impl DumpSpec {
             .with(FieldSpec::fixed("flags", ElemType::U8, 1, cells))
     }
 
+    /// The fields cover only the window `origin .. origin + dims` of a `lattice`-sized
+    /// interior (see [`DumpSpec::origin`]).
+    pub fn with_window(mut self, origin: [u32; 3], lattice: [u32; 3]) -> Self {
+        self.origin = origin;
+        self.lattice = lattice;
+        self
+    }
+
+    /// True when the lattice fields cover less than the whole interior.
+    pub fn is_windowed(&self) -> bool {
+        self.dims != self.lattice
+    }
+
     /// Check every field and the table as a whole.
     pub fn check(&self) -> Result<(), String> {
+        if self.solver == SolverKind::Lbm
+            && (0..3).any(|a| self.origin[a] as u64 + self.dims[a] as u64 > self.lattice[a] as u64)
+        {
+            return Err(format!(
+                "the field window {:?} + {:?} does not fit the lattice {:?}",
+                self.origin, self.dims, self.lattice
+            ));
+        }
         if self.fields.is_empty() {
             return Err("a dump needs at least one field".into());
         }

@@ -4,7 +4,9 @@
 //! damage is returned to the caller.
 //!
 //! JSON output (a stable interface):
-//! * listing: `{"file", "version", "solver", "scene_hash" (16 hex digits), "dims", "particles",
+//! * listing: `{"file", "version", "solver", "scene_hash" (16 hex digits), "dims" (the cells the
+//!   lattice fields cover), "origin" (their first cell in the lattice), "lattice" (the whole
+//!   interior; `[0, 0, 0]` for SPH), "particles",
 //!   "frame_count", "fields": [{"name", "type", "components", "count" (null if per-frame),
 //!   "per_frame"}], "frames": [{"index", "time", "step", "checkpoint", "bytes", "fields":
 //!   [{"name", "count", "stats": [{"min", "max", "mean", "non_finite"} per component]}]}],
@@ -15,7 +17,8 @@
 //!
 //! CSV: the listing is one row per frame × field × component
 //! (`frame,time,step,checkpoint,field,component,count,min,max,mean,non_finite`); one field is one
-//! row per element (`index`, then `x,y,z` for a lattice field, then the components).
+//! row per element (`index`, then the lattice cell `x,y,z` for a lattice field, then the
+//! components).
 
 use super::{DumpError, FieldCount, FrameReader, Plane, SolverKind};
 use crate::io::json::Json;
@@ -205,6 +208,8 @@ fn print_listing(
                 .with("solver", spec.solver.name())
                 .with("scene_hash", format!("{:016x}", spec.scene_hash))
                 .with("dims", spec.dims.to_vec())
+                .with("origin", spec.origin.to_vec())
+                .with("lattice", spec.lattice.to_vec())
                 .with("particles", spec.particles)
                 .with("frame_count", r.frames().len())
                 .with("fields", Json::Arr(table))
@@ -243,6 +248,16 @@ fn print_listing(
         }
         OutputFormat::Text => {
             let shape = match spec.solver {
+                SolverKind::Lbm if spec.is_windowed() => format!(
+                    "{}×{}×{} cells (the {}×{}×{} lattice from cell {:?}; walls outside are not stored)",
+                    spec.dims[0],
+                    spec.dims[1],
+                    spec.dims[2],
+                    spec.lattice[0],
+                    spec.lattice[1],
+                    spec.lattice[2],
+                    spec.origin
+                ),
                 SolverKind::Lbm => format!("{}×{}×{} cells", spec.dims[0], spec.dims[1], spec.dims[2]),
                 SolverKind::Sph => format!("{} particles at start", spec.particles),
             };
@@ -375,7 +390,8 @@ fn print_field(
     for i in 0..n {
         write!(out, "{i}")?;
         if lattice {
-            write!(out, ",{},{},{}", i % nx, i / nx % ny, i / (nx * ny))?;
+            let [ox, oy, oz] = spec.origin.map(|o| o as usize);
+            write!(out, ",{},{},{}", ox + i % nx, oy + i / nx % ny, oz + i / (nx * ny))?;
         }
         for p in &planes {
             out.write_all(b",")?;

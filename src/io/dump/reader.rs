@@ -15,7 +15,8 @@ use super::checksum::Xxh64;
 use super::error::{DumpError, Intact};
 use super::format::{
     self, count_table_len, DumpSpec, ElemType, FieldCount, FieldDesc, FieldSpec, FileHeader, FrameHeader, SolverKind,
-    FIELD_DESC_LEN, FILE_HEADER_LEN, FILE_MAGIC, FLAG_CHECKPOINT, FRAME_HEADER_LEN, FRAME_MAGIC, MAX_FIELDS, VERSION,
+    FIELD_DESC_LEN, FILE_HEADER_LEN, FILE_MAGIC, FLAG_CHECKPOINT, FRAME_HEADER_LEN, FRAME_MAGIC, MAX_FIELDS,
+    OLDEST_VERSION, VERSION,
 };
 use memmap2::Mmap;
 use std::fs::File;
@@ -393,7 +394,7 @@ fn read_header(path: &Path, map: &[u8]) -> Result<(FileHeader, DumpSpec), DumpEr
             supported: VERSION,
         });
     }
-    if version != VERSION {
+    if version < OLDEST_VERSION {
         return Err(bad(format!("format version {version} does not exist")));
     }
     let h: FileHeader = bytemuck::pod_read_unaligned(&map[..FILE_HEADER_LEN]);
@@ -431,10 +432,17 @@ fn read_header(path: &Path, map: &[u8]) -> Result<(FileHeader, DumpSpec), DumpEr
         .enumerate()
         .map(|(k, d)| FieldSpec::from_desc(d).map_err(|r| bad(format!("field {k}: {r}"))))
         .collect::<Result<Vec<_>, _>>()?;
+    // version 1 has no window: its fields cover the whole lattice
+    let (origin, lattice) = match (version, solver) {
+        (1, _) | (_, SolverKind::Sph) => ([0; 3], if solver == SolverKind::Lbm { h.dims } else { [0; 3] }),
+        _ => (h.origin, h.lattice),
+    };
     let spec = DumpSpec {
         scene_hash: h.scene_hash,
         solver,
         dims: h.dims,
+        origin,
+        lattice,
         particles: h.particles,
         fields,
     };

@@ -166,6 +166,8 @@ impl FrameWriter {
         header.solver = spec.solver.code();
         header.field_count = spec.fields.len() as u32;
         header.dims = spec.dims;
+        header.origin = spec.origin;
+        header.lattice = spec.lattice;
         header.particles = spec.particles;
         header.header_checksum = format::header_checksum(&header, &table);
 
@@ -241,10 +243,17 @@ impl FrameWriter {
             unsafe { map_mut(&file, 0, header_len) }.map_err(|e| DumpError::io(&path, "map the dump header", e))?;
         let header: FileHeader = bytemuck::pod_read_unaligned(&head[..format::FILE_HEADER_LEN]);
         let stored_table = &head[format::FILE_HEADER_LEN..header_len];
+        if header.magic == FILE_MAGIC && header.version != VERSION {
+            return Err(bad(format!(
+                "written in format version {} (this build appends to version {VERSION}): run the scene from the start",
+                header.version
+            )));
+        }
         if header.magic != FILE_MAGIC
-            || header.version != VERSION
             || header.scene_hash != spec.scene_hash
             || header.dims != spec.dims
+            || header.origin != spec.origin
+            || header.lattice != spec.lattice
             || header.field_count as usize != spec.fields.len()
             || stored_table != bytemuck::cast_slice::<_, u8>(&table)
         {
