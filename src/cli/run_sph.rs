@@ -16,7 +16,7 @@
 //! (seconds per SPH stage), `control_share`, `density_error` (mean over steps
 //! of the mean compression `⟨max(ρ/ρ0 − 1, 0)⟩`), `density_error_max`,
 //! `mass_drift` (relative change of the fluid mass: particles lost),
-//! `frames`, `outcome`; with control sets also `coverage` (at the end: the
+//! `frames`, `frame_seconds` and `frame_share` (the checks before frames and the frames, of the wall time), `outcome`; with control sets also `coverage` (at the end: the
 //! share of active control particles with water filling at least half of the
 //! ball of one sample spacing around them, see [`SphWorld::coverage`]) and a
 //! `control` object (mode, particles, updates, interval, `coverage`,
@@ -163,6 +163,8 @@ fn drive<P: PressureSolver>(
     let mut coverage = Coverage::default();
     let t0 = Instant::now();
     let pool = par.clone();
+    // Frame writing: the state check before each frame and the frame itself.
+    let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
         while world.sph.time() < duration {
             let n = world.sph.particles().len() as u64;
@@ -183,11 +185,14 @@ fn drive<P: PressureSolver>(
             }
             if let Some(f) = frames.as_mut().filter(|_| t >= next_frame) {
                 // never a bad frame: the state is checked before it is written
+                let tf = Instant::now();
                 if let Err(e) = check_finite(&world.sph) {
                     return format!("stopped: {e}");
                 }
                 let sets = world.control.as_ref().map_or(&[][..], |c| c.sets());
-                if let Err(e) = f.write_with_control(&world.sph, sets) {
+                let written = f.write_with_control(&world.sph, sets);
+                frame_seconds += tf.elapsed().as_secs_f64();
+                if let Err(e) = written {
                     return format!("stopped: frame dump: {e}");
                 }
                 while next_frame <= t {
@@ -255,7 +260,10 @@ fn drive<P: PressureSolver>(
         None => 0,
     };
     if frames_written > 0 {
-        println!("frames         {frames_written}");
+        println!(
+            "frames         {frames_written}: {frame_seconds:.3} s, {:.2} % of the run",
+            100.0 * frame_seconds / wall
+        );
     }
     if let Some(dir) = out {
         let stages = Json::Obj(
@@ -284,6 +292,8 @@ fn drive<P: PressureSolver>(
             .with("density_error_max", de_max)
             .with("mass_drift", mass_drift)
             .with("frames", frames_written)
+            .with("frame_seconds", frame_seconds)
+            .with("frame_share", frame_seconds / wall)
             .with("outcome", outcome.as_str());
         if let Some(c) = &world.control {
             let st = c.stats;
