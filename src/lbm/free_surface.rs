@@ -107,6 +107,8 @@ pub struct FreeSurface {
     merged: Vec<u32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
+    /// Stranded cells that held more than (1 + κ)ρ, with what they held beyond ρ.
+    surplus: Vec<(u32, f32)>,
     pub(super) lost: f64,
     pub(super) redistributed: f64,
     /// Excess of this step with no interface neighbour (spread after the conversions).
@@ -120,6 +122,37 @@ pub(super) const STANDARD: u8 = 0;
 pub(super) const NO_FLUID: u8 = 1;
 /// No gas neighbour (enclosed): takes mass, gives none.
 pub(super) const NO_GAS: u8 = 2;
+/// Added to [`NO_FLUID`] when the cell also has a gas neighbour: it may not
+/// fill (a droplet or film cell, "stranded").
+pub(super) const STRANDED: u8 = 4;
+/// The class bits the mass exchange reads.
+pub(super) const CLASS: u8 = 3;
+
+/// The neighbourhood class of an interface cell from the kinds its survey saw.
+#[inline]
+fn class_of(seen: u8) -> u8 {
+    match (seen & FLUID_NB != 0, seen & GAS_NB != 0) {
+        (false, true) => NO_FLUID | STRANDED,
+        (false, false) => NO_FLUID,
+        (true, false) => NO_GAS,
+        (true, true) => STANDARD,
+    }
+}
+
+/// True when every liquid neighbour of the stranded cell `x` is a stranded
+/// interface cell (classes of this step), so no cell nearby may fill (an
+/// inflow or outflow neighbour counts as liquid that is not stranded).
+fn stranded_neighbourhood(lattice: &Lattice, x: usize) -> bool {
+    (1..Q).all(|i| {
+        let (n, k) = resolve(lattice, lattice.neighbour(x, i));
+        match k {
+            _ if n == x => true,
+            cell::INTERFACE => cell::id(lattice.flags[n]) as u8 & STRANDED != 0,
+            cell::FLUID | cell::INFLOW | cell::OUTFLOW => false,
+            _ => true,
+        }
+    })
+}
 
 /// The state a cell starts in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -151,6 +184,7 @@ impl FreeSurface {
             joined: Vec::new(),
             merged: Vec::new(),
             excess: Vec::new(),
+            surplus: Vec::new(),
             lost: 0.0,
             redistributed: 0.0,
             stray: 0.0,
@@ -265,11 +299,14 @@ impl FreeSurface {
         self.exchange_and_reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
+            self.share_surplus(lattice);
+            self.spread_stray_excess(lattice);
             self.update_fill();
             return false;
         }
         self.convert(lattice, odd);
         self.share_excess(lattice);
+        self.share_surplus(lattice);
         self.spread_stray_excess(lattice);
         self.update_fill();
         self.update_interface_list(lattice);
@@ -323,19 +360,26 @@ impl FreeSurface {
         }
     }
 
-    /// 3. Interface cells that fill or empty; the others get their
-    /// neighbourhood class for the next mass exchange.
+    /// 3. Interface cells that fill or empty, and the surplus of stranded
+    /// cells. First every interface cell gets its neighbourhood class of this
+    /// step (kept in its flag id for the next mass exchange), so the second
+    /// loop can ask whether a stranded cell's liquid neighbours are stranded too.
     fn find_conversions(&mut self, lattice: &mut Lattice) {
         self.filled.clear();
         self.emptied.clear();
+        self.surplus.clear();
+        for (k, &x) in self.interface.iter().enumerate() {
+            lattice.flags[x as usize] = cell::make(cell::INTERFACE, class_of(self.recon[k].neighbours) as usize);
+        }
         let kappa = self.config.kappa;
-        let mass = self.mass.as_slice();
+        let mass = self.mass.as_mut_slice();
         for (k, &x) in self.interface.iter().enumerate() {
             let rho = self.recon[k].rho;
             let m = mass[x as usize];
             // (the neighbour kinds were seen by the survey, flags have not changed since)
             let seen = self.recon[k].neighbours;
             let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
+            let stranded = gas_nb && !fluid_nb;
             if !liquid_nb {
                 // A one-cell droplet empties whatever its mass (it goes to the
                 // surface as stray excess, counted in `redistributed_mass`). Were it
@@ -345,33 +389,35 @@ impl FreeSurface {
                 // the droplet never empties and gains speed every cycle until the
                 // run diverges (it stopped the large dam break at step 2600).
                 self.emptied.push(x);
-            } else if m > (1.0 + kappa) * rho && (fluid_nb || !gas_nb) {
-                // (a droplet cell without fluid neighbours does not fill either: its
-                // gas neighbours would join empty and the same cycle would start; it
-                // keeps its mass and drains through its interface neighbours)
-                self.filled.push(x);
+            } else if stranded && stranded_neighbourhood(lattice, x as usize) {
+                // A droplet or film of stranded cells only (gas, no fluid, and the same
+                // for every liquid neighbour) empties: it cannot fill, so it can never
+                // move, yet it keeps its momentum (the rebuilt populations return what
+                // it sent to the gas) and gains more from gravity and from the flow
+                // that runs into it (the large dam break diverged in such a pair).
+                self.emptied.push(x);
+            } else if m > (1.0 + kappa) * rho {
+                if stranded {
+                    // (a cell without fluid neighbours does not fill: its gas neighbours
+                    // would join empty and the same cycle would start; what it holds
+                    // beyond ρ goes to the neighbours that may fill, so it never
+                    // hoards liquid that has no density: such cells held up to 14ρ)
+                    self.surplus.push((x, m - rho));
+                    mass[x as usize] = rho;
+                } else {
+                    self.filled.push(x);
+                }
             } else if m < -kappa * rho {
                 self.emptied.push(x);
-            } else {
+            } else if !fluid_nb && m < 0.1 * rho {
                 // Thürey's neighbourhood rules: an interface cell with no fluid
                 // neighbour and little mass (a thin film, a stray droplet) empties,
                 // one with no gas neighbour and nearly full fills. Without them an
                 // isolated cell keeps gaining speed from gravity: it exchanges no
                 // mass, so nothing moves it and nothing stops it.
-                if !fluid_nb && m < 0.1 * rho {
-                    self.emptied.push(x);
-                } else if !gas_nb && m > 0.9 * rho {
-                    self.filled.push(x);
-                } else {
-                    let class = if !fluid_nb {
-                        NO_FLUID
-                    } else if !gas_nb {
-                        NO_GAS
-                    } else {
-                        STANDARD
-                    };
-                    lattice.flags[x as usize] = cell::make(cell::INTERFACE, class as usize);
-                }
+                self.emptied.push(x);
+            } else if !gas_nb && m > 0.9 * rho {
+                self.filled.push(x);
             }
         }
     }
@@ -474,6 +520,32 @@ impl FreeSurface {
                     n
                 };
                 if lattice.kind(n) == cell::INTERFACE {
+                    targets[count] = n;
+                    count += 1;
+                }
+            }
+            if count == 0 {
+                self.stray += ex as f64;
+                continue;
+            }
+            let share = ex / count as f32;
+            for &t in &targets[..count] {
+                mass[t] += share;
+            }
+        }
+    }
+
+    /// The surplus of stranded cells (what they held beyond ρ), shared
+    /// equally among their interface neighbours that are not stranded (which
+    /// may fill); with none, it is stray excess.
+    fn share_surplus(&mut self, lattice: &Lattice) {
+        let mass = self.mass.as_mut_slice();
+        for &(x, ex) in &self.surplus {
+            let mut targets = [0usize; Q];
+            let mut count = 0;
+            for i in 1..Q {
+                let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
+                if k == cell::INTERFACE && n != x as usize && cell::id(lattice.flags[n]) as u8 & STRANDED == 0 {
                     targets[count] = n;
                     count += 1;
                 }

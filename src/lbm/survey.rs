@@ -5,7 +5,7 @@
 
 use super::boundary::shifted_equilibrium;
 use super::d3q19::{C, OPP, Q};
-use super::free_surface::{NO_FLUID, NO_GAS, STANDARD};
+use super::free_surface::{CLASS, NO_FLUID, NO_GAS, STANDARD};
 use super::lattice::{cell, Lattice};
 
 /// How many interface cells ahead [`prefetch_cell`] runs.
@@ -82,7 +82,7 @@ pub(super) fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, n
         received[i] = df[lattice.pre_slot(odd, x, i)];
     }
     // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
-    let own_class = cell::id(lattice.flags[x]) as u8;
+    let own_class = cell::id(lattice.flags[x]) as u8 & CLASS;
     let mut dm = 0.0f32;
     for i in 1..Q {
         let (n, k) = nb[i];
@@ -91,7 +91,7 @@ pub(super) fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, n
             // inflow and outflow cells exchange liquid like fluid cells
             cell::FLUID | cell::INFLOW | cell::OUTFLOW => inflow - outflow,
             cell::INTERFACE => {
-                let exchange = match (own_class, cell::id(lattice.flags[n]) as u8) {
+                let exchange = match (own_class, cell::id(lattice.flags[n]) as u8 & CLASS) {
                     (a, b) if a == b => inflow - outflow,
                     (STANDARD, NO_FLUID) | (NO_GAS, _) => inflow,
                     _ => -outflow,
