@@ -39,7 +39,7 @@ fn martin_moyce(a_inch: &str) -> Vec<(f32, f32)> {
 /// Smagorinsky LES. The surge front (furthest column holding at least half a
 /// cell of liquid) is compared with Martin & Moyce's a = 2.25 in series for
 /// T = t·√(2g/a) in [0.5, 3.0]: within ±10 % (measured: +6.8 % and +8.5 % at
-/// T = 0.83 and 1.22, +2.5 % and +1.8 % at T = 2.0 and 2.5; the early lead is
+/// T = 0.83 and 1.22, +2.5 % and +0.2 % at T = 2.0 and 2.55; the early lead is
 /// the usual one of an instantaneous release without wall friction). The liquid mass changes by less than 0.1 %.
 #[test]
 fn dam_break_front_follows_martin_and_moyce() {

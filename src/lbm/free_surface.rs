@@ -18,8 +18,8 @@
 //!    takes from them (Thürey 2007, Table 4.1), so stray films drain and
 //!    enclosed cells fill instead of lingering nearly empty (such cells
 //!    otherwise pick up speed from gravity until the run diverges). The class
-//!    is kept in the interface cell's flag id, set by the conversion pass of
-//!    the previous step;
+//!    is kept in the interface cell's flag id (with a bit for stranded cells,
+//!    see 3.), set by the conversion pass of the previous step;
 //! 2. **reconstruction** — the populations an interface cell would receive
 //!    from gas are rebuilt as `f_i = f_eq_i(ρ_A, u) + f_eq_ī(ρ_A, u) − f*_ī(x)`
 //!    at atmospheric density ρ_A = 1, with `u` the cell's velocity after its
@@ -29,7 +29,20 @@
 //! 3. **conversions** — interface cells with `m > (1 + κ) ρ` fill, those with
 //!    `m < −κ ρ` empty; so do cells without a fluid neighbour below `0.1 ρ`
 //!    (empty) and cells without a gas neighbour above `0.9 ρ` (fill), after
-//!    Thürey; an emptying cell next to a filling one stays;
+//!    Thürey; an emptying cell next to a filling one stays. Cells with a gas
+//!    neighbour but no fluid neighbour are *stranded* (a film, a jet tip, a
+//!    droplet): they do not fill (a filled droplet cell is ringed by empty
+//!    cells that empty again and hand its mass back, a cycle that speeds it
+//!    up), so they cannot move liquid into the gas. Two rules keep them from
+//!    running away: a stranded cell whose liquid neighbours are all stranded
+//!    too (a droplet or a detached piece of film) empties, and a stranded
+//!    cell above `(1 + κ) ρ` keeps `ρ` and passes the rest to its interface
+//!    neighbours that are not stranded, which may fill (with none, to the
+//!    whole surface as below). Without them the cells at the tip of a jet
+//!    hoarded the liquid running into it (up to 14 ρ in one cell) and a
+//!    detached pair kept its momentum, since the rebuilt populations return
+//!    what a cell sent to the gas, while gravity added more, until the large
+//!    dam break diverged (`tests/lbm_free_surface_droplets.rs`);
 //! 4. **fix-up** — gas neighbours of filled cells become interface cells
 //!    initialised with `f_eq` of the neighbours' mean `(ρ, u)` and no mass;
 //!    fluid neighbours of emptied cells become interface cells with `m = ρ`, so
@@ -37,7 +50,8 @@
 //! 5. **excess mass** — what a converted cell holds beyond its new state
 //!    (`m − ρ` when filled, `m` when emptied) is shared equally among its
 //!    interface neighbours. Excess with no interface neighbour to go to (an
-//!    isolated droplet that empties, a filled cell deep in the liquid) is
+//!    isolated droplet that empties, a filled cell deep in the liquid, the
+//!    surplus of a stranded cell with no neighbour that may fill) is
 //!    spread evenly over every interface cell of the new surface, so the
 //!    passes conserve mass to float rounding; the amount moved that way is
 //!    counted ([`FreeSurface::redistributed_mass`]; in the T-junction splash

@@ -82,6 +82,7 @@ pub(super) fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, n
         received[i] = df[lattice.pre_slot(odd, x, i)];
     }
     // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
+    // (the class bits only: the stranded bit matters to the conversions, not here)
     let own_class = cell::id(lattice.flags[x]) as u8 & CLASS;
     let mut dm = 0.0f32;
     for i in 1..Q {
