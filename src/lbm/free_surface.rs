@@ -18,8 +18,8 @@
 //!    takes from them (Thürey 2007, Table 4.1), so stray films drain and
 //!    enclosed cells fill instead of lingering nearly empty (such cells
 //!    otherwise pick up speed from gravity until the run diverges). The class
-//!    is kept in the interface cell's flag id, set by the conversion pass of
-//!    the previous step;
+//!    is kept in the interface cell's flag id (with a bit for stranded cells,
+//!    see 3.), set by the conversion pass of the previous step;
 //! 2. **reconstruction** — the populations an interface cell would receive
 //!    from gas are rebuilt as `f_i = f_eq_i(ρ_A, u) + f_eq_ī(ρ_A, u) − f*_ī(x)`
 //!    at atmospheric density ρ_A = 1, with `u` the cell's velocity after its
@@ -29,7 +29,20 @@
 //! 3. **conversions** — interface cells with `m > (1 + κ) ρ` fill, those with
 //!    `m < −κ ρ` empty; so do cells without a fluid neighbour below `0.1 ρ`
 //!    (empty) and cells without a gas neighbour above `0.9 ρ` (fill), after
-//!    Thürey; an emptying cell next to a filling one stays;
+//!    Thürey; an emptying cell next to a filling one stays. Cells with a gas
+//!    neighbour but no fluid neighbour are *stranded* (a film, a jet tip, a
+//!    droplet): they do not fill (a filled droplet cell is ringed by empty
+//!    cells that empty again and hand its mass back, a cycle that speeds it
+//!    up), so they cannot move liquid into the gas. Two rules keep them from
+//!    running away: a stranded cell whose liquid neighbours are all stranded
+//!    too (a droplet or a detached piece of film) empties, and a stranded
+//!    cell above `(1 + κ) ρ` keeps `ρ` and passes the rest to its interface
+//!    neighbours that are not stranded, which may fill (with none, to the
+//!    whole surface as below). Without them the cells at the tip of a jet
+//!    hoarded the liquid running into it (up to 14 ρ in one cell) and a
+//!    detached pair kept its momentum, since the rebuilt populations return
+//!    what a cell sent to the gas, while gravity added more, until the large
+//!    dam break diverged (`tests/lbm_free_surface_droplets.rs`);
 //! 4. **fix-up** — gas neighbours of filled cells become interface cells
 //!    initialised with `f_eq` of the neighbours' mean `(ρ, u)` and no mass;
 //!    fluid neighbours of emptied cells become interface cells with `m = ρ`, so
@@ -37,7 +50,8 @@
 //! 5. **excess mass** — what a converted cell holds beyond its new state
 //!    (`m − ρ` when filled, `m` when emptied) is shared equally among its
 //!    interface neighbours. Excess with no interface neighbour to go to (an
-//!    isolated droplet that empties, a filled cell deep in the liquid) is
+//!    isolated droplet that empties, a filled cell deep in the liquid, the
+//!    surplus of a stranded cell with no neighbour that may fill) is
 //!    spread evenly over every interface cell of the new surface, so the
 //!    passes conserve mass to float rounding; the amount moved that way is
 //!    counted ([`FreeSurface::redistributed_mass`]; in the T-junction splash
@@ -107,6 +121,8 @@ pub struct FreeSurface {
     merged: Vec<u32>,
     /// Excess mass of converted cells, parallel to the conversion lists.
     excess: Vec<(u32, f32)>,
+    /// Stranded cells that held more than (1 + κ)ρ, with what they held beyond ρ.
+    surplus: Vec<(u32, f32)>,
     pub(super) lost: f64,
     pub(super) redistributed: f64,
     /// Excess of this step with no interface neighbour (spread after the conversions).
@@ -120,6 +136,37 @@ pub(super) const STANDARD: u8 = 0;
 pub(super) const NO_FLUID: u8 = 1;
 /// No gas neighbour (enclosed): takes mass, gives none.
 pub(super) const NO_GAS: u8 = 2;
+/// Added to [`NO_FLUID`] when the cell also has a gas neighbour: it may not
+/// fill (a droplet or film cell, "stranded").
+pub(super) const STRANDED: u8 = 4;
+/// The class bits the mass exchange reads.
+pub(super) const CLASS: u8 = 3;
+
+/// The neighbourhood class of an interface cell from the kinds its survey saw.
+#[inline]
+fn class_of(seen: u8) -> u8 {
+    match (seen & FLUID_NB != 0, seen & GAS_NB != 0) {
+        (false, true) => NO_FLUID | STRANDED,
+        (false, false) => NO_FLUID,
+        (true, false) => NO_GAS,
+        (true, true) => STANDARD,
+    }
+}
+
+/// True when every liquid neighbour of the stranded cell `x` is a stranded
+/// interface cell (classes of this step), so no cell nearby may fill (an
+/// inflow or outflow neighbour counts as liquid that is not stranded).
+fn stranded_neighbourhood(lattice: &Lattice, x: usize) -> bool {
+    (1..Q).all(|i| {
+        let (n, k) = resolve(lattice, lattice.neighbour(x, i));
+        match k {
+            _ if n == x => true,
+            cell::INTERFACE => cell::id(lattice.flags[n]) as u8 & STRANDED != 0,
+            cell::FLUID | cell::INFLOW | cell::OUTFLOW => false,
+            _ => true,
+        }
+    })
+}
 
 /// The state a cell starts in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -151,6 +198,7 @@ impl FreeSurface {
             joined: Vec::new(),
             merged: Vec::new(),
             excess: Vec::new(),
+            surplus: Vec::new(),
             lost: 0.0,
             redistributed: 0.0,
             stray: 0.0,
@@ -265,11 +313,14 @@ impl FreeSurface {
         self.exchange_and_reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
+            self.share_surplus(lattice);
+            self.spread_stray_excess(lattice);
             self.update_fill();
             return false;
         }
         self.convert(lattice, odd);
         self.share_excess(lattice);
+        self.share_surplus(lattice);
         self.spread_stray_excess(lattice);
         self.update_fill();
         self.update_interface_list(lattice);
@@ -323,19 +374,26 @@ impl FreeSurface {
         }
     }
 
-    /// 3. Interface cells that fill or empty; the others get their
-    /// neighbourhood class for the next mass exchange.
+    /// 3. Interface cells that fill or empty, and the surplus of stranded
+    /// cells. First every interface cell gets its neighbourhood class of this
+    /// step (kept in its flag id for the next mass exchange), so the second
+    /// loop can ask whether a stranded cell's liquid neighbours are stranded too.
     fn find_conversions(&mut self, lattice: &mut Lattice) {
         self.filled.clear();
         self.emptied.clear();
+        self.surplus.clear();
+        for (k, &x) in self.interface.iter().enumerate() {
+            lattice.flags[x as usize] = cell::make(cell::INTERFACE, class_of(self.recon[k].neighbours) as usize);
+        }
         let kappa = self.config.kappa;
-        let mass = self.mass.as_slice();
+        let mass = self.mass.as_mut_slice();
         for (k, &x) in self.interface.iter().enumerate() {
             let rho = self.recon[k].rho;
             let m = mass[x as usize];
             // (the neighbour kinds were seen by the survey, flags have not changed since)
             let seen = self.recon[k].neighbours;
             let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
+            let stranded = gas_nb && !fluid_nb;
             if !liquid_nb {
                 // A one-cell droplet empties whatever its mass (it goes to the
                 // surface as stray excess, counted in `redistributed_mass`). Were it
@@ -345,33 +403,35 @@ impl FreeSurface {
                 // the droplet never empties and gains speed every cycle until the
                 // run diverges (it stopped the large dam break at step 2600).
                 self.emptied.push(x);
-            } else if m > (1.0 + kappa) * rho && (fluid_nb || !gas_nb) {
-                // (a droplet cell without fluid neighbours does not fill either: its
-                // gas neighbours would join empty and the same cycle would start; it
-                // keeps its mass and drains through its interface neighbours)
-                self.filled.push(x);
+            } else if stranded && stranded_neighbourhood(lattice, x as usize) {
+                // A droplet or film of stranded cells only (gas, no fluid, and the same
+                // for every liquid neighbour) empties: it cannot fill, so it can never
+                // move, yet it keeps its momentum (the rebuilt populations return what
+                // it sent to the gas) and gains more from gravity and from the flow
+                // that runs into it (the large dam break diverged in such a pair).
+                self.emptied.push(x);
+            } else if m > (1.0 + kappa) * rho {
+                if stranded {
+                    // (a cell without fluid neighbours does not fill: its gas neighbours
+                    // would join empty and the same cycle would start; what it holds
+                    // beyond ρ goes to the neighbours that may fill, so it never
+                    // hoards liquid that has no density: such cells held up to 14ρ)
+                    self.surplus.push((x, m - rho));
+                    mass[x as usize] = rho;
+                } else {
+                    self.filled.push(x);
+                }
             } else if m < -kappa * rho {
                 self.emptied.push(x);
-            } else {
+            } else if !fluid_nb && m < 0.1 * rho {
                 // Thürey's neighbourhood rules: an interface cell with no fluid
                 // neighbour and little mass (a thin film, a stray droplet) empties,
                 // one with no gas neighbour and nearly full fills. Without them an
                 // isolated cell keeps gaining speed from gravity: it exchanges no
                 // mass, so nothing moves it and nothing stops it.
-                if !fluid_nb && m < 0.1 * rho {
-                    self.emptied.push(x);
-                } else if !gas_nb && m > 0.9 * rho {
-                    self.filled.push(x);
-                } else {
-                    let class = if !fluid_nb {
-                        NO_FLUID
-                    } else if !gas_nb {
-                        NO_GAS
-                    } else {
-                        STANDARD
-                    };
-                    lattice.flags[x as usize] = cell::make(cell::INTERFACE, class as usize);
-                }
+                self.emptied.push(x);
+            } else if !gas_nb && m > 0.9 * rho {
+                self.filled.push(x);
             }
         }
     }
@@ -474,6 +534,32 @@ impl FreeSurface {
                     n
                 };
                 if lattice.kind(n) == cell::INTERFACE {
+                    targets[count] = n;
+                    count += 1;
+                }
+            }
+            if count == 0 {
+                self.stray += ex as f64;
+                continue;
+            }
+            let share = ex / count as f32;
+            for &t in &targets[..count] {
+                mass[t] += share;
+            }
+        }
+    }
+
+    /// The surplus of stranded cells (what they held beyond ρ), shared
+    /// equally among their interface neighbours that are not stranded (which
+    /// may fill); with none, it is stray excess.
+    fn share_surplus(&mut self, lattice: &Lattice) {
+        let mass = self.mass.as_mut_slice();
+        for &(x, ex) in &self.surplus {
+            let mut targets = [0usize; Q];
+            let mut count = 0;
+            for i in 1..Q {
+                let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
+                if k == cell::INTERFACE && n != x as usize && cell::id(lattice.flags[n]) as u8 & STRANDED == 0 {
                     targets[count] = n;
                     count += 1;
                 }
