@@ -23,6 +23,9 @@ pub struct ControlConfig {
     /// LBM raster: skip the blocks and rows no kernel reaches (always on in
     /// runs; off only to measure what it saves, `bench --case control_raster`).
     pub early_reject: bool,
+    /// LBM raster: liquid rows the sampler prefetches ahead of the one it
+    /// reads (0: none). A memory hint only: results do not depend on it.
+    pub prefetch_rows: usize,
 }
 
 impl ControlConfig {
@@ -35,6 +38,7 @@ impl ControlConfig {
             attraction_speed: 0.1,
             measure: true,
             early_reject: true,
+            prefetch_rows: 4,
         }
     }
 

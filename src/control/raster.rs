@@ -35,6 +35,62 @@ pub struct RowParticle {
     pub dyz2: f32,
 }
 
+/// The rows of one block a control kernel reaches, with the particle as the
+/// row kernels see it: calls `f(row, particle, dy, dz)` for each row
+/// (`row = ly + BLOCK · lz`, `dy = p_y − y_c`, `dz = p_z − z_c` to the row's
+/// cell centres) whose cells `0..BLOCK` come closer than `h` to `p`.
+///
+/// `p` is in cells, `o` the block's first cell. The nearest point of a row to
+/// `p` is at x distance `e_x = max(0, −x₀, x₀ − 7)` (`x₀` as in
+/// [`RowParticle`]), so the row is reached when `d_yz² < h² − e_x²`: per `z`,
+/// one square root gives the interval of `y` (a disk in the block's `(y, z)`
+/// plane), and no row is tested one by one. A row left out has kernel weight
+/// zero in all its cells (to f32 rounding at the border, where `W` ≈ 0).
+#[inline(always)]
+pub fn reach_rows(k: &ControlKernel, p: [f32; 3], o: [usize; 3], mut f: impl FnMut(usize, RowParticle, f32, f32)) {
+    let x0 = p[0] - (o[0] as f32 + 0.5);
+    let ex = (-x0).max(x0 - (BLOCK - 1) as f32).max(0.0);
+    let r2 = k.radius2() - ex * ex;
+    if !(r2 > 0.0) {
+        return;
+    }
+    let r = r2.sqrt();
+    // the local rows l whose centre o + l + ½ lies within `half` of p along axis a
+    let span = |a: usize, half: f32| {
+        let c = p[a] - (o[a] as f32 + 0.5);
+        let lo = (c - half).ceil().max(0.0);
+        let hi = (c + half).floor().min((BLOCK - 1) as f32);
+        (lo as usize..=hi as usize, lo <= hi, c)
+    };
+    let (zs, any, cz) = span(2, r);
+    if !any {
+        return;
+    }
+    for lz in zs {
+        let dz = cz - lz as f32;
+        let c2 = r2 - dz * dz;
+        if !(c2 > 0.0) {
+            continue;
+        }
+        let (ys, any, cy) = span(1, c2.sqrt());
+        if !any {
+            continue;
+        }
+        for ly in ys {
+            let dy = cy - ly as f32;
+            f(
+                ly + BLOCK * lz,
+                RowParticle {
+                    x0,
+                    dyz2: dy * dy + dz * dz,
+                },
+                dy,
+                dz,
+            );
+        }
+    }
+}
+
 /// Fluid samples of one block row: velocity and fill (0 for non-liquid or
 /// out-of-domain lanes).
 pub struct RowSample<'a> {
@@ -163,6 +219,51 @@ mod tests {
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() <= 2e-6 * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn rows_out_of_reach_get_no_weight() {
+        let mut r = Rng(3);
+        let (mut skipped, mut reached) = (0, 0);
+        for _ in 0..3000 {
+            let h = 0.5 + 20.0 * r.f();
+            let k = ControlKernel::new(h);
+            let o = [16usize, 8, 24];
+            let p = [0, 1, 2].map(|a| o[a] as f32 + 4.0 + (2.0 * h + 8.0) * (r.f() - 0.5));
+            let mut seen = [false; BLOCK * BLOCK];
+            reach_rows(&k, p, o, |row, rp, dy, dz| {
+                assert!(!seen[row], "row {row} twice");
+                seen[row] = true;
+                let (ly, lz) = (row % BLOCK, row / BLOCK);
+                assert!((dy - (p[1] - (o[1] + ly) as f32 - 0.5)).abs() < 1e-4);
+                assert!((dz - (p[2] - (o[2] + lz) as f32 - 0.5)).abs() < 1e-4);
+                assert!((rp.dyz2 - (dy * dy + dz * dz)).abs() < 1e-4 * (1.0 + rp.dyz2));
+            });
+            let u = [[1.0f32; BLOCK]; 3];
+            let fill = [1.0f32; BLOCK];
+            let s = RowSample {
+                u: [&u[0], &u[1], &u[2]],
+                fill: &fill,
+            };
+            for (row, &seen) in seen.iter().enumerate() {
+                let dy = (o[1] + row % BLOCK) as f32 + 0.5 - p[1];
+                let dz = (o[2] + row / BLOCK) as f32 + 0.5 - p[2];
+                let rp = RowParticle {
+                    x0: p[0] - (o[0] as f32 + 0.5),
+                    dyz2: dy * dy + dz * dz,
+                };
+                let mut acc = [[0.0; BLOCK]; 4];
+                gather_row_scalar(&k, rp, &s, &mut acc);
+                let w: f32 = acc[0].iter().sum();
+                if seen {
+                    reached += 1;
+                } else {
+                    skipped += 1;
+                    assert!(w <= 1e-9 * k.peak(), "row {row} of {p:?}, h {h}: weight {w:e} left out");
+                }
+            }
+        }
+        assert!(skipped > 10_000 && reached > 10_000, "{skipped} {reached}");
     }
 
     #[test]

@@ -22,6 +22,7 @@ pub mod d3q19;
 pub mod fields;
 pub mod free_surface;
 pub mod lattice;
+pub mod rows;
 pub mod shapes;
 pub mod solver;
 pub mod stream;

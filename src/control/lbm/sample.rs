@@ -1,0 +1,154 @@
+//! Step 3 of an update: which rows of the reached blocks hold liquid, and the
+//! velocity, fill and density of those rows.
+//!
+//! The rows are read in memory order. The reached blocks are kept sorted by
+//! block index, so the blocks of one *block line* (the blocks sharing
+//! `(b_y, b_z)`) are consecutive; one work item takes one line and walks its
+//! cells `z`, then `y`, then `x` across all its blocks. Each plane is then
+//! read along lattice rows of up to the line's whole reached length and the
+//! next `y` row follows one padded row further, a pattern the hardware
+//! prefetcher follows. (Block by block, each 8-cell row of the 19 planes is
+//! an isolated 32-byte read: the pass was latency-bound at about 0.5 µs per
+//! row on the paper's T-junction, the share it had of the update.)
+//!
+//! Each row's liquid test and sample are one visit: the row's flags, then,
+//! when it holds liquid, its moments ([`LbmSolver::row_moments8`]; a block
+//! cut by the domain's far x face goes cell by cell through
+//! [`LbmSolver::visit_row`] with the same values). Rows without liquid are
+//! neither sampled nor read again this update.
+
+use super::{LbmControl, SyncPtr, SLOT};
+use crate::control::raster::{BLOCK, BLOCK_CELLS};
+use crate::lbm::lattice::cell;
+use crate::lbm::LbmSolver;
+use crate::par::Par;
+
+/// Group `active` (sorted by block index) into ranges that share a block
+/// line (`b / nb_x`), written to `lines` as `[first, end)` of `active`.
+pub(super) fn block_lines(active: &[u32], nb_x: usize, lines: &mut Vec<[u32; 2]>) {
+    lines.clear();
+    let mut first = 0usize;
+    for k in 1..=active.len() {
+        if k == active.len() || active[k] as usize / nb_x != active[first] as usize / nb_x {
+            lines.push([first as u32, k as u32]);
+            first = k;
+        }
+    }
+}
+
+impl LbmControl {
+    /// Liquid rows of the reached blocks (`rows`), their samples, and the
+    /// reached blocks that hold liquid (`wet`, in slot order).
+    pub(super) fn sample(&mut self, lbm: &LbmSolver, par: &Par) {
+        let (nb, size) = (self.nb, self.size);
+        block_lines(&self.active, nb[0], &mut self.lines);
+        self.rows.clear();
+        self.rows.resize(self.active.len(), 0);
+        let n = self.active.len() * SLOT;
+        if self.sample.len() < n {
+            self.sample.resize(n, 0.0);
+        }
+        let (active, lines) = (&self.active, &self.lines);
+        let rows = SyncPtr(self.rows.as_mut_ptr());
+        let sample = SyncPtr(self.sample.as_mut_ptr());
+        let lat = lbm.lattice();
+        let ahead = self.config.prefetch_rows;
+        par.for_each(lines.len(), |li| {
+            let [s0, s1] = lines[li].map(|s| s as usize);
+            let line = active[s0] as usize / nb[0];
+            let (oy, oz) = ((line % nb[1]) * BLOCK, (line / nb[1]) * BLOCK);
+            let (ny, nz) = (BLOCK.min(size[1] - oy), BLOCK.min(size[2] - oz));
+            let x_range = |s: usize| {
+                let o0 = (active[s] as usize % nb[0]) * BLOCK;
+                (o0, (o0 + BLOCK).min(size[0]))
+            };
+            // SAFETY: slots s0..s1 belong to this line alone (lines are disjoint ranges of
+            // slots); `rows` has one entry per slot, `sample` SLOT floats per slot.
+            let masks = unsafe { std::slice::from_raw_parts_mut(rows.get().add(s0), s1 - s0) };
+            for lz in 0..nz {
+                for ly in 0..ny {
+                    for (s, m) in (s0..s1).zip(masks.iter_mut()) {
+                        let (x0, x1) = x_range(s);
+                        let first = lat.dims.interior(x0, oy + ly, oz + lz);
+                        let flags = &lat.flags[first..first + (x1 - x0)];
+                        if flags.iter().fold(false, |a, &f| a | cell::is_liquid(cell::kind(f))) {
+                            *m |= 1 << (ly + BLOCK * lz);
+                        }
+                    }
+                }
+            }
+            let masks = &*masks;
+            // The liquid rows of the line in memory order: (slot, y, z, row).
+            let liquid = || {
+                (0..nz).flat_map(move |lz| {
+                    (0..ny).flat_map(move |ly| {
+                        let r = ly + BLOCK * lz;
+                        (s0..s1)
+                            .filter(move |&s| masks[s - s0] >> r & 1 == 1)
+                            .map(move |s| (s, oy + ly, oz + lz, r))
+                    })
+                })
+            };
+            let mut next = liquid();
+            for (s, y, z, _) in next.by_ref().take(ahead) {
+                lbm.prefetch_row8(x_range(s).0, y, z);
+            }
+            for (s, y, z, r) in liquid() {
+                if let Some((sa, ya, za, _)) = next.next() {
+                    lbm.prefetch_row8(x_range(sa).0, ya, za);
+                }
+                let (x0, x1) = x_range(s);
+                // SAFETY: as above.
+                let slot = unsafe { std::slice::from_raw_parts_mut(sample.get().add(s * SLOT), SLOT) };
+                sample_row(lbm, x0, x1, y, z, BLOCK * r, slot);
+            }
+        });
+        self.wet.clear();
+        self.wet
+            .extend((0..self.active.len() as u32).filter(|&s| self.rows[s as usize] != 0));
+    }
+}
+
+/// Write the samples `[u_x, u_y, u_z, fill, ρ]` of the cells `x0..x1` of
+/// row `(y, z)` at offset `row` of each plane of `slot`.
+#[inline]
+fn sample_row(lbm: &LbmSolver, x0: usize, x1: usize, y: usize, z: usize, row: usize, slot: &mut [f32]) {
+    if x1 - x0 == BLOCK {
+        let mut m = [[0.0f32; BLOCK]; 5];
+        lbm.row_moments8(x0, y, z, &mut m);
+        for (p, lanes) in m.iter().enumerate() {
+            slot[p * BLOCK_CELLS + row..][..BLOCK].copy_from_slice(lanes);
+        }
+        return;
+    }
+    for l in 0..BLOCK {
+        for p in 0..4 {
+            slot[p * BLOCK_CELLS + row + l] = 0.0;
+        }
+        slot[4 * BLOCK_CELLS + row + l] = 1.0;
+    }
+    lbm.visit_row(x0, x1, y, z, |x, _kind, rho, u, fill| {
+        let c = row + x - x0;
+        slot[c] = u[0];
+        slot[BLOCK_CELLS + c] = u[1];
+        slot[2 * BLOCK_CELLS + c] = u[2];
+        slot[3 * BLOCK_CELLS + c] = fill;
+        if fill > 0.0 {
+            slot[4 * BLOCK_CELLS + c] = rho;
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::block_lines;
+
+    #[test]
+    fn lines_group_blocks_sharing_y_and_z() {
+        let mut lines = Vec::new();
+        block_lines(&[0, 1, 3, 4, 5, 9, 12], 4, &mut lines);
+        assert_eq!(lines, vec![[0, 3], [3, 5], [5, 6], [6, 7]]);
+        block_lines(&[], 4, &mut lines);
+        assert!(lines.is_empty());
+    }
+}

@@ -1,0 +1,237 @@
+//! Step 5 of an update: per reached block, the element sums of
+//! [`crate::control::forces`] from the particles binned to it, and the cell
+//! forces `ρ Δv / N + g` (eqs. 6, 7, 9) of its liquid cells.
+//!
+//! Work items are the blocks that hold liquid, and the blocks without liquid
+//! that held forces (they get gravity back); a reached block with neither has
+//! nothing to write. Inside a block only liquid rows are accumulated, read
+//! out and cleared, and a particle visits only the rows its kernel ball
+//! reaches ([`reach_rows`]).
+
+// Negated comparisons (`!(chi > 0.0)`) reject NaN on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::{avx2, LbmControl, SyncPtr, SLOT};
+use crate::control::forces::{element_change, Combined, SetForce, Sums};
+use crate::control::raster::{reach_rows, scatter_row, Emitter, RowParticle, ScatterAcc, BLOCK, BLOCK_CELLS};
+use crate::lbm::LbmSolver;
+use crate::par::Par;
+
+/// What one block's cells collect over the sets.
+#[derive(Clone, Copy, Default)]
+struct Cell {
+    comb: Combined,
+    /// χ summed over the sets, and over the attracting sets.
+    chi_all: f32,
+    chi_att: f32,
+    /// Σ ω ṽ over the sets (for the high-pass measure).
+    t_all: [f32; 3],
+}
+
+impl LbmControl {
+    pub(super) fn scatter(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        let d = lbm.dims();
+        let Some(field) = lbm.force_field_mut() else {
+            return;
+        };
+        let fp = field.map(|f| SyncPtr(f.as_mut_ptr()));
+        let g = self.gravity;
+        let write_gravity = |o: [usize; 3], size: [usize; 3]| {
+            for z in o[2]..(o[2] + BLOCK).min(size[2]) {
+                for y in o[1]..(o[1] + BLOCK).min(size[1]) {
+                    for x in o[0]..(o[0] + BLOCK).min(size[0]) {
+                        let idx = d.interior(x, y, z);
+                        for a in 0..3 {
+                            // SAFETY: idx is an interior cell of the padded planes; each block is
+                            // written by one work item only.
+                            unsafe { *fp[a].get().add(idx) = g[a] };
+                        }
+                    }
+                }
+            }
+        };
+        // Blocks reached last time but not now: back to gravity alone.
+        for &b in &self.was_active {
+            if self.slot[b as usize] != super::NONE || !self.forced[b as usize] {
+                continue;
+            }
+            self.forced[b as usize] = false;
+            write_gravity(self.block_coords(b as usize).map(|c| c * BLOCK), self.size);
+        }
+        // Reached blocks with liquid or with forces to take back.
+        self.work.clear();
+        for (s, &b) in self.active.iter().enumerate() {
+            if self.rows[s] != 0 || self.forced[b as usize] {
+                self.work.push(s as u32);
+            }
+        }
+        self.per_block.clear();
+        self.per_block.resize(self.work.len(), [0.0; 2]);
+        let pb = SyncPtr(self.per_block.as_mut_ptr());
+        let this = &*self;
+        let span = this.config.interval as f32;
+        par.for_each(this.work.len(), |w| {
+            avx2(
+                #[inline(always)]
+                move || {
+                    let s_idx = this.work[w] as usize;
+                    let b = this.active[s_idx] as usize;
+                    let o = this.block_coords(b).map(|c| c * BLOCK);
+                    let mask = this.rows[s_idx];
+                    if mask == 0 {
+                        // No liquid any more: gravity alone.
+                        write_gravity(o, this.size);
+                        return;
+                    }
+                    let sample = &this.sample[s_idx * SLOT..][..SLOT];
+                    let liquid_rows = || (0..BLOCK * BLOCK).filter(move |r| mask >> r & 1 == 1);
+                    let mut cells = [Cell::default(); BLOCK_CELLS];
+                    let mut acc: [ScatterAcc; BLOCK * BLOCK] = [[[0.0; BLOCK]; 10]; BLOCK * BLOCK];
+                    for (set, bins) in this.sets.iter().zip(&this.bins) {
+                        if !bins.active {
+                            continue;
+                        }
+                        let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
+                        if list.is_empty() {
+                            continue;
+                        }
+                        for r in liquid_rows() {
+                            acc[r] = [[0.0; BLOCK]; 10];
+                        }
+                        let k = *set.kernel();
+                        let force = SetForce {
+                            w_a: set.params.w_a * set.strength(),
+                            w_v: set.params.w_v * set.strength(),
+                        };
+                        let attract = force.w_a != 0.0;
+                        for &i in list {
+                            let i = i as usize;
+                            let p = [set.x[i], set.y[i], set.z[i]];
+                            let mut e = Emitter {
+                                weight: set.volume() * set.influence[i],
+                                v: [set.vx[i], set.vy[i], set.vz[i]],
+                                t: [set.tx[i], set.ty[i], set.tz[i]],
+                                alpha: set.alpha[i],
+                                dy: 0.0,
+                                dz: 0.0,
+                            };
+                            let attract = attract && e.alpha > 0.0;
+                            let mut row = |r: usize, rp: RowParticle, dy: f32, dz: f32| {
+                                if mask >> r & 1 == 0 {
+                                    return; // no liquid in the row
+                                }
+                                e.dy = dy;
+                                e.dz = dz;
+                                scatter_row(&k, rp, &e, attract, &mut acc[r]);
+                            };
+                            if this.config.early_reject {
+                                reach_rows(&k, p, o, &mut row);
+                            } else {
+                                for r in 0..BLOCK * BLOCK {
+                                    let dy = p[1] - ((o[1] + r % BLOCK) as f32 + 0.5);
+                                    let dz = p[2] - ((o[2] + r / BLOCK) as f32 + 0.5);
+                                    let rp = RowParticle {
+                                        x0: p[0] - (o[0] as f32 + 0.5),
+                                        dyz2: dy * dy + dz * dz,
+                                    };
+                                    row(r, rp, dy, dz);
+                                }
+                            }
+                        }
+                        for r in liquid_rows() {
+                            let a = &acc[r];
+                            for l in 0..BLOCK {
+                                let chi = a[0][l];
+                                let c = l + BLOCK * r;
+                                let fill = sample[3 * BLOCK_CELLS + c];
+                                if !(chi > 0.0) || !(fill > 0.0) {
+                                    continue; // only liquid cells within reach are controlled
+                                }
+                                let sums = Sums {
+                                    chi,
+                                    v: [a[1][l], a[2][l], a[3][l]],
+                                    t: [a[4][l], a[5][l], a[6][l]],
+                                    a: [a[7][l], a[8][l], a[9][l]],
+                                };
+                                let v_e = [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]];
+                                let ch = element_change(
+                                    &sums,
+                                    v_e,
+                                    this.config.mode,
+                                    force,
+                                    span,
+                                    this.config.attraction_speed,
+                                );
+                                let cell = &mut cells[c];
+                                cell.comb.add(&ch);
+                                cell.chi_all += chi;
+                                for q in 0..3 {
+                                    cell.t_all[q] += sums.t[q];
+                                }
+                                if force.w_a > 0.0 {
+                                    cell.chi_att += chi;
+                                }
+                            }
+                        }
+                    }
+                    let mut energy = 0.0f64;
+                    let mut controlled = 0.0f64;
+                    for lz in 0..BLOCK.min(this.size[2] - o[2]) {
+                        for ly in 0..BLOCK.min(this.size[1] - o[1]) {
+                            let r = ly + BLOCK * lz;
+                            let liquid = mask >> r & 1 == 1;
+                            if !liquid && !this.forced[b] {
+                                continue; // a row without liquid that holds gravity already
+                            }
+                            for l in 0..BLOCK.min(this.size[0] - o[0]) {
+                                let idx = d.interior(o[0] + l, o[1] + ly, o[2] + lz);
+                                if !liquid {
+                                    for a in 0..3 {
+                                        // SAFETY: each block's cells are written by this block's item only.
+                                        unsafe { *fp[a].get().add(idx) = g[a] };
+                                    }
+                                    continue;
+                                }
+                                let c = l + BLOCK * r;
+                                let cell = &cells[c];
+                                let total = cell.comb.total();
+                                let rho = sample[4 * BLOCK_CELLS + c];
+                                let keep = if this.config.fade_gravity {
+                                    1.0 - cell.chi_att.min(1.0)
+                                } else {
+                                    1.0
+                                };
+                                for a in 0..3 {
+                                    let f = rho * total[a] / span + g[a] * keep;
+                                    // SAFETY: each block's cells are written by this block's item only.
+                                    unsafe { *fp[a].get().add(idx) = f };
+                                }
+                                let fill = sample[3 * BLOCK_CELLS + c];
+                                if this.config.measure && cell.chi_all > 0.0 && fill > 0.0 {
+                                    let mut e2 = 0.0f32;
+                                    for q in 0..3 {
+                                        let hp = sample[q * BLOCK_CELLS + c] - cell.t_all[q] / cell.chi_all;
+                                        e2 += hp * hp;
+                                    }
+                                    energy += 0.5 * (fill * e2) as f64;
+                                    controlled += 1.0;
+                                }
+                            }
+                        }
+                    }
+                    // SAFETY: one writer per work item.
+                    unsafe { *pb.get().add(w) = [energy, controlled] };
+                },
+            )
+        });
+        // A block holds forces after this update exactly when it holds liquid.
+        for &s in &self.work {
+            self.forced[self.active[s as usize] as usize] = self.rows[s as usize] != 0;
+        }
+        let (e, c) = self.per_block.iter().fold((0.0, 0.0), |(e, c), v| (e + v[0], c + v[1]));
+        let n = self.stats.updates as f64;
+        self.stats.high_pass_energy = e;
+        self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * n + e) / (n + 1.0);
+        self.stats.controlled_elements = c as usize;
+    }
+}
