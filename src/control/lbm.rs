@@ -109,8 +109,9 @@ pub struct LbmControl {
     per_block: Vec<[f64; 2]>,
     /// Per reached block: bit `ly + 8 lz` set when that row holds liquid.
     rows: Vec<u64>,
-    /// Per block: its cells hold control forces (else gravity alone).
-    forced: Vec<bool>,
+    /// Per block: bit `ly + 8 lz` set when that row's cells hold control
+    /// forces (0: the block holds gravity alone).
+    held: Vec<u64>,
     /// Per bin entry: the gathered sums of its particle over its block.
     partial: Vec<[f32; 4]>,
     gathered: Vec<[f32; 4]>,
@@ -172,7 +173,7 @@ impl LbmControl {
             sample: Vec::new(),
             per_block: Vec::new(),
             rows: Vec::new(),
-            forced: vec![false; blocks],
+            held: vec![0; blocks],
             gathered: Vec::new(),
             stats: ControlStats {
                 blocks_total: blocks,
@@ -208,8 +209,7 @@ impl LbmControl {
             + (self.gathered.capacity() + self.partial.capacity()) * 16
             + (self.wet.capacity() + self.work.capacity() + self.lines.capacity() * 2) * 4
             + self.per_block.capacity() * 16
-            + self.forced.capacity()
-            + self.rows.capacity() * 8
+            + (self.held.capacity() + self.rows.capacity()) * 8
     }
 
     fn block_coords(&self, b: usize) -> [usize; 3] {

@@ -24,14 +24,14 @@ pub struct HeldState<'a> {
 impl LbmControl {
     /// Lattice blocks of the raster (the length of [`HeldState::forced`]).
     pub fn block_count(&self) -> usize {
-        self.forced.len()
+        self.held.len()
     }
 
     /// The reached blocks of the last update (`active`) and the forced flags, written into
     /// `forced` as bytes (it is resized to [`block_count`](Self::block_count)).
     pub fn held<'a>(&'a self, forced: &'a mut Vec<u8>) -> HeldState<'a> {
         forced.clear();
-        forced.extend(self.forced.iter().map(|&f| u8::from(f)));
+        forced.extend(self.held.iter().map(|&rows| u8::from(rows != 0)));
         HeldState {
             active: &self.active,
             forced,
@@ -46,7 +46,7 @@ impl LbmControl {
     /// # Errors
     /// A message when the state does not fit this raster (another lattice or block count).
     pub fn restore_held(&mut self, s: &HeldState) -> Result<(), String> {
-        let blocks = self.forced.len();
+        let blocks = self.held.len();
         if s.forced.len() != blocks {
             return Err(format!(
                 "the saved control state has {} blocks, this lattice {blocks}",
@@ -58,8 +58,9 @@ impl LbmControl {
         }
         self.active.clear();
         self.active.extend_from_slice(s.active);
-        for (d, &f) in self.forced.iter_mut().zip(s.forced) {
-            *d = f != 0;
+        // which rows held forces is not saved: a forced block counts all its rows
+        for (d, &f) in self.held.iter_mut().zip(s.forced) {
+            *d = if f != 0 { u64::MAX } else { 0 };
         }
         self.stats.updates = s.updates;
         self.stats.high_pass_energy = s.high_pass_energy;

@@ -36,9 +36,13 @@ impl LbmControl {
         };
         let fp = field.map(|f| SyncPtr(f.as_mut_ptr()));
         let g = self.gravity;
-        let write_gravity = |o: [usize; 3], size: [usize; 3]| {
+        // gravity alone into the rows `rows` of the block at `o`
+        let write_gravity = |o: [usize; 3], size: [usize; 3], rows: u64| {
             for z in o[2]..(o[2] + BLOCK).min(size[2]) {
                 for y in o[1]..(o[1] + BLOCK).min(size[1]) {
+                    if rows >> ((y - o[1]) + BLOCK * (z - o[2])) & 1 == 0 {
+                        continue;
+                    }
                     for x in o[0]..(o[0] + BLOCK).min(size[0]) {
                         let idx = d.interior(x, y, z);
                         for a in 0..3 {
@@ -52,16 +56,17 @@ impl LbmControl {
         };
         // Blocks reached last time but not now: back to gravity alone.
         for &b in &self.was_active {
-            if self.slot[b as usize] != super::NONE || !self.forced[b as usize] {
+            let held = self.held[b as usize];
+            if self.slot[b as usize] != super::NONE || held == 0 {
                 continue;
             }
-            self.forced[b as usize] = false;
-            write_gravity(self.block_coords(b as usize).map(|c| c * BLOCK), self.size);
+            self.held[b as usize] = 0;
+            write_gravity(self.block_coords(b as usize).map(|c| c * BLOCK), self.size, held);
         }
         // Reached blocks with liquid or with forces to take back.
         self.work.clear();
         for (s, &b) in self.active.iter().enumerate() {
-            if self.rows[s] != 0 || self.forced[b as usize] {
+            if self.rows[s] != 0 || self.held[b as usize] != 0 {
                 self.work.push(s as u32);
             }
         }
@@ -70,6 +75,7 @@ impl LbmControl {
         let pb = SyncPtr(self.per_block.as_mut_ptr());
         let this = &*self;
         let span = this.config.interval as f32;
+        let per_step = 1.0 / span;
         par.for_each(this.work.len(), |w| {
             avx2(
                 #[inline(always)]
@@ -77,10 +83,10 @@ impl LbmControl {
                     let s_idx = this.work[w] as usize;
                     let b = this.active[s_idx] as usize;
                     let o = this.block_coords(b).map(|c| c * BLOCK);
-                    let mask = this.rows[s_idx];
+                    let (mask, held) = (this.rows[s_idx], this.held[b]);
                     if mask == 0 {
                         // No liquid any more: gravity alone.
-                        write_gravity(o, this.size);
+                        write_gravity(o, this.size, held);
                         return;
                     }
                     let sample = &this.sample[s_idx * SLOT..][..SLOT];
@@ -180,7 +186,7 @@ impl LbmControl {
                         for ly in 0..BLOCK.min(this.size[1] - o[1]) {
                             let r = ly + BLOCK * lz;
                             let liquid = mask >> r & 1 == 1;
-                            if !liquid && !this.forced[b] {
+                            if !liquid && held >> r & 1 == 0 {
                                 continue; // a row without liquid that holds gravity already
                             }
                             for l in 0..BLOCK.min(this.size[0] - o[0]) {
@@ -202,7 +208,7 @@ impl LbmControl {
                                     1.0
                                 };
                                 for a in 0..3 {
-                                    let f = rho * total[a] / span + g[a] * keep;
+                                    let f = rho * total[a] * per_step + g[a] * keep;
                                     // SAFETY: each block's cells are written by this block's item only.
                                     unsafe { *fp[a].get().add(idx) = f };
                                 }
@@ -224,9 +230,9 @@ impl LbmControl {
                 },
             )
         });
-        // A block holds forces after this update exactly when it holds liquid.
+        // The rows that hold forces after this update are the liquid ones.
         for &s in &self.work {
-            self.forced[self.active[s as usize] as usize] = self.rows[s as usize] != 0;
+            self.held[self.active[s as usize] as usize] = self.rows[s as usize];
         }
         let (e, c) = self.per_block.iter().fold((0.0, 0.0), |(e, c), v| (e + v[0], c + v[1]));
         let n = self.stats.updates as f64;
