@@ -5,7 +5,8 @@
 //!   particles, update every 32 steps, detail-preserving), timed from just
 //!   before the column reaches the junction; `control_share` is the control
 //!   stage's share of the step time, `control_ms_per_update` its cost per
-//!   update, `blocks_visited` the raster's reached blocks.
+//!   update, `blocks_visited` the raster's reached blocks, and `bin_ms`,
+//!   `sample_ms`, `gather_ms`, `scatter_ms` the update's phases (ms per update).
 //! * `control_raster`: one update of the raster against particle count and
 //!   radius on a full liquid lattice, with and without the early reject
 //!   (without: every particle visits every block), to show what it saves.
@@ -99,6 +100,10 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
                 .with("control_particles", stats.particles)
                 .with("blocks_visited", stats.blocks_visited)
                 .with("blocks_total", stats.blocks_total)
+                .with("bin_ms", phases[0])
+                .with("sample_ms", phases[1])
+                .with("gather_ms", phases[2])
+                .with("scatter_ms", phases[3])
                 .with("liquid_cells", world.lbm.fluid_cells())
                 .with("cells", world.lbm.dims().cells())
                 .with("steps", steps)

@@ -12,7 +12,8 @@
 //! `sph_neighbours`: `us_per_particle`; for `sph_dfsph_dam_break`:
 //! `particle_steps_per_s`, `density_error` and stage shares (see [`sph`]);
 //! `control_lbm`: `control_share` (fraction of step time), `control_ms_per_update`,
-//! `step_ms`, `blocks_visited`; `control_raster`: `ms_per_update` per
+//! `step_ms`, `blocks_visited`, the phases `bin_ms`, `sample_ms`, `gather_ms`,
+//! `scatter_ms`; `control_raster`: `ms_per_update` per
 //! `control_particles` × `radius` × `early_reject` (see [`control`]).
 
 pub mod control;

@@ -10,21 +10,28 @@
 //! 2. **bin**: each particle's kernel bounding box (cells within `h` per axis)
 //!    is tested against the `8³` blocks of the lattice ([`super::raster`]); a
 //!    counting sort gives each block the particles that reach it. Blocks no
-//!    kernel reaches are never touched again this update;
-//! 3. **sample** the fluid (velocity, fill fraction, density) of the reached
-//!    blocks, row by row at memory speed;
-//! 4. **gather** per control particle: coverage `α_i` (eq. 4, `V_e` = fill
-//!    fraction, one cell of volume 1) and filtered velocity
-//!    `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
-//! 5. **scatter** per reached block: the element sums of
-//!    [`super::forces`] from the particles binned to it, rows outside `h`
-//!    skipped; the velocity change of eqs. 6, 7, 9 per cell, divided over
-//!    the interval, becomes the cell's force `ρ Δv / N` on top of gravity
-//!    (faded inside attraction zones when asked). Only liquid cells (fluid
-//!    and interface, as in the paper authors' solver) are controlled: blocks
-//!    and rows without liquid are skipped like those no kernel reaches, and
-//!    a cell that fills between updates moves under gravity alone until the
-//!    next one. Blocks reached last update but not now get gravity back.
+//!    kernel reaches are never touched again this update; the reached ones
+//!    are kept sorted by block index;
+//! 3. **sample** (`lbm/sample.rs`) the fluid (velocity, fill fraction, density) of
+//!    the liquid rows of the reached blocks, block line by block line in
+//!    memory order, with the rows ahead prefetched;
+//! 4. **gather** (`lbm/gather.rs`) per control particle, block by block: coverage
+//!    `α_i` (eq. 4, `V_e` = fill fraction, one cell of volume 1) and filtered
+//!    velocity `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
+//! 5. **scatter** (`lbm/scatter.rs`) per reached block: the element sums of
+//!    [`super::forces`] from the particles binned to it, over the rows their
+//!    kernels reach ([`super::raster::reach_rows`]); the velocity change of
+//!    eqs. 6, 7, 9 per cell, divided over the interval, becomes the cell's
+//!    force `ρ Δv / N` on top of gravity (faded inside attraction zones when
+//!    asked). Only liquid cells (fluid and interface, as in the paper
+//!    authors' solver) are controlled: blocks and rows without liquid are
+//!    skipped like those no kernel reaches, and a cell that fills between
+//!    updates moves under gravity alone until the next one. Rows that held
+//!    forces and hold no liquid now, and blocks reached last update but not
+//!    now, get gravity back.
+//!
+//! Gather and scatter take one block per work item and give the same
+//! result, bit for bit, on any number of threads.
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
