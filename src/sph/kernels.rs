@@ -13,7 +13,15 @@
 //! A kernel gives `W(r)` and `∇W` as `x_ij · grad_over_r(r)` (with
 //! `x_ij = x_i − x_j`), so a loop computes the gradient from the pair's offset
 //! without a division by `r` of its own.
+//!
+//! [`Kernel::w_and_grad_v4`] evaluates sixteen distances in one AVX-512
+//! vector for the density pass: branch-free bodies (both pieces computed,
+//! lanes selected by mask) for [`CubicSpline`] and [`WendlandC2`]; the other
+//! kernels go lane by lane through their scalar [`Kernel::w_and_grad`]. The
+//! test at the end holds each vector body to its scalar twin.
 
+use pulp::x86::V4;
+use std::arch::x86_64::__m512;
 use std::f32::consts::PI;
 
 /// A radially symmetric smoothing kernel with compact support.
@@ -32,6 +40,21 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     #[inline(always)]
     fn w_and_grad(&self, r: f32) -> (f32, f32) {
         (self.w(r), self.grad_over_r(r))
+    }
+    /// [`Kernel::w_and_grad`] of sixteen distances `r ≥ 0` (AVX-512), given
+    /// also `inv_r = 1/r` (0 where `r = 0`). The default evaluates lane by lane.
+    #[inline(always)]
+    fn w_and_grad_v4(&self, simd: V4, r: __m512, inv_r: __m512) -> (__m512, __m512) {
+        let _ = (simd, inv_r);
+        // SAFETY: `__m512` and `[f32; 16]` have the same size and every bit
+        // pattern is valid for both.
+        let rs: [f32; 16] = unsafe { std::mem::transmute(r) };
+        let (mut w, mut g) = ([0.0f32; 16], [0.0f32; 16]);
+        for l in 0..16 {
+            (w[l], g[l]) = self.w_and_grad(rs[l]);
+        }
+        // SAFETY: as above.
+        unsafe { (std::mem::transmute(w), std::mem::transmute(g)) }
     }
 }
 
@@ -235,6 +258,29 @@ impl Kernel for CubicSpline {
             (0.0, 0.0)
         }
     }
+    #[inline(always)]
+    fn w_and_grad_v4(&self, simd: V4, r: __m512, inv_r: __m512) -> (__m512, __m512) {
+        let a = simd.avx512f;
+        let s = |v: f32| a._mm512_set1_ps(v);
+        let one = s(1.0);
+        let q = a._mm512_mul_ps(r, s(self.inv_h));
+        let inner = a._mm512_cmple_ps_mask(q, s(0.5));
+        let inside = a._mm512_cmplt_ps_mask(q, one);
+        let away = a._mm512_cmplt_ps_mask(a._mm512_setzero_ps(), r);
+        // q ≤ ½: W = k (6 q² (q − 1) + 1), W'/r = l/h² (3q − 2)
+        let q6 = a._mm512_mul_ps(s(6.0), a._mm512_mul_ps(q, q));
+        let w1 = a._mm512_mul_ps(s(self.k), a._mm512_fmadd_ps(q6, a._mm512_sub_ps(q, one), one));
+        let c = self.l * self.inv_h * self.inv_h;
+        let g1 = a._mm512_fmadd_ps(s(3.0 * c), q, s(-2.0 * c));
+        // ½ < q < 1: W = 2k (1 − q)³, W'/r = −l/h (1 − q)² / r
+        let d = a._mm512_sub_ps(one, q);
+        let d2 = a._mm512_mul_ps(d, d);
+        let w2 = a._mm512_mul_ps(s(2.0 * self.k), a._mm512_mul_ps(d2, d));
+        let g2 = a._mm512_mul_ps(s(-self.l * self.inv_h), a._mm512_mul_ps(d2, inv_r));
+        let w = a._mm512_maskz_mov_ps(inside, a._mm512_mask_blend_ps(inner, w2, w1));
+        let g = a._mm512_maskz_mov_ps(inside & away, a._mm512_mask_blend_ps(inner, g2, g1));
+        (w, g)
+    }
 }
 
 /// Wendland C2 with support `h`.
@@ -295,6 +341,21 @@ impl Kernel for WendlandC2 {
             (0.0, 0.0)
         }
     }
+    #[inline(always)]
+    fn w_and_grad_v4(&self, simd: V4, r: __m512, _inv_r: __m512) -> (__m512, __m512) {
+        let a = simd.avx512f;
+        let s = |v: f32| a._mm512_set1_ps(v);
+        let q = a._mm512_mul_ps(r, s(self.inv_h));
+        let inside = a._mm512_cmplt_ps_mask(q, s(1.0));
+        let d = a._mm512_sub_ps(s(1.0), q);
+        let d3 = a._mm512_mul_ps(a._mm512_mul_ps(d, d), d);
+        let w = a._mm512_mul_ps(
+            a._mm512_mul_ps(s(self.c), a._mm512_mul_ps(d3, d)),
+            a._mm512_fmadd_ps(s(4.0), q, s(1.0)),
+        );
+        let g = a._mm512_mul_ps(s(-20.0 * self.c * self.inv_h * self.inv_h), d3);
+        (a._mm512_maskz_mov_ps(inside, w), a._mm512_maskz_mov_ps(inside, g))
+    }
 }
 
 /// Müller et al. 2003's pairing: poly6 for densities, spiky for gradients.
@@ -342,4 +403,56 @@ pub fn lattice_volume<K: Kernel>(k: &K, dx: f32) -> f32 {
         }
     }
     (1.0 / sum) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each kernel's vector body against its scalar `w_and_grad` over the
+    /// support (and past it, and at r = 0): within a few float roundings of
+    /// the values' scale (the vector bodies fuse multiply-adds).
+    fn agrees<K: Kernel>(simd: V4, h: f32) {
+        let k = K::with_radius(h);
+        // scales: W and W'/r are largest near r = 0 for every kernel tested
+        let (ws, gs) = (k.w_and_grad(0.0).0.abs(), k.w_and_grad(1e-3 * h).1.abs());
+        for b in 0..40 {
+            let rs: [f32; 16] = std::array::from_fn(|l| h * (b * 16 + l) as f32 / 500.0);
+            let inv: [f32; 16] = rs.map(|r| if r > 0.0 { 1.0 / r } else { 0.0 });
+            // SAFETY: same size, every bit pattern valid.
+            let (w, g): ([f32; 16], [f32; 16]) = unsafe {
+                let (w, g) =
+                    simd.vectorize(|| k.w_and_grad_v4(simd, std::mem::transmute(rs), std::mem::transmute(inv)));
+                (std::mem::transmute(w), std::mem::transmute(g))
+            };
+            for l in 0..16 {
+                let (we, ge) = k.w_and_grad(rs[l]);
+                assert!(
+                    (w[l] - we).abs() <= 1e-6 * ws,
+                    "{} W({}) = {} vs {we}",
+                    k.name(),
+                    rs[l],
+                    w[l]
+                );
+                assert!(
+                    (g[l] - ge).abs() <= 1e-5 * gs,
+                    "{} W'/r({}) = {} vs {ge}",
+                    k.name(),
+                    rs[l],
+                    g[l]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn vector_bodies_equal_scalar() {
+        let Some(simd) = V4::try_new() else {
+            return; // no AVX-512 here: only the scalar bodies run
+        };
+        agrees::<CubicSpline>(simd, 0.1);
+        agrees::<WendlandC2>(simd, 0.1);
+        agrees::<Poly6>(simd, 0.1);
+        agrees::<MullerKernels>(simd, 0.1);
+    }
 }
