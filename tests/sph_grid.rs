@@ -44,11 +44,20 @@ fn check(
     bnd: Option<(&[f32], &[f32], &[f32])>,
 ) {
     let pos = [xs, ys, zs];
-    for threads in [1, 2] {
+    // the boundary grid on its own cells, then on cells aligned with the
+    // fluid grid's over a box reaching past it (as the solver builds them)
+    for (threads, aligned) in [(1, false), (2, false), (1, true), (2, true)] {
         let par = Par::threads(threads).unwrap();
-        let mut grid = Grid::new(lo, hi, r);
+        let reach = (lo.map(|v| v - r), hi.map(|v| v + r));
+        let mut grid = Grid::spanning(lo, hi, r, reach);
         grid.build(pos, &par).unwrap();
-        let mut bgrid = Grid::new(lo, hi, r);
+        let mut bgrid = if aligned {
+            let g = Grid::aligned(lo.map(|v| v - 0.37 * r), hi.map(|v| v + 0.21 * r), &grid);
+            assert_eq!(g.cell_size(), grid.cell_size(), "the aligned grid shares the edge");
+            g
+        } else {
+            Grid::new(lo, hi, r)
+        };
         if let Some((bx, by, bz)) = bnd {
             bgrid.build([bx, by, bz], &par).unwrap();
         }
@@ -61,12 +70,19 @@ fn check(
             let mut got = lists.of(i).to_vec();
             got.sort_unstable();
             let want = brute(pos, p, r, Some(i));
-            assert_eq!(got, want, "particle {i} at {p:?}, {threads} thread(s)");
+            assert_eq!(
+                got, want,
+                "particle {i} at {p:?}, {threads} thread(s), aligned {aligned}"
+            );
             total += got.len();
             if let Some((bx, by, bz)) = bnd {
                 let mut got = lists.boundary_of(i).to_vec();
                 got.sort_unstable();
-                assert_eq!(got, brute([bx, by, bz], p, r, None), "boundary of particle {i}");
+                assert_eq!(
+                    got,
+                    brute([bx, by, bz], p, r, None),
+                    "boundary of particle {i}, aligned {aligned}"
+                );
             }
         }
         assert_eq!(total, lists.fluid_pairs());

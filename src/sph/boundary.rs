@@ -113,15 +113,23 @@ impl Boundary {
     }
 
     /// Sort the particles along the grid's curve and compute their volumes
-    /// (`fluid_volume` for lattice walls, Akinci's sum otherwise).
-    pub(crate) fn prepare<K: Kernel>(&mut self, k: &K, fluid_volume: f32, par: &Par) -> Result<(), OutsideGrid> {
+    /// (`fluid_volume` for lattice walls, Akinci's sum otherwise). The grid's
+    /// cells coincide with `fluid`'s (see [`Grid::aligned`]), so a fluid
+    /// particle's boundary candidates change exactly when its fluid cell does.
+    pub(crate) fn prepare<K: Kernel>(
+        &mut self,
+        k: &K,
+        fluid_volume: f32,
+        fluid: &Grid,
+        par: &Par,
+    ) -> Result<(), OutsideGrid> {
         if self.is_empty() {
             self.grid = None;
             return Ok(());
         }
         let (lo, hi) = self.bounds();
         let pad = k.radius();
-        let mut grid = Grid::new(lo.map(|v| v - pad), hi.map(|v| v + pad), k.radius());
+        let mut grid = Grid::aligned(lo.map(|v| v - pad), hi.map(|v| v + pad), fluid);
         grid.build([&self.x, &self.y, &self.z], par)?;
         let order = grid.sorted().to_vec();
         for v in [&mut self.x, &mut self.y, &mut self.z]

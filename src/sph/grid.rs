@@ -54,6 +54,10 @@ const BRICK_CELLS: usize = BRICK * BRICK * BRICK;
 /// Cell-linked lists over a box.
 pub struct Grid {
     origin: [f32; 3],
+    /// The support radius the grid was made for.
+    radius: f32,
+    /// Cells per axis the edge's rounding margin holds for (see [`Grid::spanning`]).
+    margin_cells: usize,
     cell: f32,
     inv_cell: f32,
     dims: [usize; 3],
@@ -70,23 +74,63 @@ impl Grid {
     /// A grid over `[lo, hi]` for support radius `radius`.
     ///
     /// The cell edge is `radius · (1 + 1e-6 · (m + 1))` for `m` cells along the
-    /// longest axis: f32 rounding of a cell coordinate is below ~2.4e-7·m cells,
-    /// so two particles closer than `radius` are never two cells apart.
+    /// longest axis (two more than the box needs, see [`Grid::aligned`]): f32
+    /// rounding of a cell coordinate is below ~2.4e-7·m cells, so two
+    /// particles closer than `radius` are never two cells apart.
     pub fn new(lo: [f32; 3], hi: [f32; 3], radius: f32) -> Self {
+        Self::spanning(lo, hi, radius, (lo, hi))
+    }
+
+    /// As [`Grid::new`], with the cell edge's rounding margin sized for the
+    /// larger box `reach` (which should contain `[lo, hi]`), so that grids
+    /// [`aligned`](Grid::aligned) with this one anywhere in `reach` keep it.
+    pub fn spanning(lo: [f32; 3], hi: [f32; 3], radius: f32, reach: ([f32; 3], [f32; 3])) -> Self {
         assert!(
             radius > 0.0 && (0..3).all(|a| hi[a] > lo[a]),
             "empty grid box or radius"
         );
-        let m = (0..3)
-            .map(|a| ((hi[a] - lo[a]) / radius).ceil() as usize)
-            .max()
-            .unwrap_or(1);
+        let extent = |a: usize| (hi[a].max(reach.1[a]) - lo[a].min(reach.0[a])) / radius;
+        // two cells more than the extent: an aligned grid's origin shift and its extra cell
+        let m = (0..3).map(|a| extent(a).ceil() as usize + 2).max().unwrap_or(1);
         let cell = radius * (1.0 + 1e-6 * (m as f32 + 1.0));
         let dims: [usize; 3] = std::array::from_fn(|a| (((hi[a] - lo[a]) / cell).ceil() as usize).max(1));
+        Self::with_cells(lo, cell, dims, radius, m)
+    }
+
+    /// A grid over at least `[lo, hi]` whose cells coincide with `anchor`'s:
+    /// the same edge, and an origin a whole number of cells from `anchor`'s
+    /// (up to rounding). A point then changes cells in both grids at the same
+    /// places, so a search that walks particles in `anchor`'s cell order
+    /// changes cells in this grid just as rarely (the boundary grid is
+    /// aligned with the fluid grid this way). When the box is larger than
+    /// `anchor`'s edge has the margin for (see [`Grid::spanning`]), this is
+    /// [`Grid::new`] for `anchor`'s radius instead.
+    pub fn aligned(lo: [f32; 3], hi: [f32; 3], anchor: &Grid) -> Self {
+        assert!((0..3).all(|a| hi[a] > lo[a]), "empty grid box");
+        let cell = anchor.cell;
+        let origin: [f32; 3] = std::array::from_fn(|a| {
+            let o = anchor.origin[a] + ((lo[a] - anchor.origin[a]) / cell).floor() * cell;
+            if o > lo[a] {
+                o - cell
+            } else {
+                o
+            }
+        });
+        // one more cell than the extent needs, against rounding at `hi`
+        let dims: [usize; 3] = std::array::from_fn(|a| (((hi[a] - origin[a]) / cell).ceil() as usize).max(1) + 1);
+        if dims.iter().any(|&d| d > anchor.margin_cells) {
+            return Self::new(lo, hi, anchor.radius);
+        }
+        Self::with_cells(origin, cell, dims, anchor.radius, anchor.margin_cells)
+    }
+
+    fn with_cells(origin: [f32; 3], cell: f32, dims: [usize; 3], radius: f32, margin_cells: usize) -> Self {
         let bricks: [usize; 3] = std::array::from_fn(|a| dims[a].div_ceil(BRICK));
         let ncells = bricks[0] * bricks[1] * bricks[2] * BRICK_CELLS;
         Self {
-            origin: lo,
+            origin,
+            radius,
+            margin_cells,
             cell,
             inv_cell: 1.0 / cell,
             dims,
@@ -361,5 +405,37 @@ mod tests {
         bad[17] = 1.5;
         let e = g.build([&bad, &ys, &zs], &Par::Seq).unwrap_err();
         assert_eq!(e.particle, 17);
+    }
+
+    #[test]
+    fn aligned_grids_share_cells() {
+        let anchor = Grid::spanning([0.0; 3], [2.1, 0.9, 1.7], 0.1, ([-0.5; 3], [2.6, 1.4, 2.2]));
+        let g = Grid::aligned([-0.33, -0.2, 0.45], [2.4, 0.7, 2.0], &anchor);
+        assert_eq!(g.cell_size(), anchor.cell_size());
+        let off: [i64; 3] =
+            std::array::from_fn(|a| ((g.origin()[a] - anchor.origin()[a]) / g.cell_size()).round() as i64);
+        // points away from cell faces fall in the same cell of both, up to the offset
+        let mut checked = 0;
+        for k in 0..2000 {
+            let p: [f32; 3] = std::array::from_fn(|a| {
+                [0.0f32, 0.0, 0.5][a] + ((k * [37, 53, 71][a]) % 997) as f32 / 997.0 * [2.0, 0.6, 1.1][a]
+            });
+            let f = |o: [f32; 3], a: usize| (p[a] - o[a]) / g.cell_size();
+            if (0..3).any(|a| (f(anchor.origin(), a) - f(anchor.origin(), a).round()).abs() < 1e-3) {
+                continue;
+            }
+            let (Some(ca), Some(cg)) = (anchor.coords(p), g.coords(p)) else {
+                panic!("{p:?} inside both boxes");
+            };
+            for a in 0..3 {
+                assert_eq!(ca[a] as i64 - off[a], cg[a] as i64, "point {p:?}, axis {a}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 1500);
+        // a box the anchor's margin does not cover gets its own edge
+        let far = Grid::aligned([-40.0; 3], [40.0; 3], &anchor);
+        assert_eq!(far.cell_size(), Grid::new([-40.0; 3], [40.0; 3], 0.1).cell_size());
+        assert!(far.cell_size() > anchor.cell_size());
     }
 }

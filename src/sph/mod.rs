@@ -39,6 +39,7 @@
 
 mod boundary;
 mod boundary_mesh;
+mod cell_cache;
 mod density;
 mod forces;
 mod grid;

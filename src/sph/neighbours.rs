@@ -20,6 +20,7 @@
 //! types) elsewhere, with a scalar twin ([`select_scalar`]) and a test that
 //! all three agree; it is dispatched once per chunk.
 
+use super::cell_cache::CellCache;
 use super::grid::Grid;
 use crate::par::Par;
 use pulp::x86::V4;
@@ -57,6 +58,8 @@ pub struct Chunk {
     pub gsy: Vec<f32>,
     pub gsz: Vec<f32>,
     pub gsq: Vec<f32>,
+    /// Candidate buffers of the fluid and boundary searches, kept between builds.
+    caches: [CellCache; 2],
 }
 
 impl Chunk {
@@ -84,6 +87,7 @@ impl Chunk {
             + self.bsy.capacity()
             + self.bsz.capacity()
             + 4 * self.gsx.capacity())
+            + self.caches.iter().map(CellCache::bytes).sum::<usize>()
     }
 }
 
@@ -223,8 +227,9 @@ impl pulp::WithSimd for BuildChunk<'_> {
             r2,
             v4,
         } = self;
-        let mut fluid = CellCache::default();
-        let mut wall = CellCache::default();
+        let [fluid, wall] = &mut ch.caches;
+        fluid.reset();
+        wall.reset();
         #[allow(clippy::needless_range_loop)]
         for i in ch.begin..ch.end {
             let p = [pos[0][i], pos[1][i], pos[2][i]];
@@ -419,113 +424,6 @@ pub fn select_v4(simd: V4, c: Candidates<'_>, out: &mut [MaybeUninit<u32>]) -> u
         q += 16;
     }
     m
-}
-
-/// The candidate ranges (in a grid's sorted order) of the 27 cells around the
-/// last cell asked for; consecutive particles mostly share a cell, so the
-/// ranges are computed once per cell, and ranges that follow each other along
-/// the curve are merged.
-struct CellCache {
-    key: [i64; 3],
-    ranges: [(u32, u32); 27],
-    count: usize,
-}
-
-impl Default for CellCache {
-    fn default() -> Self {
-        Self {
-            key: [i64::MIN; 3],
-            ranges: [(0, 0); 27],
-            count: 0,
-        }
-    }
-}
-
-impl CellCache {
-    /// Append to `out` the particles of `grid` with `|x_j − p|² < r2`, except `skip`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn gather<S: Simd>(
-        &mut self,
-        simd: S,
-        v4: Option<V4>,
-        grid: &Grid,
-        p: [f32; 3],
-        r2: f32,
-        skip: u32,
-        out: &mut Vec<u32>,
-    ) {
-        let o = grid.origin();
-        let inv = 1.0 / grid.cell_size();
-        let f = [0, 1, 2].map(|a| ((p[a] - o[a]) * inv).floor());
-        if f.iter().any(|v| !v.is_finite()) {
-            return;
-        }
-        let key = f.map(|v| v as i64);
-        if key != self.key {
-            self.refill(grid, key);
-        }
-        let [sx, sy, sz] = grid.sorted_positions();
-        let sorted = grid.sorted();
-        for &(a, b) in &self.ranges[..self.count] {
-            let (a, b) = (a as usize, b as usize);
-            out.reserve(b - a + 16);
-            let base = out.len();
-            let c = Candidates {
-                x: &sx[a..],
-                y: &sy[a..],
-                z: &sz[a..],
-                idx: &sorted[a..b],
-                p,
-                r2,
-                skip,
-            };
-            let m = match v4 {
-                Some(v4) => select_v4(v4, c, out.spare_capacity_mut()),
-                None => select_simd(simd, c, out.spare_capacity_mut()),
-            };
-            // SAFETY: the selection initialised the first m ≤ b − a spare slots.
-            unsafe { out.set_len(base + m) };
-        }
-    }
-
-    fn refill(&mut self, grid: &Grid, key: [i64; 3]) {
-        self.key = key;
-        self.count = 0;
-        let d = grid.dims();
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        for a in 0..3 {
-            // A point outside the box (only possible for the boundary grid,
-            // which may be smaller than the fluid's) sees the cells it reaches.
-            let l = (key[a] - 1).max(0);
-            let h = (key[a] + 1).min(d[a] as i64 - 1);
-            if l > h {
-                return;
-            }
-            lo[a] = l as usize;
-            hi[a] = h as usize;
-        }
-        let starts = grid.cell_starts();
-        for cz in lo[2]..=hi[2] {
-            for cy in lo[1]..=hi[1] {
-                for cx in lo[0]..=hi[0] {
-                    let l = grid.linear([cx, cy, cz]);
-                    let (a, b) = (starts[l], starts[l + 1]);
-                    if b == a {
-                        continue;
-                    }
-                    // x-neighbours are often consecutive along the curve: merge
-                    if self.count > 0 && self.ranges[self.count - 1].1 == a {
-                        self.ranges[self.count - 1].1 = b;
-                    } else {
-                        self.ranges[self.count] = (a, b);
-                        self.count += 1;
-                    }
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]

@@ -84,7 +84,7 @@ impl SphConfig {
             dt_min: 1e-5,
             dt_max: 5e-3,
             domain,
-            reorder_interval: 8,
+            reorder_interval: 1,
             density_band: [0.05, 1.5],
             on_violation: OnViolation::Stop,
             track_ids: false,
@@ -223,8 +223,21 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         config.validate()?;
         let kernel = K::with_radius(config.radius());
         let volume = lattice_volume(&kernel, config.spacing);
+        let (lo, hi) = config.domain;
+        // the fluid grid's edge keeps its margin over the boundary's box too,
+        // so the boundary grid can share its cells
+        let r = config.radius();
+        let mut reach = (lo, hi);
+        if !boundary.is_empty() {
+            let (blo, bhi) = boundary.bounds();
+            for a in 0..3 {
+                reach.0[a] = reach.0[a].min(blo[a] - r);
+                reach.1[a] = reach.1[a].max(bhi[a] + r);
+            }
+        }
+        let grid = Grid::spanning(lo, hi, r, reach);
         boundary
-            .prepare(&kernel, volume, par)
+            .prepare(&kernel, volume, &grid, par)
             .map_err(|e| SphError::Config(format!("boundary: {e}")))?;
         let mut attrs: Vec<Attr> = solver.attrs().to_vec();
         if config.xsph > 0.0 {
@@ -236,10 +249,9 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         if config.surface_tension.is_some_and(|g| g > 0.0) {
             attrs.extend(surface_tension::ATTRS);
         }
-        let (lo, hi) = config.domain;
         Ok(Self {
             volume,
-            grid: Grid::new(lo, hi, config.radius()),
+            grid,
             particles: Particles::new(1024, &attrs),
             lists: NeighbourLists::default(),
             dt: config.dt_max,
