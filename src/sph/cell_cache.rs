@@ -8,9 +8,17 @@
 //! order) into one contiguous buffer when the cell changes, and each particle
 //! then runs the candidate test once over the whole buffer: about 14 full
 //! vectors for ~216 candidates, instead of one short, mostly partial vector
-//! run per cell (measured: the fluid list build of the dam-break bench fell
-//! from ~2.9 ms to ~1.1 ms per step, 1 thread). The candidates and their order
-//! are those of the 27 cells, so the lists are the same as a per-cell search.
+//! run per cell (measured on the dam-break bench at step 150, particles in
+//! curve order, 1 thread CPU time: fluid lists 2.24 → 1.58 ms). The
+//! candidates and their order are those of the 27 cells, so the lists are the
+//! same as a per-cell search.
+//!
+//! The buffer pays off only while consecutive particles share cells: the
+//! solver reorders the particles along the curve every step by default
+//! (`SphConfig::reorder_interval`; after 6 steps without one the refills per
+//! particle rise from ~0.14 to ~0.4), and the boundary grid's cells coincide
+//! with the fluid grid's ([`Grid::aligned`]; on cells of its own a boundary
+//! search refilled for ~3 of 4 particles).
 //!
 //! The buffers live in their [`Chunk`](super::Chunk) from build to build, so
 //! a build allocates nothing once they reached their size.
@@ -19,6 +27,9 @@ use super::grid::Grid;
 use super::neighbours::{select_simd, select_v4, Candidates};
 use pulp::x86::V4;
 use pulp::Simd;
+
+/// Candidates per call of the selection.
+const BLOCK: usize = 64;
 
 /// Positions and indices of the particles of the 27 cells around `key`.
 #[derive(Default)]
@@ -32,9 +43,29 @@ pub(crate) struct CellCache {
 }
 
 impl CellCache {
-    /// Forget the buffer (the grid was rebuilt).
-    pub(crate) fn reset(&mut self) {
+    /// Forget the buffer (the grid was rebuilt) and make room for `capacity`
+    /// candidates: the largest buffer any chunk needed last time, so a chunk
+    /// that reaches a denser region (or its first wall) later does not
+    /// allocate then.
+    pub(crate) fn reset(&mut self, capacity: usize) {
         self.key = None;
+        self.idx.clear();
+        if self.idx.capacity() < capacity {
+            for v in [&mut self.x, &mut self.y, &mut self.z] {
+                v.clear();
+                v.reserve_exact(capacity);
+            }
+            self.idx.reserve_exact(capacity);
+        }
+    }
+
+    /// Candidates the buffer holds room for.
+    pub(crate) fn capacity(&self) -> usize {
+        self.x
+            .capacity()
+            .min(self.y.capacity())
+            .min(self.z.capacity())
+            .min(self.idx.capacity())
     }
 
     pub(crate) fn bytes(&self) -> usize {
@@ -65,24 +96,31 @@ impl CellCache {
         if self.key != Some(key) {
             self.refill(grid, key);
         }
+        // in blocks, so the spare room the selection needs past the end of
+        // `out` (a block plus one vector) stays small next to the lists
         let n = self.idx.len();
-        out.reserve(n + 16);
-        let base = out.len();
-        let c = Candidates {
-            x: &self.x,
-            y: &self.y,
-            z: &self.z,
-            idx: &self.idx,
-            p,
-            r2,
-            skip,
-        };
-        let m = match v4 {
-            Some(v4) => select_v4(v4, c, out.spare_capacity_mut()),
-            None => select_simd(simd, c, out.spare_capacity_mut()),
-        };
-        // SAFETY: the selection initialised the first m ≤ n spare slots.
-        unsafe { out.set_len(base + m) };
+        let mut a = 0;
+        while a < n {
+            let b = (a + BLOCK).min(n);
+            out.reserve(b - a + 16);
+            let base = out.len();
+            let c = Candidates {
+                x: &self.x[a..],
+                y: &self.y[a..],
+                z: &self.z[a..],
+                idx: &self.idx[a..b],
+                p,
+                r2,
+                skip,
+            };
+            let m = match v4 {
+                Some(v4) => select_v4(v4, c, out.spare_capacity_mut()),
+                None => select_simd(simd, c, out.spare_capacity_mut()),
+            };
+            // SAFETY: the selection initialised the first m ≤ b − a spare slots.
+            unsafe { out.set_len(base + m) };
+            a = b;
+        }
     }
 
     fn refill(&mut self, grid: &Grid, key: [i64; 3]) {
@@ -112,6 +150,14 @@ impl CellCache {
         let mut run: Option<(usize, usize)> = None;
         let flush = |run: (usize, usize), this: &mut Self| {
             let (a, b) = run;
+            let need = this.idx.len() + (b - a);
+            if this.idx.capacity() < need {
+                // twice the need, so a slightly denser cell later does not grow it again
+                for v in [&mut this.x, &mut this.y, &mut this.z] {
+                    v.reserve_exact(2 * need - v.len());
+                }
+                this.idx.reserve_exact(2 * need - this.idx.len());
+            }
             this.x.extend_from_slice(&sx[a..b]);
             this.y.extend_from_slice(&sy[a..b]);
             this.z.extend_from_slice(&sz[a..b]);

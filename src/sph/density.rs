@@ -56,6 +56,14 @@ pub fn densities<K: Kernel>(
     par.for_each_chunk_mut(lists.chunks_mut(), 1, |_, chs| {
         for ch in chs {
             let np = ch.idx.len();
+            // as much room as the index list has (the list build gives every
+            // chunk the room the largest needed), so no chunk grows later
+            let room = ch.idx.capacity();
+            for g in [&mut ch.gx, &mut ch.gy, &mut ch.gz] {
+                if g.capacity() < room {
+                    g.reserve_exact(room - g.len());
+                }
+            }
             ch.gx.resize(np, 0.0);
             ch.gy.resize(np, 0.0);
             ch.gz.resize(np, 0.0);

@@ -12,7 +12,7 @@
 //!   (`cells + 1` offsets) and `sorted` (particle indices, stable by index).
 //!   All buffers are reused; a build allocates nothing once sizes are reached.
 //! * [`Grid::sorted`] is also the space-filling-curve order the solver
-//!   reorders the particle arrays by every few steps; right after such a
+//!   reorders the particle arrays by (every step by default); right after such a
 //!   reorder the same grid stays valid with `sorted = 0, 1, 2, …`
 //!   ([`Grid::mark_identity`]).
 //! * [`Grid::for_each_within`] answers "which particles lie within `r` of an

@@ -7,8 +7,9 @@
 //! | `particles.rs` | [`Particles`]: SoA planes; optional attributes only when used | — |
 //! | `grid.rs` | [`Grid`]: counting-sorted cell lists along a bricked Morton curve; radius queries | — |
 //! | `neighbours.rs` | [`NeighbourLists`]: per-chunk flat lists, reused; per-pair gradients | — |
+//! | `cell_cache.rs` | the 27 cells' candidates of a query cell in one buffer, tested whole | — |
 //! | `kernels.rs` | poly6, spiky, viscosity (Müller 2003 eqs. 20–22), cubic spline, Wendland C2 | `∫W = 1` |
-//! | `density.rs` | density summation with boundary volumes | eq. 1, Akinci 2012 eq. 6 |
+//! | `density.rs` | density summation with boundary volumes; AVX-512 rows + scalar twins | eq. 1, Akinci 2012 eq. 6 |
 //! | `forces.rs` | gravity, viscosity, CFL step, XSPH, integration | Monaghan 2005; CFL |
 //! | `solvers/` | [`PressureSolver`]: Müller EOS, WCSPH Tait, DFSPH | Müller eq. 12; B&T 2007 eq. 6; B&K 2015 |
 //! | `boundary.rs` | [`Boundary`]: Akinci 2012 particles, volumes ψ/ρ0; tank walls; points + normals | Akinci eq. 4 |

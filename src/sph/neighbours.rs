@@ -14,8 +14,9 @@
 //! `(dx² + dy²) + dz²`, no fused multiply-add, so every code path and a brute
 //! force agree bit for bit), `j ≠ i`.
 //!
-//! The candidate test is a pulp SIMD kernel over a grid's positions in sorted
-//! order: [`select_v4`] under AVX-512 (selected indices packed with a
+//! The candidates of a particle are the 27 cells around its own, copied
+//! once per cell into one buffer ([`cell_cache`](super::cell_cache)). The
+//! candidate test is a pulp SIMD kernel over that buffer: [`select_v4`] under AVX-512 (selected indices packed with a
 //! compress and stored whole), [`select_simd`] (generic over pulp's SIMD
 //! types) elsewhere, with a scalar twin ([`select_scalar`]) and a test that
 //! all three agree; it is dispatched once per chunk.
@@ -178,13 +179,25 @@ impl NeighbourLists {
             ch.end = (c + 1) * n / nc;
         }
         let r2 = radius * radius;
+        // Every chunk starts with room for what the largest one needed last
+        // time: particles move between chunks as they are reordered, and a
+        // chunk that reaches a wall or a denser region for the first time
+        // would otherwise allocate then, long after the start.
+        let room: [usize; 2] =
+            std::array::from_fn(|c| self.chunks.iter().map(|ch| ch.caches[c].capacity()).max().unwrap_or(0));
+        let fluid_room = self.chunks.iter().map(|ch| ch.idx.capacity()).max().unwrap_or(0);
+        let wall_room = self.chunks.iter().map(|ch| ch.bidx.capacity()).max().unwrap_or(0);
         par.for_each_chunk_mut(&mut self.chunks[..nc], 1, |_, chs| {
             for ch in chs {
+                ch.caches[0].reset(room[0]);
+                ch.caches[1].reset(room[1]);
                 ch.off.clear();
                 ch.idx.clear();
+                ch.idx.reserve_exact(fluid_room);
                 ch.off.push(0);
                 ch.boff.clear();
                 ch.bidx.clear();
+                ch.bidx.reserve_exact(wall_room);
                 ch.boff.push(0);
                 let v4 = V4::try_new();
                 let job = BuildChunk {
@@ -228,8 +241,6 @@ impl pulp::WithSimd for BuildChunk<'_> {
             v4,
         } = self;
         let [fluid, wall] = &mut ch.caches;
-        fluid.reset();
-        wall.reset();
         #[allow(clippy::needless_range_loop)]
         for i in ch.begin..ch.end {
             let p = [pos[0][i], pos[1][i], pos[2][i]];

@@ -57,6 +57,9 @@ pub struct SphConfig {
     /// The box particles must stay in (m).
     pub domain: ([f32; 3], [f32; 3]),
     /// Steps between reorders along the space-filling curve (0: never).
+    /// Default 1: the neighbour search reuses one candidate buffer per cell
+    /// only while consecutive particles share cells, and a reorder costs less
+    /// than a few steps of drifted order (ARCHITECTURE.md, "SPH").
     pub reorder_interval: u64,
     /// Allowed density band as a ratio to ρ0.
     pub density_band: [f32; 2],
