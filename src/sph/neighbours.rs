@@ -14,12 +14,14 @@
 //! `(dx² + dy²) + dz²`, no fused multiply-add, so every code path and a brute
 //! force agree bit for bit), `j ≠ i`.
 //!
-//! The candidate test is a pulp SIMD kernel over a grid's positions in sorted
-//! order: [`select_v4`] under AVX-512 (selected indices packed with a
+//! The candidates of a particle are the 27 cells around its own, copied
+//! once per cell into one buffer ([`cell_cache`](super::cell_cache)). The
+//! candidate test is a pulp SIMD kernel over that buffer: [`select_v4`] under AVX-512 (selected indices packed with a
 //! compress and stored whole), [`select_simd`] (generic over pulp's SIMD
 //! types) elsewhere, with a scalar twin ([`select_scalar`]) and a test that
 //! all three agree; it is dispatched once per chunk.
 
+use super::cell_cache::CellCache;
 use super::grid::Grid;
 use crate::par::Par;
 use pulp::x86::V4;
@@ -57,6 +59,8 @@ pub struct Chunk {
     pub gsy: Vec<f32>,
     pub gsz: Vec<f32>,
     pub gsq: Vec<f32>,
+    /// Candidate buffers of the fluid and boundary searches, kept between builds.
+    caches: [CellCache; 2],
 }
 
 impl Chunk {
@@ -84,6 +88,7 @@ impl Chunk {
             + self.bsy.capacity()
             + self.bsz.capacity()
             + 4 * self.gsx.capacity())
+            + self.caches.iter().map(CellCache::bytes).sum::<usize>()
     }
 }
 
@@ -174,13 +179,25 @@ impl NeighbourLists {
             ch.end = (c + 1) * n / nc;
         }
         let r2 = radius * radius;
+        // Every chunk starts with room for what the largest one needed last
+        // time: particles move between chunks as they are reordered, and a
+        // chunk that reaches a wall or a denser region for the first time
+        // would otherwise allocate then, long after the start.
+        let room: [usize; 2] =
+            std::array::from_fn(|c| self.chunks.iter().map(|ch| ch.caches[c].capacity()).max().unwrap_or(0));
+        let fluid_room = self.chunks.iter().map(|ch| ch.idx.capacity()).max().unwrap_or(0);
+        let wall_room = self.chunks.iter().map(|ch| ch.bidx.capacity()).max().unwrap_or(0);
         par.for_each_chunk_mut(&mut self.chunks[..nc], 1, |_, chs| {
             for ch in chs {
+                ch.caches[0].reset(room[0]);
+                ch.caches[1].reset(room[1]);
                 ch.off.clear();
                 ch.idx.clear();
+                ch.idx.reserve_exact(fluid_room);
                 ch.off.push(0);
                 ch.boff.clear();
                 ch.bidx.clear();
+                ch.bidx.reserve_exact(wall_room);
                 ch.boff.push(0);
                 let v4 = V4::try_new();
                 let job = BuildChunk {
@@ -223,8 +240,7 @@ impl pulp::WithSimd for BuildChunk<'_> {
             r2,
             v4,
         } = self;
-        let mut fluid = CellCache::default();
-        let mut wall = CellCache::default();
+        let [fluid, wall] = &mut ch.caches;
         #[allow(clippy::needless_range_loop)]
         for i in ch.begin..ch.end {
             let p = [pos[0][i], pos[1][i], pos[2][i]];
@@ -419,113 +435,6 @@ pub fn select_v4(simd: V4, c: Candidates<'_>, out: &mut [MaybeUninit<u32>]) -> u
         q += 16;
     }
     m
-}
-
-/// The candidate ranges (in a grid's sorted order) of the 27 cells around the
-/// last cell asked for; consecutive particles mostly share a cell, so the
-/// ranges are computed once per cell, and ranges that follow each other along
-/// the curve are merged.
-struct CellCache {
-    key: [i64; 3],
-    ranges: [(u32, u32); 27],
-    count: usize,
-}
-
-impl Default for CellCache {
-    fn default() -> Self {
-        Self {
-            key: [i64::MIN; 3],
-            ranges: [(0, 0); 27],
-            count: 0,
-        }
-    }
-}
-
-impl CellCache {
-    /// Append to `out` the particles of `grid` with `|x_j − p|² < r2`, except `skip`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn gather<S: Simd>(
-        &mut self,
-        simd: S,
-        v4: Option<V4>,
-        grid: &Grid,
-        p: [f32; 3],
-        r2: f32,
-        skip: u32,
-        out: &mut Vec<u32>,
-    ) {
-        let o = grid.origin();
-        let inv = 1.0 / grid.cell_size();
-        let f = [0, 1, 2].map(|a| ((p[a] - o[a]) * inv).floor());
-        if f.iter().any(|v| !v.is_finite()) {
-            return;
-        }
-        let key = f.map(|v| v as i64);
-        if key != self.key {
-            self.refill(grid, key);
-        }
-        let [sx, sy, sz] = grid.sorted_positions();
-        let sorted = grid.sorted();
-        for &(a, b) in &self.ranges[..self.count] {
-            let (a, b) = (a as usize, b as usize);
-            out.reserve(b - a + 16);
-            let base = out.len();
-            let c = Candidates {
-                x: &sx[a..],
-                y: &sy[a..],
-                z: &sz[a..],
-                idx: &sorted[a..b],
-                p,
-                r2,
-                skip,
-            };
-            let m = match v4 {
-                Some(v4) => select_v4(v4, c, out.spare_capacity_mut()),
-                None => select_simd(simd, c, out.spare_capacity_mut()),
-            };
-            // SAFETY: the selection initialised the first m ≤ b − a spare slots.
-            unsafe { out.set_len(base + m) };
-        }
-    }
-
-    fn refill(&mut self, grid: &Grid, key: [i64; 3]) {
-        self.key = key;
-        self.count = 0;
-        let d = grid.dims();
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        for a in 0..3 {
-            // A point outside the box (only possible for the boundary grid,
-            // which may be smaller than the fluid's) sees the cells it reaches.
-            let l = (key[a] - 1).max(0);
-            let h = (key[a] + 1).min(d[a] as i64 - 1);
-            if l > h {
-                return;
-            }
-            lo[a] = l as usize;
-            hi[a] = h as usize;
-        }
-        let starts = grid.cell_starts();
-        for cz in lo[2]..=hi[2] {
-            for cy in lo[1]..=hi[1] {
-                for cx in lo[0]..=hi[0] {
-                    let l = grid.linear([cx, cy, cz]);
-                    let (a, b) = (starts[l], starts[l + 1]);
-                    if b == a {
-                        continue;
-                    }
-                    // x-neighbours are often consecutive along the curve: merge
-                    if self.count > 0 && self.ranges[self.count - 1].1 == a {
-                        self.ranges[self.count - 1].1 = b;
-                    } else {
-                        self.ranges[self.count] = (a, b);
-                        self.count += 1;
-                    }
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]
