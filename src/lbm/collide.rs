@@ -266,52 +266,34 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
         }
     }
 
-    // The remainder (< one vector) through a zeroed vector on the stack: the
-    // unused lanes hold zeros (a cell at rest) and are never written back.
-    // (Cheaper than masked loads and stores: pulp makes each of those an
-    // indirect call, 40 of them per run, and runs along a surface are short.)
+    // The remainder (< one vector) through masked loads and stores: the
+    // masked-off lanes read as zeros (a cell at rest) and are never written.
+    // The mask is built as a plain mask (`MemMask::new`), so pulp emits the
+    // masked instructions inline (AVX-512 `vmovups` with a mask register, AVX2
+    // `vmaskmovps`) instead of the indirect call per load and store that its
+    // `mask_between` masks carry. Each lane computes exactly what a full
+    // vector computes for it, so results do not depend on where a run ends.
     let done = nb * lanes;
     if done < n {
-        let rem = n - done;
-        let mut buf = [Tail([0.0; TAIL]); Q];
-        for (b, src) in buf.iter_mut().zip(f.iter()) {
-            for (d, s) in b.0.iter_mut().zip(&src[done..]) {
-                *d = *s;
-            }
-        }
-        let vector = |t: &Tail| S::as_simd_f32s(&t.0[..lanes]).0[0];
-        let v: [S::f32s; Q] = core::array::from_fn(|p| vector(&buf[p]));
+        let rem = (n - done) as u32;
+        let mask = pulp::MemMask::new(simd.mask_between_m32s(0, rem).mask());
+        // SAFETY: lanes 0..rem address `done..n` of each slice; masked-off
+        // lanes are neither read nor written.
+        let load = |s: &[f32]| unsafe { simd.mask_load_ptr_f32s(mask, s.as_ptr().add(done)) };
+        let v: [S::f32s; Q] = core::array::from_fn(|p| load(&*f[p]));
         let zero = simd.splat_f32s(0.0);
         let force = match force {
             Force::Uniform(g) => (simd.splat_f32s(g[0]), simd.splat_f32s(g[1]), simd.splat_f32s(g[2])),
-            Force::Field(planes) => {
-                let [x, y, z] = planes.map(|c| {
-                    let mut t = Tail([0.0; TAIL]);
-                    t.0[..rem].copy_from_slice(&c[done..]);
-                    vector(&t)
-                });
-                (x, y, z)
-            }
+            Force::Field([x, y, z]) => (load(x), load(y), load(z)),
             Force::None => (zero, zero, zero),
         };
         let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force);
         for (p, o) in out.into_iter().enumerate() {
-            let mut t = Tail([0.0; TAIL]);
-            S::as_mut_simd_f32s(&mut t.0[..lanes]).0[0] = o;
-            for (d, s) in f[p][done..].iter_mut().zip(&t.0) {
-                *d = *s;
-            }
+            // SAFETY: as for the loads.
+            unsafe { simd.mask_store_ptr_f32s(mask, f[p].as_mut_ptr().add(done), o) };
         }
     }
 }
-
-/// Floats of the widest vector (AVX-512).
-const TAIL: usize = 16;
-
-/// One vector's worth of floats on the stack, aligned for any vector width.
-#[derive(Clone, Copy)]
-#[repr(C, align(64))]
-struct Tail([f32; TAIL]);
 
 /// The collision of one vector of cells: `v[p]` is what slot `p` holds,
 /// `force` the body force per lane; returns what each slot must hold after.
@@ -552,159 +534,5 @@ pub fn collide_run_scalar<const ODD: bool>(f: &mut [&mut [f32]; Q], force: Force
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Small deterministic generator (no dependency for tests).
-    pub(crate) struct Lcg(u64);
-    impl Lcg {
-        pub fn next_f32(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-        }
-    }
-
-    /// Populations near equilibrium with random perturbations.
-    fn random_planes(n: usize, seed: u64) -> Vec<Vec<f32>> {
-        let mut r = Lcg(seed);
-        let mut planes = vec![vec![0.0f32; n]; Q];
-        for c in 0..n {
-            let u = [
-                0.1 * (r.next_f32() - 0.5),
-                0.1 * (r.next_f32() - 0.5),
-                0.1 * (r.next_f32() - 0.5),
-            ];
-            let rho = 1.0 + 0.05 * (r.next_f32() - 0.5);
-            let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-            for i in 0..Q {
-                let cu = C[i][0] as f32 * u[0] + C[i][1] as f32 * u[1] + C[i][2] as f32 * u[2];
-                let feq = W[i] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq);
-                planes[i][c] = feq - W[i] + 0.002 * W[i] * (r.next_f32() - 0.5) * 10.0;
-            }
-        }
-        planes
-    }
-
-    fn run(planes: &mut [Vec<f32>], simd: bool, odd: bool, force: Force<'_>, k: &KernelParams) {
-        let mut it = planes.iter_mut();
-        let mut f: [&mut [f32]; Q] = core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
-        match (simd, odd) {
-            (true, true) => collide_run::<true>(&mut f, force, k),
-            (true, false) => collide_run::<false>(&mut f, force, k),
-            (false, true) => collide_run_scalar::<true>(&mut f, force, k),
-            (false, false) => collide_run_scalar::<false>(&mut f, force, k),
-        }
-    }
-
-    #[test]
-    fn simd_equals_scalar_on_random_input() {
-        let n = 16 * 5 + 7; // full vectors plus a scalar tail
-        let mut r = Lcg(7);
-        let fx: Vec<f32> = (0..n).map(|_| 1e-3 * (r.next_f32() - 0.5)).collect();
-        let fy: Vec<f32> = (0..n).map(|_| 1e-3 * (r.next_f32() - 0.5)).collect();
-        let fz: Vec<f32> = (0..n).map(|_| 1e-3 * (r.next_f32() - 0.5)).collect();
-        let forces = [
-            Force::None,
-            Force::Uniform([1e-4, -2e-4, 3e-4]),
-            Force::Field([&fx, &fy, &fz]),
-        ];
-        let mut cases = 0;
-        for base in [
-            Collision::bgk(0.6),
-            Collision::trt(0.53),
-            Collision::bgk(0.9).with_les(0.1),
-            Collision::trt(0.5005).with_les(0.17),
-        ] {
-            for scheme in [ForcingScheme::VelocityShift, ForcingScheme::Guo] {
-                for force in forces {
-                    for odd in [false, true] {
-                        let k = base.with_forcing(scheme).params();
-                        let mut a = random_planes(n, 11);
-                        let mut b = a.clone();
-                        run(&mut a, true, odd, force, &k);
-                        run(&mut b, false, odd, force, &k);
-                        let mut worst = 0.0f32;
-                        for i in 0..Q {
-                            for c in 0..n {
-                                worst = worst.max((a[i][c] - b[i][c]).abs());
-                            }
-                        }
-                        // Float rounding of values of order 1e-2: a few ulps of 1.
-                        assert!(
-                            worst < 2e-6,
-                            "{base:?} {scheme:?} {force:?} odd={odd}: max diff {worst}"
-                        );
-                        cases += 1;
-                    }
-                }
-            }
-        }
-        assert_eq!(cases, 48);
-    }
-
-    #[test]
-    fn collision_conserves_mass_and_gains_exactly_the_force() {
-        let n = 33;
-        let g = [2e-4f32, -1e-4, 5e-5];
-        for coll in [
-            Collision::bgk(0.7),
-            Collision::trt(0.6),
-            Collision::bgk(0.52).with_les(0.2),
-        ] {
-            for scheme in [ForcingScheme::VelocityShift, ForcingScheme::Guo] {
-                let k = coll.with_forcing(scheme).params();
-                let before = random_planes(n, 3);
-                let mut after = before.clone();
-                run(&mut after, true, false, Force::Uniform(g), &k);
-                for c in 0..n {
-                    let m0: f64 = (0..Q).map(|i| before[i][c] as f64).sum();
-                    // even step: f*_i sits in slot opp(i)
-                    let m1: f64 = (0..Q).map(|i| after[OPP[i]][c] as f64).sum();
-                    assert!((m0 - m1).abs() < 1e-6, "mass {m0} -> {m1}");
-                    for a in 0..3 {
-                        let j0: f64 = (0..Q).map(|i| C[i][a] as f64 * before[i][c] as f64).sum();
-                        let j1: f64 = (0..Q).map(|i| C[i][a] as f64 * after[OPP[i]][c] as f64).sum();
-                        // momentum gained per step equals F Δt (within f32 rounding)
-                        assert!(
-                            (j1 - j0 - g[a] as f64).abs() < 2e-6,
-                            "{coll:?} {scheme:?}: dj={} F={}",
-                            j1 - j0,
-                            g[a]
-                        );
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn equilibrium_is_a_fixed_point() {
-        let u = [0.05f32, -0.02, 0.03];
-        let rho = 1.01f32;
-        let n = 20;
-        let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-        let mut planes = vec![vec![0.0f32; n]; Q];
-        for i in 0..Q {
-            let cu = C[i][0] as f32 * u[0] + C[i][1] as f32 * u[1] + C[i][2] as f32 * u[2];
-            let g = W[i] * (rho - 1.0) + W[i] * rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq);
-            planes[i].iter_mut().for_each(|x| *x = g);
-        }
-        let before = planes.clone();
-        run(
-            &mut planes,
-            true,
-            false,
-            Force::None,
-            &Collision::trt(0.8).with_les(0.1).params(),
-        );
-        for i in 0..Q {
-            for c in 0..n {
-                // even step: f*_i is stored in slot opp(i)
-                assert!((planes[OPP[i]][c] - before[i][c]).abs() < 1e-7, "dir {i}");
-            }
-        }
-    }
-}
+#[path = "collide_tests.rs"]
+mod tests;

@@ -202,6 +202,11 @@ impl Sweep {
         &self.runs
     }
 
+    /// The runs of interior row `r = (y−1) + ny·(z−1)`, in x order.
+    pub fn row(&self, r: usize) -> &[Run] {
+        &self.runs[self.row_runs[r] as usize..self.row_runs[r + 1] as usize]
+    }
+
     /// Number of chunks handed to threads.
     pub fn chunk_count(&self) -> usize {
         self.chunks.len() - 1
@@ -409,22 +414,26 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
 /// Runs shorter than this many cells get their first lines prefetched.
 const PREFETCH_BELOW: u32 = 128;
 
-/// Ask for the first lines of the next run in all 19 planes while this one
-/// is swept. Long runs stream well on the hardware prefetchers alone; short
-/// ones (free surfaces, obstacles) would otherwise start every row with 19
-/// cold misses in a row.
+/// Ask for the lines of the next run in all 19 planes while this one is
+/// swept. Long runs stream well on the hardware prefetchers alone; short ones
+/// (free surfaces, obstacles) would otherwise start every row with 19 cold
+/// misses in a row. A run rarely starts on a line boundary, so its `len`
+/// cells span up to one line more than `len / 16`: every line it touches is
+/// asked for (planes start on a line, so lines are counted from the float
+/// index).
 #[inline(always)]
 fn prefetch_run<const ODD: bool>(sh: Shared<'_>, r: &Run) {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let lines = (r.len as usize).div_ceil(16).min(4) as isize;
         for p in 0..Q {
             let o = if ODD { sh.offsets[p] } else { 0 };
             let first = (p * sh.stride) as isize + r.start as isize + o;
-            for l in 0..lines {
+            let last = first + r.len as isize - 1;
+            let line0 = first & !15;
+            for l in 0..=(last / 16 - first / 16) {
                 // SAFETY: a prefetch never faults; the address is inside the buffer anyway.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(sh.base.offset(first + 16 * l) as *const i8) };
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(sh.base.offset(line0 + 16 * l) as *const i8) };
             }
         }
     }
