@@ -30,7 +30,7 @@
 
 use super::d3q19::{density_momentum, C, OPP, Q, W};
 use super::lattice::{cell, Lattice};
-use super::stream::x_face_link;
+use super::stream::{x_face_link, Sweep};
 use crate::par::Par;
 
 /// What lies beyond one face of the domain.
@@ -106,7 +106,14 @@ impl EqCell {
 /// The boundary lists of one lattice.
 #[derive(Default)]
 pub struct Boundaries {
+    /// Bounce-back links in cell order (so in row order, x ascending within a row).
     links: Vec<Link>,
+    /// `row_links[r]..row_links[r + 1]` are the links of interior row
+    /// `r = (y−1) + ny·(z−1)`.
+    row_links: Vec<u32>,
+    /// `link_groups[g]..link_groups[g + 1]` are the rows of parallel work item
+    /// `g` (about [`CHUNK`] links each).
+    link_groups: Vec<u32>,
     ghosts: Vec<Ghost>,
     eq_cells: Vec<EqCell>,
 }
@@ -143,6 +150,9 @@ impl Boundaries {
         let mut b = Boundaries::default();
         for z in 0..sz {
             for y in 0..sy {
+                if dims.is_interior([1, y, z]) {
+                    b.row_links.push(b.links.len() as u32);
+                }
                 for x in 0..sx {
                     let idx = dims.index(x, y, z);
                     let flag = lattice.flags[idx];
@@ -222,7 +232,53 @@ impl Boundaries {
                 }
             }
         }
+        b.row_links.push(b.links.len() as u32);
+        b.link_groups.push(0);
+        for r in 0..b.row_links.len() - 1 {
+            let start = b.row_links[*b.link_groups.last().unwrap() as usize];
+            if (b.row_links[r + 1] - start) as usize >= CHUNK {
+                b.link_groups.push(r as u32 + 1);
+            }
+        }
+        let rows = (b.row_links.len() - 1) as u32;
+        if *b.link_groups.last().unwrap() != rows {
+            b.link_groups.push(rows);
+        }
         b
+    }
+
+    /// Apply `f` to the links of the liquid cells, the cells in `sweep`'s
+    /// runs; the links of gas cells are skipped (a gas cell that turns into
+    /// interface starts from equilibrium in all directions). Rows without
+    /// liquid are passed over whole, and within a row the links (in x order)
+    /// are merged with the runs (in x order): no flag is read.
+    fn liquid_links(&self, sweep: &Sweep, par: &Par, f: impl Fn(&Link) + Sync + Send) {
+        let group = |g: usize| {
+            for row in self.link_groups[g] as usize..self.link_groups[g + 1] as usize {
+                let runs = sweep.row(row);
+                let links = &self.links[self.row_links[row] as usize..self.row_links[row + 1] as usize];
+                if runs.is_empty() || links.is_empty() {
+                    continue;
+                }
+                let mut k = 0;
+                for r in runs {
+                    let end = r.start + r.len;
+                    while k < links.len() && links[k].x < r.start {
+                        k += 1;
+                    }
+                    while k < links.len() && links[k].x < end {
+                        f(&links[k]);
+                        k += 1;
+                    }
+                }
+            }
+        };
+        let n = self.link_groups.len() - 1;
+        if n <= 1 {
+            (0..n).for_each(group);
+        } else {
+            par.for_each(n, group);
+        }
     }
 
     /// Number of bounce-back links.
@@ -233,14 +289,16 @@ impl Boundaries {
     /// Bytes held by the lists.
     pub fn bytes(&self) -> usize {
         self.links.capacity() * std::mem::size_of::<Link>()
+            + (self.row_links.capacity() + self.link_groups.capacity()) * std::mem::size_of::<u32>()
             + self.ghosts.capacity() * std::mem::size_of::<Ghost>()
             + self.eq_cells.capacity() * std::mem::size_of::<EqCell>()
     }
 
-    /// Complete the lattice after an even sweep so the odd sweep can pull.
-    pub fn after_even(&mut self, lattice: &mut Lattice, par: &Par) {
+    /// Complete the lattice after an even sweep so the odd sweep can pull;
+    /// `sweep` holds the runs of the lattice's liquid cells.
+    pub fn after_even(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par) {
         let st = lattice.stride();
-        let (df, flags) = lattice.split_mut();
+        let (df, _) = lattice.split_mut();
         let df = SharedDf::new(df);
         // 1. outlet velocities from the post-collision state of the inward cell: f*_i(n) = A[ī][n]
         //    (reads only; the writes below come after)
@@ -259,16 +317,10 @@ impl Boundaries {
                 }
             }
         });
-        // 3. bounce-back: A[i][x + c_i] = A[ī][x] + δ (gas cells are skipped: a gas
-        //    cell that turns into interface starts from equilibrium in all directions)
-        par_chunks(par, &self.links, |links| {
-            for l in links {
-                let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
-                if cell::kind(flags[x]) == cell::GAS {
-                    continue;
-                }
-                df.set(i * st + n, df.get(OPP[i] * st + x) + l.delta);
-            }
+        // 3. bounce-back: A[i][x + c_i] = A[ī][x] + δ for liquid cells x
+        self.liquid_links(sweep, par, |l| {
+            let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+            df.set(i * st + n, df.get(OPP[i] * st + x) + l.delta);
         });
         // 4. periodic ghosts pull their image's slots
         par_chunks(par, &self.ghosts, |ghosts| {
@@ -300,8 +352,9 @@ impl Boundaries {
         });
     }
 
-    /// Complete the lattice after an odd sweep so the even sweep reads locally.
-    pub fn after_odd(&mut self, lattice: &mut Lattice, par: &Par) {
+    /// Complete the lattice after an odd sweep so the even sweep reads locally;
+    /// `sweep` holds the runs of the lattice's liquid cells.
+    pub fn after_odd(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par) {
         let st = lattice.stride();
         let off = lattice.dims.offsets();
         let df = SharedDf::new(lattice.raw_mut());
@@ -315,17 +368,11 @@ impl Boundaries {
         });
         // 2. equilibrium cells push into their fluid neighbours
         self.emit_for_even(lattice, par);
-        let (df, flags) = lattice.split_mut();
-        let df = SharedDf::new(df);
-        // 3. bounce-back: A[ī][x] = A[i][x + c_i] + δ (gas cells skipped, see after_even)
-        par_chunks(par, &self.links, |links| {
-            for l in links {
-                let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
-                if cell::kind(flags[x]) == cell::GAS {
-                    continue;
-                }
-                df.set(OPP[i] * st + x, df.get(i * st + n) + l.delta);
-            }
+        let df = SharedDf::new(lattice.raw_mut());
+        // 3. bounce-back: A[ī][x] = A[i][x + c_i] + δ for liquid cells x (see after_even)
+        self.liquid_links(sweep, par, |l| {
+            let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+            df.set(OPP[i] * st + x, df.get(i * st + n) + l.delta);
         });
         // 4. what was pushed into a ghost goes to its image
         par_chunks(par, &self.ghosts, |ghosts| {
@@ -417,4 +464,77 @@ impl SharedDf {
 fn moments_of(g: impl Fn(usize) -> f32) -> (f32, [f32; 3]) {
     let (rho, j) = density_momentum(&core::array::from_fn(g));
     (rho, j.map(|x| x / rho))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lbm::lattice::Dims;
+
+    /// The bounce-back sub-pass over the links of the sweep's runs writes
+    /// exactly what a pass over every link with a flag test for gas writes,
+    /// after even and odd sweeps, with still and moving walls and a random
+    /// mix of fluid, interface and gas cells.
+    #[test]
+    fn liquid_links_equal_a_flag_tested_pass() {
+        let d = Dims::new(21, 7, 6);
+        let [sx, sy, sz] = d.padded();
+        let mut lat = Lattice::new(d, false);
+        let velocities = vec![[0.0; 3], [0.02, 0.0, -0.01]];
+        let mut state = 99u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for z in 0..sz {
+            for y in 0..sy {
+                for x in 0..sx {
+                    let idx = d.index(x, y, z);
+                    lat.flags[idx] = if !d.is_interior([x, y, z]) {
+                        if y == sy - 1 {
+                            cell::make(cell::MOVING_WALL, 1)
+                        } else {
+                            cell::SOLID
+                        }
+                    } else {
+                        [cell::FLUID, cell::INTERFACE, cell::GAS][next() as usize % 3]
+                    };
+                }
+            }
+        }
+        for v in lat.raw_mut() {
+            *v = (next() % 1000) as f32 * 1e-4;
+        }
+        let sweep = Sweep::build(&lat, &velocities);
+        let mut b = Boundaries::build(&lat, &velocities);
+        assert!(b.link_count() > 100);
+        let st = lat.stride();
+        for odd in [false, true] {
+            let mut expected = lat.raw().to_vec();
+            for l in &b.links {
+                let (x, n, i) = (l.x as usize, l.n as usize, l.i as usize);
+                if cell::kind(lat.flags[x]) == cell::GAS {
+                    continue;
+                }
+                if odd {
+                    expected[OPP[i] * st + x] = expected[i * st + n] + l.delta;
+                } else {
+                    expected[i * st + n] = expected[OPP[i] * st + x] + l.delta;
+                }
+            }
+            let par = Par::threads(2).unwrap();
+            let mut got = Lattice::new(d, false);
+            got.flags.clone_from(&lat.flags);
+            got.raw_mut().copy_from_slice(lat.raw());
+            if odd {
+                b.after_odd(&mut got, &sweep, &par);
+            } else {
+                b.after_even(&mut got, &sweep, &par);
+            }
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(got.raw()), bits(&expected), "odd={odd}");
+        }
+    }
 }

@@ -185,7 +185,7 @@ impl LbmSolver {
         if self.time % 2 == 0 {
             self.bounds.emit_for_even(&mut self.lattice, &Par::Seq);
         } else {
-            self.bounds.after_even(&mut self.lattice, &Par::Seq);
+            self.bounds.after_even(&mut self.lattice, &self.sweep, &Par::Seq);
         }
     }
 
@@ -308,9 +308,9 @@ impl LbmSolver {
     /// The boundary passes that complete a step and advance the step count.
     pub fn complete_boundaries(&mut self, par: &Par) {
         if self.time % 2 == 1 {
-            self.bounds.after_odd(&mut self.lattice, par);
+            self.bounds.after_odd(&mut self.lattice, &self.sweep, par);
         } else {
-            self.bounds.after_even(&mut self.lattice, par);
+            self.bounds.after_even(&mut self.lattice, &self.sweep, par);
         }
         self.time += 1;
     }
