@@ -25,7 +25,10 @@
 //!
 //! All lists are built once from the flag plane ([`Boundaries::build`]); a
 //! domain with no walls, inlets or outlets has empty lists and its passes cost
-//! nothing. Ghost copies are merged into spans of consecutive cells, and long
+//! nothing. Links exist for gas cells too (so they stay valid as a free
+//! surface moves) but only those of liquid cells are applied: each row's links
+//! (in x order) are merged with the sweep's runs of that row, so no flag is
+//! read per link and rows without liquid are passed over whole. Ghost copies are merged into spans of consecutive cells, and long
 //! lists are split over the caller's threads.
 
 use super::d3q19::{density_momentum, C, OPP, Q, W};
