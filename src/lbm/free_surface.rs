@@ -66,7 +66,8 @@ use super::boundary::shifted_equilibrium;
 use super::d3q19::{density_momentum, OPP, Q};
 use super::lattice::{cell, Lattice};
 use super::survey::{
-    phi_of, prefetch_cell, resolve, survey_cell, Rebuilt, FLUID_NB, GAS_NB, LIQUID_NB, PREFETCH_AHEAD,
+    phi_of, prefetch_cell, resolve, survey_cell, Rebuilt, Seen, Surface, Verdict, CHECK, FLUID_NB, GAS_NB,
+    PREFETCH_AHEAD, RECLASS,
 };
 use crate::mem::AlignedBuf;
 use crate::par::Par;
@@ -105,8 +106,10 @@ pub struct FreeSurface {
     pub(super) phi: AlignedBuf,
     /// Interface cells (padded indices).
     interface: Vec<u32>,
-    /// Per interface cell: rebuilt populations and the density after them.
-    recon: Vec<Rebuilt>,
+    /// Per interface cell: the density after the rebuild, neighbour kinds and verdict.
+    seen: Vec<Seen>,
+    /// Per interface cell, with the normal-based reconstruction only: the rebuilt populations.
+    deferred: Vec<Rebuilt>,
     filled: Vec<u32>,
     emptied: Vec<u32>,
     /// Gas cells turning into interface cells in this step.
@@ -143,8 +146,8 @@ pub(super) const STRANDED: u8 = 4;
 pub(super) const CLASS: u8 = 3;
 
 /// The neighbourhood class of an interface cell from the kinds its survey saw.
-#[inline]
-fn class_of(seen: u8) -> u8 {
+#[inline(always)]
+pub(super) fn class_of(seen: u8) -> u8 {
     match (seen & FLUID_NB != 0, seen & GAS_NB != 0) {
         (false, true) => NO_FLUID | STRANDED,
         (false, false) => NO_FLUID,
@@ -188,7 +191,8 @@ impl FreeSurface {
             mass: AlignedBuf::zeroed(n),
             phi: AlignedBuf::zeroed(n),
             interface: Vec::new(),
-            recon: Vec::new(),
+            seen: Vec::new(),
+            deferred: Vec::new(),
             filled: Vec::new(),
             emptied: Vec::new(),
             fresh: Vec::new(),
@@ -328,48 +332,62 @@ impl FreeSurface {
     }
 
     /// 1.–2. Mass exchange and reconstruction. Both read the same populations
-    /// of each interface cell and its neighbours, so one parallel pass
-    /// computes the mass change and the rebuilt populations of every cell
-    /// ([`survey_cell`]); then masses are updated and the rebuilt populations
-    /// written (each cell writes only its own incoming slots).
+    /// of each interface cell and its neighbours, so one parallel pass over
+    /// the interface cells ([`survey_cell`]) computes and applies the mass
+    /// change and the rebuilt populations of each (each cell writes only its
+    /// own mass and incoming slots, which no other cell's survey reads), and
+    /// notes what the conversions need: density, neighbour kinds, verdict.
     fn exchange_and_reconstruct(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) {
-        let phi = self.phi.as_slice();
         let interface = &self.interface;
         let normal_reconstruction = self.config.normal_reconstruction;
-        self.recon.resize(interface.len(), Rebuilt::default());
-        let view: &Lattice = lattice;
+        self.seen.resize(interface.len(), Seen::default());
+        if normal_reconstruction {
+            self.deferred.resize(interface.len(), Rebuilt::default());
+        }
+        let (dims, offsets, stride) = (lattice.dims, lattice.dims.offsets(), lattice.stride());
+        let (df, flags) = lattice.split_mut();
+        let surface = Surface::new(
+            dims,
+            offsets,
+            stride,
+            df,
+            flags,
+            self.phi.as_slice(),
+            self.mass.as_mut_slice(),
+            &mut self.deferred,
+            self.config.kappa,
+            normal_reconstruction,
+        );
         // a few work items per thread however small the surface, so both threads share it
         let chunk = interface
             .len()
             .div_ceil(4 * par.thread_count())
             .clamp(MIN_CHUNK, MAX_CHUNK);
-        par.for_each_chunk_mut(&mut self.recon, chunk, |first, out| {
-            for (k, r) in out.iter_mut().enumerate() {
-                // the cells are scattered over the surface: their populations
-                // are fetched a few cells ahead, so the loads overlap
-                if let Some(&ahead) = interface.get(first + k + PREFETCH_AHEAD) {
-                    prefetch_cell(view, phi, odd, ahead as usize);
-                }
-                *r = survey_cell(view, phi, odd, interface[first + k] as usize, normal_reconstruction);
-            }
-        });
-        let mass = self.mass.as_mut_slice();
-        let (stride, offsets) = (lattice.stride(), lattice.dims.offsets());
-        let slot = |x: usize, i: usize| {
+        let run = |first: usize, out: &mut [Seen]| {
             if odd {
-                OPP[i] * stride + (x as isize + offsets[OPP[i]]) as usize
+                survey_chunk::<true>(&surface, interface, first, out);
             } else {
-                i * stride + x
+                survey_chunk::<false>(&surface, interface, first, out);
             }
         };
-        let df = lattice.raw_mut();
-        for (&x, r) in self.interface.iter().zip(&self.recon) {
-            mass[x as usize] += r.dm;
-            let mut m = r.mask;
-            while m != 0 {
-                let i = m.trailing_zeros() as usize;
-                m &= m - 1;
-                df[slot(x as usize, i)] = r.values[i];
+        par.for_each_chunk_mut(&mut self.seen, chunk, run);
+        drop(surface);
+        if normal_reconstruction {
+            let df = lattice.raw_mut();
+            let slot = |x: usize, i: usize| {
+                if odd {
+                    OPP[i] * stride + (x as isize + offsets[OPP[i]]) as usize
+                } else {
+                    i * stride + x
+                }
+            };
+            for (&x, r) in self.interface.iter().zip(&self.deferred) {
+                let mut m = r.mask;
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    df[slot(x as usize, i)] = r.values[i];
+                }
             }
         }
     }
@@ -382,56 +400,49 @@ impl FreeSurface {
         self.filled.clear();
         self.emptied.clear();
         self.surplus.clear();
-        for (k, &x) in self.interface.iter().enumerate() {
-            lattice.flags[x as usize] = cell::make(cell::INTERFACE, class_of(self.recon[k].neighbours) as usize);
+        // (only the few cells whose neighbourhood changed get a new class)
+        for (s, &x) in self.seen.iter().zip(&self.interface) {
+            if s.code & RECLASS != 0 {
+                lattice.flags[x as usize] = cell::make(cell::INTERFACE, class_of(s.code) as usize);
+            }
         }
-        let kappa = self.config.kappa;
         let mass = self.mass.as_mut_slice();
-        for (k, &x) in self.interface.iter().enumerate() {
-            let rho = self.recon[k].rho;
-            let m = mass[x as usize];
-            // (the neighbour kinds were seen by the survey, flags have not changed since)
-            let seen = self.recon[k].neighbours;
-            let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
-            let stranded = gas_nb && !fluid_nb;
-            if !liquid_nb {
-                // A one-cell droplet empties whatever its mass (it goes to the
-                // surface as stray excess, counted in `redistributed_mass`). Were it
-                // allowed to fill when m > (1+κ)ρ, its gas neighbours would join as
-                // empty interface cells, empty again and hand their mass back: a
-                // three-step cycle fluid → interface → isolated interface in which
-                // the droplet never empties and gains speed every cycle until the
-                // run diverges (it stopped the large dam break at step 2600).
+        // The rules, in the order they apply (the survey tested all but the second):
+        // - a cell without liquid neighbours empties whatever its mass. A one-cell
+        //   droplet goes to the surface as stray excess, counted in
+        //   `redistributed_mass`. Were it allowed to fill when m > (1+κ)ρ, its gas
+        //   neighbours would join as empty interface cells, empty again and hand
+        //   their mass back: a three-step cycle fluid → interface → isolated
+        //   interface in which the droplet never empties and gains speed every
+        //   cycle until the run diverges (it stopped the large dam break at step 2600);
+        // - a droplet or film of stranded cells only (gas, no fluid, and the same for
+        //   every liquid neighbour) empties: it cannot fill, so it can never move, yet
+        //   it keeps its momentum (the rebuilt populations return what it sent to the
+        //   gas) and gains more from gravity and from the flow that runs into it (the
+        //   large dam break diverged in such a pair);
+        // - above (1+κ)ρ a cell fills, but a stranded one does not: its gas
+        //   neighbours would join empty and the same cycle would start; what it holds
+        //   beyond ρ goes to the neighbours that may fill, so it never hoards liquid
+        //   that has no density (such cells held up to 14ρ);
+        // - below −κρ a cell empties;
+        // - Thürey's neighbourhood rules: a cell with no fluid neighbour and little
+        //   mass (< 0.1ρ: a thin film, a stray droplet) empties, one with no gas
+        //   neighbour and nearly full (> 0.9ρ) fills. Without them an isolated cell
+        //   keeps gaining speed from gravity: it exchanges no mass, so nothing moves
+        //   it and nothing stops it.
+        for (s, &x) in self.seen.iter().zip(&self.interface) {
+            if s.code & CHECK != 0 && stranded_neighbourhood(lattice, x as usize) {
                 self.emptied.push(x);
-            } else if stranded && stranded_neighbourhood(lattice, x as usize) {
-                // A droplet or film of stranded cells only (gas, no fluid, and the same
-                // for every liquid neighbour) empties: it cannot fill, so it can never
-                // move, yet it keeps its momentum (the rebuilt populations return what
-                // it sent to the gas) and gains more from gravity and from the flow
-                // that runs into it (the large dam break diverged in such a pair).
-                self.emptied.push(x);
-            } else if m > (1.0 + kappa) * rho {
-                if stranded {
-                    // (a cell without fluid neighbours does not fill: its gas neighbours
-                    // would join empty and the same cycle would start; what it holds
-                    // beyond ρ goes to the neighbours that may fill, so it never
-                    // hoards liquid that has no density: such cells held up to 14ρ)
-                    self.surplus.push((x, m - rho));
-                    mass[x as usize] = rho;
-                } else {
-                    self.filled.push(x);
+                continue;
+            }
+            match s.verdict() {
+                Verdict::Stay => {}
+                Verdict::Fill => self.filled.push(x),
+                Verdict::Empty => self.emptied.push(x),
+                Verdict::Surplus => {
+                    self.surplus.push((x, mass[x as usize] - s.rho));
+                    mass[x as usize] = s.rho;
                 }
-            } else if m < -kappa * rho {
-                self.emptied.push(x);
-            } else if !fluid_nb && m < 0.1 * rho {
-                // Thürey's neighbourhood rules: an interface cell with no fluid
-                // neighbour and little mass (a thin film, a stray droplet) empties,
-                // one with no gas neighbour and nearly full fills. Without them an
-                // isolated cell keeps gaining speed from gravity: it exchanges no
-                // mass, so nothing moves it and nothing stops it.
-                self.emptied.push(x);
-            } else if !gas_nb && m > 0.9 * rho {
-                self.filled.push(x);
             }
         }
     }
@@ -627,8 +638,8 @@ impl FreeSurface {
     fn update_fill(&mut self) {
         let phi = self.phi.as_mut_slice();
         let mass = self.mass.as_slice();
-        for (&x, r) in self.interface.iter().zip(&self.recon) {
-            phi[x as usize] = (mass[x as usize] / r.rho).clamp(0.0, 1.0);
+        for (&x, s) in self.interface.iter().zip(&self.seen) {
+            phi[x as usize] = (mass[x as usize] / s.rho).clamp(0.0, 1.0);
         }
         // cells that joined the surface in this step, with the densities they started from
         for (&x, &rho) in self
@@ -658,6 +669,18 @@ fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
     }
     out.extend_from_slice(&a[i..]);
     out.extend_from_slice(&b[j..]);
+}
+
+/// Passes 1–2 for the interface cells `first..first + out.len()` of the list.
+fn survey_chunk<const ODD: bool>(surface: &Surface, interface: &[u32], first: usize, out: &mut [Seen]) {
+    for (k, r) in out.iter_mut().enumerate() {
+        // the cells are scattered over the surface: their populations are
+        // fetched a few cells ahead, so the loads overlap
+        if let Some(&ahead) = interface.get(first + k + PREFETCH_AHEAD) {
+            prefetch_cell::<ODD>(surface, ahead as usize);
+        }
+        *r = survey_cell::<ODD>(surface, interface[first + k] as usize, first + k);
+    }
 }
 
 /// Interface cells per parallel work item: at least (the hand-off costs a

@@ -1,15 +1,122 @@
 //! Passes 1–2 of the free surface for one interface cell ([`survey_cell`]):
-//! mass exchange and reconstruction, reading only, plus the prefetch that
-//! keeps the pass from waiting on memory ([`prefetch_cell`]). The writes and
-//! the order of the passes stand in [`super::free_surface`].
+//! mass exchange and reconstruction with their writes, and what the
+//! conversion pass needs to know of the cell (its density, its neighbours'
+//! kinds and its verdict), plus the prefetch that keeps the pass from waiting
+//! on memory ([`prefetch_cell`]). The order of the passes stands in
+//! [`super::free_surface`].
+//!
+//! The survey of a cell writes while other cells are surveyed in parallel,
+//! and that is safe and deterministic because no interface cell reads what
+//! another one writes: a cell `x` adds its own mass change to `m(x)` (no
+//! survey reads `m`) and rebuilds only the populations `f_i(x)` whose source
+//! `x − c_i` is gas; the only cell that reads `f_i(x)` besides `x` itself is
+//! that source (as what it sent), and a gas cell is not surveyed. The
+//! normal-based reconstruction also rebuilds populations coming from liquid
+//! cells, which their surveys read, so with it the rebuilt populations are
+//! kept ([`Rebuilt`]) and written after the pass.
 
 use super::boundary::shifted_equilibrium;
 use super::d3q19::{C, OPP, Q};
-use super::free_surface::{CLASS, NO_FLUID, NO_GAS, STANDARD};
-use super::lattice::{cell, Lattice};
+use super::free_surface::{class_of, CLASS, NO_FLUID, NO_GAS, STANDARD};
+use super::lattice::{cell, Dims, Lattice};
+use std::marker::PhantomData;
 
 /// How many interface cells ahead [`prefetch_cell`] runs.
 pub(super) const PREFETCH_AHEAD: usize = 6;
+
+/// What the passes 1–2 read and write, with the populations and masses held
+/// as pointers: parallel surveys write disjoint slots of them (see the
+/// module docs). Holds the exclusive borrows of both for its lifetime.
+pub(super) struct Surface<'a> {
+    pub flags: &'a [u8],
+    pub phi: &'a [f32],
+    dims: Dims,
+    offsets: [isize; Q],
+    stride: usize,
+    df: *mut f32,
+    df_len: usize,
+    mass: *mut f32,
+    mass_len: usize,
+    /// Rebuilt populations per interface cell, written after the pass (only
+    /// with the normal-based reconstruction; null otherwise).
+    deferred: *mut Rebuilt,
+    deferred_len: usize,
+    kappa: f32,
+    normal_reconstruction: bool,
+    _borrows: PhantomData<(&'a mut [f32], &'a mut [Rebuilt])>,
+}
+
+// SAFETY: the pointers are only written at slots no other interface cell's
+// survey reads or writes (module docs); everything else is read only.
+unsafe impl Sync for Surface<'_> {}
+
+impl<'a> Surface<'a> {
+    /// `deferred` must hold one entry per interface cell with the
+    /// normal-based reconstruction, and may be empty without it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        dims: Dims,
+        offsets: [isize; Q],
+        stride: usize,
+        df: &'a mut [f32],
+        flags: &'a [u8],
+        phi: &'a [f32],
+        mass: &'a mut [f32],
+        deferred: &'a mut [Rebuilt],
+        kappa: f32,
+        normal_reconstruction: bool,
+    ) -> Self {
+        Self {
+            flags,
+            phi,
+            dims,
+            offsets,
+            stride,
+            df_len: df.len(),
+            df: df.as_mut_ptr(),
+            mass_len: mass.len(),
+            mass: mass.as_mut_ptr(),
+            deferred_len: deferred.len(),
+            deferred: if normal_reconstruction {
+                deferred.as_mut_ptr()
+            } else {
+                std::ptr::null_mut()
+            },
+            kappa,
+            normal_reconstruction,
+            _borrows: PhantomData,
+        }
+    }
+
+    /// Slot of the pre-collision population `f_i` of cell `idx` ([`Lattice::pre_slot`]).
+    #[inline(always)]
+    fn slot<const ODD: bool>(&self, idx: usize, i: usize) -> usize {
+        if ODD {
+            OPP[i] * self.stride + (idx as isize + self.offsets[OPP[i]]) as usize
+        } else {
+            i * self.stride + idx
+        }
+    }
+
+    #[inline(always)]
+    fn read(&self, slot: usize) -> f32 {
+        assert!(slot < self.df_len);
+        // SAFETY: in bounds; no survey writes a slot another one reads (module docs)
+        unsafe { self.df.add(slot).read() }
+    }
+
+    /// A neighbour's index and flag, looking through periodic ghosts to their image.
+    #[inline(always)]
+    fn resolve(&self, n: usize) -> (usize, u8) {
+        let f = self.flags[n];
+        if cell::kind(f) == cell::GHOST {
+            let img = self.dims.periodic_image(self.dims.coords(n));
+            (img, self.flags[img])
+        } else {
+            (n, f)
+        }
+    }
+}
 
 /// Ask for the cache lines [`survey_cell`] will read for cell `x`: what it
 /// received, what its neighbours hold of what it sent, and the flags and
@@ -17,21 +124,20 @@ pub(super) const PREFETCH_AHEAD: usize = 6;
 /// ghosts are fetched where they lie). Without it the pass waits on memory
 /// for most of its time: interface cells lie scattered over the lattice.
 #[inline(always)]
-pub(super) fn prefetch_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize) {
+pub(super) fn prefetch_cell<const ODD: bool>(s: &Surface, x: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let df = lattice.raw().as_ptr();
-        let flags = lattice.flags.as_ptr();
-        let phi = phi.as_ptr();
+        let flags = s.flags.as_ptr();
+        let phi = s.phi.as_ptr();
         for i in 0..Q {
-            let n = lattice.neighbour(x, i);
-            let received = lattice.pre_slot(odd, x, i);
-            let sent = lattice.pre_slot(odd, n, i);
+            let n = (x as isize + s.offsets[i]) as usize;
+            let received = s.slot::<ODD>(x, i);
+            let sent = s.slot::<ODD>(n, i);
             // SAFETY: prefetching is a hint that never faults, whatever the address
             unsafe {
-                _mm_prefetch(df.wrapping_add(received).cast::<i8>(), _MM_HINT_T0);
-                _mm_prefetch(df.wrapping_add(sent).cast::<i8>(), _MM_HINT_T0);
+                _mm_prefetch(s.df.wrapping_add(received).cast::<i8>(), _MM_HINT_T0);
+                _mm_prefetch(s.df.wrapping_add(sent).cast::<i8>(), _MM_HINT_T0);
                 // the x-neighbours share these lines: one per row of the neighbourhood
                 if C[i][0] == 0 {
                     _mm_prefetch(flags.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
@@ -41,118 +147,203 @@ pub(super) fn prefetch_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize)
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (lattice, phi, odd, x);
+    let _ = (s, x);
 }
 
-/// What the surface passes 1–2 find for one interface cell: its mass change,
-/// which incoming populations are rebuilt (`mask`) with their values, and the
-/// cell's density after the rebuild.
+/// Populations of one interface cell rebuilt by the normal-based
+/// reconstruction, written after the pass: which (`mask`), and their values.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Rebuilt {
-    pub dm: f32,
-    pub rho: f32,
     pub mask: u32,
-    /// Which kinds the cell has among its neighbours ([`FLUID_NB`], [`GAS_NB`], [`LIQUID_NB`]).
-    pub neighbours: u8,
     pub values: [f32; Q],
 }
 
-/// [`Rebuilt::neighbours`]: a fluid neighbour.
-pub(super) const FLUID_NB: u8 = 1;
-/// [`Rebuilt::neighbours`]: a gas neighbour.
-pub(super) const GAS_NB: u8 = 2;
-/// [`Rebuilt::neighbours`]: a liquid (fluid, interface, inflow or outflow) neighbour.
-pub(super) const LIQUID_NB: u8 = 4;
+/// What the later passes need of one surveyed interface cell: its density
+/// after the rebuild and [`Seen::code`].
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Seen {
+    pub rho: f32,
+    /// Which kinds the cell has among its neighbours ([`FLUID_NB`],
+    /// [`GAS_NB`], [`LIQUID_NB`]), its [`Verdict`] (bits [`VERDICT`]), and
+    /// [`CHECK`], [`RECLASS`].
+    pub code: u8,
+}
 
-/// Passes 1–2 for interface cell `x`, reading only.
-pub(super) fn survey_cell(lattice: &Lattice, phi: &[f32], odd: bool, x: usize, normal_reconstruction: bool) -> Rebuilt {
-    let df = lattice.raw();
-    // neighbours through ghosts, what x sent to each after its last collision
-    // (f*_i(x) = f_i(x + c_i)), and what it received (f_i(x), from x − c_i)
-    let mut nb = [(0usize, 0u8); Q];
-    let mut sent = [0.0f32; Q];
-    let mut received = [0.0f32; Q];
-    for i in 0..Q {
-        nb[i] = if i == 0 {
-            (x, cell::INTERFACE)
-        } else {
-            resolve(lattice, lattice.neighbour(x, i))
-        };
-        sent[i] = df[lattice.pre_slot(odd, nb[i].0, i)];
-        received[i] = df[lattice.pre_slot(odd, x, i)];
+/// [`Seen::code`]: a fluid neighbour.
+pub(super) const FLUID_NB: u8 = 1;
+/// [`Seen::code`]: a gas neighbour.
+pub(super) const GAS_NB: u8 = 2;
+/// [`Seen::code`]: a liquid (fluid, interface, inflow or outflow) neighbour.
+pub(super) const LIQUID_NB: u8 = 4;
+/// [`Seen::code`]: the bits of the verdict.
+const VERDICT: u8 = 0x18;
+/// [`Seen::code`]: a stranded cell with liquid neighbours, which empties when
+/// they are all stranded too (asked after every class is set), else follows its verdict.
+pub(super) const CHECK: u8 = 0x20;
+/// [`Seen::code`]: the cell's neighbourhood class differs from the one in its flag.
+pub(super) const RECLASS: u8 = 0x40;
+
+/// What the conversion rules make of an interface cell, but for the rule
+/// about stranded neighbourhoods ([`CHECK`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Verdict {
+    Stay,
+    Fill,
+    Empty,
+    /// A stranded cell above (1 + κ)ρ: keeps ρ, passes the rest on.
+    Surplus,
+}
+
+impl Seen {
+    #[inline]
+    pub fn verdict(self) -> Verdict {
+        match (self.code & VERDICT) >> 3 {
+            0 => Verdict::Stay,
+            1 => Verdict::Fill,
+            2 => Verdict::Empty,
+            _ => Verdict::Surplus,
+        }
     }
+}
+
+/// Passes 1–2 for interface cell `x`, the `k`-th of the interface list, at a
+/// step of parity `ODD`: adds its mass change to `m(x)`, writes (or, with the
+/// normal-based reconstruction, keeps) its rebuilt populations, and returns
+/// what the conversions need.
+#[inline(always)]
+pub(super) fn survey_cell<const ODD: bool>(s: &Surface, x: usize, k: usize) -> Seen {
+    // neighbours through ghosts with their flags, what x sent to each after
+    // its last collision (f*_i(x) = f_i(x + c_i)), and what it received (f_i(x), from x − c_i)
+    let mut nb = [(x, 0u8); Q];
+    nb[0].1 = s.flags[x];
+    for (i, n) in nb.iter_mut().enumerate().skip(1) {
+        *n = s.resolve((x as isize + s.offsets[i]) as usize);
+    }
+    let sent: [f32; Q] = core::array::from_fn(|i| s.read(s.slot::<ODD>(nb[i].0, i)));
+    let received: [f32; Q] = core::array::from_fn(|i| s.read(s.slot::<ODD>(x, i)));
     // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
     // (the class bits only: the stranded bit matters to the conversions, not here)
-    let own_class = cell::id(lattice.flags[x]) as u8 & CLASS;
+    let own_id = cell::id(nb[0].1) as u8;
+    let own_class = own_id & CLASS;
+    let phi_x = s.phi[x];
     let mut dm = 0.0f32;
     for i in 1..Q {
-        let (n, k) = nb[i];
+        let (n, f) = nb[i];
         let (inflow, outflow) = (received[OPP[i]], sent[i]);
-        dm += match k {
+        dm += match cell::kind(f) {
             // inflow and outflow cells exchange liquid like fluid cells
             cell::FLUID | cell::INFLOW | cell::OUTFLOW => inflow - outflow,
             cell::INTERFACE => {
-                let exchange = match (own_class, cell::id(lattice.flags[n]) as u8 & CLASS) {
+                let exchange = match (own_class, cell::id(f) as u8 & CLASS) {
                     (a, b) if a == b => inflow - outflow,
                     (STANDARD, NO_FLUID) | (NO_GAS, _) => inflow,
                     _ => -outflow,
                 };
-                0.5 * (phi[x] + phi[n]) * exchange
+                0.5 * (phi_x + s.phi[n]) * exchange
             }
             _ => continue,
         };
     }
-    // 2. reconstruction at the velocity after the last collision
+    // 2. reconstruction at the velocity after the last collision (the
+    // components of c_i are constants: the zero ones add nothing)
     let mut rho_out = 1.0f32;
     let mut j = [0.0f32; 3];
     for i in 0..Q {
         rho_out += sent[i];
         for a in 0..3 {
-            j[a] += C[i][a] as f32 * sent[i];
+            match C[i][a] {
+                1 => j[a] += sent[i],
+                -1 => j[a] -= sent[i],
+                _ => {}
+            }
         }
     }
     let u = j.map(|v| v / rho_out);
     // surface normal n = −∇φ (central differences), pointing into the gas
     let mut normal = [0.0f32; 3];
-    if normal_reconstruction {
+    if s.normal_reconstruction {
         for a in 0..3 {
-            let (plus, minus) = (nb[2 * a + 1].0, nb[2 * a + 2].0);
-            normal[a] = 0.5 * (phi_of(lattice, phi, minus) - phi_of(lattice, phi, plus));
+            let (plus, minus) = (nb[2 * a + 1], nb[2 * a + 2]);
+            normal[a] = 0.5 * (phi_of_flag(s.phi, minus) - phi_of_flag(s.phi, plus));
         }
     }
-    let mut neighbours = 0u8;
-    for &(n, k) in &nb[1..] {
+    let mut seen = 0u8;
+    for &(n, f) in &nb[1..] {
         // its own periodic image (a one-cell-thick periodic axis) is no neighbour
         if n != x {
-            neighbours |= (u8::from(k == cell::FLUID) * FLUID_NB)
+            let k = cell::kind(f);
+            seen |= (u8::from(k == cell::FLUID) * FLUID_NB)
                 | (u8::from(k == cell::GAS) * GAS_NB)
                 | (u8::from(cell::is_liquid(k)) * LIQUID_NB);
         }
     }
-    let mut r = Rebuilt {
-        dm,
-        rho: 1.0,
-        neighbours,
-        ..Rebuilt::default()
-    };
+    let mut rebuilt = Rebuilt::default();
+    let mut rho = 1.0f32;
     for i in 0..Q {
         let mut g = received[i];
         if i > 0 {
             // f_i comes from the source x − c_i = the neighbour in direction ī
-            let k = nb[OPP[i]].1;
-            let towards_gas = normal_reconstruction
+            let k = cell::kind(nb[OPP[i]].1);
+            let towards_gas = s.normal_reconstruction
                 && cell::is_liquid(k)
                 && (0..3).map(|a| normal[a] * C[OPP[i]][a] as f32).sum::<f32>() > 0.0;
             if k == cell::GAS || towards_gas {
                 // f_i = f_eq_i + f_eq_ī − f*_ī (the weights cancel when shifted)
                 g = shifted_equilibrium(i, 1.0, u) + shifted_equilibrium(OPP[i], 1.0, u) - sent[OPP[i]];
-                r.mask |= 1 << i;
-                r.values[i] = g;
+                if s.normal_reconstruction {
+                    rebuilt.mask |= 1 << i;
+                    rebuilt.values[i] = g;
+                } else {
+                    let slot = s.slot::<ODD>(x, i);
+                    assert!(slot < s.df_len);
+                    // SAFETY: in bounds; f_i(x) with a gas source is read by no other survey
+                    unsafe { s.df.add(slot).write(g) };
+                }
             }
         }
-        r.rho += g;
+        rho += g;
     }
-    r
+    if s.normal_reconstruction {
+        assert!(k < s.deferred_len);
+        // SAFETY: in bounds; entry k belongs to this cell only
+        unsafe { s.deferred.add(k).write(rebuilt) };
+    }
+    assert!(x < s.mass_len);
+    // SAFETY: in bounds; m(x) is written by this cell only and read by no survey
+    let m = unsafe {
+        let m = s.mass.add(x);
+        m.write(m.read() + dm);
+        m.read()
+    };
+    Seen {
+        rho,
+        code: seen | verdict_code(seen, m, rho, s.kappa) | (u8::from(class_of(seen) != own_id) * RECLASS),
+    }
+}
+
+/// The conversion rules for a cell of mass `m` and density `rho` with the
+/// neighbour kinds `seen` (pass 3, see [`super::free_surface`]), as bits of
+/// [`Seen::code`].
+#[inline(always)]
+fn verdict_code(seen: u8, m: f32, rho: f32, kappa: f32) -> u8 {
+    let (fluid_nb, gas_nb, liquid_nb) = (seen & FLUID_NB != 0, seen & GAS_NB != 0, seen & LIQUID_NB != 0);
+    let stranded = gas_nb && !fluid_nb;
+    let verdict = if !liquid_nb {
+        Verdict::Empty
+    } else if m > (1.0 + kappa) * rho {
+        if stranded {
+            Verdict::Surplus
+        } else {
+            Verdict::Fill
+        }
+    } else if m < -kappa * rho || (!fluid_nb && m < 0.1 * rho) {
+        Verdict::Empty
+    } else if !gas_nb && m > 0.9 * rho {
+        Verdict::Fill
+    } else {
+        Verdict::Stay
+    };
+    ((verdict as u8) << 3) | (u8::from(liquid_nb && stranded) * CHECK)
 }
 
 /// A neighbour's index and kind, looking through periodic ghosts to their image.
@@ -170,7 +361,13 @@ pub(super) fn resolve(lattice: &Lattice, n: usize) -> (usize, u8) {
 /// φ of a cell by kind (interface: stored value).
 #[inline]
 pub(super) fn phi_of(lattice: &Lattice, phi: &[f32], idx: usize) -> f32 {
-    match lattice.kind(idx) {
+    phi_of_flag(phi, (idx, lattice.flags[idx]))
+}
+
+/// φ of a cell `(index, flag)`.
+#[inline(always)]
+fn phi_of_flag(phi: &[f32], (idx, flag): (usize, u8)) -> f32 {
+    match cell::kind(flag) {
         cell::FLUID => 1.0,
         cell::INTERFACE => phi[idx],
         _ => 0.0,
