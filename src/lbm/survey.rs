@@ -15,11 +15,28 @@
 //! cells, which their surveys read, so with it the rebuilt populations are
 //! kept ([`Rebuilt`]) and written after the pass.
 
-use super::boundary::shifted_equilibrium;
-use super::d3q19::{C, OPP, Q};
+use super::d3q19::{C, OPP, Q, W};
 use super::free_surface::{class_of, CLASS, NO_FLUID, NO_GAS, STANDARD};
 use super::lattice::{cell, Dims, Lattice};
 use std::marker::PhantomData;
+
+/// Run `$body` once per direction from `$from` on, with `$i` a constant
+/// (`const $i: usize`), so the components of `c_i` are known when compiling:
+/// the zero ones drop out and nothing branches on them.
+macro_rules! each_direction {
+    ($i:ident in 0 => $body:block) => {
+        each_direction!(@ $i $body 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18)
+    };
+    ($i:ident in 1 => $body:block) => {
+        each_direction!(@ $i $body 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18)
+    };
+    (@ $i:ident $body:block $($n:literal)*) => {
+        $({
+            const $i: usize = $n;
+            $body
+        })*
+    };
+}
 
 /// How many interface cells ahead [`prefetch_cell`] runs.
 pub(super) const PREFETCH_AHEAD: usize = 6;
@@ -33,10 +50,10 @@ pub(super) struct Surface<'a> {
     dims: Dims,
     offsets: [isize; Q],
     stride: usize,
+    /// Cells whose whole neighbourhood lies in the padded box: `reach..cells − reach`.
+    reach: usize,
     df: *mut f32,
-    df_len: usize,
     mass: *mut f32,
-    mass_len: usize,
     /// Rebuilt populations per interface cell, written after the pass (only
     /// with the normal-based reconstruction; null otherwise).
     deferred: *mut Rebuilt,
@@ -66,15 +83,19 @@ impl<'a> Surface<'a> {
         kappa: f32,
         normal_reconstruction: bool,
     ) -> Self {
+        // every slot of a cell in the padded box lies inside the planes, and the
+        // per-cell arrays cover the box: checked once here, not per load
+        let cells = flags.len();
+        assert!(stride >= cells && df.len() >= Q * stride && phi.len() == cells && mass.len() == cells);
+        assert!(dims.padded_cells() == cells && offsets == dims.offsets());
         Self {
+            reach: offsets.iter().map(|o| o.unsigned_abs()).max().unwrap_or(0),
             flags,
             phi,
             dims,
             offsets,
             stride,
-            df_len: df.len(),
             df: df.as_mut_ptr(),
-            mass_len: mass.len(),
             mass: mass.as_mut_ptr(),
             deferred_len: deferred.len(),
             deferred: if normal_reconstruction {
@@ -98,22 +119,46 @@ impl<'a> Surface<'a> {
         }
     }
 
+    /// # Safety
+    /// `slot` of a cell in the padded box (see [`Self::new`]).
     #[inline(always)]
-    fn read(&self, slot: usize) -> f32 {
-        assert!(slot < self.df_len);
-        // SAFETY: in bounds; no survey writes a slot another one reads (module docs)
+    unsafe fn read(&self, slot: usize) -> f32 {
+        // SAFETY: in bounds (caller); no survey writes a slot another one reads (module docs)
         unsafe { self.df.add(slot).read() }
     }
 
-    /// A neighbour's index and flag, looking through periodic ghosts to their image.
+    /// # Safety
+    /// `n` in the padded box.
     #[inline(always)]
-    fn resolve(&self, n: usize) -> (usize, u8) {
-        let f = self.flags[n];
-        if cell::kind(f) == cell::GHOST {
-            let img = self.dims.periodic_image(self.dims.coords(n));
-            (img, self.flags[img])
-        } else {
-            (n, f)
+    unsafe fn flag(&self, n: usize) -> u8 {
+        // SAFETY: in bounds (caller)
+        unsafe { *self.flags.get_unchecked(n) }
+    }
+
+    /// # Safety
+    /// `n` in the padded box.
+    #[inline(always)]
+    unsafe fn phi(&self, n: usize) -> f32 {
+        // SAFETY: in bounds (caller)
+        unsafe { *self.phi.get_unchecked(n) }
+    }
+
+    /// A neighbour's index and flag, looking through periodic ghosts to their
+    /// image (an interior cell).
+    ///
+    /// # Safety
+    /// `n` in the padded box.
+    #[inline(always)]
+    unsafe fn resolve(&self, n: usize) -> (usize, u8) {
+        // SAFETY: in bounds (caller), and images are interior cells
+        unsafe {
+            let f = self.flag(n);
+            if cell::kind(f) == cell::GHOST {
+                let img = self.dims.periodic_image(self.dims.coords(n));
+                (img, self.flag(img))
+            } else {
+                (n, f)
+            }
         }
     }
 }
@@ -130,21 +175,22 @@ pub(super) fn prefetch_cell<const ODD: bool>(s: &Surface, x: usize) {
         use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
         let flags = s.flags.as_ptr();
         let phi = s.phi.as_ptr();
-        for i in 0..Q {
-            let n = (x as isize + s.offsets[i]) as usize;
-            let received = s.slot::<ODD>(x, i);
-            let sent = s.slot::<ODD>(n, i);
-            // SAFETY: prefetching is a hint that never faults, whatever the address
+        // SAFETY (all below): prefetching is a hint that never faults, whatever the address
+        unsafe { _mm_prefetch(s.mass.wrapping_add(x).cast::<i8>(), _MM_HINT_T0) };
+        each_direction!(I in 0 => {
+            let n = (x as isize + s.offsets[I]) as usize;
+            let received = s.slot::<ODD>(x, I);
+            let sent = s.slot::<ODD>(n, I);
             unsafe {
                 _mm_prefetch(s.df.wrapping_add(received).cast::<i8>(), _MM_HINT_T0);
                 _mm_prefetch(s.df.wrapping_add(sent).cast::<i8>(), _MM_HINT_T0);
                 // the x-neighbours share these lines: one per row of the neighbourhood
-                if C[i][0] == 0 {
+                if C[I][0] == 0 {
                     _mm_prefetch(flags.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
                     _mm_prefetch(phi.wrapping_add(n).cast::<i8>(), _MM_HINT_T0);
                 }
             }
-        }
+        });
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (s, x);
@@ -210,55 +256,78 @@ impl Seen {
 /// step of parity `ODD`: adds its mass change to `m(x)`, writes (or, with the
 /// normal-based reconstruction, keeps) its rebuilt populations, and returns
 /// what the conversions need.
+///
+/// The directions are constants ([`each_direction`]), the neighbour kinds
+/// choose among computed values instead of branching, and the sums run in
+/// direction order, as they always have: the results are those of the plain
+/// loops bit for bit while the state is finite (the terms left out are
+/// zeros, whose sign never reaches a sum that starts at +0).
 #[inline(always)]
 pub(super) fn survey_cell<const ODD: bool>(s: &Surface, x: usize, k: usize) -> Seen {
     // neighbours through ghosts with their flags, what x sent to each after
     // its last collision (f*_i(x) = f_i(x + c_i)), and what it received (f_i(x), from x − c_i)
+    // (the one bounds check: x and all its neighbours lie in the padded box,
+    // so do the images of ghosts, and all their slots lie in the planes)
+    assert!(x >= s.reach && x + s.reach < s.flags.len());
     let mut nb = [(x, 0u8); Q];
-    nb[0].1 = s.flags[x];
-    for (i, n) in nb.iter_mut().enumerate().skip(1) {
-        *n = s.resolve((x as isize + s.offsets[i]) as usize);
+    let mut sent = [0.0f32; Q];
+    let mut received = [0.0f32; Q];
+    // SAFETY (all of this function's unchecked reads): in bounds, see the assertion
+    unsafe {
+        nb[0].1 = s.flag(x);
+        each_direction!(I in 1 => {
+            nb[I] = s.resolve((x as isize + s.offsets[I]) as usize);
+        });
+        each_direction!(I in 0 => {
+            sent[I] = s.read(s.slot::<ODD>(nb[I].0, I));
+            received[I] = s.read(s.slot::<ODD>(x, I));
+        });
     }
-    let sent: [f32; Q] = core::array::from_fn(|i| s.read(s.slot::<ODD>(nb[i].0, i)));
-    let received: [f32; Q] = core::array::from_fn(|i| s.read(s.slot::<ODD>(x, i)));
-    // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n)
+    // 1. mass exchange: across link i, in f_ī(x) (from n = x + c_i), out f_i(n),
+    // weighted 1 for fluid-like neighbours, ½(φ(x) + φ(n)) for interface cells
     // (the class bits only: the stranded bit matters to the conversions, not here)
     let own_id = cell::id(nb[0].1) as u8;
     let own_class = own_id & CLASS;
-    let phi_x = s.phi[x];
+    let phi_x = unsafe { s.phi(x) };
     let mut dm = 0.0f32;
-    for i in 1..Q {
-        let (n, f) = nb[i];
-        let (inflow, outflow) = (received[OPP[i]], sent[i]);
-        dm += match cell::kind(f) {
-            // inflow and outflow cells exchange liquid like fluid cells
-            cell::FLUID | cell::INFLOW | cell::OUTFLOW => inflow - outflow,
-            cell::INTERFACE => {
-                let exchange = match (own_class, cell::id(f) as u8 & CLASS) {
-                    (a, b) if a == b => inflow - outflow,
-                    (STANDARD, NO_FLUID) | (NO_GAS, _) => inflow,
-                    _ => -outflow,
-                };
-                0.5 * (phi_x + s.phi[n]) * exchange
-            }
-            _ => continue,
+    each_direction!(I in 1 => {
+        let (n, f) = nb[I];
+        let (inflow, outflow) = (received[OPP[I]], sent[I]);
+        let class = cell::id(f) as u8 & CLASS;
+        let exchange = if own_class == class {
+            inflow - outflow
+        } else if (own_class == STANDARD && class == NO_FLUID) || own_class == NO_GAS {
+            inflow
+        } else {
+            -outflow
         };
-    }
-    // 2. reconstruction at the velocity after the last collision (the
-    // components of c_i are constants: the zero ones add nothing)
+        let interface = 0.5 * (phi_x + unsafe { s.phi(n) }) * exchange;
+        let kind = cell::kind(f);
+        // inflow and outflow cells exchange liquid like fluid cells
+        let fluid_like = kind == cell::FLUID || kind == cell::INFLOW || kind == cell::OUTFLOW;
+        dm += if fluid_like {
+            inflow - outflow
+        } else if kind == cell::INTERFACE {
+            interface
+        } else {
+            0.0
+        };
+    });
+    // 2. reconstruction at the velocity after the last collision
     let mut rho_out = 1.0f32;
     let mut j = [0.0f32; 3];
-    for i in 0..Q {
-        rho_out += sent[i];
+    each_direction!(I in 0 => {
+        rho_out += sent[I];
         for a in 0..3 {
-            match C[i][a] {
-                1 => j[a] += sent[i],
-                -1 => j[a] -= sent[i],
+            match C[I][a] {
+                1 => j[a] += sent[I],
+                -1 => j[a] -= sent[I],
                 _ => {}
             }
         }
-    }
+    });
     let u = j.map(|v| v / rho_out);
+    let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
     // surface normal n = −∇φ (central differences), pointing into the gas
     let mut normal = [0.0f32; 3];
     if s.normal_reconstruction {
@@ -268,47 +337,46 @@ pub(super) fn survey_cell<const ODD: bool>(s: &Surface, x: usize, k: usize) -> S
         }
     }
     let mut seen = 0u8;
-    for &(n, f) in &nb[1..] {
+    each_direction!(I in 1 => {
+        let (n, f) = nb[I];
+        let k = cell::kind(f);
         // its own periodic image (a one-cell-thick periodic axis) is no neighbour
-        if n != x {
-            let k = cell::kind(f);
-            seen |= (u8::from(k == cell::FLUID) * FLUID_NB)
+        seen |= u8::from(n != x)
+            * ((u8::from(k == cell::FLUID) * FLUID_NB)
                 | (u8::from(k == cell::GAS) * GAS_NB)
-                | (u8::from(cell::is_liquid(k)) * LIQUID_NB);
-        }
-    }
+                | (u8::from(cell::is_liquid(k)) * LIQUID_NB));
+    });
     let mut rebuilt = Rebuilt::default();
-    let mut rho = 1.0f32;
-    for i in 0..Q {
-        let mut g = received[i];
-        if i > 0 {
-            // f_i comes from the source x − c_i = the neighbour in direction ī
-            let k = cell::kind(nb[OPP[i]].1);
-            let towards_gas = s.normal_reconstruction
-                && cell::is_liquid(k)
-                && (0..3).map(|a| normal[a] * C[OPP[i]][a] as f32).sum::<f32>() > 0.0;
-            if k == cell::GAS || towards_gas {
-                // f_i = f_eq_i + f_eq_ī − f*_ī (the weights cancel when shifted)
-                g = shifted_equilibrium(i, 1.0, u) + shifted_equilibrium(OPP[i], 1.0, u) - sent[OPP[i]];
-                if s.normal_reconstruction {
-                    rebuilt.mask |= 1 << i;
-                    rebuilt.values[i] = g;
-                } else {
-                    let slot = s.slot::<ODD>(x, i);
-                    assert!(slot < s.df_len);
-                    // SAFETY: in bounds; f_i(x) with a gas source is read by no other survey
-                    unsafe { s.df.add(slot).write(g) };
-                }
+    let mut rho = 1.0f32 + received[0];
+    each_direction!(I in 1 => {
+        // f_i comes from the source x − c_i = the neighbour in direction ī
+        let k = cell::kind(nb[OPP[I]].1);
+        let towards_gas = s.normal_reconstruction
+            && cell::is_liquid(k)
+            && (0..3).map(|a| normal[a] * C[OPP[I]][a] as f32).sum::<f32>() > 0.0;
+        let g = if k == cell::GAS || towards_gas {
+            // f_i = f_eq_i + f_eq_ī − f*_ī (the weights cancel when shifted)
+            let g = shifted_equilibrium_at_rest_density::<I>(u, usq)
+                + shifted_equilibrium_at_rest_density::<{ OPP[I] }>(u, usq)
+                - sent[OPP[I]];
+            if s.normal_reconstruction {
+                rebuilt.mask |= 1 << I;
+                rebuilt.values[I] = g;
+            } else {
+                // SAFETY: in bounds; f_i(x) with a gas source is read by no other survey
+                unsafe { s.df.add(s.slot::<ODD>(x, I)).write(g) };
             }
-        }
+            g
+        } else {
+            received[I]
+        };
         rho += g;
-    }
+    });
     if s.normal_reconstruction {
         assert!(k < s.deferred_len);
         // SAFETY: in bounds; entry k belongs to this cell only
         unsafe { s.deferred.add(k).write(rebuilt) };
     }
-    assert!(x < s.mass_len);
     // SAFETY: in bounds; m(x) is written by this cell only and read by no survey
     let m = unsafe {
         let m = s.mass.add(x);
@@ -319,6 +387,23 @@ pub(super) fn survey_cell<const ODD: bool>(s: &Surface, x: usize, k: usize) -> S
         rho,
         code: seen | verdict_code(seen, m, rho, s.kappa) | (u8::from(class_of(seen) != own_id) * RECLASS),
     }
+}
+
+/// [`shifted_equilibrium`](super::boundary::shifted_equilibrium)`(I, 1, u)` with `usq = |u|²`, the same value
+/// while `u` is finite: `c_I · u` sums only the non-zero components.
+#[inline(always)]
+fn shifted_equilibrium_at_rest_density<const I: usize>(u: [f32; 3], usq: f32) -> f32 {
+    let mut cu: Option<f32> = None;
+    for a in 0..3 {
+        let c = match C[I][a] {
+            1 => u[a],
+            -1 => -u[a],
+            _ => continue,
+        };
+        cu = Some(cu.map_or(c, |s| s + c));
+    }
+    let cu = cu.unwrap_or(0.0);
+    0.0 + W[I] * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq)
 }
 
 /// The conversion rules for a cell of mass `m` and density `rho` with the
@@ -371,5 +456,62 @@ fn phi_of_flag(phi: &[f32], (idx, flag): (usize, u8)) -> f32 {
         cell::FLUID => 1.0,
         cell::INTERFACE => phi[idx],
         _ => 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shifted_equilibrium_at_rest_density as at_rest;
+    use crate::lbm::boundary::shifted_equilibrium;
+
+    /// The equilibrium the reconstruction uses is the general one at ρ = 1, bit for bit.
+    #[test]
+    fn equilibrium_at_rest_density_is_the_general_one() {
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state as f32 / u32::MAX as f32 - 0.5) * 0.4
+        };
+        for n in 0..2000 {
+            // with exact zeros among the components too
+            let mut u = [next(), next(), next()];
+            if n % 4 == 1 {
+                u[n % 3] = 0.0;
+            }
+            if n % 8 == 3 {
+                u = [0.0, -0.0, 0.0];
+            }
+            let usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            let fast = [
+                at_rest::<0>(u, usq),
+                at_rest::<1>(u, usq),
+                at_rest::<2>(u, usq),
+                at_rest::<3>(u, usq),
+                at_rest::<4>(u, usq),
+                at_rest::<5>(u, usq),
+                at_rest::<6>(u, usq),
+                at_rest::<7>(u, usq),
+                at_rest::<8>(u, usq),
+                at_rest::<9>(u, usq),
+                at_rest::<10>(u, usq),
+                at_rest::<11>(u, usq),
+                at_rest::<12>(u, usq),
+                at_rest::<13>(u, usq),
+                at_rest::<14>(u, usq),
+                at_rest::<15>(u, usq),
+                at_rest::<16>(u, usq),
+                at_rest::<17>(u, usq),
+                at_rest::<18>(u, usq),
+            ];
+            for (i, f) in fast.iter().enumerate() {
+                assert_eq!(
+                    f.to_bits(),
+                    shifted_equilibrium(i, 1.0, u).to_bits(),
+                    "i = {i}, u = {u:?}"
+                );
+            }
+        }
     }
 }
