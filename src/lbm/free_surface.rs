@@ -614,7 +614,15 @@ impl FreeSurface {
     /// cache lines in every plane: the cells that stay keep their order, and
     /// the few that join are sorted and merged in (no full sort per step).
     fn update_interface_list(&mut self, lattice: &Lattice) {
-        self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
+        // (a cell the conversion pass let stay is still an interface cell: only
+        // those that may have converted are looked up)
+        let mut seen = self.seen.iter();
+        self.interface.retain(|&x| {
+            let s = seen.next().expect("one note per listed cell");
+            let stays = s.code & CHECK == 0 && matches!(s.verdict(), Verdict::Stay | Verdict::Surplus);
+            debug_assert!(!stays || lattice.kind(x as usize) == cell::INTERFACE);
+            stays || lattice.kind(x as usize) == cell::INTERFACE
+        });
         self.joined.clear();
         self.joined.extend_from_slice(&self.fresh);
         self.joined.extend_from_slice(&self.exposed);
