@@ -393,9 +393,11 @@ impl FreeSurface {
     }
 
     /// 3. Interface cells that fill or empty, and the surplus of stranded
-    /// cells. First every interface cell gets its neighbourhood class of this
-    /// step (kept in its flag id for the next mass exchange), so the second
-    /// loop can ask whether a stranded cell's liquid neighbours are stranded too.
+    /// cells, from the survey's notes ([`Seen`]: it applied every rule but one).
+    /// First every interface cell gets its neighbourhood class of this step
+    /// (kept in its flag id for the next mass exchange; written only where it
+    /// changed), so the second loop can ask whether a stranded cell's liquid
+    /// neighbours are stranded too, then the notes are walked in list order.
     fn find_conversions(&mut self, lattice: &mut Lattice) {
         self.filled.clear();
         self.emptied.clear();
