@@ -393,9 +393,11 @@ impl FreeSurface {
     }
 
     /// 3. Interface cells that fill or empty, and the surplus of stranded
-    /// cells. First every interface cell gets its neighbourhood class of this
-    /// step (kept in its flag id for the next mass exchange), so the second
-    /// loop can ask whether a stranded cell's liquid neighbours are stranded too.
+    /// cells, from the survey's notes ([`Seen`]: it applied every rule but one).
+    /// First every interface cell gets its neighbourhood class of this step
+    /// (kept in its flag id for the next mass exchange; written only where it
+    /// changed), so the second loop can ask whether a stranded cell's liquid
+    /// neighbours are stranded too, then the notes are walked in list order.
     fn find_conversions(&mut self, lattice: &mut Lattice) {
         self.filled.clear();
         self.emptied.clear();
@@ -614,7 +616,15 @@ impl FreeSurface {
     /// cache lines in every plane: the cells that stay keep their order, and
     /// the few that join are sorted and merged in (no full sort per step).
     fn update_interface_list(&mut self, lattice: &Lattice) {
-        self.interface.retain(|&x| lattice.kind(x as usize) == cell::INTERFACE);
+        // (a cell the conversion pass let stay is still an interface cell: only
+        // those that may have converted are looked up)
+        let mut seen = self.seen.iter();
+        self.interface.retain(|&x| {
+            let s = seen.next().expect("one note per listed cell");
+            let stays = s.code & CHECK == 0 && matches!(s.verdict(), Verdict::Stay | Verdict::Surplus);
+            debug_assert!(!stays || lattice.kind(x as usize) == cell::INTERFACE);
+            stays || lattice.kind(x as usize) == cell::INTERFACE
+        });
         self.joined.clear();
         self.joined.extend_from_slice(&self.fresh);
         self.joined.extend_from_slice(&self.exposed);
