@@ -6,6 +6,7 @@
 //! | case | outcome |
 //! |---|---|
 //! | two-cell droplet (cells side by side along z) thrown at (0.08, 0.06, 0) through gas over a pool, g = 1e-4, τ = 0.5001 + LES | finite for 3000 steps, mass within 1e-4 (measured 2e-5), the pool left at rest, the droplet's two cells of liquid on the pool's surface. It used to stay in place at full fill while gravity sped it up: stopped as too fast (0.411) at step 2450 |
+//! | a dam break in a channel periodic in x and z (48 × 24 × 8), whose surge runs across the x face into the column's back | every interior interface cell listed once and every listed cell an interface cell after each of 3000 steps, mass within 1e-6 every 100 steps. An emptying cell next to a cell filled in the same step across a periodic face used to miss that neighbour, so the filled cell was listed twice |
 //! | a 12 × 22 column collapsing in a 48 × 24 × 12 tank (g = 2e-4), splashing up the far wall into sheets and drops | finite for 4000 steps, mass within 1e-4, no stranded cell above 1.5 ρ two steps running (single steps reach 4.3 ρ: a neighbour's excess, passed on in the next step; such cells held up to 14 ρ in the large dam break). It used to stop with a non-finite value at step 1350 |
 
 use detailflow::lbm::lattice::cell;
@@ -130,4 +131,69 @@ fn a_collapsing_column_splashing_into_drops_stays_finite_and_no_stranded_cell_ho
     eprintln!("largest m/ρ of a stranded cell: {:.3} (step {})", worst.0, worst.1);
     let m1 = w.lbm.total_mass();
     assert!(((m1 - m0) / m0).abs() < 1e-4, "mass {m0} -> {m1}");
+}
+
+#[test]
+fn a_surge_across_a_periodic_face_keeps_each_interface_cell_listed_once() {
+    let (nx, ny, nz) = (48usize, 24usize, 8usize);
+    let mut s = LbmSolver::new(LbmConfig {
+        size: [nx, ny, nz],
+        faces: [[Face::Periodic; 2], [Face::Wall; 2], [Face::Periodic; 2]],
+        collision: Collision::bgk(0.5001),
+        body_force: [0.0, -2e-4, 0.0],
+        force_field: false,
+    })
+    .unwrap();
+    // a column against the x face, over a shallow pool: the surge leaves
+    // through x = nx − 1 and comes back in at x = 0, into the column's foot
+    s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, _| {
+        if (x < 12 && y < 20) || y < 2 {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    let m0 = s.total_mass();
+    let mut w = World::new(s, Par::threads(2).unwrap());
+    w.check_interval = 50;
+    let mut across = 0usize;
+    for step in 0..3000 {
+        if let Err(e) = w.step() {
+            panic!("step {step}: {e}");
+        }
+        let s = &w.lbm;
+        let (fs, lat) = (s.free_surface().unwrap(), s.lattice());
+        let listed: Vec<usize> = fs.interface_list().iter().map(|&x| x as usize).collect();
+        assert!(
+            listed.windows(2).all(|w| w[0] < w[1]),
+            "step {step}: the interface list holds a cell twice or is out of order"
+        );
+        let mut flagged = 0usize;
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let idx = lat.dims.interior(x, y, z);
+                    if lat.kind(idx) == cell::INTERFACE {
+                        flagged += 1;
+                        if x == nx - 1 && lat.kind(lat.dims.interior(0, y, z)) != cell::GAS {
+                            across += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(flagged, listed.len(), "step {step}: interface cells flagged vs listed");
+        assert!(
+            listed.iter().all(|&x| lat.kind(x) == cell::INTERFACE),
+            "step {step}: a listed cell is not an interface cell"
+        );
+        // the total counts what is in flight through the surface, so it holds
+        // at every step, also while the surge runs (f32 masses: rounding only)
+        if step % 100 == 99 {
+            let m = s.total_mass();
+            assert!(((m - m0) / m0).abs() < 1e-6, "step {step}: mass {m0} -> {m}");
+        }
+    }
+    // the surface did cross the periodic face
+    assert!(across > 100, "interface cells at the x face next to liquid: {across}");
 }

@@ -277,6 +277,11 @@ impl FreeSurface {
         self.interface.len()
     }
 
+    /// The interface cells' lattice indices, in memory order.
+    pub fn interface_list(&self) -> &[u32] {
+        &self.interface
+    }
+
     /// Excess mass that found no interface neighbour and was spread over
     /// the whole surface instead, summed (by magnitude) over the run.
     pub fn redistributed_mass(&self) -> f64 {
@@ -294,16 +299,32 @@ impl FreeSurface {
         self.conversions
     }
 
-    /// Liquid mass: ρ of fluid cells plus m of interface cells.
+    /// Liquid mass: ρ of fluid cells plus m of interface cells, plus what the
+    /// last sweep moved between interface cells and their fluid-like
+    /// neighbours, which the fluid cells' ρ already holds but the interface
+    /// cells' m receives only in the next mass exchange (pass 1). With that
+    /// in-flight part the sum is conserved exactly (to rounding) from step to
+    /// step, also while the liquid moves; without it, it swings by the net
+    /// flux through the surface in one step.
     pub fn total_mass(&self, lattice: &Lattice, odd: bool) -> f64 {
         let n = lattice.dims.padded_cells();
+        let df = lattice.raw();
         let mut m = 0.0f64;
         for idx in 0..n {
             match lattice.kind(idx) {
                 cell::FLUID if lattice.dims.is_interior(lattice.dims.coords(idx)) => {
                     m += density(lattice, odd, idx) as f64
                 }
-                cell::INTERFACE => m += self.mass.as_slice()[idx] as f64,
+                cell::INTERFACE => {
+                    m += self.mass.as_slice()[idx] as f64;
+                    // pass 1's fluid-like terms: in f_ī(x) from n = x + c_i, out f_i(n)
+                    for i in 1..Q {
+                        let (nb, k) = resolve(lattice, lattice.neighbour(idx, i));
+                        if matches!(k, cell::FLUID | cell::INFLOW | cell::OUTFLOW) {
+                            m += (df[lattice.pre_slot(odd, idx, OPP[i])] - df[lattice.pre_slot(odd, nb, i)]) as f64;
+                        }
+                    }
+                }
                 _ => {}
             }
         }
@@ -476,10 +497,15 @@ impl FreeSurface {
             }
         }
         // an emptying cell next to a cell filled in this step stays: it is part of the new surface
-        let flags = &lattice.flags;
+        // (a neighbour across a periodic face is seen through its image: the
+        // ghost's flag is never the filled mark)
         let just_filled = cell::make(cell::FLUID, 1);
-        self.emptied
-            .retain(|&x| !(1..Q).any(|i| flags[lattice.neighbour(x as usize, i)] == just_filled));
+        self.emptied.retain(|&x| {
+            !(1..Q).any(|i| {
+                let (n, _) = resolve(lattice, lattice.neighbour(x as usize, i));
+                lattice.flags[n] == just_filled
+            })
+        });
         for &x in &self.filled {
             lattice.flags[x as usize] = cell::FLUID;
         }
@@ -716,8 +742,67 @@ fn moments(lattice: &Lattice, odd: bool, idx: usize) -> (f32, [f32; 3]) {
 }
 
 #[cfg(test)]
+impl FreeSurface {
+    pub(crate) fn mass_mut(&mut self) -> &mut [f32] {
+        self.mass.as_mut_slice()
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::merge_sorted;
+    use crate::lbm::lattice::cell;
+    use crate::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
+    use crate::par::Par;
+
+    /// An interface cell that would empty next to one that fills in the same
+    /// step stays (it is part of the new surface), also when the two meet
+    /// across a periodic face: the rule must look through the ghost to its
+    /// image. Otherwise the emptied cell's fix-up turns the filled cell back
+    /// into an interface cell that is listed twice.
+    #[test]
+    fn an_emptying_cell_next_to_a_filling_one_across_a_periodic_face_stays() {
+        let (nx, ny) = (6usize, 3usize);
+        let mut s = LbmSolver::new(LbmConfig {
+            size: [nx, ny, 1],
+            faces: [[Face::Periodic; 2], [Face::Wall; 2], [Face::Periodic; 2]],
+            collision: Collision::bgk(0.6),
+            body_force: [0.0; 3],
+            force_field: false,
+        })
+        .unwrap();
+        // y = 0 fluid, y = 1 the interface row, y = 2 gas
+        s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+            if y <= 1 {
+                Phase::Liquid
+            } else {
+                Phase::Gas
+            }
+        });
+        let d = s.dims();
+        let (filling, emptying) = (d.interior(0, 1, 0), d.interior(nx - 1, 1, 0));
+        {
+            let (lattice, fs) = s.surface_parts().unwrap();
+            assert_eq!(lattice.kind(filling), cell::INTERFACE);
+            assert_eq!(lattice.kind(emptying), cell::INTERFACE);
+            fs.mass_mut()[filling] = 2.0;
+            fs.mass_mut()[emptying] = -1.0;
+        }
+        s.move_surface(&Par::Seq);
+        let (lattice, fs) = s.surface_parts().unwrap();
+        assert_eq!(lattice.kind(filling), cell::FLUID, "the full cell fills");
+        assert_eq!(
+            lattice.kind(emptying),
+            cell::INTERFACE,
+            "its neighbour across the face stays"
+        );
+        let list = fs.interface_list();
+        assert!(list.windows(2).all(|w| w[0] < w[1]), "a cell listed twice: {list:?}");
+        let flagged = (0..lattice.flags.len())
+            .filter(|&i| lattice.kind(i) == cell::INTERFACE)
+            .count();
+        assert_eq!(list.len(), flagged);
+    }
 
     #[test]
     fn merging_keeps_memory_order() {

@@ -208,6 +208,12 @@ impl LbmSolver {
         self.initialise(|_, _, _| (1.0, [0.0; 3]));
     }
 
+    /// The lattice and the free surface, for tests that set up a surface state by hand.
+    #[cfg(test)]
+    pub(crate) fn surface_parts(&mut self) -> Option<(&mut Lattice, &mut FreeSurface)> {
+        self.free_surface.as_mut().map(|fs| (&mut self.lattice, fs))
+    }
+
     /// The free surface, when enabled.
     pub fn free_surface(&self) -> Option<&FreeSurface> {
         self.free_surface.as_ref()
