@@ -1,5 +1,5 @@
 //! Droplets and films of the free surface that have no fluid cells
-//! (`src/lbm/free_surface.rs`, "stranded" interface cells): a droplet of such
+//! (`src/lbm/free_surface/`, "stranded" interface cells): a droplet of such
 //! cells is removed and its mass goes to the surface; a stranded cell never
 //! hoards liquid beyond its density.
 //!
