@@ -9,6 +9,7 @@ pub mod builtin;
 mod control_sets;
 pub mod dam_break;
 pub mod file;
+mod read;
 pub mod sph_file;
 pub mod sweep;
 pub mod t_junction;

@@ -1,0 +1,116 @@
+//! Reading scene files, shared by both solvers' schemas ([`super::file`],
+//! [`super::sph_file`]): the text, the TOML parse against a schema, line
+//! numbers and range errors, paths relative to the scene file, and shapes
+//! (boxes, spheres, closed meshes).
+
+use super::file::{SceneError, ShapeEntry};
+use std::path::{Path, PathBuf};
+
+/// Line (1-based) of a byte offset into scene text.
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
+    1 + text[..offset.min(text.len())].matches('\n').count()
+}
+
+/// A range error at `span` of the scene file `path` with text `text`.
+pub(crate) fn range_error_at(
+    path: &Path,
+    text: &str,
+    span: std::ops::Range<usize>,
+    key: &str,
+    value: impl std::fmt::Display,
+    what: &str,
+) -> SceneError {
+    SceneError::Range {
+        file: path.display().to_string(),
+        line: line_of(text, span.start),
+        key: key.to_string(),
+        value: value.to_string(),
+        what: what.to_string(),
+    }
+}
+
+/// A file named in the scene file `path`: next to it, or absolute as given.
+pub(crate) fn relative_to(path: &Path, p: &str) -> PathBuf {
+    let p = Path::new(p);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        path.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// The shape of entry `i` of `[[table]]` in the scene file `path` (text
+/// `text`), in metres divided by `unit` (1 for metres, the cell size for
+/// cell units). A box must have min below max on every axis; a mesh must
+/// be closed.
+// `!(max > min)` also refuses NaN on purpose
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub(crate) fn read_shape(
+    e: &ShapeEntry,
+    table: &str,
+    i: usize,
+    unit: f64,
+    path: &Path,
+    text: &str,
+) -> Result<crate::geometry::Shape, SceneError> {
+    use crate::geometry::{read_closed_mesh, Aabb, ClosedMesh, Shape, TriMesh};
+    let build = |what: String| SceneError::Build {
+        file: path.display().to_string(),
+        what,
+    };
+    let v = |p: [f64; 3]| glam::Vec3::new((p[0] / unit) as f32, (p[1] / unit) as f32, (p[2] / unit) as f32);
+    if let Some(b) = &e.cuboid {
+        let b = b.get_ref();
+        if (0..3).any(|a| !(b.max[a] > b.min[a])) {
+            return Err(build(format!(
+                "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
+                i + 1,
+                b.min,
+                b.max
+            )));
+        }
+        return Ok(Shape::Box(Aabb::new(v(b.min), v(b.max))));
+    }
+    if let Some(s) = &e.sphere {
+        let s = s.get_ref();
+        return Ok(Shape::Sphere {
+            centre: v(s.centre),
+            radius: (*s.radius.get_ref() / unit) as f32,
+        });
+    }
+    let m = e.mesh.as_ref().expect("checked: exactly one shape");
+    let closed = read_closed_mesh(relative_to(path, m.get_ref())).map_err(|err| {
+        build(format!(
+            "[[{table}]] entry {} (line {}): {err}",
+            i + 1,
+            line_of(text, m.span().start)
+        ))
+    })?;
+    if unit == 1.0 {
+        return Ok(Shape::Mesh(std::sync::Arc::new(closed)));
+    }
+    let (mut pos, tris) = closed.mesh().clone().into_parts();
+    for p in &mut pos {
+        *p /= unit as f32;
+    }
+    let mesh = TriMesh::new(pos, tris).map_err(|e| build(e.to_string()))?;
+    let closed = ClosedMesh::new(mesh).map_err(|e| build(e.to_string()))?;
+    Ok(Shape::Mesh(std::sync::Arc::new(closed)))
+}
+
+/// The text of a scene file, or [`SceneError::Read`] naming it.
+pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Scene text read against the schema `T`: unknown keys and wrong types are
+/// [`SceneError::Parse`] with toml's line, column and snippet.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Parse {
+        file: path.display().to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
