@@ -174,27 +174,8 @@ impl FreeSurface {
     pub(super) fn share_excess(&mut self, lattice: &Lattice) {
         let mass = self.mass.as_mut_slice();
         for &(x, ex) in &self.excess {
-            let mut targets = [0usize; Q];
-            let mut count = 0;
-            for i in 1..Q {
-                let n = lattice.neighbour(x as usize, i);
-                let n = if lattice.kind(n) == cell::GHOST {
-                    lattice.dims.periodic_image(lattice.dims.coords(n))
-                } else {
-                    n
-                };
-                if lattice.kind(n) == cell::INTERFACE {
-                    targets[count] = n;
-                    count += 1;
-                }
-            }
-            if count == 0 {
+            if !share_among_neighbours(lattice, mass, x as usize, ex, |_, k| k == cell::INTERFACE) {
                 self.stray += ex as f64;
-                continue;
-            }
-            let share = ex / count as f32;
-            for &t in &targets[..count] {
-                mass[t] += share;
             }
         }
     }
@@ -205,22 +186,11 @@ impl FreeSurface {
     pub(super) fn share_surplus(&mut self, lattice: &Lattice) {
         let mass = self.mass.as_mut_slice();
         for &(x, ex) in &self.surplus {
-            let mut targets = [0usize; Q];
-            let mut count = 0;
-            for i in 1..Q {
-                let (n, k) = resolve(lattice, lattice.neighbour(x as usize, i));
-                if k == cell::INTERFACE && n != x as usize && cell::id(lattice.flags[n]) as u8 & STRANDED == 0 {
-                    targets[count] = n;
-                    count += 1;
-                }
-            }
-            if count == 0 {
+            let may_fill = |n: usize, k: u8| {
+                k == cell::INTERFACE && n != x as usize && cell::id(lattice.flags[n]) as u8 & STRANDED == 0
+            };
+            if !share_among_neighbours(lattice, mass, x as usize, ex, may_fill) {
                 self.stray += ex as f64;
-                continue;
-            }
-            let share = ex / count as f32;
-            for &t in &targets[..count] {
-                mass[t] += share;
             }
         }
     }
@@ -245,4 +215,32 @@ impl FreeSurface {
         }
         self.stray = 0.0;
     }
+}
+
+/// Add `ex` in equal shares to the neighbours of `x` (through periodic
+/// ghosts) for which `takes(index, kind)` holds; false when there is none.
+fn share_among_neighbours(
+    lattice: &Lattice,
+    mass: &mut [f32],
+    x: usize,
+    ex: f32,
+    takes: impl Fn(usize, u8) -> bool,
+) -> bool {
+    let mut targets = [0usize; Q];
+    let mut count = 0;
+    for i in 1..Q {
+        let (n, k) = resolve(lattice, lattice.neighbour(x, i));
+        if takes(n, k) {
+            targets[count] = n;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        return false;
+    }
+    let share = ex / count as f32;
+    for &t in &targets[..count] {
+        mass[t] += share;
+    }
+    true
 }
