@@ -13,7 +13,7 @@
 //!   [0.5, 3.0], the simulated front (rightmost particle + d/2) interpolated linearly between steps.
 
 use detailflow::par::Par;
-use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
+use detailflow::sph::{box_lattice, core, surge_front, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
 
 const A: f32 = 0.1;
 const G: f32 = 9.81;
@@ -63,12 +63,13 @@ fn dam_break(dt_max: f32, tolerance: f64) -> Run {
         iterations_per_step: 0.0,
     };
     let mut iterations = 0u64;
+    let mut bins = Vec::new();
     while sph.time() * t_scale < 3.2 {
         let rep = sph.step(&par).unwrap();
         run.worst_actual = run.worst_actual.max(rep.density_error);
         run.worst_predicted = run.worst_predicted.max(rep.solve.density_error);
         iterations += rep.solve.iterations as u64;
-        let front = sph.particles().plane(core::X).iter().fold(0.0f32, |m, &x| m.max(x)) + 0.5 * d;
+        let front = surge_front(sph.particles().plane(core::X), sph.volume(), 0.0, d, depth, &mut bins);
         run.front.push((sph.time() * t_scale, (front / A) as f64));
     }
     run.iterations_per_step = iterations as f64 / sph.steps() as f64;

@@ -6,14 +6,15 @@
 //!   (lattice, so √(2g·2a) = 0.1), τ = 0.51 with Smagorinsky C_s = 0.1; front: the furthest column holding at
 //!   least half a cell of liquid, plus one cell.
 //! * SPH (the set-up of `tests/sph_dam_break.rs`): a = 0.1 m, quasi-2D slab four particles deep between
-//!   frictionless walls, tank 5a × 2.5a, DFSPH (tolerance 0.05 %), cubic spline; front: the rightmost particle
-//!   plus d/2. `dt_max = 0.32 s/m · d` (2 ms at d = a/16) and CFL 0.4, both times the dt factor.
+//!   frictionless walls, tank 5a × 2.5a, DFSPH (tolerance 0.05 %), cubic spline; front: the far edge of the
+//!   furthest column d wide holding at least d/2 of liquid (`sph::surge_front`, the LBM criterion with the spacing
+//!   for the cell). `dt_max = 0.32 s/m · d` (2 ms at d = a/16) and CFL 0.4, both times the dt factor.
 
 use super::{Case, Measured, Spec};
 use crate::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
 use crate::par::Par;
 use crate::scene::dam_break::martin_moyce_points;
-use crate::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
+use crate::sph::{box_lattice, core, surge_front, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
 
 /// The error measure.
 pub const METRIC: &str = "max |Z / Z_Martin&Moyce − 1| over the tabulated T in [0.5, 3.0]";
@@ -22,7 +23,7 @@ pub const METRIC: &str = "max |Z / Z_Martin&Moyce − 1| over the tabulated T in
 pub const DESCRIPTION: &str = "Column a × 2a released at rest. LBM: 2D slab 6a × 3a × 1 cells, walls all round, \
 g = 0.0025/a (lattice), τ = 0.51 with Smagorinsky C_s = 0.1, front = furthest column holding at least half a cell \
 of liquid, plus one cell. SPH: a = 0.1 m, slab four particles deep between frictionless walls, tank 5a × 2.5a, \
-DFSPH (tolerance 0.05 %), cubic spline, front = rightmost particle + d/2, dt_max = 0.32 s/m · d and CFL 0.4, both \
+DFSPH (tolerance 0.05 %), cubic spline, front = far edge of the furthest column d wide holding at least d/2 of liquid (the LBM criterion), dt_max = 0.32 s/m · d and CFL 0.4, both \
 times the dt factor. Error: the largest relative difference of Z from Martin & Moyce 1952 (a = 2.25 in series) at \
 their tabulated T in [0.5, 3.0]; `rms_err`: the RMS of the same differences. Neither model has a gate or floor \
 friction, so the error against the experiment does not vanish with resolution: read the order column as a trend, \
@@ -189,12 +190,13 @@ fn sph(res: usize, f: f32, par: &Par) -> anyhow::Result<Record> {
     let t_scale = (2.0 * G / A).sqrt() as f64;
     let mut record = vec![(0.0, 1.0)];
     let mut stopped = None;
+    let mut bins = Vec::new();
     while sph.time() * t_scale < 3.2 {
         if let Err(e) = sph.step(par) {
             stopped = Some(e.to_string());
             break;
         }
-        let front = sph.particles().plane(core::X).iter().fold(0.0f32, |m, &x| m.max(x)) + 0.5 * d;
+        let front = surge_front(sph.particles().plane(core::X), sph.volume(), 0.0, d, depth, &mut bins);
         record.push((sph.time() * t_scale, (front / A) as f64));
     }
     Ok(Record {

@@ -16,6 +16,7 @@
 //! | `boundary_mesh.rs` | [`Boundary::add_mesh`]: walls on closed meshes (obstacle or container); [`mesh_lattice`]: fluid in a mesh | Akinci 2012 §3 |
 //! | `surface_tension.rs` | optional surface tension: cohesion kernel, normals, curvature, `K_ij` | Akinci 2013 eqs. 1–6 |
 //! | `solver.rs` | [`SphSolver`]: the step as timed stages; CFL; stability guard | — |
+//! | `front.rs` | [`surge_front`]: a spreading liquid's front by column fill, as the lattice dam break measures it | — |
 //!
 //! Units are SI. Storage is `f32`; particle loops run over the chunks of the
 //! neighbour lists on the caller's [`Par`](crate::par::Par).
@@ -43,6 +44,7 @@ mod boundary_mesh;
 mod cell_cache;
 mod density;
 mod forces;
+mod front;
 mod grid;
 pub mod kernels;
 mod neighbours;
@@ -56,6 +58,7 @@ pub use boundary::{box_lattice, Boundary};
 pub use boundary_mesh::{mesh_lattice, MeshSampleError, MeshWall};
 pub use density::{compression, densities, BoundaryView};
 pub use forces::cfl_dt;
+pub use front::surge_front;
 pub use grid::{Grid, OutsideGrid};
 pub use kernels::{CubicSpline, Kernel, MullerKernels, Poly6, Spiky, ViscosityKernel, WendlandC2};
 pub use neighbours::{select_scalar, select_simd, select_v4, Candidates, Chunk, NeighbourLists, MAX_CHUNKS};
