@@ -10,10 +10,14 @@
 //!   iterations).
 //! * `front_follows_martin_moyce` (ignored: a known miss, see its note): front position Z = x/a within ±10 % of
 //!   Martin & Moyce 1952 (`data/martin_moyce_1952.csv`, the a = 2.25 in series) at every tabulated T in
-//!   [0.5, 3.0], the simulated front (rightmost particle + d/2) interpolated linearly between steps.
+//!   [0.5, 3.0], the simulated front interpolated linearly between steps. The front is measured as the LBM
+//!   dam break measures it (`sph::surge_front`): the far edge of the furthest column one spacing wide holding at
+//!   least half a spacing of liquid, so a lone particle ahead of the surge does not count.
 
 use detailflow::par::Par;
-use detailflow::sph::{box_lattice, core, surge_front, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
+use detailflow::sph::{
+    box_lattice, core, surge_front, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver,
+};
 
 const A: f32 = 0.1;
 const G: f32 = 9.81;
@@ -101,9 +105,10 @@ fn density_holds() {
 }
 
 #[test]
-#[ignore = "known miss: the simulated front leads Martin & Moyce by 13-17 % (a = 2.25 in series) at d = a/16 \
-            and by 13-18 % at d = a/28, so it is not a resolution effect; the run models neither the gate \
-            release nor floor friction"]
+#[ignore = "known miss: the front leads Martin & Moyce (a = 2.25 in series) by 13-18 % at d = a/16 and by \
+            13-17 % at d = a/28 (column-fill front; the rightmost particle gives the same within 1 %, so the surge \
+            carries no spray that the definition could exclude), converged in resolution; the run is inviscid with \
+            free-slip walls and no gate, the experiment had a lifted gate, floor friction and Re ~ 9e4"]
 fn front_follows_martin_moyce() {
     let run = dam_break(2e-3, 5e-4);
     let front_at = |t: f64| {

@@ -3,9 +3,10 @@
 //!
 //! * after settling, the mean compression ⟨max(ρ/ρ0 − 1, 0)⟩ stays below 0.1 % (every step of the last 0.25 s);
 //! * the fluid is in equilibrium: the walls carry its weight (the pressure acceleration averaged over all
-//!   particles and the last 0.25 s, i.e. the wall force per unit mass, balances gravity within 2 %), and the
-//!   mean speed stays below one step's gravity kick g·dt (3.9 cm/s: what is left is the solver's per-step
-//!   jitter at its 0.05 % tolerance, not flow);
+//!   particles and the last 0.25 s, i.e. the wall force per unit mass, balances gravity within 2 %), every
+//!   layer's pressure acceleration balances gravity within 2 % (so the reported pressure, both DFSPH solves'
+//!   stiffnesses, is the one whose force acted), and the mean speed stays below one step's gravity kick g·dt
+//!   (3.9 cm/s: what is left is the solver's per-step jitter at its 0.05 % tolerance, not flow);
 //! * `pressure_matches_rho_g_depth` (ignored: a known miss, see its note) holds the layer-averaged pressure itself
 //!   to 2 % of ρ0 g (H − y).
 
@@ -23,6 +24,8 @@ struct Settled {
     /// Per layer: time-averaged pressure and pressure acceleration (y).
     pressure: Vec<f64>,
     accel: Vec<f64>,
+    /// Per layer: particle samples.
+    count: Vec<usize>,
     /// Time average of the particle-mean pressure acceleration (y).
     mean_accel: f64,
     mean_speed: f64,
@@ -91,6 +94,7 @@ fn settle() -> Settled {
         worst_compression: worst,
         pressure: (0..layers).map(|l| psum[l] / n(l)).collect(),
         accel: (0..layers).map(|l| asum[l] / n(l)).collect(),
+        count: cnt.clone(),
         mean_accel: acc_all / samples as f64,
         mean_speed: speed / samples as f64,
     }
@@ -104,6 +108,13 @@ fn settled_tank_is_incompressible_and_in_equilibrium() {
     for (l, a) in s.accel.iter().enumerate() {
         println!("layer {l:2}: pressure acceleration {a:.3} m/s²");
     }
+    // every layer that holds particles (the top one stays empty once the column has settled)
+    for (l, a) in s.accel.iter().enumerate().filter(|(l, _)| s.count[*l] > 0) {
+        assert!(
+            (a / G as f64 - 1.0).abs() < 0.02,
+            "layer {l}: pressure acceleration {a} m/s²"
+        );
+    }
     let rel = s.mean_accel / G as f64 - 1.0;
     println!(
         "wall force per unit mass {:.4} m/s² ({rel:+.4}), mean speed {:.2e} m/s",
@@ -114,9 +125,12 @@ fn settled_tank_is_incompressible_and_in_equilibrium() {
 }
 
 #[test]
-#[ignore = "known miss: settled DFSPH pressures run 10-25 % above rho g (H - y); the simple cubic start lattice \
-            rearranges under load into a packing whose discrete gradient moment is ~0.87 (1.02 on the lattice), \
-            and the floor layer carries twice the pressure with Akinci's one-sided wall term"]
+#[ignore = "known miss: settled DFSPH pressures run 10-21 % above rho g (H - y) in layers 1-14, about 19 % steeper \
+            than rho g, and the floor layer carries 2.06x (Akinci's one-sided wall term, factor 1, as SPlisHSPlasH); \
+            the force of these pressures balances gravity in every layer within 0.6 %, so the solve is consistent \
+            and the excess is the discrete gradient of the settled packing (first moment V sum grad W_ij (x) x_ji \
+            0.85-0.89 in the bulk, 1.02 on the start lattice; an FCC start settles to the same); see \
+            ARCHITECTURE.md, SPH, Known limits"]
 fn pressure_matches_rho_g_depth() {
     let s = settle();
     let layers = s.pressure.len();

@@ -24,8 +24,9 @@ the last 0.25 s are averaged. Error: relative L2 of the layer-averaged pressure 
 two left out) against ρ0 g (H − y). `bulk_l2`: the same without the floor layer. `mean_compression`: time average of ⟨max(ρ/ρ0 − 1, 0)⟩ over the window; \
 `max_layer_err`: the worst layer. DFSPH: tolerance 0.05 %, dt_max = 0.2 s/m · d; WCSPH: Tait γ = 7, c = 20 m/s; \
 Müller: p = c²(ρ − ρ0), c = 20 m/s, negative pressure clamped; both dt_max = 0.4 d/c. The dt factor multiplies \
-dt_max and the CFL number (0.4). A known miss of the engine (ARCHITECTURE.md, SPH): settled DFSPH pressures run \
-10–25 % above ρ0 g (H − y) in the bulk and about 2× in the floor layer.";
+dt_max and the CFL number (0.4). The DFSPH pressure is that of both solves, −(κ + κ_V/dt) ρ²/ρ0. A known miss \
+of the engine (ARCHITECTURE.md, SPH): settled DFSPH pressures run 10–21 % above ρ0 g (H − y) in the bulk (the \
+discrete gradient of the settled packing) and about 2× in the floor layer (one-sided wall term).";
 
 /// Solver variants.
 pub const VARIANTS: [&str; 3] = ["DFSPH", "WCSPH", "Muller"];

@@ -23,9 +23,9 @@ pub enum Attr {
     Pressure,
     /// DFSPH factor α (Bender & Koschier 2015, eq. 11, sign folded in).
     Factor,
-    /// DFSPH accumulated stiffness of the constant-density solve (warm start; p = −κ ρ0).
+    /// DFSPH accumulated stiffness of the constant-density solve (warm start; with `KappaV`, the pressure).
     Kappa,
-    /// DFSPH accumulated stiffness of the divergence-free solve (warm start).
+    /// DFSPH accumulated stiffness of the divergence-free solve, times dt (warm start).
     KappaV,
     /// Solver scratch: predicted density ratio or divergence per particle.
     Predicted,

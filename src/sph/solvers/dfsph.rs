@@ -16,8 +16,12 @@
 //!   (0 for particles with fewer than 20 neighbours: the free surface),
 //!   iterated until the mean divergence × dt is below `max_divergence_error`;
 //! * warm start: each solve starts by applying half of the previous step's
-//!   accumulated stiffness `κ` (B&K 2017 §3.4). The accumulated `κ` of the
-//!   constant-density solve is the pressure: `p_i = −κ_i ρ_i² / ρ0`.
+//!   accumulated stiffness `κ` (B&K 2017 §3.4).
+//! * pressure: both solves are pressure projections, so the pressure whose
+//!   force acted over a step of length `dt` is made of both accumulated
+//!   stiffnesses, `p_i = −(κ_i + κ_V,i / dt) ρ_i² / ρ0` (`κ_V` is stored as an
+//!   impulse, see `before_forces`). In a settled tank the divergence part is
+//!   1–2.5 % of the whole (`tests/sph_hydrostatic.rs`).
 
 use super::jacobi::{divergence_scalar, divergence_v4, stiffness_scalar, stiffness_v4, Row};
 use super::{PressureSolver, SolveCtx, SolveStats};
@@ -72,11 +76,14 @@ impl Default for DfsphConfig {
 #[derive(Clone, Debug, Default)]
 pub struct Dfsph {
     pub config: DfsphConfig,
+    /// Time step of the last constant-density solve (the step the stored
+    /// stiffnesses belong to); 0 before the first.
+    dt: f32,
 }
 
 impl Dfsph {
     pub fn new(config: DfsphConfig) -> Self {
-        Self { config }
+        Self { config, dt: 0.0 }
     }
 }
 
@@ -131,6 +138,7 @@ impl PressureSolver for Dfsph {
     fn pressure(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, stats: &mut SolveStats) {
         let c = self.config;
         let dt = ctx.dt;
+        self.dt = dt;
         let n = p.len().max(1) as f64;
         let mut err = predict(p, ctx, Mode::Density, dt) / n;
         if c.warm_start > 0.0 {
@@ -153,7 +161,11 @@ impl PressureSolver for Dfsph {
     fn pressure_field(&self, p: &Particles, rho0: f32, out: &mut Vec<f32>) {
         out.clear();
         let rho = p.plane(crate::sph::particles::core::RHO);
-        out.extend(p.attr(Attr::Kappa).iter().zip(rho).map(|(k, r)| -k * r * r / rho0));
+        // before the first step nothing has acted (and κ_V is 0)
+        let inv_dt = if self.dt > 0.0 { 1.0 / self.dt } else { 0.0 };
+        let (kappa, kappa_v) = (p.attr(Attr::Kappa), p.attr(Attr::KappaV));
+        let k = kappa.iter().zip(kappa_v).map(|(k, kv)| k + kv * inv_dt);
+        out.extend(k.zip(rho).map(|(k, r)| -k * r * r / rho0));
     }
 }
 
