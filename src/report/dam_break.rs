@@ -23,8 +23,9 @@ pub const METRIC: &str = "max |Z / Z_Martin&Moyce − 1| over the tabulated T in
 pub const DESCRIPTION: &str = "Column a × 2a released at rest. LBM: 2D slab 6a × 3a × 1 cells, walls all round, \
 g = 0.0025/a (lattice), τ = 0.51 with Smagorinsky C_s = 0.1, front = furthest column holding at least half a cell \
 of liquid, plus one cell. SPH: a = 0.1 m, slab four particles deep between frictionless walls, tank 5a × 2.5a, \
-DFSPH (tolerance 0.05 %), cubic spline, front = far edge of the furthest column d wide holding at least d/2 of liquid (the LBM criterion), dt_max = 0.32 s/m · d and CFL 0.4, both \
-times the dt factor. Error: the largest relative difference of Z from Martin & Moyce 1952 (a = 2.25 in series) at \
+DFSPH (tolerance 0.05 %), cubic spline, front = far edge of the furthest column d wide holding at least d/2 of \
+liquid (the LBM criterion with the spacing for the cell), dt_max = 0.32 s/m · d and CFL 0.4, both times the dt \
+factor. Error: the largest relative difference of Z from Martin & Moyce 1952 (a = 2.25 in series) at \
 their tabulated T in [0.5, 3.0]; `rms_err`: the RMS of the same differences. Neither model has a gate or floor \
 friction, so the error against the experiment does not vanish with resolution: read the order column as a trend, \
 not as an asymptotic order. Only the LBM BGK+LES and SPH DFSPH variants are run (the LBM TRT+LES and the \
