@@ -127,7 +127,7 @@ fn settled_tank_is_incompressible_and_in_equilibrium() {
 #[test]
 #[ignore = "known miss: settled DFSPH pressures run 10-21 % above rho g (H - y) in layers 1-14, about 19 % steeper \
             than rho g, and the floor layer carries 2.06x (Akinci's one-sided wall term, factor 1, as SPlisHSPlasH); \
-            the force of these pressures balances gravity in every layer within 0.6 %, so the solve is consistent \
+            the force of these pressures balances gravity in every layer within 0.8 %, so the solve is consistent \
             and the excess is the discrete gradient of the settled packing (first moment V sum grad W_ij (x) x_ji \
             0.85-0.89 in the bulk, 1.02 on the start lattice; an FCC start settles to the same); see \
             ARCHITECTURE.md, SPH, Known limits"]

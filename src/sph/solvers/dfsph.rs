@@ -21,7 +21,7 @@
 //!   force acted over a step of length `dt` is made of both accumulated
 //!   stiffnesses, `p_i = −(κ_i + κ_V,i / dt) ρ_i² / ρ0` (`κ_V` is stored as an
 //!   impulse, see `before_forces`). In a settled tank the divergence part is
-//!   1–2.5 % of the whole (`tests/sph_hydrostatic.rs`).
+//!   0.6–2.4 % of the whole (`tests/sph_hydrostatic.rs`).
 
 use super::jacobi::{divergence_scalar, divergence_v4, stiffness_scalar, stiffness_v4, Row};
 use super::{PressureSolver, SolveCtx, SolveStats};
