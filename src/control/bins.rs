@@ -410,6 +410,39 @@ impl FluidBins {
     }
 }
 
+impl FluidBins {
+    /// The offsets of the aligned vectors of every run [`FluidBins::for_each_run`]
+    /// gives for `(p, r, lanes)`, in its order, written to `out`; their number,
+    /// or `None` when they do not fit (the last 4 entries of `out` are
+    /// scratch). A run of up to 4 vectors is written without a loop, so one
+    /// control particle's vectors become one list with one loop exit per pass.
+    #[inline(always)]
+    pub fn vectors(&self, p: [f32; 3], r: f32, lanes: usize, out: &mut [u32]) -> Option<usize> {
+        let cap = out.len().checked_sub(4)?;
+        let (mut n, mut fits) = (0usize, true);
+        self.for_each_run(p, r, lanes, |first, last| {
+            if n > cap {
+                fits = false;
+                return;
+            }
+            let count = (last - first) / lanes + 1;
+            for (j, o) in out[n..n + 4].iter_mut().enumerate() {
+                *o = (first + j * lanes) as u32;
+            }
+            if count > 4 {
+                for j in 4..count {
+                    match out.get_mut(n + j) {
+                        Some(o) => *o = (first + j * lanes) as u32,
+                        None => fits = false,
+                    }
+                }
+            }
+            n += count;
+        });
+        (fits && n <= out.len()).then_some(n)
+    }
+}
+
 /// A control particle's gather state: its position and `h²` splatted, and
 /// the lane sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`, `t = max(h² − d², 0)`.
 pub struct Gathering<S: Simd> {
@@ -434,29 +467,63 @@ impl<S: Simd> Gathering<S> {
     /// Add the run of aligned vectors `first..=last` (as from [`FluidBins::for_each_run`]).
     #[inline(always)]
     pub fn run(&mut self, simd: S, bins: &FluidBins, first: usize, last: usize) {
-        let lanes = S::F32_LANES;
         let all = bins.data.all();
-        let load = |p: usize, k: usize| {
-            let i = block_index(6, p, k);
-            S::as_simd_f32s(&all[i..i + lanes]).0[0]
-        };
         let mut k = first;
         loop {
-            let dx = simd.sub_f32s(load(0, k), self.p[0]);
-            let dy = simd.sub_f32s(load(1, k), self.p[1]);
-            let dz = simd.sub_f32s(load(2, k), self.p[2]);
-            let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
-            let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
-            let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
-            self.acc[0] = simd.add_f32s(self.acc[0], w);
-            self.acc[1] = simd.mul_add_f32s(w, load(3, k), self.acc[1]);
-            self.acc[2] = simd.mul_add_f32s(w, load(4, k), self.acc[2]);
-            self.acc[3] = simd.mul_add_f32s(w, load(5, k), self.acc[3]);
+            let _ = self.vector(simd, all, k);
             if k >= last {
                 break;
             }
-            k += lanes;
+            k += S::F32_LANES;
         }
+    }
+
+    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`]).
+    #[inline(always)]
+    pub fn vectors(&mut self, simd: S, bins: &FluidBins, offsets: &[u32]) {
+        let all = bins.data.all();
+        for &k in offsets {
+            let _ = self.vector(simd, all, k as usize);
+        }
+    }
+
+    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`])
+    /// and keep, in order at its front, those with a lane within `h` (the
+    /// others add exact zeros in a scatter too); returns their number.
+    #[inline(always)]
+    pub fn vectors_keeping_live(&mut self, simd: S, bins: &FluidBins, offsets: &mut [u32]) -> usize {
+        let all = bins.data.all();
+        let mut live = 0usize;
+        for j in 0..offsets.len() {
+            let k = offsets[j];
+            let t = self.vector(simd, all, k as usize);
+            // written always, kept when a lane has t > 0 (live ≤ j: in place)
+            offsets[live] = k;
+            live += usize::from(simd.first_true_m32s(simd.greater_than_f32s(t, self.zero)) < S::F32_LANES);
+        }
+        live
+    }
+
+    /// Add the vector of slots `k..k + lanes` of the slot planes `all`;
+    /// returns its `t = max(h² − d², 0)`.
+    #[inline(always)]
+    fn vector(&mut self, simd: S, all: &[f32], k: usize) -> S::f32s {
+        let lanes = S::F32_LANES;
+        let load = |p: usize| {
+            let i = block_index(6, p, k);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
+        let dx = simd.sub_f32s(load(0), self.p[0]);
+        let dy = simd.sub_f32s(load(1), self.p[1]);
+        let dz = simd.sub_f32s(load(2), self.p[2]);
+        let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
+        let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+        let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+        self.acc[0] = simd.add_f32s(self.acc[0], w);
+        self.acc[1] = simd.mul_add_f32s(w, load(3), self.acc[1]);
+        self.acc[2] = simd.mul_add_f32s(w, load(4), self.acc[2]);
+        self.acc[3] = simd.mul_add_f32s(w, load(5), self.acc[3]);
+        t
     }
 
     /// The sums so far.
@@ -527,52 +594,98 @@ impl<S: Simd> Emitting<S> {
     /// As for [`scatter`]; `first..=last` is a run of `bins` for `lanes = S::F32_LANES`.
     #[inline(always)]
     pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &SumPlanes) {
-        let lanes = S::F32_LANES;
         let all = bins.data.all();
-        let load = |p: usize, k: usize| {
-            let i = block_index(6, p, k);
-            S::as_simd_f32s(&all[i..i + lanes]).0[0]
-        };
         let mut off = first;
         loop {
-            let rx = simd.sub_f32s(self.p[0], load(0, off));
-            let ry = simd.sub_f32s(self.p[1], load(1, off));
-            let rz = simd.sub_f32s(self.p[2], load(2, off));
-            let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
-            let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
-            let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
-            // SAFETY: off is a multiple of `lanes` (which divides ALIGN) below
-            // the row's end rounded up to ALIGN, so the vector lies inside one
-            // block of the planes; the caller owns this row's slots.
-            let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
-            let add = |c: usize, x: S::f32s| unsafe {
-                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
-                ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
-            };
-            let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
-                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
-                ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
-            };
-            add(0, w);
-            for a in 0..3 {
-                fma(1 + a, w, self.v[a]);
-                fma(4 + a, w, self.t[a]);
-            }
-            if self.attract {
-                // n̂ = (p − x)/|p − x|, zero at the particle itself
-                let pos = simd.greater_than_f32s(d2, self.zero);
-                let inv = simd.select_f32s(pos, simd.div_f32s(self.alpha, simd.sqrt_f32s(d2)), self.zero);
-                let sw = simd.mul_f32s(w, inv);
-                fma(7, sw, rx);
-                fma(8, sw, ry);
-                fma(9, sw, rz);
-            }
+            // SAFETY: passed on from the caller.
+            unsafe { self.vector(simd, all, off, acc) };
             if off >= last {
                 break;
             }
-            off += lanes;
+            off += S::F32_LANES;
         }
     }
+
+    /// Add this particle's share over the aligned vectors at `offsets` (as
+    /// from [`FluidBins::vectors`]) to the planes at `acc`.
+    ///
+    /// # Safety
+    /// As for [`scatter`]; `offsets` are from [`FluidBins::vectors`] of `bins` for
+    /// `lanes = S::F32_LANES`.
+    #[inline(always)]
+    pub unsafe fn vectors(&self, simd: S, bins: &FluidBins, offsets: &[u32], acc: &SumPlanes) {
+        let all = bins.data.all();
+        for &off in offsets {
+            // SAFETY: passed on from the caller.
+            unsafe { self.vector(simd, all, off as usize, acc) };
+        }
+    }
+
+    /// # Safety
+    /// `off` is the offset of an aligned vector of a run of the bins whose slot planes are `all`.
+    #[inline(always)]
+    unsafe fn vector(&self, simd: S, all: &[f32], off: usize, acc: &SumPlanes) {
+        let lanes = S::F32_LANES;
+        let load = |p: usize| {
+            let i = block_index(6, p, off);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
+        let rx = simd.sub_f32s(self.p[0], load(0));
+        let ry = simd.sub_f32s(self.p[1], load(1));
+        let rz = simd.sub_f32s(self.p[2], load(2));
+        let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
+        let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+        let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
+        // SAFETY: off is a multiple of `lanes` (which divides ALIGN) below
+        // the row's end rounded up to ALIGN, so the vector lies inside one
+        // block of the planes; the caller owns this row's slots.
+        let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
+        let add = |c: usize, x: S::f32s| unsafe {
+            let ptr = block.add(c * ALIGN).cast::<S::f32s>();
+            ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
+        };
+        let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
+            let ptr = block.add(c * ALIGN).cast::<S::f32s>();
+            ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
+        };
+        add(0, w);
+        for a in 0..3 {
+            fma(1 + a, w, self.v[a]);
+            fma(4 + a, w, self.t[a]);
+        }
+        if self.attract {
+            // n̂ = (p − x)/|p − x|, zero at the particle itself
+            let pos = simd.greater_than_f32s(d2, self.zero);
+            let inv = simd.select_f32s(pos, simd.mul_f32s(self.alpha, inv_sqrt(simd, d2)), self.zero);
+            let sw = simd.mul_f32s(w, inv);
+            fma(7, sw, rx);
+            fma(8, sw, ry);
+            fma(9, sw, rz);
+        }
+    }
+}
+
+/// `1/√x` for finite `x > 0` to ~2e-7 relative: the integer estimate of the
+/// bits' halved exponent, then three Newton steps `y ← y (3/2 − x y²/2)`
+/// (the divide-and-square-root unit takes longer than the few multiplies).
+/// `x` below 1e-30 is taken as 1e-30 (finite for 0 and subnormals; the
+/// caller masks `x = 0`).
+#[inline(always)]
+pub fn inv_sqrt<S: Simd>(simd: S, x: S::f32s) -> S::f32s {
+    let x = simd.max_f32s(x, simd.splat_f32s(1e-30));
+    let bits = simd.transmute_u32s_f32s(x);
+    let est = simd.sub_u32s(
+        simd.splat_u32s(0x5f37_5a86),
+        simd.wrapping_dyn_shr_u32s(bits, simd.splat_u32s(1)),
+    );
+    let mut y = simd.transmute_f32s_u32s(est);
+    let half = simd.mul_f32s(x, simd.splat_f32s(0.5));
+    let three_halves = simd.splat_f32s(1.5);
+    for _ in 0..3 {
+        let t = simd.mul_f32s(half, simd.mul_f32s(y, y));
+        y = simd.mul_f32s(y, simd.sub_f32s(three_halves, t));
+    }
+    y
 }
 
 /// Add one control particle's share of the element sums to the planes
@@ -612,6 +725,44 @@ mod tests {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+    }
+
+    /// [`inv_sqrt`] against `1/√x` on scalar and SIMD lanes, over the range
+    /// the scatter sees (squared distances from 1e-12 to padding's 1e36).
+    #[test]
+    fn inv_sqrt_agrees_on_scalar_and_simd_lanes() {
+        struct R<'a>(&'a [f32]);
+        impl pulp::WithSimd for R<'_> {
+            type Output = Vec<f32>;
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) -> Vec<f32> {
+                let lanes = S::F32_LANES;
+                self.0
+                    .chunks_exact(lanes)
+                    .flat_map(|c| {
+                        let y = inv_sqrt(simd, S::as_simd_f32s(c).0[0]);
+                        bytemuck::cast_slice::<S::f32s, f32>(&[y]).to_vec()
+                    })
+                    .collect()
+            }
+        }
+        let xs: Vec<f32> = (0..4800)
+            .map(|i| 10f32.powf(-12.0 + 48.0 * i as f32 / 4800.0))
+            .collect();
+        let simd = pulp::Arch::new().dispatch(R(&xs));
+        let scalar = pulp::WithSimd::with_simd(R(&xs), pulp::Scalar::new());
+        assert_eq!(simd.len(), xs.len());
+        for ((&x, &a), &b) in xs.iter().zip(&simd).zip(&scalar) {
+            let want = 1.0 / (x as f64).sqrt();
+            for (got, what) in [(a, "simd"), (b, "scalar")] {
+                let rel = (got as f64 / want - 1.0).abs();
+                assert!(rel < 1e-6, "{what}: 1/sqrt({x}) = {got}, want {want} ({rel:e})");
+            }
+        }
+        for x in [0.0, 1e-40, 1e-31] {
+            let y = inv_sqrt(pulp::Scalar::new(), x);
+            assert!((y as f64 * 1e-15 - 1.0).abs() < 1e-6, "1/sqrt({x}) = {y}");
         }
     }
 
@@ -690,8 +841,30 @@ mod tests {
                 }
             }
             check(&pulp::Arch::new().dispatch(G(&bins, p, h2, reach)), "simd");
+            // the same through the listed vectors, and refused when they do not fit
+            struct L<'a>(&'a FluidBins, [f32; 3], f32, f32);
+            impl pulp::WithSimd for L<'_> {
+                type Output = [f32; 4];
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) -> [f32; 4] {
+                    let mut out = [0u32; 4096];
+                    let lanes = S::F32_LANES;
+                    let n = self.0.vectors(self.1, self.3, lanes, &mut out).expect("fits");
+                    if n > 0 {
+                        assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n - 1]), None);
+                    }
+                    assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n + 4]), Some(n));
+                    let mut g = Gathering::new(simd, self.1, self.2);
+                    g.vectors(simd, self.0, &out[..n]);
+                    g.sums(simd)
+                }
+            }
+            check(&pulp::Arch::new().dispatch(L(&bins, p, h2, reach)), "listed");
+            let scalar =
+                pulp::Arch::new().dispatch(|| pulp::WithSimd::with_simd(L(&bins, p, h2, reach), pulp::Scalar::new()));
+            check(&scalar, "listed scalar");
             let mut planes = Planes::default();
-            planes.resize(PLANES + 3, slots);
+            planes.resize(2 * PLANES + 2, slots);
             planes.all_mut().fill(0.0);
             let ptrs = SumPlanes::of(&mut planes, 2);
             struct Sc<'a>(&'a FluidBins, Emitter, f32, f32, SumPlanes);
@@ -704,15 +877,32 @@ mod tests {
                 }
             }
             pulp::Arch::new().dispatch(Sc(&bins, e, h2, reach, ptrs));
+            // planes 2.. by runs, planes 2 + PLANES.. through the listed vectors
+            let listed = SumPlanes::of(&mut planes, 2 + PLANES);
+            struct Sl<'a>(&'a FluidBins, Emitter, f32, f32, SumPlanes);
+            impl pulp::WithSimd for Sl<'_> {
+                type Output = ();
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) {
+                    let mut out = [0u32; 4096];
+                    let n = self.0.vectors(self.1.p, self.3, S::F32_LANES, &mut out).expect("fits");
+                    let em = Emitting::new(simd, &self.1, self.2, true);
+                    // SAFETY: the planes hold 2 PLANES + 2 planes of slots; one thread.
+                    unsafe { em.vectors(simd, self.0, &out[..n], &self.4) }
+                }
+            }
+            pulp::Arch::new().dispatch(Sl(&bins, e, h2, reach, listed));
             for s in 0..slots {
                 let i = bins.idx[s];
                 for c in 0..PLANES {
-                    let got = planes.get(2 + c, s) as f64;
                     let want = if i == NONE { 0.0 } else { want_acc[i as usize][c] };
-                    assert!(
-                        (got - want).abs() <= 1e-5 * scale * e.weight as f64,
-                        "scatter case {case} slot {s} c {c}: {got} vs {want}"
-                    );
+                    for (first, what) in [(2, "scatter"), (2 + PLANES, "listed scatter")] {
+                        let got = planes.get(first + c, s) as f64;
+                        assert!(
+                            (got - want).abs() <= 1e-5 * scale * e.weight as f64,
+                            "{what} case {case} slot {s} c {c}: {got} vs {want}"
+                        );
+                    }
                 }
             }
         }

@@ -90,7 +90,7 @@ pub enum SphMethod {
 }
 
 /// Row cells are this many fluid spacings across in y and z (x: one).
-const ROW_CELL: f32 = 2.0;
+const ROW_CELL: f32 = 3.0;
 /// The held per-step change (`interval > 1`).
 const HELD: [Attr; 3] = [Attr::ControlX, Attr::ControlY, Attr::ControlZ];
 /// Slots per work item of the final pass.
@@ -202,8 +202,8 @@ fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]]) -> (usize, f64) {
     (covered, coverage)
 }
 
-/// Runs recorded per control particle for its scatter (more are enumerated again).
-const MAX_RUNS: usize = 64;
+/// Vector offsets listed per control particle (more are enumerated run by run).
+const MAX_VECTORS: usize = 1024;
 
 /// Gather and scatter of one tile's control particles, in one SIMD
 /// dispatch: each particle's gather gives its `α_i`, `ṽ_i` (also written to
@@ -229,19 +229,20 @@ impl pulp::WithSimd for TileOp<'_> {
         let (set, bins) = (self.set, self.bins);
         let weight = set.volume() * set.kernel().norm();
         let lanes = S::F32_LANES;
-        let mut runs = [(0u32, 0u32); MAX_RUNS];
+        let mut offsets = [0u32; MAX_VECTORS];
         for &i in self.ids {
             let i = i as usize;
             let p = [set.x[i], set.y[i], set.z[i]];
+            let listed = bins.vectors(p, self.reach, lanes, &mut offsets);
             let mut g = bins::Gathering::new(simd, p, self.h2);
-            let mut n = 0usize;
-            bins.for_each_run(p, self.reach, lanes, |first, last| {
-                g.run(simd, bins, first, last);
-                if n < MAX_RUNS {
-                    runs[n] = (first as u32, last as u32);
+            // the vectors with a pair: a third of those listed have none
+            let live = match listed {
+                Some(n) => Some(g.vectors_keeping_live(simd, bins, &mut offsets[..n])),
+                None => {
+                    bins.for_each_run(p, self.reach, lanes, |first, last| g.run(simd, bins, first, last));
+                    None
                 }
-                n += 1;
-            });
+            };
             let sums = g.sums(simd).map(|x| x * self.scale);
             // SAFETY: control particle i belongs to this tile only, so entry i
             // is written once; `gathered` holds 4 floats per particle.
@@ -260,16 +261,14 @@ impl pulp::WithSimd for TileOp<'_> {
             };
             let em = bins::Emitting::new(simd, &e, self.h2, self.attract);
             // SAFETY: see `SphControl::tiles`: tiles of one colour run
-            // together and reach disjoint rows of cells.
+            // together and reach disjoint rows of cells; the offsets are this
+            // particle's vectors.
             unsafe {
-                if n <= MAX_RUNS {
-                    for &(first, last) in &runs[..n] {
-                        em.run(simd, bins, first as usize, last as usize, &self.acc);
-                    }
-                } else {
-                    bins.for_each_run(p, self.reach, lanes, |first, last| {
+                match live {
+                    Some(n) => em.vectors(simd, bins, &offsets[..n], &self.acc),
+                    None => bins.for_each_run(p, self.reach, lanes, |first, last| {
                         em.run(simd, bins, first, last, &self.acc)
-                    });
+                    }),
                 }
             }
         }
