@@ -89,7 +89,7 @@ pub struct Change {
 }
 
 /// Eqs. 6, 7 (and 9) for one element and one set; see the module docs.
-#[inline]
+#[inline(always)]
 pub fn element_change(
     s: &Sums,
     v_e: [f32; 3],
