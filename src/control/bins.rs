@@ -22,6 +22,13 @@
 //! * [`scatter`] — one control particle's share of the element sums of
 //!   [`super::forces::Sums`] added into per-slot planes.
 //!
+//! The control pass lists a particle's runs as one array of vector offsets
+//! ([`FluidBins::vectors`]), so each pass is one loop with one exit rather
+//! than one short loop per run; [`Gathering::vectors_keeping_live`] keeps
+//! the vectors with a lane within `h` for [`Emitting::vectors`] (the others
+//! would add exact zeros: the scatter's weight is the gather's `t³` times a
+//! constant).
+//!
 //! Both visit exactly the pairs with `d² < h²` (to f32 rounding of `d²` at
 //! the border, where the weight is ~0), the same pairs as the pairwise
 //! reference; a test checks them against brute force on scalar and SIMD

@@ -8,19 +8,21 @@
 //! 1. **evaluate** each set's time track at the solver's time;
 //! 2. **bin** the fluid particles within reach of the sets (their bounding
 //!    box grown by `h`) into padded rows of cells along x, positions and
-//!    velocities copied in row order ([`super::bins`]; cells `d × 2d × 2d`,
+//!    velocities copied in row order ([`super::bins`]; cells `d × 3d × 3d`,
 //!    `d` the fluid spacing). Particles outside the box are rejected there;
 //! 3. **sort** the control particles into tiles of `≥ 2h + 4d` in (y, z),
 //!    and inside a tile into bricks of ~`h`. Tiles of one of four colours
 //!    (tile parity) reach disjoint rows of cells and run in parallel;
 //! 4. **gather, then scatter** per control particle, over the fluid within
 //!    `h` taken as a few contiguous runs of the rows its kernel ball
-//!    reaches, a SIMD vector at a time: first its coverage `α_i` (eq. 4 with
-//!    `V_e` the particle volume `m/ρ₀`) and filtered velocity
-//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), then — needing only its own
-//!    `α_i`, `ṽ_i` — its share of the element sums of [`super::forces`]
-//!    (χ, control velocity, filtered velocity, attraction direction) added
-//!    into per-particle planes in row order;
+//!    reaches, listed as one array of aligned SIMD vectors
+//!    ([`super::bins::FluidBins::vectors`]): first its coverage `α_i` (eq. 4
+//!    with `V_e` the particle volume `m/ρ₀`) and filtered velocity
+//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), keeping the vectors with a lane
+//!    within `h`; then — needing only its own `α_i`, `ṽ_i` — its share of
+//!    the element sums of [`super::forces`] (χ, control velocity, filtered
+//!    velocity, attraction direction) added over those vectors into
+//!    per-particle planes in row order (the others would add exact zeros);
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
 //!    over `span = interval · dt` ([`super::forces::element_change`], sets
 //!    combined as a convex blend), added to the particle's velocity
@@ -38,17 +40,18 @@
 //!
 //! **Cost** (`bench --case control_sph`: 262k fluid and 69k control
 //! particles, `h` = 3.75 d, so each fluid particle sees ~65 control
-//! particles and each control particle ~220 fluid particles; 2 threads, a
-//! shared machine, so ±30 %). The reference scans ~2700 SPH-grid
-//! candidates per control particle in the gather and ~420 per fluid
-//! particle in the scatter: 430–630 ms per update, 66–71 % of a step. The
-//! binned path takes 50–60 ms (bin 3–4, tile sort 2–3, gather + scatter
-//! 40–50, combine + apply 4–6): 25–29 % of a step when updated every step.
-//! What remains is SIMD arithmetic and element-sum traffic (10 sums read
-//! and written per vector; runs cover each ball with ~50 vectors of 16
-//! lanes at ~25 % occupancy), not candidate search; the slot and sum planes
-//! are interleaved in blocks of 16 slots so that traffic stays within few
-//! pages. Held over 8 steps (below) the control costs 3.3–4.9 % of a step.
+//! particles and each control particle ~220 fluid particles). The reference
+//! scans ~2700 SPH-grid candidates per control particle in the gather and
+//! ~420 per fluid particle in the scatter: 430–630 ms per update, 66–71 % of
+//! a step. The binned path, timed alone at 1 thread on a loaded machine
+//! (min of 20 updates): bin 5 ms, tile sort 2.6, gather + scatter 54,
+//! combine 6.4. The balls' runs cover ~3.1 M vectors of 16 lanes per update
+//! holding 15 M pairs (30 % of the lanes); a third of the vectors hold none
+//! and are skipped by the scatter. What remains is the run enumeration
+//! (scalar, per row of cells), SIMD arithmetic and element-sum traffic (10
+//! sums read and written per vector); the slot and sum planes are
+//! interleaved in blocks of 16 slots so that traffic stays within few
+//! pages. Held over 8 steps (below) the control costs 3–4 % of a step.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed once and its `1/interval` share is held per particle in
