@@ -1,0 +1,278 @@
+//! The pair kernels over [`FluidBins`] runs (see [`super`]): a control
+//! particle's gather (eq. 4 coverage, §3.3 filtered velocity) and scatter
+//! (its share of the element sums of [`crate::control::forces::Sums`]),
+//! each over one run at a time or over a listed set of aligned vectors,
+//! with [`inv_sqrt`] for the attraction direction.
+
+use super::{block_index, FluidBins, SumPlanes, ALIGN};
+use pulp::Simd;
+
+/// A control particle's gather state: its position and `h²` splatted, and
+/// the lane sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`, `t = max(h² − d², 0)`.
+pub struct Gathering<S: Simd> {
+    p: [S::f32s; 3],
+    h2: S::f32s,
+    zero: S::f32s,
+    acc: [S::f32s; 4],
+}
+
+impl<S: Simd> Gathering<S> {
+    #[inline(always)]
+    pub fn new(simd: S, p: [f32; 3], h2: f32) -> Self {
+        let zero = simd.splat_f32s(0.0);
+        Self {
+            p: p.map(|c| simd.splat_f32s(c)),
+            h2: simd.splat_f32s(h2),
+            zero,
+            acc: [zero; 4],
+        }
+    }
+
+    /// Add the run of aligned vectors `first..=last` (as from [`FluidBins::for_each_run`]).
+    #[inline(always)]
+    pub fn run(&mut self, simd: S, bins: &FluidBins, first: usize, last: usize) {
+        let all = bins.data.all();
+        let mut k = first;
+        loop {
+            let _ = self.vector(simd, all, k);
+            if k >= last {
+                break;
+            }
+            k += S::F32_LANES;
+        }
+    }
+
+    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`]).
+    #[inline(always)]
+    pub fn vectors(&mut self, simd: S, bins: &FluidBins, offsets: &[u32]) {
+        let all = bins.data.all();
+        for &k in offsets {
+            let _ = self.vector(simd, all, k as usize);
+        }
+    }
+
+    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`])
+    /// and keep, in order at its front, those with a lane within `h` (the
+    /// others add exact zeros in a scatter too); returns their number.
+    #[inline(always)]
+    pub fn vectors_keeping_live(&mut self, simd: S, bins: &FluidBins, offsets: &mut [u32]) -> usize {
+        let all = bins.data.all();
+        let mut live = 0usize;
+        for j in 0..offsets.len() {
+            let k = offsets[j];
+            let t = self.vector(simd, all, k as usize);
+            // written always, kept when a lane has t > 0 (live ≤ j: in place)
+            offsets[live] = k;
+            live += usize::from(simd.first_true_m32s(simd.greater_than_f32s(t, self.zero)) < S::F32_LANES);
+        }
+        live
+    }
+
+    /// Add the vector of slots `k..k + lanes` of the slot planes `all`;
+    /// returns its `t = max(h² − d², 0)`.
+    #[inline(always)]
+    fn vector(&mut self, simd: S, all: &[f32], k: usize) -> S::f32s {
+        let lanes = S::F32_LANES;
+        let load = |p: usize| {
+            let i = block_index(6, p, k);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
+        let dx = simd.sub_f32s(load(0), self.p[0]);
+        let dy = simd.sub_f32s(load(1), self.p[1]);
+        let dz = simd.sub_f32s(load(2), self.p[2]);
+        let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
+        let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+        let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+        self.acc[0] = simd.add_f32s(self.acc[0], w);
+        self.acc[1] = simd.mul_add_f32s(w, load(3), self.acc[1]);
+        self.acc[2] = simd.mul_add_f32s(w, load(4), self.acc[2]);
+        self.acc[3] = simd.mul_add_f32s(w, load(5), self.acc[3]);
+        t
+    }
+
+    /// The sums so far.
+    #[inline(always)]
+    pub fn sums(&self, simd: S) -> [f32; 4] {
+        self.acc.map(|a| simd.reduce_sum_f32s(a))
+    }
+}
+
+/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
+/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
+#[inline(always)]
+pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
+    let mut g = Gathering::new(simd, p, h2);
+    bins.for_each_run(p, reach, S::F32_LANES, |first, last| g.run(simd, bins, first, last));
+    g.sums(simd)
+}
+
+/// What one control particle adds to the element sums.
+#[derive(Clone, Copy, Debug)]
+pub struct Emitter {
+    pub p: [f32; 3],
+    /// `V_c · influence_i` times the kernel's normalisation: the weight is `weight · t³`.
+    pub weight: f32,
+    pub v: [f32; 3],
+    /// Filtered velocity ṽ_i.
+    pub t: [f32; 3],
+    /// α_i; the attraction sums are skipped when 0.
+    pub alpha: f32,
+}
+
+/// Number of element-sum planes: χ, v (3), t (3), a (3).
+pub const PLANES: usize = 10;
+
+/// An [`Emitter`] splatted for the scatter kernel.
+pub struct Emitting<S: Simd> {
+    p: [S::f32s; 3],
+    h2: S::f32s,
+    zero: S::f32s,
+    weight: S::f32s,
+    v: [S::f32s; 3],
+    t: [S::f32s; 3],
+    alpha: S::f32s,
+    attract: bool,
+}
+
+impl<S: Simd> Emitting<S> {
+    /// `attract` adds the attraction direction sums `Σ w α_i (p_i − x)/|p_i − x|`
+    /// (skipped when `α_i = 0`).
+    #[inline(always)]
+    pub fn new(simd: S, e: &Emitter, h2: f32, attract: bool) -> Self {
+        Self {
+            p: e.p.map(|c| simd.splat_f32s(c)),
+            h2: simd.splat_f32s(h2),
+            zero: simd.splat_f32s(0.0),
+            weight: simd.splat_f32s(e.weight),
+            v: e.v.map(|c| simd.splat_f32s(c)),
+            t: e.t.map(|c| simd.splat_f32s(c)),
+            alpha: simd.splat_f32s(e.alpha),
+            attract: attract && e.alpha > 0.0,
+        }
+    }
+
+    /// Add this particle's share over the run of aligned vectors `first..=last`
+    /// to the planes at `acc` (in slot order, see [`scatter`]).
+    ///
+    /// # Safety
+    /// As for [`scatter`]; `first..=last` is a run of `bins` for `lanes = S::F32_LANES`.
+    #[inline(always)]
+    pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &SumPlanes) {
+        let all = bins.data.all();
+        let mut off = first;
+        loop {
+            // SAFETY: passed on from the caller.
+            unsafe { self.vector(simd, all, off, acc) };
+            if off >= last {
+                break;
+            }
+            off += S::F32_LANES;
+        }
+    }
+
+    /// Add this particle's share over the aligned vectors at `offsets` (as
+    /// from [`FluidBins::vectors`]) to the planes at `acc`.
+    ///
+    /// # Safety
+    /// As for [`scatter`]; `offsets` are from [`FluidBins::vectors`] of `bins` for
+    /// `lanes = S::F32_LANES`.
+    #[inline(always)]
+    pub unsafe fn vectors(&self, simd: S, bins: &FluidBins, offsets: &[u32], acc: &SumPlanes) {
+        let all = bins.data.all();
+        for &off in offsets {
+            // SAFETY: passed on from the caller.
+            unsafe { self.vector(simd, all, off as usize, acc) };
+        }
+    }
+
+    /// # Safety
+    /// `off` is the offset of an aligned vector of a run of the bins whose slot planes are `all`.
+    #[inline(always)]
+    unsafe fn vector(&self, simd: S, all: &[f32], off: usize, acc: &SumPlanes) {
+        let lanes = S::F32_LANES;
+        let load = |p: usize| {
+            let i = block_index(6, p, off);
+            S::as_simd_f32s(&all[i..i + lanes]).0[0]
+        };
+        let rx = simd.sub_f32s(self.p[0], load(0));
+        let ry = simd.sub_f32s(self.p[1], load(1));
+        let rz = simd.sub_f32s(self.p[2], load(2));
+        let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
+        let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+        let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
+        // SAFETY: off is a multiple of `lanes` (which divides ALIGN) below
+        // the row's end rounded up to ALIGN, so the vector lies inside one
+        // block of the planes; the caller owns this row's slots.
+        let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
+        let add = |c: usize, x: S::f32s| unsafe {
+            let ptr = block.add(c * ALIGN).cast::<S::f32s>();
+            ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
+        };
+        let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
+            let ptr = block.add(c * ALIGN).cast::<S::f32s>();
+            ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
+        };
+        add(0, w);
+        for a in 0..3 {
+            fma(1 + a, w, self.v[a]);
+            fma(4 + a, w, self.t[a]);
+        }
+        if self.attract {
+            // n̂ = (p − x)/|p − x|, zero at the particle itself
+            let pos = simd.greater_than_f32s(d2, self.zero);
+            let inv = simd.select_f32s(pos, simd.mul_f32s(self.alpha, inv_sqrt(simd, d2)), self.zero);
+            let sw = simd.mul_f32s(w, inv);
+            fma(7, sw, rx);
+            fma(8, sw, ry);
+            fma(9, sw, rz);
+        }
+    }
+}
+
+/// `1/√x` for finite `x > 0` to ~2e-7 relative: the integer estimate of the
+/// bits' halved exponent, then three Newton steps `y ← y (3/2 − x y²/2)`
+/// (the divide-and-square-root unit takes longer than the few multiplies).
+/// `x` below 1e-30 is taken as 1e-30 (finite for 0 and subnormals; the
+/// caller masks `x = 0`).
+#[inline(always)]
+pub fn inv_sqrt<S: Simd>(simd: S, x: S::f32s) -> S::f32s {
+    let x = simd.max_f32s(x, simd.splat_f32s(1e-30));
+    let bits = simd.transmute_u32s_f32s(x);
+    let est = simd.sub_u32s(
+        simd.splat_u32s(0x5f37_5a86),
+        simd.wrapping_dyn_shr_u32s(bits, simd.splat_u32s(1)),
+    );
+    let mut y = simd.transmute_f32s_u32s(est);
+    let half = simd.mul_f32s(x, simd.splat_f32s(0.5));
+    let three_halves = simd.splat_f32s(1.5);
+    for _ in 0..3 {
+        let t = simd.mul_f32s(half, simd.mul_f32s(y, y));
+        y = simd.mul_f32s(y, simd.sub_f32s(three_halves, t));
+    }
+    y
+}
+
+/// Add one control particle's share of the element sums to the planes
+/// `acc` (of a [`super::Planes`] at least [`FluidBins::slots`] long, in slot
+/// order). `attract` adds the attraction direction sums
+/// `Σ w α_i (p_i − x)/|p_i − x|`.
+///
+/// # Safety
+/// `acc` is live, and no other thread reads or writes the slots of the rows
+/// of cells within `reach` of `e.p` meanwhile.
+#[inline(always)]
+pub unsafe fn scatter<S: Simd>(
+    simd: S,
+    bins: &FluidBins,
+    e: &Emitter,
+    h2: f32,
+    reach: f32,
+    attract: bool,
+    acc: &SumPlanes,
+) {
+    let em = Emitting::new(simd, e, h2, attract);
+    // SAFETY: passed on from the caller.
+    bins.for_each_run(e.p, reach, S::F32_LANES, |first, last| unsafe {
+        em.run(simd, bins, first, last, acc)
+    });
+}
