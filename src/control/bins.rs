@@ -22,6 +22,13 @@
 //! * [`scatter`] — one control particle's share of the element sums of
 //!   [`super::forces::Sums`] added into per-slot planes.
 //!
+//! The control pass lists a particle's runs as one array of vector offsets
+//! ([`FluidBins::vectors`]), so each pass is one loop with one exit rather
+//! than one short loop per run; [`Gathering::vectors_keeping_live`] keeps
+//! the vectors with a lane within `h` for [`Emitting::vectors`] (the others
+//! would add exact zeros: the scatter's weight is the gather's `t³` times a
+//! constant).
+//!
 //! Both visit exactly the pairs with `d² < h²` (to f32 rounding of `d²` at
 //! the border, where the weight is ~0), the same pairs as the pairwise
 //! reference; a test checks them against brute force on scalar and SIMD
@@ -32,7 +39,6 @@
 
 use crate::mem::{round_to_line, AlignedBuf, LINE_F32};
 use crate::par::Par;
-use pulp::Simd;
 
 /// Rows start on multiples of this many slots (one cache line of `f32`, the
 /// widest SIMD vector), and runs are taken as the aligned vectors they touch.
@@ -410,199 +416,46 @@ impl FluidBins {
     }
 }
 
-/// A control particle's gather state: its position and `h²` splatted, and
-/// the lane sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`, `t = max(h² − d², 0)`.
-pub struct Gathering<S: Simd> {
-    p: [S::f32s; 3],
-    h2: S::f32s,
-    zero: S::f32s,
-    acc: [S::f32s; 4],
-}
-
-impl<S: Simd> Gathering<S> {
+impl FluidBins {
+    /// The offsets of the aligned vectors of every run [`FluidBins::for_each_run`]
+    /// gives for `(p, r, lanes)`, in its order, written to `out`; their number,
+    /// or `None` when they do not fit (the last 4 entries of `out` are
+    /// scratch). A run of up to 4 vectors is written without a loop, so one
+    /// control particle's vectors become one list with one loop exit per pass.
     #[inline(always)]
-    pub fn new(simd: S, p: [f32; 3], h2: f32) -> Self {
-        let zero = simd.splat_f32s(0.0);
-        Self {
-            p: p.map(|c| simd.splat_f32s(c)),
-            h2: simd.splat_f32s(h2),
-            zero,
-            acc: [zero; 4],
-        }
-    }
-
-    /// Add the run of aligned vectors `first..=last` (as from [`FluidBins::for_each_run`]).
-    #[inline(always)]
-    pub fn run(&mut self, simd: S, bins: &FluidBins, first: usize, last: usize) {
-        let lanes = S::F32_LANES;
-        let all = bins.data.all();
-        let load = |p: usize, k: usize| {
-            let i = block_index(6, p, k);
-            S::as_simd_f32s(&all[i..i + lanes]).0[0]
-        };
-        let mut k = first;
-        loop {
-            let dx = simd.sub_f32s(load(0, k), self.p[0]);
-            let dy = simd.sub_f32s(load(1, k), self.p[1]);
-            let dz = simd.sub_f32s(load(2, k), self.p[2]);
-            let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
-            let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
-            let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
-            self.acc[0] = simd.add_f32s(self.acc[0], w);
-            self.acc[1] = simd.mul_add_f32s(w, load(3, k), self.acc[1]);
-            self.acc[2] = simd.mul_add_f32s(w, load(4, k), self.acc[2]);
-            self.acc[3] = simd.mul_add_f32s(w, load(5, k), self.acc[3]);
-            if k >= last {
-                break;
+    pub fn vectors(&self, p: [f32; 3], r: f32, lanes: usize, out: &mut [u32]) -> Option<usize> {
+        let cap = out.len().checked_sub(4)?;
+        let (mut n, mut fits) = (0usize, true);
+        self.for_each_run(p, r, lanes, |first, last| {
+            if n > cap {
+                fits = false;
+                return;
             }
-            k += lanes;
-        }
-    }
-
-    /// The sums so far.
-    #[inline(always)]
-    pub fn sums(&self, simd: S) -> [f32; 4] {
-        self.acc.map(|a| simd.reduce_sum_f32s(a))
-    }
-}
-
-/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
-/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
-#[inline(always)]
-pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
-    let mut g = Gathering::new(simd, p, h2);
-    bins.for_each_run(p, reach, S::F32_LANES, |first, last| g.run(simd, bins, first, last));
-    g.sums(simd)
-}
-
-/// What one control particle adds to the element sums.
-#[derive(Clone, Copy, Debug)]
-pub struct Emitter {
-    pub p: [f32; 3],
-    /// `V_c · influence_i` times the kernel's normalisation: the weight is `weight · t³`.
-    pub weight: f32,
-    pub v: [f32; 3],
-    /// Filtered velocity ṽ_i.
-    pub t: [f32; 3],
-    /// α_i; the attraction sums are skipped when 0.
-    pub alpha: f32,
-}
-
-/// Number of element-sum planes: χ, v (3), t (3), a (3).
-pub const PLANES: usize = 10;
-
-/// An [`Emitter`] splatted for the scatter kernel.
-pub struct Emitting<S: Simd> {
-    p: [S::f32s; 3],
-    h2: S::f32s,
-    zero: S::f32s,
-    weight: S::f32s,
-    v: [S::f32s; 3],
-    t: [S::f32s; 3],
-    alpha: S::f32s,
-    attract: bool,
-}
-
-impl<S: Simd> Emitting<S> {
-    /// `attract` adds the attraction direction sums `Σ w α_i (p_i − x)/|p_i − x|`
-    /// (skipped when `α_i = 0`).
-    #[inline(always)]
-    pub fn new(simd: S, e: &Emitter, h2: f32, attract: bool) -> Self {
-        Self {
-            p: e.p.map(|c| simd.splat_f32s(c)),
-            h2: simd.splat_f32s(h2),
-            zero: simd.splat_f32s(0.0),
-            weight: simd.splat_f32s(e.weight),
-            v: e.v.map(|c| simd.splat_f32s(c)),
-            t: e.t.map(|c| simd.splat_f32s(c)),
-            alpha: simd.splat_f32s(e.alpha),
-            attract: attract && e.alpha > 0.0,
-        }
-    }
-
-    /// Add this particle's share over the run of aligned vectors `first..=last`
-    /// to the planes at `acc` (in slot order, see [`scatter`]).
-    ///
-    /// # Safety
-    /// As for [`scatter`]; `first..=last` is a run of `bins` for `lanes = S::F32_LANES`.
-    #[inline(always)]
-    pub unsafe fn run(&self, simd: S, bins: &FluidBins, first: usize, last: usize, acc: &SumPlanes) {
-        let lanes = S::F32_LANES;
-        let all = bins.data.all();
-        let load = |p: usize, k: usize| {
-            let i = block_index(6, p, k);
-            S::as_simd_f32s(&all[i..i + lanes]).0[0]
-        };
-        let mut off = first;
-        loop {
-            let rx = simd.sub_f32s(self.p[0], load(0, off));
-            let ry = simd.sub_f32s(self.p[1], load(1, off));
-            let rz = simd.sub_f32s(self.p[2], load(2, off));
-            let d2 = simd.mul_add_f32s(rz, rz, simd.mul_add_f32s(ry, ry, simd.mul_f32s(rx, rx)));
-            let q = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
-            let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(q, q), q), self.weight);
-            // SAFETY: off is a multiple of `lanes` (which divides ALIGN) below
-            // the row's end rounded up to ALIGN, so the vector lies inside one
-            // block of the planes; the caller owns this row's slots.
-            let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
-            let add = |c: usize, x: S::f32s| unsafe {
-                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
-                ptr.write_unaligned(simd.add_f32s(ptr.read_unaligned(), x));
-            };
-            let fma = |c: usize, a: S::f32s, b: S::f32s| unsafe {
-                let ptr = block.add(c * ALIGN).cast::<S::f32s>();
-                ptr.write_unaligned(simd.mul_add_f32s(a, b, ptr.read_unaligned()));
-            };
-            add(0, w);
-            for a in 0..3 {
-                fma(1 + a, w, self.v[a]);
-                fma(4 + a, w, self.t[a]);
+            let count = (last - first) / lanes + 1;
+            for (j, o) in out[n..n + 4].iter_mut().enumerate() {
+                *o = (first + j * lanes) as u32;
             }
-            if self.attract {
-                // n̂ = (p − x)/|p − x|, zero at the particle itself
-                let pos = simd.greater_than_f32s(d2, self.zero);
-                let inv = simd.select_f32s(pos, simd.div_f32s(self.alpha, simd.sqrt_f32s(d2)), self.zero);
-                let sw = simd.mul_f32s(w, inv);
-                fma(7, sw, rx);
-                fma(8, sw, ry);
-                fma(9, sw, rz);
+            if count > 4 {
+                for j in 4..count {
+                    match out.get_mut(n + j) {
+                        Some(o) => *o = (first + j * lanes) as u32,
+                        None => fits = false,
+                    }
+                }
             }
-            if off >= last {
-                break;
-            }
-            off += lanes;
-        }
+            n += count;
+        });
+        (fits && n <= out.len()).then_some(n)
     }
 }
 
-/// Add one control particle's share of the element sums to the planes
-/// `acc` (of a [`Planes`] at least [`FluidBins::slots`] long, in slot
-/// order). `attract` adds the attraction direction sums
-/// `Σ w α_i (p_i − x)/|p_i − x|`.
-///
-/// # Safety
-/// `acc` is live, and no other thread reads or writes the slots of the rows
-/// of cells within `reach` of `e.p` meanwhile.
-#[inline(always)]
-pub unsafe fn scatter<S: Simd>(
-    simd: S,
-    bins: &FluidBins,
-    e: &Emitter,
-    h2: f32,
-    reach: f32,
-    attract: bool,
-    acc: &SumPlanes,
-) {
-    let em = Emitting::new(simd, e, h2, attract);
-    // SAFETY: passed on from the caller.
-    bins.for_each_run(e.p, reach, S::F32_LANES, |first, last| unsafe {
-        em.run(simd, bins, first, last, acc)
-    });
-}
+mod kernels;
+pub use kernels::{gather, inv_sqrt, scatter, Emitter, Emitting, Gathering, PLANES};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pulp::Simd;
 
     struct Rng(u64);
     impl Rng {
@@ -612,6 +465,44 @@ mod tests {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+    }
+
+    /// [`inv_sqrt`] against `1/√x` on scalar and SIMD lanes, over the range
+    /// the scatter sees (squared distances from 1e-12 to padding's 1e36).
+    #[test]
+    fn inv_sqrt_agrees_on_scalar_and_simd_lanes() {
+        struct R<'a>(&'a [f32]);
+        impl pulp::WithSimd for R<'_> {
+            type Output = Vec<f32>;
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) -> Vec<f32> {
+                let lanes = S::F32_LANES;
+                self.0
+                    .chunks_exact(lanes)
+                    .flat_map(|c| {
+                        let y = inv_sqrt(simd, S::as_simd_f32s(c).0[0]);
+                        bytemuck::cast_slice::<S::f32s, f32>(&[y]).to_vec()
+                    })
+                    .collect()
+            }
+        }
+        let xs: Vec<f32> = (0..4800)
+            .map(|i| 10f32.powf(-12.0 + 48.0 * i as f32 / 4800.0))
+            .collect();
+        let simd = pulp::Arch::new().dispatch(R(&xs));
+        let scalar = pulp::WithSimd::with_simd(R(&xs), pulp::Scalar::new());
+        assert_eq!(simd.len(), xs.len());
+        for ((&x, &a), &b) in xs.iter().zip(&simd).zip(&scalar) {
+            let want = 1.0 / (x as f64).sqrt();
+            for (got, what) in [(a, "simd"), (b, "scalar")] {
+                let rel = (got as f64 / want - 1.0).abs();
+                assert!(rel < 1e-6, "{what}: 1/sqrt({x}) = {got}, want {want} ({rel:e})");
+            }
+        }
+        for x in [0.0, 1e-40, 1e-31] {
+            let y = inv_sqrt(pulp::Scalar::new(), x);
+            assert!((y as f64 * 1e-15 - 1.0).abs() < 1e-6, "1/sqrt({x}) = {y}");
         }
     }
 
@@ -690,8 +581,30 @@ mod tests {
                 }
             }
             check(&pulp::Arch::new().dispatch(G(&bins, p, h2, reach)), "simd");
+            // the same through the listed vectors, and refused when they do not fit
+            struct L<'a>(&'a FluidBins, [f32; 3], f32, f32);
+            impl pulp::WithSimd for L<'_> {
+                type Output = [f32; 4];
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) -> [f32; 4] {
+                    let mut out = [0u32; 4096];
+                    let lanes = S::F32_LANES;
+                    let n = self.0.vectors(self.1, self.3, lanes, &mut out).expect("fits");
+                    if n > 0 {
+                        assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n - 1]), None);
+                    }
+                    assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n + 4]), Some(n));
+                    let mut g = Gathering::new(simd, self.1, self.2);
+                    g.vectors(simd, self.0, &out[..n]);
+                    g.sums(simd)
+                }
+            }
+            check(&pulp::Arch::new().dispatch(L(&bins, p, h2, reach)), "listed");
+            let scalar =
+                pulp::Arch::new().dispatch(|| pulp::WithSimd::with_simd(L(&bins, p, h2, reach), pulp::Scalar::new()));
+            check(&scalar, "listed scalar");
             let mut planes = Planes::default();
-            planes.resize(PLANES + 3, slots);
+            planes.resize(2 * PLANES + 2, slots);
             planes.all_mut().fill(0.0);
             let ptrs = SumPlanes::of(&mut planes, 2);
             struct Sc<'a>(&'a FluidBins, Emitter, f32, f32, SumPlanes);
@@ -704,15 +617,32 @@ mod tests {
                 }
             }
             pulp::Arch::new().dispatch(Sc(&bins, e, h2, reach, ptrs));
+            // planes 2.. by runs, planes 2 + PLANES.. through the listed vectors
+            let listed = SumPlanes::of(&mut planes, 2 + PLANES);
+            struct Sl<'a>(&'a FluidBins, Emitter, f32, f32, SumPlanes);
+            impl pulp::WithSimd for Sl<'_> {
+                type Output = ();
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, simd: S) {
+                    let mut out = [0u32; 4096];
+                    let n = self.0.vectors(self.1.p, self.3, S::F32_LANES, &mut out).expect("fits");
+                    let em = Emitting::new(simd, &self.1, self.2, true);
+                    // SAFETY: the planes hold 2 PLANES + 2 planes of slots; one thread.
+                    unsafe { em.vectors(simd, self.0, &out[..n], &self.4) }
+                }
+            }
+            pulp::Arch::new().dispatch(Sl(&bins, e, h2, reach, listed));
             for s in 0..slots {
                 let i = bins.idx[s];
                 for c in 0..PLANES {
-                    let got = planes.get(2 + c, s) as f64;
                     let want = if i == NONE { 0.0 } else { want_acc[i as usize][c] };
-                    assert!(
-                        (got - want).abs() <= 1e-5 * scale * e.weight as f64,
-                        "scatter case {case} slot {s} c {c}: {got} vs {want}"
-                    );
+                    for (first, what) in [(2, "scatter"), (2 + PLANES, "listed scatter")] {
+                        let got = planes.get(first + c, s) as f64;
+                        assert!(
+                            (got - want).abs() <= 1e-5 * scale * e.weight as f64,
+                            "{what} case {case} slot {s} c {c}: {got} vs {want}"
+                        );
+                    }
                 }
             }
         }

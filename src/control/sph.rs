@@ -8,19 +8,21 @@
 //! 1. **evaluate** each set's time track at the solver's time;
 //! 2. **bin** the fluid particles within reach of the sets (their bounding
 //!    box grown by `h`) into padded rows of cells along x, positions and
-//!    velocities copied in row order ([`super::bins`]; cells `d × 2d × 2d`,
+//!    velocities copied in row order ([`super::bins`]; cells `d × 3d × 3d`,
 //!    `d` the fluid spacing). Particles outside the box are rejected there;
 //! 3. **sort** the control particles into tiles of `≥ 2h + 4d` in (y, z),
 //!    and inside a tile into bricks of ~`h`. Tiles of one of four colours
 //!    (tile parity) reach disjoint rows of cells and run in parallel;
 //! 4. **gather, then scatter** per control particle, over the fluid within
 //!    `h` taken as a few contiguous runs of the rows its kernel ball
-//!    reaches, a SIMD vector at a time: first its coverage `α_i` (eq. 4 with
-//!    `V_e` the particle volume `m/ρ₀`) and filtered velocity
-//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), then — needing only its own
-//!    `α_i`, `ṽ_i` — its share of the element sums of [`super::forces`]
-//!    (χ, control velocity, filtered velocity, attraction direction) added
-//!    into per-particle planes in row order;
+//!    reaches, listed as one array of aligned SIMD vectors
+//!    ([`super::bins::FluidBins::vectors`]): first its coverage `α_i` (eq. 4
+//!    with `V_e` the particle volume `m/ρ₀`) and filtered velocity
+//!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), keeping the vectors with a lane
+//!    within `h`; then — needing only its own `α_i`, `ṽ_i` — its share of
+//!    the element sums of [`super::forces`] (χ, control velocity, filtered
+//!    velocity, attraction direction) added over those vectors into
+//!    per-particle planes in row order (the others would add exact zeros);
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
 //!    over `span = interval · dt` ([`super::forces::element_change`], sets
 //!    combined as a convex blend), added to the particle's velocity
@@ -38,17 +40,18 @@
 //!
 //! **Cost** (`bench --case control_sph`: 262k fluid and 69k control
 //! particles, `h` = 3.75 d, so each fluid particle sees ~65 control
-//! particles and each control particle ~220 fluid particles; 2 threads, a
-//! shared machine, so ±30 %). The reference scans ~2700 SPH-grid
-//! candidates per control particle in the gather and ~420 per fluid
-//! particle in the scatter: 430–630 ms per update, 66–71 % of a step. The
-//! binned path takes 50–60 ms (bin 3–4, tile sort 2–3, gather + scatter
-//! 40–50, combine + apply 4–6): 25–29 % of a step when updated every step.
-//! What remains is SIMD arithmetic and element-sum traffic (10 sums read
-//! and written per vector; runs cover each ball with ~50 vectors of 16
-//! lanes at ~25 % occupancy), not candidate search; the slot and sum planes
-//! are interleaved in blocks of 16 slots so that traffic stays within few
-//! pages. Held over 8 steps (below) the control costs 3.3–4.9 % of a step.
+//! particles and each control particle ~220 fluid particles). The reference
+//! scans ~2700 SPH-grid candidates per control particle in the gather and
+//! ~420 per fluid particle in the scatter: 430–630 ms per update, 66–71 % of
+//! a step. The binned path, timed alone at 1 thread on a loaded machine
+//! (min of 20 updates): bin 5 ms, tile sort 2.6, gather + scatter 54,
+//! combine 6.4. The balls' runs cover ~3.1 M vectors of 16 lanes per update
+//! holding 15 M pairs (30 % of the lanes); a third of the vectors hold none
+//! and are skipped by the scatter. What remains is the run enumeration
+//! (scalar, per row of cells), SIMD arithmetic and element-sum traffic (10
+//! sums read and written per vector); the slot and sum planes are
+//! interleaved in blocks of 16 slots so that traffic stays within few
+//! pages. Held over 8 steps (below) the control costs 3–4 % of a step.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed once and its `1/interval` share is held per particle in
@@ -90,7 +93,7 @@ pub enum SphMethod {
 }
 
 /// Row cells are this many fluid spacings across in y and z (x: one).
-const ROW_CELL: f32 = 2.0;
+const ROW_CELL: f32 = 3.0;
 /// The held per-step change (`interval > 1`).
 const HELD: [Attr; 3] = [Attr::ControlX, Attr::ControlY, Attr::ControlZ];
 /// Slots per work item of the final pass.
@@ -202,8 +205,8 @@ fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]]) -> (usize, f64) {
     (covered, coverage)
 }
 
-/// Runs recorded per control particle for its scatter (more are enumerated again).
-const MAX_RUNS: usize = 64;
+/// Vector offsets listed per control particle (more are enumerated run by run).
+const MAX_VECTORS: usize = 1024;
 
 /// Gather and scatter of one tile's control particles, in one SIMD
 /// dispatch: each particle's gather gives its `α_i`, `ṽ_i` (also written to
@@ -229,19 +232,20 @@ impl pulp::WithSimd for TileOp<'_> {
         let (set, bins) = (self.set, self.bins);
         let weight = set.volume() * set.kernel().norm();
         let lanes = S::F32_LANES;
-        let mut runs = [(0u32, 0u32); MAX_RUNS];
+        let mut offsets = [0u32; MAX_VECTORS];
         for &i in self.ids {
             let i = i as usize;
             let p = [set.x[i], set.y[i], set.z[i]];
+            let listed = bins.vectors(p, self.reach, lanes, &mut offsets);
             let mut g = bins::Gathering::new(simd, p, self.h2);
-            let mut n = 0usize;
-            bins.for_each_run(p, self.reach, lanes, |first, last| {
-                g.run(simd, bins, first, last);
-                if n < MAX_RUNS {
-                    runs[n] = (first as u32, last as u32);
+            // the vectors with a pair: a third of those listed have none
+            let live = match listed {
+                Some(n) => Some(g.vectors_keeping_live(simd, bins, &mut offsets[..n])),
+                None => {
+                    bins.for_each_run(p, self.reach, lanes, |first, last| g.run(simd, bins, first, last));
+                    None
                 }
-                n += 1;
-            });
+            };
             let sums = g.sums(simd).map(|x| x * self.scale);
             // SAFETY: control particle i belongs to this tile only, so entry i
             // is written once; `gathered` holds 4 floats per particle.
@@ -260,16 +264,14 @@ impl pulp::WithSimd for TileOp<'_> {
             };
             let em = bins::Emitting::new(simd, &e, self.h2, self.attract);
             // SAFETY: see `SphControl::tiles`: tiles of one colour run
-            // together and reach disjoint rows of cells.
+            // together and reach disjoint rows of cells; the offsets are this
+            // particle's vectors.
             unsafe {
-                if n <= MAX_RUNS {
-                    for &(first, last) in &runs[..n] {
-                        em.run(simd, bins, first as usize, last as usize, &self.acc);
-                    }
-                } else {
-                    bins.for_each_run(p, self.reach, lanes, |first, last| {
+                match live {
+                    Some(n) => em.vectors(simd, bins, &offsets[..n], &self.acc),
+                    None => bins.for_each_run(p, self.reach, lanes, |first, last| {
                         em.run(simd, bins, first, last, &self.acc)
-                    });
+                    }),
                 }
             }
         }
