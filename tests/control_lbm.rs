@@ -96,49 +96,58 @@ fn raster_with_early_reject_equals_brute_force() {
         if free_surface {
             cfg.faces = [[Face::Wall; 2]; 3];
         }
-        let mut lbm = LbmSolver::new(cfg).unwrap();
-        if free_surface {
-            lbm.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
-                if y < 9 {
-                    Phase::Liquid
-                } else {
-                    Phase::Gas
-                }
+        let make = || {
+            let mut lbm = LbmSolver::new(cfg.clone()).unwrap();
+            if free_surface {
+                lbm.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+                    if y < 9 {
+                        Phase::Liquid
+                    } else {
+                        Phase::Gas
+                    }
+                });
+            }
+            lbm.initialise(|x, y, z| {
+                let (x, y, z) = (x as f32, y as f32, z as f32);
+                (
+                    1.0 + 0.01 * (0.3 * x).sin(),
+                    [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
+                )
             });
-        }
-        lbm.initialise(|x, y, z| {
-            let (x, y, z) = (x as f32, y as f32, z as f32);
-            (
-                1.0 + 0.01 * (0.3 * x).sin(),
-                [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
-            )
-        });
-        let mut rng = Rng(11);
-        let config = ControlConfig {
-            mode,
-            fade_gravity: fade,
-            interval: 8,
-            ..ControlConfig::lbm()
+            let config = ControlConfig {
+                mode,
+                fade_gravity: fade,
+                interval: 8,
+                ..ControlConfig::lbm()
+            };
+            let ctl = LbmControl::new(sets(&mut Rng(11), size), config, &lbm).unwrap();
+            (lbm, ctl)
         };
-        let mut ctl = LbmControl::new(sets(&mut rng, size), config, &lbm).unwrap();
+        let (mut lbm, mut ctl) = make();
         let reference = ctl.reference_forces(&lbm);
         ctl.update(&mut lbm, &par);
-        let got = field(&mut lbm);
+        // The same update right after the step's sweep, from the density and
+        // velocity the sweep wrote while it collided (what a World does).
+        let (mut swept, mut ctl_swept) = make();
+        swept.stream_collide_with_moments(&par, ctl_swept.swept_mut());
+        ctl_swept.update_swept(&mut swept, &par);
         let scale = reference
             .iter()
             .flatten()
             .fold(0.0f32, |m, &f| m.max((f - (-1e-5f32)).abs()))
             .max(1e-6);
-        let mut worst = 0.0f32;
-        for a in 0..3 {
-            for c in 0..got[a].len() {
-                worst = worst.max((got[a][c] - reference[a][c]).abs());
+        for (how, got) in [("before the sweep", field(&mut lbm)), ("after it", field(&mut swept))] {
+            let mut worst = 0.0f32;
+            for a in 0..3 {
+                for c in 0..got[a].len() {
+                    worst = worst.max((got[a][c] - reference[a][c]).abs());
+                }
             }
+            assert!(
+                worst <= 2e-5 * scale + 1e-9,
+                "{mode:?} fade {fade} fs {free_surface} {how}: worst difference {worst:e} of scale {scale:e}"
+            );
         }
-        assert!(
-            worst <= 2e-5 * scale + 1e-9,
-            "{mode:?} fade {fade} fs {free_surface}: worst difference {worst:e} of scale {scale:e}"
-        );
         let stats = ctl.stats;
         assert!(stats.blocks_visited < stats.blocks_total, "{stats:?}");
         assert!(scale > 1e-5, "the test must exercise real forces: {scale:e}");

@@ -14,7 +14,10 @@
 //!    are kept sorted by block index;
 //! 3. **sample** (`lbm/sample.rs`) the fluid (velocity, fill fraction, density) of
 //!    the liquid rows of the reached blocks, block line by block line in
-//!    memory order, with the rows ahead prefetched;
+//!    memory order: in a [`World`](crate::world::World) run from the density
+//!    and velocity the sweep of this step wrote while it collided
+//!    ([`LbmControl::update_swept`]), else from the populations, with the rows
+//!    ahead prefetched ([`LbmControl::update`]);
 //! 4. **gather** (`lbm/gather.rs`) per control particle, block by block: coverage
 //!    `α_i` (eq. 4, `V_e` = fill fraction, one cell of volume 1) and filtered
 //!    velocity `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
@@ -33,6 +36,14 @@
 //! Gather and scatter take one block per work item and give the same
 //! result, bit for bit, on any number of threads.
 //!
+//! **When.** [`LbmControl::update`] reads the state the next sweep will
+//! collide, and its forces act from that sweep on. [`LbmControl::update_swept`]
+//! runs right after the sweep of the same step (which wrote the density and
+//! velocity it collided with, [`LbmSolver::stream_collide_with_moments`]): it
+//! sees the same state to f32 rounding without reading the 19 populations
+//! again, and its forces act from the next step's sweep on, held for
+//! `interval` steps as before (the World does this).
+//!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
 //! per step, `w_a` in cells/step², `w_v` per step. Memory: the solver's
@@ -43,7 +54,7 @@ use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
 use super::raster::{BLOCK, BLOCK_CELLS};
 use super::set::ControlSet;
-use crate::lbm::LbmSolver;
+use crate::lbm::{LbmSolver, SweptMoments};
 use crate::par::Par;
 
 mod checkpoint;
@@ -122,7 +133,12 @@ pub struct LbmControl {
     /// Per bin entry: the gathered sums of its particle over its block.
     partial: Vec<[f32; 4]>,
     gathered: Vec<[f32; 4]>,
+    /// Density and velocity from the sweep of an update step ([`Self::update_swept`]).
+    swept: SweptMoments,
     pub stats: ControlStats,
+    /// Seconds spent in sweeps that wrote moments for [`Self::update_swept`]
+    /// (kept by the caller that runs them: the World), and their count.
+    pub moment_sweeps: (f64, u64),
 }
 
 fn cell_box(p: [f32; 3], h: f32, size: [usize; 3]) -> [i32; 6] {
@@ -182,6 +198,8 @@ impl LbmControl {
             rows: Vec::new(),
             held: vec![0; blocks],
             gathered: Vec::new(),
+            swept: SweptMoments::default(),
+            moment_sweeps: (0.0, 0),
             stats: ControlStats {
                 blocks_total: blocks,
                 ..ControlStats::default()
@@ -217,6 +235,14 @@ impl LbmControl {
             + (self.wet.capacity() + self.work.capacity() + self.lines.capacity() * 2) * 4
             + self.per_block.capacity() * 16
             + (self.held.capacity() + self.rows.capacity()) * 8
+            + self.swept.bytes()
+    }
+
+    /// Where the sweep of an update step writes the density and velocity
+    /// [`update_swept`](Self::update_swept) samples
+    /// ([`LbmSolver::stream_collide_with_moments`]).
+    pub fn swept_mut(&mut self) -> &mut SweptMoments {
+        &mut self.swept
     }
 
     fn block_coords(&self, b: usize) -> [usize; 3] {
@@ -227,13 +253,29 @@ impl LbmControl {
         ]
     }
 
-    /// Recompute the control forces for the solver's current step (see the module docs).
+    /// Recompute the control forces for the solver's current step (see the
+    /// module docs), sampling the populations before the step's sweep.
     pub fn update(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        self.update_from(lbm, par, false);
+    }
+
+    /// [`update`](Self::update) right after the sweep of the solver's current
+    /// step, sampling the density and velocity that sweep wrote into
+    /// [`swept_mut`](Self::swept_mut) (see the module docs, "When").
+    ///
+    /// # Panics
+    /// When this step's sweep did not write them.
+    pub fn update_swept(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        assert_eq!(self.swept.time(), Some(lbm.time()), "moments of this step's sweep");
+        self.update_from(lbm, par, true);
+    }
+
+    fn update_from(&mut self, lbm: &mut LbmSolver, par: &Par, swept: bool) {
         let t = lbm.time() as f64;
         let t0 = std::time::Instant::now();
         self.bin(t);
         let t1 = std::time::Instant::now();
-        self.sample(lbm, par);
+        self.sample(lbm, par, swept);
         let t2 = std::time::Instant::now();
         self.gather(par);
         let t3 = std::time::Instant::now();

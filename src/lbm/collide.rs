@@ -221,7 +221,44 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
     force: Force<'_>,
     k: &KernelParams,
 ) {
+    collide_run_impl::<S, ODD, FORCE, false>(simd, f, force, k, &mut [&mut [], &mut [], &mut [], &mut []]);
+}
+
+/// [`collide_run_simd`] that also writes the moments each cell collided with:
+/// `m = [ρ, u_x, u_y, u_z]`, one slice of the run's length each, with the
+/// velocity `u = (j + F/2) / ρ` of [`super::LbmSolver::visit_row`] (whatever
+/// the forcing scheme). The populations are relaxed exactly as without it.
+#[inline(always)]
+pub fn collide_run_simd_moments<S: Simd, const ODD: bool, const FORCE: u8>(
+    simd: S,
+    f: &mut [&mut [f32]; Q],
+    force: Force<'_>,
+    k: &KernelParams,
+    m: &mut [&mut [f32]; 4],
+) {
+    collide_run_impl::<S, ODD, FORCE, true>(simd, f, force, k, m);
+}
+
+/// The moments written by [`collide_run_simd_moments`] for one vector of
+/// cells: `ρ` and `(j + F/2) / ρ`.
+#[inline(always)]
+fn moments_of<S: Simd>(simd: S, rj: [S::f32s; 4], force: (S::f32s, S::f32s, S::f32s)) -> [S::f32s; 4] {
+    let half = simd.splat_f32s(0.5);
+    let [rho, jx, jy, jz] = rj;
+    let u = |j, f| simd.div_f32s(simd.mul_add_f32s(half, f, j), rho);
+    [rho, u(jx, force.0), u(jy, force.1), u(jz, force.2)]
+}
+
+#[inline(always)]
+fn collide_run_impl<S: Simd, const ODD: bool, const FORCE: u8, const MOMENTS: bool>(
+    simd: S,
+    f: &mut [&mut [f32]; Q],
+    force: Force<'_>,
+    k: &KernelParams,
+    m: &mut [&mut [f32]; 4],
+) {
     debug_assert_eq!(FORCE, force.kind());
+    debug_assert!(!MOMENTS || m.iter().all(|s| s.len() == f[0].len()));
     let n = f[0].len();
     debug_assert!(f.iter().all(|s| s.len() == n));
     let lanes = S::F32_LANES;
@@ -258,10 +295,16 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
             // SAFETY: b < nb and each head holds nb vectors (see above); the 19
             // heads come from 19 disjoint slices.
             let v: [S::f32s; Q] = core::array::from_fn(|p| unsafe { *heads[p].add(b) });
-            let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force_at(b));
+            let fb = force_at(b);
+            let (out, rj) = collide_vector::<S, ODD, FORCE>(simd, k, v, fb);
             for (p, o) in out.into_iter().enumerate() {
                 // SAFETY: as for the loads.
                 unsafe { *heads[p].add(b) = o };
+            }
+            if MOMENTS {
+                for (s, v) in m.iter_mut().zip(moments_of(simd, rj, fb)) {
+                    S::as_mut_simd_f32s(s).0[b] = v;
+                }
             }
         }
     }
@@ -287,23 +330,30 @@ pub fn collide_run_simd<S: Simd, const ODD: bool, const FORCE: u8>(
             Force::Field([x, y, z]) => (load(x), load(y), load(z)),
             Force::None => (zero, zero, zero),
         };
-        let out = collide_vector::<S, ODD, FORCE>(simd, k, v, force);
+        let (out, rj) = collide_vector::<S, ODD, FORCE>(simd, k, v, force);
         for (p, o) in out.into_iter().enumerate() {
             // SAFETY: as for the loads.
             unsafe { simd.mask_store_ptr_f32s(mask, f[p].as_mut_ptr().add(done), o) };
+        }
+        if MOMENTS {
+            for (s, v) in m.iter_mut().zip(moments_of(simd, rj, force)) {
+                // SAFETY: each moment slice has the run's length (checked above).
+                unsafe { simd.mask_store_ptr_f32s(mask, s.as_mut_ptr().add(done), v) };
+            }
         }
     }
 }
 
 /// The collision of one vector of cells: `v[p]` is what slot `p` holds,
-/// `force` the body force per lane; returns what each slot must hold after.
+/// `force` the body force per lane; returns what each slot must hold after,
+/// and the cells' `[ρ, j_x, j_y, j_z]` before the collision.
 #[inline(always)]
 fn collide_vector<S: Simd, const ODD: bool, const FORCE: u8>(
     simd: S,
     k: &KernelParams,
     v: [S::f32s; Q],
     force: (S::f32s, S::f32s, S::f32s),
-) -> [S::f32s; Q] {
+) -> ([S::f32s; Q], [S::f32s; 4]) {
     let add = |a, b| simd.add_f32s(a, b);
     let sub = |a, b| simd.sub_f32s(a, b);
     let mul = |a, b| simd.mul_f32s(a, b);
@@ -436,7 +486,7 @@ fn collide_vector<S: Simd, const ODD: bool, const FORCE: u8>(
         store(i, add(pp, mm));
         store(i + 1, sub(pp, mm));
     }
-    out
+    (out, [rho, jx, jy, jz])
 }
 
 /// Scalar twin of [`collide_run_simd`], written directly from the equations

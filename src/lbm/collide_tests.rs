@@ -201,3 +201,64 @@ fn equilibrium_is_a_fixed_point() {
         }
     }
 }
+
+/// The kernel that also writes the moments relaxes the populations bit for bit
+/// as the plain one, and writes `ρ` and `(j + F/2)/ρ` of each cell before its
+/// collision as the scalar definition gives them (to f32 rounding), for every
+/// tail length and both parities.
+#[test]
+fn moments_kernel_relaxes_the_same_and_writes_the_moments() {
+    struct Op<'a, 'b, const ODD: bool> {
+        f: &'a mut [&'b mut [f32]; Q],
+        force: Force<'a>,
+        k: &'a KernelParams,
+        m: &'a mut [&'b mut [f32]; 4],
+    }
+    impl<const ODD: bool> pulp::WithSimd for Op<'_, '_, ODD> {
+        type Output = ();
+        fn with_simd<S: Simd>(self, simd: S) {
+            collide_run_simd_moments::<S, ODD, { force_kind::FIELD }>(simd, self.f, self.force, self.k, self.m);
+        }
+    }
+    let k = Collision::bgk(0.7).params();
+    for n in [1, 5, 16, 16 * 3 + 11] {
+        let mut r = Lcg(n as u64);
+        let fv: Vec<Vec<f32>> = (0..3)
+            .map(|_| (0..n).map(|_| 1e-3 * (r.next_f32() - 0.5)).collect())
+            .collect();
+        let force = Force::Field([&fv[0], &fv[1], &fv[2]]);
+        for odd in [false, true] {
+            let before = random_planes(n, 3 + n as u64);
+            let mut plain = before.clone();
+            run(&mut plain, true, odd, force, &k);
+            let mut with = before.clone();
+            let mut moments = vec![vec![f32::NAN; n]; 4];
+            {
+                let mut it = with.iter_mut();
+                let f: &mut [&mut [f32]; Q] = &mut core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                let mut it = moments.iter_mut();
+                let m: &mut [&mut [f32]; 4] = &mut core::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+                match odd {
+                    true => pulp::Arch::new().dispatch(Op::<true> { f, force, k: &k, m }),
+                    false => pulp::Arch::new().dispatch(Op::<false> { f, force, k: &k, m }),
+                }
+            }
+            assert!(plain == with, "n {n} odd {odd}: populations differ");
+            for c in 0..n {
+                let g: [f32; Q] =
+                    core::array::from_fn(|i| before[if odd { super::super::d3q19::OPP[i] } else { i }][c]);
+                let (rho, j) = super::super::d3q19::density_momentum(&g);
+                let want = [rho, 0.0, 0.0, 0.0];
+                assert!((moments[0][c] - want[0]).abs() <= 1e-6, "n {n} odd {odd} cell {c}: ρ");
+                for a in 0..3 {
+                    let u = (j[a] + 0.5 * fv[a][c]) / rho;
+                    assert!(
+                        (moments[1 + a][c] - u).abs() <= 1e-6,
+                        "n {n} odd {odd} cell {c}: u[{a}] {} vs {u}",
+                        moments[1 + a][c]
+                    );
+                }
+            }
+        }
+    }
+}

@@ -36,6 +36,7 @@ pub use collide::{Collision, ForcingScheme, Model};
 pub use fields::CellBox;
 pub use free_surface::{FreeSurfaceConfig, Phase};
 pub use lattice::Dims;
+pub use rows::SweptMoments;
 pub use solver::{LbmConfig, LbmError, LbmSolver, Moments};
 pub use tracers::Tracers;
 pub use units::{LatticeUnits, Limits, PhysicalParams, UnitsError};

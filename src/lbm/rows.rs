@@ -1,6 +1,9 @@
 //! Row reads for samplers: the moments of one 8-cell row ([`LbmSolver::row_moments8`], the
 //! control raster's sampler) and the prefetch of the lines such a read touches
-//! ([`LbmSolver::prefetch_row8`]).
+//! ([`LbmSolver::prefetch_row8`]); and the same rows from the moments a sweep wrote while it
+//! collided ([`LbmSolver::stream_collide_with_moments`], [`LbmSolver::swept_runs`],
+//! [`LbmSolver::liquid_fill`]), which reads the flags and fill of the liquid cells and
+//! nothing else of the lattice.
 //!
 //! A sampler that visits scattered rows (the liquid rows of the blocks a control kernel
 //! reaches) reads 19 population slots plus the force, flag and fill lines per row, each an
@@ -10,6 +13,40 @@
 use super::d3q19::{C, OPP, Q};
 use super::lattice::cell;
 use super::solver::LbmSolver;
+use super::stream::{sweep_with_moments, ForcePlanes};
+use crate::par::Par;
+
+/// Density and velocity of every swept cell as the collision of one step saw them
+/// (`[ρ, u_x, u_y, u_z]` planes in the sweep's run order), written by
+/// [`LbmSolver::stream_collide_with_moments`]. The planes grow to the liquid cell count
+/// and are reused.
+#[derive(Default)]
+pub struct SweptMoments {
+    planes: [Vec<f32>; 4],
+    /// The step whose sweep wrote them.
+    time: Option<u64>,
+}
+
+impl SweptMoments {
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.planes.iter().map(|p| p.capacity() * 4).sum()
+    }
+
+    /// The step whose sweep wrote the planes, if any.
+    pub fn time(&self) -> Option<u64> {
+        self.time
+    }
+}
+
+/// The swept cells `x0..x1` of one row (one run of liquid cells, interior x) with the
+/// density and velocity the sweep wrote for them ([`LbmSolver::swept_runs`]).
+pub struct SweptRun<'a> {
+    pub x0: usize,
+    pub x1: usize,
+    pub rho: &'a [f32],
+    pub u: [&'a [f32]; 3],
+}
 
 impl LbmSolver {
     /// Velocity, fill fraction and density of the 8 cells `x0..x0 + 8` of
@@ -68,6 +105,71 @@ impl LbmSolver {
             }
             out[3][l] = if liquid { fill } else { 0.0 };
             out[4][l] = if liquid && fill > 0.0 { rho[l] } else { 1.0 };
+        }
+    }
+
+    /// [`stream_collide`](Self::stream_collide) that also writes the density and velocity
+    /// each liquid cell collided with into `m`: the values [`row_moments8`](Self::row_moments8)
+    /// reads from the populations just before the sweep (to f32 rounding: the sums run in
+    /// another order), for [`swept_runs`](Self::swept_runs) after it.
+    ///
+    /// # Panics
+    /// Without a force field (the only lattices with control).
+    pub fn stream_collide_with_moments(&mut self, par: &Par, m: &mut SweptMoments) {
+        let odd = self.time % 2 == 1;
+        let ff = self
+            .force_field
+            .as_ref()
+            .expect("moments are written with a force field only");
+        let force = ForcePlanes::Field([ff[0].as_slice(), ff[1].as_slice(), ff[2].as_slice()]);
+        let n = self.sweep.cells();
+        for p in &mut m.planes {
+            if p.len() < n {
+                p.resize(n, 0.0);
+            }
+        }
+        let [a, b, c, d] = &mut m.planes;
+        let planes = [a.as_mut_slice(), b.as_mut_slice(), c.as_mut_slice(), d.as_mut_slice()];
+        sweep_with_moments(&mut self.lattice, &self.sweep, odd, force, &self.params, planes, par);
+        m.time = Some(self.time);
+    }
+
+    /// The liquid runs of row `(y, z)` in x order with the moments `m` the sweep of this
+    /// step wrote for their cells: every liquid cell of the row lies in exactly one run
+    /// (the sweep's runs are the liquid cells).
+    ///
+    /// # Panics
+    /// When `m` was not written by this step's sweep, or the row is out of range.
+    pub fn swept_runs<'a>(
+        &'a self,
+        m: &'a SweptMoments,
+        y: usize,
+        z: usize,
+    ) -> impl Iterator<Item = SweptRun<'a>> + 'a {
+        let d = self.lattice.dims;
+        assert!(y < d.ny && z < d.nz, "interior row");
+        assert_eq!(m.time, Some(self.time), "moments written by this step's sweep");
+        let row0 = d.interior(0, y, z);
+        self.sweep.row_with_offsets(y + d.ny * z).map(move |(run, at)| {
+            let (x0, n) = (run.start as usize - row0, run.len as usize);
+            SweptRun {
+                x0,
+                x1: x0 + n,
+                rho: &m.planes[0][at..at + n],
+                u: [1, 2, 3].map(|p| &m.planes[p][at..at + n]),
+            }
+        })
+    }
+
+    /// Fill fractions of the liquid cells `x0..x1` of row `(y, z)` into `out` (1 for fluid
+    /// cells, `m/ρ` for interface cells; the values of [`row_moments8`](Self::row_moments8)).
+    pub fn liquid_fill(&self, x0: usize, x1: usize, y: usize, z: usize, out: &mut [f32]) {
+        let first = self.lattice.dims.interior(x0, y, z);
+        for (k, o) in out[..x1 - x0].iter_mut().enumerate() {
+            *o = match (cell::kind(self.lattice.flags[first + k]), &self.free_surface) {
+                (cell::INTERFACE, Some(fs)) => fs.fill(&self.lattice, first + k),
+                _ => 1.0,
+            };
         }
     }
 

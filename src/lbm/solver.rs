@@ -74,7 +74,7 @@ pub struct LbmSolver {
     pub(super) lattice: Lattice,
     bounds: Boundaries,
     pub(super) sweep: Sweep,
-    params: KernelParams,
+    pub(super) params: KernelParams,
     pub(super) force_field: Option<[AlignedBuf; 3]>,
     pub(super) free_surface: Option<FreeSurface>,
     /// Scratch: rows whose runs change in this step.

@@ -33,7 +33,7 @@
 //! allocated during a sweep.
 
 use super::boundary::wall_delta;
-use super::collide::{collide_run_simd, force_kind, Force, KernelParams};
+use super::collide::{collide_run_simd, collide_run_simd_moments, force_kind, Force, KernelParams};
 use super::d3q19::{C, OPP, Q};
 use super::lattice::{cell, Lattice};
 use crate::par::Par;
@@ -85,6 +85,9 @@ pub struct Sweep {
     next_row_runs: Vec<u32>,
     /// `chunks[c]..chunks[c + 1]` are the runs of chunk `c`.
     chunks: Vec<usize>,
+    /// Cells before run `r` (`runs.len() + 1` entries): where a sweep that
+    /// writes moments ([`sweep_with_moments`]) puts run `r`'s cells.
+    offsets: Vec<u32>,
     cells: usize,
 }
 
@@ -103,6 +106,7 @@ impl Sweep {
             walls: Vec::new(),
             row_runs: Vec::new(),
             chunks: Vec::new(),
+            offsets: Vec::new(),
             cells: 0,
             next_runs: Vec::new(),
             next_walls: Vec::new(),
@@ -175,6 +179,13 @@ impl Sweep {
 
     /// Split the runs into chunks of about equal cell count.
     fn split_chunks(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        let mut at = 0u32;
+        for run in &self.runs {
+            at += run.len;
+            self.offsets.push(at);
+        }
         let cells = self.cells;
         let n_chunks = (cells / MIN_CHUNK_CELLS).clamp(1, MAX_CHUNKS);
         let chunks = &mut self.chunks;
@@ -205,6 +216,16 @@ impl Sweep {
     /// The runs of interior row `r = (y−1) + ny·(z−1)`, in x order.
     pub fn row(&self, r: usize) -> &[Run] {
         &self.runs[self.row_runs[r] as usize..self.row_runs[r + 1] as usize]
+    }
+
+    /// The runs of interior row `r` as [`row`](Self::row) gives them, with
+    /// where each run's cells start in the planes of [`sweep_with_moments`].
+    pub fn row_with_offsets(&self, r: usize) -> impl Iterator<Item = (&Run, usize)> + '_ {
+        let a = self.row_runs[r] as usize;
+        self.row(r)
+            .iter()
+            .enumerate()
+            .map(move |(k, run)| (run, self.offsets[a + k] as usize))
     }
 
     /// Number of chunks handed to threads.
@@ -298,6 +319,10 @@ impl ForcePlanes<'_> {
 #[derive(Clone, Copy)]
 struct Shared<'a> {
     walls: &'a [EndWalls],
+    /// Planes `[ρ, u_x, u_y, u_z]` of `Sweep::cells()` floats, or null (no moments written).
+    moments: [*mut f32; 4],
+    /// `Sweep::offsets`.
+    run_at: &'a [u32],
     base: *mut f32,
     stride: usize,
     offsets: [isize; Q],
@@ -313,8 +338,53 @@ unsafe impl Sync for Shared<'_> {}
 
 /// One stream–collide step over all fluid runs.
 pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes<'_>, k: &KernelParams, par: &Par) {
+    sweep_impl(lattice, sweep, odd, force, k, [std::ptr::null_mut(); 4], par);
+}
+
+/// [`sweep`] that also writes the density and velocity each cell collided
+/// with (`[ρ, u_x, u_y, u_z]`, `u = (j + F/2)/ρ`, see
+/// [`collide_run_simd_moments`]) into `moments`, four planes of at least
+/// [`Sweep::cells`] floats, the cells of run `r` from [`Sweep::row_with_offsets`]'s
+/// offset on. The control raster samples the fluid this way on the steps it
+/// updates, instead of reading the 19 populations again (`control::lbm`).
+///
+/// # Panics
+/// When a plane is shorter than [`Sweep::cells`] or `force` is not a field.
+pub fn sweep_with_moments(
+    lattice: &mut Lattice,
+    sweep: &Sweep,
+    odd: bool,
+    force: ForcePlanes<'_>,
+    k: &KernelParams,
+    moments: [&mut [f32]; 4],
+    par: &Par,
+) {
+    assert!(
+        moments.iter().all(|m| m.len() >= sweep.cells),
+        "moment planes of Sweep::cells()"
+    );
+    assert_eq!(
+        force.kind(),
+        force_kind::FIELD,
+        "moments are written with a force field only"
+    );
+    let m = moments.map(|m| m.as_mut_ptr());
+    sweep_impl(lattice, sweep, odd, force, k, m, par);
+}
+
+fn sweep_impl(
+    lattice: &mut Lattice,
+    sweep: &Sweep,
+    odd: bool,
+    force: ForcePlanes<'_>,
+    k: &KernelParams,
+    moments: [*mut f32; 4],
+    par: &Par,
+) {
     let shared = Shared {
         walls: &sweep.walls,
+        moments,
+        run_at: &sweep.offsets,
         base: lattice.raw_mut().as_mut_ptr(),
         stride: lattice.stride(),
         offsets: lattice.dims.offsets(),
@@ -327,6 +397,7 @@ pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes
         let runs = &sweep.runs[sweep.chunks[c]..sweep.chunks[c + 1]];
         pulp::Arch::new().dispatch(ChunkOp {
             shared,
+            first: sweep.chunks[c],
             runs,
             odd,
             force,
@@ -338,6 +409,8 @@ pub fn sweep(lattice: &mut Lattice, sweep: &Sweep, odd: bool, force: ForcePlanes
 
 struct ChunkOp<'a> {
     shared: Shared<'a>,
+    /// Index of the chunk's first run.
+    first: usize,
     runs: &'a [Run],
     odd: bool,
     force: ForcePlanes<'a>,
@@ -351,26 +424,31 @@ impl pulp::WithSimd for ChunkOp<'_> {
         use force_kind::*;
         let Self {
             shared,
+            first,
             runs,
             odd,
             force,
             k,
         } = self;
-        match (odd, force.kind()) {
-            (false, NONE) => run_chunk::<S, false, NONE>(simd, shared, runs, force, k),
-            (false, UNIFORM) => run_chunk::<S, false, UNIFORM>(simd, shared, runs, force, k),
-            (false, _) => run_chunk::<S, false, FIELD>(simd, shared, runs, force, k),
-            (true, NONE) => run_chunk::<S, true, NONE>(simd, shared, runs, force, k),
-            (true, UNIFORM) => run_chunk::<S, true, UNIFORM>(simd, shared, runs, force, k),
-            (true, _) => run_chunk::<S, true, FIELD>(simd, shared, runs, force, k),
+        let moments = !shared.moments[0].is_null();
+        match (odd, force.kind(), moments) {
+            (false, _, true) => run_chunk::<S, false, FIELD, true>(simd, shared, first, runs, force, k),
+            (true, _, true) => run_chunk::<S, true, FIELD, true>(simd, shared, first, runs, force, k),
+            (false, NONE, _) => run_chunk::<S, false, NONE, false>(simd, shared, first, runs, force, k),
+            (false, UNIFORM, _) => run_chunk::<S, false, UNIFORM, false>(simd, shared, first, runs, force, k),
+            (false, _, _) => run_chunk::<S, false, FIELD, false>(simd, shared, first, runs, force, k),
+            (true, NONE, _) => run_chunk::<S, true, NONE, false>(simd, shared, first, runs, force, k),
+            (true, UNIFORM, _) => run_chunk::<S, true, UNIFORM, false>(simd, shared, first, runs, force, k),
+            (true, _, _) => run_chunk::<S, true, FIELD, false>(simd, shared, first, runs, force, k),
         }
     }
 }
 
 #[inline(always)]
-fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
+fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8, const MOMENTS: bool>(
     simd: S,
     sh: Shared<'_>,
+    first: usize,
     runs: &[Run],
     force: ForcePlanes<'_>,
     k: &KernelParams,
@@ -401,7 +479,17 @@ fn run_chunk<S: Simd, const ODD: bool, const FORCE: u8>(
                 Force::Field([&x[start..start + len], &y[start..start + len], &z[start..start + len]])
             }
         };
-        collide_run_simd::<S, ODD, FORCE>(simd, &mut f, fr, k);
+        if MOMENTS {
+            let at = sh.run_at[first + ri] as usize;
+            // SAFETY: the moment planes hold `Sweep::cells` floats (checked by
+            // `sweep_with_moments`) and runs own disjoint ranges `offsets[r]..offsets[r + 1]`.
+            let mut m = sh
+                .moments
+                .map(|p| unsafe { std::slice::from_raw_parts_mut(p.add(at), len) });
+            collide_run_simd_moments::<S, ODD, FORCE>(simd, &mut f, fr, k, &mut m);
+        } else {
+            collide_run_simd::<S, ODD, FORCE>(simd, &mut f, fr, k);
+        }
         if r.wrap != 0 {
             wrap_x::<ODD>(sh, r);
         }

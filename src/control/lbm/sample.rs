@@ -39,7 +39,9 @@ pub(super) fn block_lines(active: &[u32], nb_x: usize, lines: &mut Vec<[u32; 2]>
 impl LbmControl {
     /// Liquid rows of the reached blocks (`rows`), their samples, and the
     /// reached blocks that hold liquid (`wet`, in slot order).
-    pub(super) fn sample(&mut self, lbm: &LbmSolver, par: &Par) {
+    /// `swept`: from the moments of this step's sweep (`self.swept`), else
+    /// from the populations.
+    pub(super) fn sample(&mut self, lbm: &LbmSolver, par: &Par, swept: bool) {
         let (nb, size) = (self.nb, self.size);
         block_lines(&self.active, nb[0], &mut self.lines);
         self.rows.clear();
@@ -53,6 +55,7 @@ impl LbmControl {
         let sample = SyncPtr(self.sample.as_mut_ptr());
         let lat = lbm.lattice();
         let ahead = self.config.prefetch_rows;
+        let (moments, slot_of) = (&self.swept, &self.slot);
         par.for_each(lines.len(), |li| {
             let [s0, s1] = lines[li].map(|s| s as usize);
             let line = active[s0] as usize / nb[0];
@@ -65,6 +68,20 @@ impl LbmControl {
             // SAFETY: slots s0..s1 belong to this line alone (lines are disjoint ranges of
             // slots); `rows` has one entry per slot, `sample` SLOT floats per slot.
             let masks = unsafe { std::slice::from_raw_parts_mut(rows.get().add(s0), s1 - s0) };
+            if swept {
+                // SAFETY: as above.
+                let slots = unsafe { std::slice::from_raw_parts_mut(sample.get().add(s0 * SLOT), (s1 - s0) * SLOT) };
+                let first = |s: usize| active[s] as usize % nb[0] * BLOCK;
+                let sl = SweptLine {
+                    first_block: line * nb[0],
+                    s0,
+                    slot_of,
+                    masks,
+                    slots,
+                };
+                sample_swept_line(lbm, moments, sl, oy, oz, ny, nz, first);
+                return;
+            }
             for lz in 0..nz {
                 for ly in 0..ny {
                     for (s, m) in (s0..s1).zip(masks.iter_mut()) {
@@ -94,18 +111,93 @@ impl LbmControl {
                 lbm.prefetch_row8(x_range(s).0, y, z);
             }
             for (s, y, z, r) in liquid() {
-                if let Some((sa, ya, za, _)) = next.next() {
-                    lbm.prefetch_row8(x_range(sa).0, ya, za);
-                }
                 let (x0, x1) = x_range(s);
                 // SAFETY: as above.
                 let slot = unsafe { std::slice::from_raw_parts_mut(sample.get().add(s * SLOT), SLOT) };
+                if let Some((sa, ya, za, _)) = next.next() {
+                    lbm.prefetch_row8(x_range(sa).0, ya, za);
+                }
                 sample_row(lbm, x0, x1, y, z, BLOCK * r, slot);
             }
         });
         self.wet.clear();
         self.wet
             .extend((0..self.active.len() as u32).filter(|&s| self.rows[s as usize] != 0));
+    }
+}
+
+/// The block line one work item of [`LbmControl::sample`] writes.
+struct SweptLine<'a> {
+    /// Index of the line's block at `b_x = 0`.
+    first_block: usize,
+    /// Slot of the line's first reached block.
+    s0: usize,
+    slot_of: &'a [u32],
+    /// Liquid-row masks of the line's slots `s0..`.
+    masks: &'a mut [u64],
+    /// Samples of the line's slots `s0..`.
+    slots: &'a mut [f32],
+}
+
+/// Samples and liquid rows of one block line from the moments the sweep of
+/// this step wrote: per lattice row of the line, its liquid runs
+/// ([`LbmSolver::swept_runs`]) clipped to the reached blocks. A row's lanes
+/// that no run covers hold `u = 0`, `fill = 0`, `ρ = 1` (as
+/// [`LbmSolver::row_moments8`] gives for cells that are not liquid); rows
+/// without liquid are not written. No population is read.
+#[allow(clippy::too_many_arguments)]
+fn sample_swept_line(
+    lbm: &LbmSolver,
+    m: &crate::lbm::SweptMoments,
+    sl: SweptLine<'_>,
+    oy: usize,
+    oz: usize,
+    ny: usize,
+    nz: usize,
+    first: impl Fn(usize) -> usize,
+) {
+    let SweptLine {
+        first_block,
+        s0,
+        slot_of,
+        masks,
+        slots,
+    } = sl;
+    let mut fill = [0.0f32; BLOCK];
+    for lz in 0..nz {
+        for ly in 0..ny {
+            let r = ly + BLOCK * lz;
+            for run in lbm.swept_runs(m, oy + ly, oz + lz) {
+                for bx in run.x0 / BLOCK..=(run.x1 - 1) / BLOCK {
+                    let s = slot_of[first_block + bx];
+                    if s == super::NONE {
+                        continue; // a block no kernel reaches
+                    }
+                    let k = s as usize - s0;
+                    let o = first(s as usize);
+                    debug_assert_eq!(o, bx * BLOCK);
+                    let slot = &mut slots[k * SLOT..][..SLOT];
+                    if masks[k] >> r & 1 == 0 {
+                        masks[k] |= 1 << r;
+                        for p in 0..4 {
+                            slot[p * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(0.0);
+                        }
+                        slot[4 * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(1.0);
+                    }
+                    let (a, b) = (run.x0.max(o), run.x1.min(o + BLOCK));
+                    lbm.liquid_fill(a, b, oy + ly, oz + lz, &mut fill);
+                    for x in a..b {
+                        let (c, i) = (BLOCK * r + x - o, x - run.x0);
+                        for p in 0..3 {
+                            slot[p * BLOCK_CELLS + c] = run.u[p][i];
+                        }
+                        let f = fill[x - a];
+                        slot[3 * BLOCK_CELLS + c] = f;
+                        slot[4 * BLOCK_CELLS + c] = if f > 0.0 { run.rho[i] } else { 1.0 };
+                    }
+                }
+            }
+        }
     }
 }
 
