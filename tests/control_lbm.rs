@@ -159,7 +159,8 @@ fn raster_with_early_reject_equals_brute_force() {
 /// reaches in a block are found per z as one interval of y, and the blocks
 /// are gathered and scattered one work item each. Same forces as brute
 /// force (tolerance as above), on a partly filled lattice with a free
-/// surface, and bit for bit the same forces on one and on two threads.
+/// surface, and bit for bit the same forces on one and on two threads; with
+/// attraction and without it (the row form of eqs. 6, 7, 9).
 #[test]
 fn wide_kernels_equal_brute_force_on_any_thread_count() {
     let size = [44, 27, 21];
@@ -185,56 +186,59 @@ fn wide_kernels_equal_brute_force_on_any_thread_count() {
         });
         lbm
     };
-    let (mut lbm, mut lbm2) = (build(), build());
-    let mut rng = Rng(5);
-    let pts: Vec<[f32; 3]> = (0..40)
-        .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
-        .collect();
-    let vel: Vec<[f32; 3]> = (0..40).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
-    let make = |lbm: &LbmSolver| {
-        let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel.clone()]).unwrap();
-        let set = ControlSet::new(
-            "wide",
-            Motion::Keys(keys),
-            SetParams {
-                radius: Some(11.0),
-                spacing: Some(4.4),
-                w_a: 1e-3,
-                w_v: 0.05,
-                ..SetParams::default()
-            },
-        )
-        .unwrap();
-        let config = ControlConfig {
-            mode: ControlMode::DetailPreserving,
-            interval: 8,
-            ..ControlConfig::lbm()
+    // with attraction, and without (the paper's T-junction: eqs. 6, 7, 9 a row at a time)
+    for w_a in [1e-3f32, 0.0] {
+        let (mut lbm, mut lbm2) = (build(), build());
+        let mut rng = Rng(5);
+        let pts: Vec<[f32; 3]> = (0..40)
+            .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
+            .collect();
+        let vel: Vec<[f32; 3]> = (0..40).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
+        let make = |lbm: &LbmSolver| {
+            let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel.clone()]).unwrap();
+            let set = ControlSet::new(
+                "wide",
+                Motion::Keys(keys),
+                SetParams {
+                    radius: Some(11.0),
+                    spacing: Some(4.4),
+                    w_a,
+                    w_v: 0.05,
+                    ..SetParams::default()
+                },
+            )
+            .unwrap();
+            let config = ControlConfig {
+                mode: ControlMode::DetailPreserving,
+                interval: 8,
+                ..ControlConfig::lbm()
+            };
+            LbmControl::new(vec![set], config, lbm).unwrap()
         };
-        LbmControl::new(vec![set], config, lbm).unwrap()
-    };
-    let mut one = make(&lbm);
-    let reference = one.reference_forces(&lbm);
-    one.update(&mut lbm, &Par::Seq);
-    let mut two = make(&lbm2);
-    two.update(&mut lbm2, &Par::threads(2).unwrap());
-    let (got, got2) = (field(&mut lbm), field(&mut lbm2));
-    assert!(got == got2, "one and two threads differ");
-    let scale = reference
-        .iter()
-        .flatten()
-        .fold(0.0f32, |m, &f| m.max((f - (-1e-5f32)).abs()))
-        .max(1e-6);
-    let worst = (0..3)
-        .flat_map(|a| (0..got[a].len()).map(move |i| (a, i)))
-        .map(|(a, i)| (got[a][i] - reference[a][i]).abs())
-        .fold(0.0f32, f32::max);
-    assert!(
-        worst <= 2e-5 * scale + 1e-9,
-        "worst difference {worst:e} of scale {scale:e}"
-    );
-    assert!(scale > 1e-5, "the test must exercise real forces: {scale:e}");
-    assert_eq!(one.stats.controlled_elements, two.stats.controlled_elements);
-    assert!(one.stats.high_pass_energy == two.stats.high_pass_energy);
+        let mut one = make(&lbm);
+        let reference = one.reference_forces(&lbm);
+        one.update(&mut lbm, &Par::Seq);
+        let mut two = make(&lbm2);
+        two.update(&mut lbm2, &Par::threads(2).unwrap());
+        let (got, got2) = (field(&mut lbm), field(&mut lbm2));
+        assert!(got == got2, "one and two threads differ");
+        let scale = reference
+            .iter()
+            .flatten()
+            .fold(0.0f32, |m, &f| m.max((f - (-1e-5f32)).abs()))
+            .max(1e-6);
+        let worst = (0..3)
+            .flat_map(|a| (0..got[a].len()).map(move |i| (a, i)))
+            .map(|(a, i)| (got[a][i] - reference[a][i]).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= 2e-5 * scale + 1e-9,
+            "w_a {w_a}: worst difference {worst:e} of scale {scale:e}"
+        );
+        assert!(scale > 1e-5, "the test must exercise real forces: {scale:e}");
+        assert_eq!(one.stats.controlled_elements, two.stats.controlled_elements);
+        assert!(one.stats.high_pass_energy == two.stats.high_pass_energy);
+    }
 }
 
 /// A second update after the sets moved gives gravity back to the blocks no

@@ -78,6 +78,14 @@ fn avx2<R>(f: impl FnOnce() -> R) -> R {
         None => f(),
     }
 }
+/// Identity that lets a closure carry `#[inline(always)]` (an attribute a
+/// closure may have as an argument, not in a `let`): a row closure left out of
+/// line would be compiled without the AVX2 of [`avx2`] around it.
+#[inline(always)]
+fn inlined<F>(f: F) -> F {
+    f
+}
+
 /// Sample planes per block: u_x, u_y, u_z, fill, ρ.
 const SAMPLE_PLANES: usize = 5;
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;

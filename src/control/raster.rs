@@ -202,6 +202,74 @@ pub fn scatter_row_scalar(k: &ControlKernel, p: RowParticle, e: &Emitter, attrac
     }
 }
 
+/// `e^x` per lane, branch-free (Cody–Waite reduction by `ln 2`, degree-7
+/// Taylor polynomial on `|r| ≤ ln 2 / 2`, relative error below 2e-7 against
+/// `f32::exp`); `x` is clamped to `[−87.3, 88]`, so very negative `x` give
+/// about 1e-38 instead of 0 (a blend factor `1 − e^x` of 1 either way).
+#[inline(always)]
+pub fn exp_row(x: &[f32; BLOCK]) -> [f32; BLOCK] {
+    let mut out = [0.0f32; BLOCK];
+    for l in 0..BLOCK {
+        let x = x[l].clamp(-87.3, 88.0);
+        // round to nearest through the 1.5·2²³ shift (vectorises, unlike `round`)
+        let n = (x * std::f32::consts::LOG2_E + 12_582_912.0) - 12_582_912.0;
+        let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+        let mut p = 1.0 / 5040.0;
+        for c in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0] {
+            p = p * r + c;
+        }
+        out[l] = p * f32::from_bits(((n as i32 + 127) << 23) as u32);
+    }
+    out
+}
+
+/// The velocity part of eqs. 6, 7, 9 (one set, no attraction) over one
+/// block row: per lane `k = 1 − exp(−w_v χ span)` and `Δv = k (v_χ − v_ref)`
+/// with `v_χ = Σ ω v / χ` and `v_ref` = `ṽ_f = Σ ω ṽ / χ` (detail-preserving)
+/// or `v(e)` (direct), detail-preserving pushes dropped where the element is
+/// already at or past the control velocity; lanes with `χ ≤ 0` or no fill
+/// get nothing. `acc` is a [`scatter_row`] accumulator, `v_e` and `fill` the
+/// row's samples; returns `[Δv_x, Δv_y, Δv_z, k]`. The scalar twin is
+/// [`super::forces::element_change`] (with `w_a = 0`), per cell.
+#[inline(always)]
+pub fn velocity_change_row(
+    acc: &ScatterAcc,
+    v_e: [&[f32; BLOCK]; 3],
+    fill: &[f32; BLOCK],
+    detail: bool,
+    w_v: f32,
+    span: f32,
+) -> [[f32; BLOCK]; 4] {
+    let mut arg = [0.0f32; BLOCK];
+    for l in 0..BLOCK {
+        arg[l] = -(w_v * acc[0][l] * span);
+    }
+    let e = exp_row(&arg);
+    let mut out = [[0.0f32; BLOCK]; 4];
+    for l in 0..BLOCK {
+        let chi = acc[0][l];
+        // NaN-rejecting like the scalar form: only lanes with χ > 0 and fill > 0
+        let on = chi > 0.0 && fill[l] > 0.0;
+        let inv = 1.0 / if on { chi } else { 1.0 };
+        let k = 1.0 - e[l];
+        let mut dv = [0.0f32; 3];
+        let (mut m2, mut room) = (0.0f32, 0.0f32);
+        for a in 0..3 {
+            let vp = acc[1 + a][l] * inv;
+            let v_ref = if detail { acc[4 + a][l] * inv } else { v_e[a][l] };
+            dv[a] = k * (vp - v_ref);
+            m2 += dv[a] * dv[a];
+            room += (vp - v_e[a][l]) * dv[a];
+        }
+        let keep = on && !(detail && m2 > 0.0 && room <= 0.0);
+        for a in 0..3 {
+            out[a][l] = if keep { dv[a] } else { 0.0 };
+        }
+        out[3][l] = if on { k } else { 0.0 };
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,6 +332,81 @@ mod tests {
             }
         }
         assert!(skipped > 10_000 && reached > 10_000, "{skipped} {reached}");
+    }
+
+    #[test]
+    fn exp_row_matches_exp() {
+        let mut r = Rng(5);
+        for _ in 0..2000 {
+            let x: [f32; BLOCK] = std::array::from_fn(|_| -90.0 + 180.0 * r.f());
+            let e = exp_row(&x);
+            for l in 0..BLOCK {
+                let want = x[l].clamp(-87.3, 88.0).exp();
+                assert!((e[l] - want).abs() <= 2e-7 * want, "exp({}) = {} vs {want}", x[l], e[l]);
+            }
+        }
+    }
+
+    /// The row form of eqs. 6, 7, 9 equals the per-cell `element_change`.
+    #[test]
+    fn velocity_change_row_equals_element_change() {
+        use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
+        let mut r = Rng(9);
+        for case in 0..3000 {
+            let acc: ScatterAcc = std::array::from_fn(|c| {
+                std::array::from_fn(|l| match c {
+                    0 if l == 3 => 0.0,
+                    0 if l == 5 => f32::NAN,
+                    0 => 2.0 * r.f() * r.f(),
+                    _ => r.f() - 0.5,
+                })
+            });
+            let v_e: [[f32; BLOCK]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| 0.4 * (r.f() - 0.5)));
+            let fill: [f32; BLOCK] = std::array::from_fn(|l| if l == 6 { 0.0 } else { r.f() });
+            let w_v = [1e-4, 0.02, 0.6, 1e6][case % 4];
+            let detail = case % 2 == 0;
+            let mode = if detail {
+                ControlMode::DetailPreserving
+            } else {
+                ControlMode::Direct
+            };
+            let got = velocity_change_row(&acc, [&v_e[0], &v_e[1], &v_e[2]], &fill, detail, w_v, 32.0);
+            for l in 0..BLOCK {
+                let sums = Sums {
+                    chi: acc[0][l],
+                    v: [acc[1][l], acc[2][l], acc[3][l]],
+                    t: [acc[4][l], acc[5][l], acc[6][l]],
+                    a: [0.0; 3],
+                };
+                let want = if fill[l] > 0.0 {
+                    element_change(
+                        &sums,
+                        [v_e[0][l], v_e[1][l], v_e[2][l]],
+                        mode,
+                        SetForce { w_a: 0.0, w_v },
+                        32.0,
+                        0.05,
+                    )
+                } else {
+                    Default::default()
+                };
+                let tol = |x: f32| 1e-6 * (1.0 + x.abs());
+                assert!(
+                    (got[3][l] - want.k).abs() <= tol(want.k),
+                    "case {case} lane {l}: k {} vs {}",
+                    got[3][l],
+                    want.k
+                );
+                for a in 0..3 {
+                    assert!(
+                        (got[a][l] - want.dv[a]).abs() <= tol(want.dv[a]),
+                        "case {case} lane {l} axis {a}: {} vs {}",
+                        got[a][l],
+                        want.dv[a]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -28,8 +28,11 @@ impl LbmControl {
                 continue;
             }
             let n = set.len();
-            self.partial.clear();
-            self.partial.resize(bins.items.len(), [0.0; 4]);
+            // Entries of wet blocks are all written below and only those are read:
+            // grown, never cleared.
+            if self.partial.len() < bins.items.len() {
+                self.partial.resize(bins.items.len(), [0.0; 4]);
+            }
             let out = SyncPtr(self.partial.as_mut_ptr());
             let (k, sample, rows, active, wet) = (*set.kernel(), &self.sample, &self.rows, &self.active, &self.wet);
             let (nb, reject) = (self.nb, self.config.early_reject);
@@ -48,21 +51,31 @@ impl LbmControl {
                             debug_assert!(!is_empty(&bins.boxes[i]));
                             let p = [x[i], y[i], z[i]];
                             let mut acc = [[0.0f32; BLOCK]; 4];
-                            let mut row = |r: usize, rp: RowParticle| {
-                                if mask >> r & 1 == 0 {
-                                    return; // no liquid in the row
-                                }
-                                let lane = |pl: usize| -> &[f32; BLOCK] {
-                                    s[pl * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
-                                };
-                                let rs = RowSample {
-                                    u: [lane(0), lane(1), lane(2)],
-                                    fill: lane(3),
-                                };
-                                gather_row(&k, rp, &rs, &mut acc);
-                            };
+                            // inlined, so the row kernel is compiled with the caller's AVX2
+                            let mut row = super::inlined(
+                                #[inline(always)]
+                                |r: usize, rp: RowParticle| {
+                                    if mask >> r & 1 == 0 {
+                                        return; // no liquid in the row
+                                    }
+                                    let lane = |pl: usize| -> &[f32; BLOCK] {
+                                        s[pl * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
+                                    };
+                                    let rs = RowSample {
+                                        u: [lane(0), lane(1), lane(2)],
+                                        fill: lane(3),
+                                    };
+                                    gather_row(&k, rp, &rs, &mut acc);
+                                },
+                            );
                             if reject {
-                                reach_rows(&k, p, o, |r, rp, _, _| row(r, rp));
+                                reach_rows(
+                                    &k,
+                                    p,
+                                    o,
+                                    #[inline(always)]
+                                    |r, rp, _, _| row(r, rp),
+                                );
                             } else {
                                 for r in 0..BLOCK * BLOCK {
                                     let dy = (o[1] + r % BLOCK) as f32 + 0.5 - p[1];

@@ -12,21 +12,34 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::{avx2, LbmControl, SyncPtr, SLOT};
-use crate::control::forces::{element_change, Combined, SetForce, Sums};
-use crate::control::raster::{reach_rows, scatter_row, Emitter, RowParticle, ScatterAcc, BLOCK, BLOCK_CELLS};
+use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
+use crate::control::raster::{
+    reach_rows, scatter_row, velocity_change_row, Emitter, RowParticle, ScatterAcc, BLOCK, BLOCK_CELLS,
+};
 use crate::lbm::LbmSolver;
 use crate::par::Par;
 
-/// What one block's cells collect over the sets.
-#[derive(Clone, Copy, Default)]
-struct Cell {
-    comb: Combined,
-    /// χ summed over the sets, and over the attracting sets.
-    chi_all: f32,
-    chi_att: f32,
-    /// Σ ω ṽ over the sets (for the high-pass measure).
-    t_all: [f32; 3],
+/// What one block row's cells collect over the sets, one lane per cell:
+/// the [`Combined`](crate::control::forces::Combined) change (Δv, Δa, k), χ summed over the sets and over the
+/// attracting sets, and Σ ω ṽ over the sets (for the high-pass measure).
+#[derive(Clone, Copy)]
+struct RowCells {
+    dv: [[f32; BLOCK]; 3],
+    da: [[f32; BLOCK]; 3],
+    k: [f32; BLOCK],
+    chi_all: [f32; BLOCK],
+    chi_att: [f32; BLOCK],
+    t_all: [[f32; BLOCK]; 3],
 }
+
+const EMPTY_ROW: RowCells = RowCells {
+    dv: [[0.0; BLOCK]; 3],
+    da: [[0.0; BLOCK]; 3],
+    k: [0.0; BLOCK],
+    chi_all: [0.0; BLOCK],
+    chi_att: [0.0; BLOCK],
+    t_all: [[0.0; BLOCK]; 3],
+};
 
 impl LbmControl {
     pub(super) fn scatter(&mut self, lbm: &mut LbmSolver, par: &Par) {
@@ -91,8 +104,11 @@ impl LbmControl {
                     }
                     let sample = &this.sample[s_idx * SLOT..][..SLOT];
                     let liquid_rows = || (0..BLOCK * BLOCK).filter(move |r| mask >> r & 1 == 1);
-                    let mut cells = [Cell::default(); BLOCK_CELLS];
+                    let mut cells = [EMPTY_ROW; BLOCK * BLOCK];
                     let mut acc: [ScatterAcc; BLOCK * BLOCK] = [[[0.0; BLOCK]; 10]; BLOCK * BLOCK];
+                    let lane = |p: usize, r: usize| -> &[f32; BLOCK] {
+                        sample[p * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
+                    };
                     for (set, bins) in this.sets.iter().zip(&this.bins) {
                         if !bins.active {
                             continue;
@@ -122,16 +138,26 @@ impl LbmControl {
                                 dz: 0.0,
                             };
                             let attract = attract && e.alpha > 0.0;
-                            let mut row = |r: usize, rp: RowParticle, dy: f32, dz: f32| {
-                                if mask >> r & 1 == 0 {
-                                    return; // no liquid in the row
-                                }
-                                e.dy = dy;
-                                e.dz = dz;
-                                scatter_row(&k, rp, &e, attract, &mut acc[r]);
-                            };
+                            // inlined, so the row kernel is compiled with the caller's AVX2
+                            let mut row = super::inlined(
+                                #[inline(always)]
+                                |r: usize, rp: RowParticle, dy: f32, dz: f32| {
+                                    if mask >> r & 1 == 0 {
+                                        return; // no liquid in the row
+                                    }
+                                    e.dy = dy;
+                                    e.dz = dz;
+                                    scatter_row(&k, rp, &e, attract, &mut acc[r]);
+                                },
+                            );
                             if this.config.early_reject {
-                                reach_rows(&k, p, o, &mut row);
+                                reach_rows(
+                                    &k,
+                                    p,
+                                    o,
+                                    #[inline(always)]
+                                    |r, rp, dy, dz| row(r, rp, dy, dz),
+                                );
                             } else {
                                 for r in 0..BLOCK * BLOCK {
                                     let dy = p[1] - ((o[1] + r % BLOCK) as f32 + 0.5);
@@ -143,6 +169,34 @@ impl LbmControl {
                                     row(r, rp, dy, dz);
                                 }
                             }
+                        }
+                        let mode = this.config.mode;
+                        if force.w_a == 0.0 && force.w_v > 0.0 && mode != ControlMode::Off {
+                            // no attraction: eqs. 6, 7, 9 a row at a time
+                            let detail = mode == ControlMode::DetailPreserving;
+                            for r in liquid_rows() {
+                                let (a, fill) = (&acc[r], lane(3, r));
+                                let ch = velocity_change_row(
+                                    a,
+                                    [lane(0, r), lane(1, r), lane(2, r)],
+                                    fill,
+                                    detail,
+                                    force.w_v,
+                                    span,
+                                );
+                                let cell = &mut cells[r];
+                                for l in 0..BLOCK {
+                                    // the lanes the kernel controls (χ > 0, fill > 0)
+                                    let on = a[0][l] > 0.0 && fill[l] > 0.0;
+                                    for q in 0..3 {
+                                        cell.dv[q][l] += ch[q][l];
+                                        cell.t_all[q][l] += if on { a[4 + q][l] } else { 0.0 };
+                                    }
+                                    cell.k[l] += ch[3][l];
+                                    cell.chi_all[l] += if on { a[0][l] } else { 0.0 };
+                                }
+                            }
+                            continue;
                         }
                         for r in liquid_rows() {
                             let a = &acc[r];
@@ -168,14 +222,16 @@ impl LbmControl {
                                     span,
                                     this.config.attraction_speed,
                                 );
-                                let cell = &mut cells[c];
-                                cell.comb.add(&ch);
-                                cell.chi_all += chi;
+                                let cell = &mut cells[r];
                                 for q in 0..3 {
-                                    cell.t_all[q] += sums.t[q];
+                                    cell.dv[q][l] += ch.dv[q];
+                                    cell.da[q][l] += ch.da[q];
+                                    cell.t_all[q][l] += sums.t[q];
                                 }
+                                cell.k[l] += ch.k;
+                                cell.chi_all[l] += chi;
                                 if force.w_a > 0.0 {
-                                    cell.chi_att += chi;
+                                    cell.chi_att[l] += chi;
                                 }
                             }
                         }
@@ -189,39 +245,43 @@ impl LbmControl {
                             if !liquid && held >> r & 1 == 0 {
                                 continue; // a row without liquid that holds gravity already
                             }
-                            for l in 0..BLOCK.min(this.size[0] - o[0]) {
-                                let idx = d.interior(o[0] + l, o[1] + ly, o[2] + lz);
-                                if !liquid {
+                            // the row's cells are consecutive in the planes
+                            let (idx0, nl) = (d.interior(o[0], o[1] + ly, o[2] + lz), BLOCK.min(this.size[0] - o[0]));
+                            let mut f = g.map(|x| [x; BLOCK]);
+                            if liquid {
+                                let cell = &cells[r];
+                                let (rho, fill) = (lane(4, r), lane(3, r));
+                                let fade = this.config.fade_gravity;
+                                let mut e2 = [0.0f32; BLOCK];
+                                for l in 0..BLOCK {
+                                    // `Combined::total` (a convex blend), then ρ Δv / N + g (faded where asked)
+                                    let k = cell.k[l];
+                                    let sc = if k > 1.0 { 1.0 / k } else { 1.0 };
+                                    let keep = if fade { 1.0 - cell.chi_att[l].min(1.0) } else { 1.0 };
                                     for a in 0..3 {
-                                        // SAFETY: each block's cells are written by this block's item only.
-                                        unsafe { *fp[a].get().add(idx) = g[a] };
+                                        let total = cell.dv[a][l] * sc + cell.da[a][l];
+                                        f[a][l] = rho[l] * total * per_step + g[a] * keep;
                                     }
-                                    continue;
-                                }
-                                let c = l + BLOCK * r;
-                                let cell = &cells[c];
-                                let total = cell.comb.total();
-                                let rho = sample[4 * BLOCK_CELLS + c];
-                                let keep = if this.config.fade_gravity {
-                                    1.0 - cell.chi_att.min(1.0)
-                                } else {
-                                    1.0
-                                };
-                                for a in 0..3 {
-                                    let f = rho * total[a] * per_step + g[a] * keep;
-                                    // SAFETY: each block's cells are written by this block's item only.
-                                    unsafe { *fp[a].get().add(idx) = f };
-                                }
-                                let fill = sample[3 * BLOCK_CELLS + c];
-                                if this.config.measure && cell.chi_all > 0.0 && fill > 0.0 {
-                                    let mut e2 = 0.0f32;
+                                    let chi = if cell.chi_all[l] > 0.0 { cell.chi_all[l] } else { 1.0 };
                                     for q in 0..3 {
-                                        let hp = sample[q * BLOCK_CELLS + c] - cell.t_all[q] / cell.chi_all;
-                                        e2 += hp * hp;
+                                        let hp = lane(q, r)[l] - cell.t_all[q][l] / chi;
+                                        e2[l] += hp * hp;
                                     }
-                                    energy += 0.5 * (fill * e2) as f64;
-                                    controlled += 1.0;
                                 }
+                                if this.config.measure {
+                                    for l in 0..nl {
+                                        if cell.chi_all[l] > 0.0 && fill[l] > 0.0 {
+                                            energy += 0.5 * (fill[l] * e2[l]) as f64;
+                                            controlled += 1.0;
+                                        }
+                                    }
+                                }
+                            }
+                            for (a, fa) in f.iter().enumerate() {
+                                // SAFETY: idx0..idx0 + nl are interior cells of this block's row;
+                                // each block's cells are written by this block's item only.
+                                let out = unsafe { std::slice::from_raw_parts_mut(fp[a].get().add(idx0), nl) };
+                                out.copy_from_slice(&fa[..nl]);
                             }
                         }
                     }
