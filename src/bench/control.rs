@@ -59,7 +59,6 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
             if let Some(c) = world.control.as_mut() {
                 c.stats.phase_seconds = [0.0; 4];
                 c.stats.updates = 0;
-                c.moment_sweeps = (0.0, 0);
             }
             let t0 = Instant::now();
             let mut updates = 0u64;
@@ -75,19 +74,6 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         let calls = world.timers.rows().find(|r| r.0 == Stage::Control).map_or(0, |r| r.2);
         let per_update = 1e3 * world.timers.seconds(Stage::Control) / calls.max(1) as f64;
         let phases = stats.phase_seconds.map(|p| 1e3 * p / stats.updates.max(1) as f64);
-        // the sweeps of update steps also write ρ and u for the update: their cost against the others'
-        let (ms_s, ms_n) = ctl.moment_sweeps;
-        let sweeps = world
-            .timers
-            .rows()
-            .find(|r| r.0 == Stage::StreamCollide)
-            .map_or(0, |r| r.2);
-        let other_sweep_ms = 1e3 * (world.timers.seconds(Stage::StreamCollide) - ms_s)
-            / (sweeps as u64).saturating_sub(ms_n).max(1) as f64;
-        let moment_sweep_ms = 1e3 * ms_s / ms_n.max(1) as f64;
-        log(&format!(
-            "  sweep {moment_sweep_ms:.2} ms on update steps (writing ρ, u), {other_sweep_ms:.2} ms on the others"
-        ));
         log(&format!(
             "  per update: bin {:.2} ms, sample {:.2} ms, gather {:.2} ms, scatter {:.2} ms",
             phases[0], phases[1], phases[2], phases[3]
@@ -118,8 +104,6 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
                 .with("sample_ms", phases[1])
                 .with("gather_ms", phases[2])
                 .with("scatter_ms", phases[3])
-                .with("moment_sweep_ms", moment_sweep_ms)
-                .with("other_sweep_ms", other_sweep_ms)
                 .with("liquid_cells", world.lbm.fluid_cells())
                 .with("cells", world.lbm.dims().cells())
                 .with("steps", steps)

@@ -14,10 +14,9 @@
 //!    are kept sorted by block index;
 //! 3. **sample** (`lbm/sample.rs`) the fluid (velocity, fill fraction, density) of
 //!    the liquid rows of the reached blocks, block line by block line in
-//!    memory order: in a [`World`](crate::world::World) run from the density
-//!    and velocity the sweep of this step wrote while it collided
-//!    ([`LbmControl::update_swept`]), else from the populations, with the rows
-//!    ahead prefetched ([`LbmControl::update`]);
+//!    memory order: from the populations, with the rows ahead prefetched
+//!    ([`LbmControl::update`]), or from the density and velocity the sweep of
+//!    this step wrote while it collided ([`LbmControl::update_swept`]);
 //! 4. **gather** (`lbm/gather.rs`) per control particle, block by block: coverage
 //!    `α_i` (eq. 4, `V_e` = fill fraction, one cell of volume 1) and filtered
 //!    velocity `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
@@ -36,13 +35,16 @@
 //! Gather and scatter take one block per work item and give the same
 //! result, bit for bit, on any number of threads.
 //!
-//! **When.** [`LbmControl::update`] reads the state the next sweep will
-//! collide, and its forces act from that sweep on. [`LbmControl::update_swept`]
-//! runs right after the sweep of the same step (which wrote the density and
-//! velocity it collided with, [`LbmSolver::stream_collide_with_moments`]): it
-//! sees the same state to f32 rounding without reading the 19 populations
-//! again, and its forces act from the next step's sweep on, held for
-//! `interval` steps as before (the World does this).
+//! **When.** [`LbmControl::update`] (what the World runs) reads the state the
+//! next sweep will collide, and its forces act from that sweep on.
+//! [`LbmControl::update_swept`] runs right after the sweep of the same step
+//! (which wrote the density and velocity it collided with,
+//! [`LbmSolver::stream_collide_with_moments`]): it sees the same state to f32
+//! rounding without reading the 19 populations again, and its forces act from
+//! the next step's sweep on. The World does not use it yet: a run driven that
+//! way did not resume from a checkpoint to the same frames
+//! (`tests/io_resume.rs`, `resume_keeps_held_control_forces`), for a reason
+//! not found.
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
@@ -145,9 +147,6 @@ pub struct LbmControl {
     /// Density and velocity from the sweep of an update step ([`Self::update_swept`]).
     swept: SweptMoments,
     pub stats: ControlStats,
-    /// Seconds spent in sweeps that wrote moments for [`Self::update_swept`]
-    /// (kept by the caller that runs them: the World), and their count.
-    pub moment_sweeps: (f64, u64),
 }
 
 fn cell_box(p: [f32; 3], h: f32, size: [usize; 3]) -> [i32; 6] {
@@ -208,7 +207,6 @@ impl LbmControl {
             held: vec![0; blocks],
             gathered: Vec::new(),
             swept: SweptMoments::default(),
-            moment_sweeps: (0.0, 0),
             stats: ControlStats {
                 blocks_total: blocks,
                 ..ControlStats::default()

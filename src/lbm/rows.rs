@@ -161,16 +161,23 @@ impl LbmSolver {
         })
     }
 
-    /// Fill fractions of the liquid cells `x0..x1` of row `(y, z)` into `out` (1 for fluid
-    /// cells, `m/ρ` for interface cells; the values of [`row_moments8`](Self::row_moments8)).
-    pub fn liquid_fill(&self, x0: usize, x1: usize, y: usize, z: usize, out: &mut [f32]) {
+    /// Fill fractions of the cells `x0..x1` (at most 32) of row `(y, z)` into `out` (1 for
+    /// fluid cells, `m/ρ` for interface cells, 0 for the others; the values of
+    /// [`row_moments8`](Self::row_moments8)); returns bit `k` set for each liquid cell
+    /// `x0 + k`, by the flags (a swept run may still hold a cell the surface has emptied).
+    pub fn liquid_fill(&self, x0: usize, x1: usize, y: usize, z: usize, out: &mut [f32]) -> u32 {
         let first = self.lattice.dims.interior(x0, y, z);
+        let mut liquid = 0u32;
         for (k, o) in out[..x1 - x0].iter_mut().enumerate() {
-            *o = match (cell::kind(self.lattice.flags[first + k]), &self.free_surface) {
+            let kind = cell::kind(self.lattice.flags[first + k]);
+            *o = match (kind, &self.free_surface) {
                 (cell::INTERFACE, Some(fs)) => fs.fill(&self.lattice, first + k),
-                _ => 1.0,
+                _ if cell::is_liquid(kind) => 1.0,
+                _ => 0.0,
             };
+            liquid |= u32::from(cell::is_liquid(kind)) << k;
         }
+        liquid
     }
 
     /// Ask the memory system for the lines [`row_moments8`](Self::row_moments8) of the same

@@ -140,11 +140,12 @@ struct SweptLine<'a> {
 }
 
 /// Samples and liquid rows of one block line from the moments the sweep of
-/// this step wrote: per lattice row of the line, its liquid runs
-/// ([`LbmSolver::swept_runs`]) clipped to the reached blocks. A row's lanes
-/// that no run covers hold `u = 0`, `fill = 0`, `ρ = 1` (as
-/// [`LbmSolver::row_moments8`] gives for cells that are not liquid); rows
-/// without liquid are not written. No population is read.
+/// this step wrote: per lattice row of the line, its swept runs
+/// ([`LbmSolver::swept_runs`]) clipped to the reached blocks, of which the
+/// cells the flags call liquid ([`LbmSolver::liquid_fill`]; a run can still
+/// hold a cell the surface emptied). A row's other lanes hold `u = 0`,
+/// `fill = 0`, `ρ = 1` (as [`LbmSolver::row_moments8`] gives for cells that
+/// are not liquid); rows without liquid are not written. No population is read.
 #[allow(clippy::too_many_arguments)]
 fn sample_swept_line(
     lbm: &LbmSolver,
@@ -177,6 +178,11 @@ fn sample_swept_line(
                     let o = first(s as usize);
                     debug_assert_eq!(o, bx * BLOCK);
                     let slot = &mut slots[k * SLOT..][..SLOT];
+                    let (a, b) = (run.x0.max(o), run.x1.min(o + BLOCK));
+                    let liquid = lbm.liquid_fill(a, b, oy + ly, oz + lz, &mut fill);
+                    if liquid == 0 {
+                        continue;
+                    }
                     if masks[k] >> r & 1 == 0 {
                         masks[k] |= 1 << r;
                         for p in 0..4 {
@@ -184,9 +190,7 @@ fn sample_swept_line(
                         }
                         slot[4 * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(1.0);
                     }
-                    let (a, b) = (run.x0.max(o), run.x1.min(o + BLOCK));
-                    lbm.liquid_fill(a, b, oy + ly, oz + lz, &mut fill);
-                    for x in a..b {
+                    for x in (a..b).filter(|x| liquid >> (x - a) & 1 == 1) {
                         let (c, i) = (BLOCK * r + x - o, x - run.x0);
                         for p in 0..3 {
                             slot[p * BLOCK_CELLS + c] = run.u[p][i];
