@@ -50,7 +50,8 @@
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
 //! per step, `w_a` in cells/step², `w_v` per step. Memory: the solver's
 //! force field (3 planes), plus the samples of reached blocks, the bins and
-//! the swept density and velocity (16 B per liquid cell); a run without
+//! the swept density and velocity (16 B per liquid cell, only for
+//! [`LbmControl::update_swept`]); a run without
 //! control sets builds none of it.
 
 use super::config::{ControlConfig, ControlStats};
