@@ -14,7 +14,9 @@
 //!    are kept sorted by block index;
 //! 3. **sample** (`lbm/sample.rs`) the fluid (velocity, fill fraction, density) of
 //!    the liquid rows of the reached blocks, block line by block line in
-//!    memory order, with the rows ahead prefetched;
+//!    memory order: from the populations, with the rows ahead prefetched
+//!    ([`LbmControl::update`]), or from the density and velocity the sweep of
+//!    this step wrote while it collided ([`LbmControl::update_swept`]);
 //! 4. **gather** (`lbm/gather.rs`) per control particle, block by block: coverage
 //!    `α_i` (eq. 4, `V_e` = fill fraction, one cell of volume 1) and filtered
 //!    velocity `ṽ_i = Σ V_e W v(e) / Σ V_e W` (§3.3, fill-weighted);
@@ -33,17 +35,30 @@
 //! Gather and scatter take one block per work item and give the same
 //! result, bit for bit, on any number of threads.
 //!
+//! **When.** [`LbmControl::update`] (what the World runs) reads the state the
+//! next sweep will collide, and its forces act from that sweep on.
+//! [`LbmControl::update_swept`] runs right after the sweep of the same step
+//! (which wrote the density and velocity it collided with,
+//! [`LbmSolver::stream_collide_with_moments`]): it sees the same state to f32
+//! rounding without reading the 19 populations again, and its forces act from
+//! the next step's sweep on. The World does not use it yet: a run driven that
+//! way did not resume from a checkpoint to the same frames
+//! (`tests/io_resume.rs`, `resume_keeps_held_control_forces`), for a reason
+//! not found.
+//!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
 //! per step, `w_a` in cells/step², `w_v` per step. Memory: the solver's
-//! force field (3 planes), plus the samples of reached blocks and the bins;
-//! a run without control sets builds none of it.
+//! force field (3 planes), plus the samples of reached blocks, the bins and
+//! the swept density and velocity (16 B per liquid cell, only for
+//! [`LbmControl::update_swept`]); a run without
+//! control sets builds none of it.
 
 use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
 use super::raster::{BLOCK, BLOCK_CELLS};
 use super::set::ControlSet;
-use crate::lbm::LbmSolver;
+use crate::lbm::{LbmSolver, SweptMoments};
 use crate::par::Par;
 
 mod checkpoint;
@@ -67,6 +82,14 @@ fn avx2<R>(f: impl FnOnce() -> R) -> R {
         None => f(),
     }
 }
+/// Identity that lets a closure carry `#[inline(always)]` (an attribute a
+/// closure may have as an argument, not in a `let`): a row closure left out of
+/// line would be compiled without the AVX2 of [`avx2`] around it.
+#[inline(always)]
+fn inlined<F>(f: F) -> F {
+    f
+}
+
 /// Sample planes per block: u_x, u_y, u_z, fill, ρ.
 const SAMPLE_PLANES: usize = 5;
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
@@ -122,6 +145,8 @@ pub struct LbmControl {
     /// Per bin entry: the gathered sums of its particle over its block.
     partial: Vec<[f32; 4]>,
     gathered: Vec<[f32; 4]>,
+    /// Density and velocity from the sweep of an update step ([`Self::update_swept`]).
+    swept: SweptMoments,
     pub stats: ControlStats,
 }
 
@@ -182,6 +207,7 @@ impl LbmControl {
             rows: Vec::new(),
             held: vec![0; blocks],
             gathered: Vec::new(),
+            swept: SweptMoments::default(),
             stats: ControlStats {
                 blocks_total: blocks,
                 ..ControlStats::default()
@@ -217,6 +243,14 @@ impl LbmControl {
             + (self.wet.capacity() + self.work.capacity() + self.lines.capacity() * 2) * 4
             + self.per_block.capacity() * 16
             + (self.held.capacity() + self.rows.capacity()) * 8
+            + self.swept.bytes()
+    }
+
+    /// Where the sweep of an update step writes the density and velocity
+    /// [`update_swept`](Self::update_swept) samples
+    /// ([`LbmSolver::stream_collide_with_moments`]).
+    pub fn swept_mut(&mut self) -> &mut SweptMoments {
+        &mut self.swept
     }
 
     fn block_coords(&self, b: usize) -> [usize; 3] {
@@ -227,13 +261,29 @@ impl LbmControl {
         ]
     }
 
-    /// Recompute the control forces for the solver's current step (see the module docs).
+    /// Recompute the control forces for the solver's current step (see the
+    /// module docs), sampling the populations before the step's sweep.
     pub fn update(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        self.update_from(lbm, par, false);
+    }
+
+    /// [`update`](Self::update) right after the sweep of the solver's current
+    /// step, sampling the density and velocity that sweep wrote into
+    /// [`swept_mut`](Self::swept_mut) (see the module docs, "When").
+    ///
+    /// # Panics
+    /// When this step's sweep did not write them.
+    pub fn update_swept(&mut self, lbm: &mut LbmSolver, par: &Par) {
+        assert_eq!(self.swept.time(), Some(lbm.time()), "moments of this step's sweep");
+        self.update_from(lbm, par, true);
+    }
+
+    fn update_from(&mut self, lbm: &mut LbmSolver, par: &Par, swept: bool) {
         let t = lbm.time() as f64;
         let t0 = std::time::Instant::now();
         self.bin(t);
         let t1 = std::time::Instant::now();
-        self.sample(lbm, par);
+        self.sample(lbm, par, swept);
         let t2 = std::time::Instant::now();
         self.gather(par);
         let t3 = std::time::Instant::now();
