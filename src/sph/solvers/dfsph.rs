@@ -106,26 +106,28 @@ impl PressureSolver for Dfsph {
     }
 
     fn before_forces(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, stats: &mut SolveStats) {
-        factor(p, ctx.lists, ctx.volume, ctx.radius, ctx.par);
         if !self.config.divergence {
+            factor(p, ctx.lists, ctx.volume, ctx.radius, ctx.par);
             return;
         }
         let c = self.config;
         let dt = ctx.dt;
         let n = p.len().max(1) as f64;
-        // κ_V is stored as κ_V·dt (an impulse), so a changed dt rescales it.
-        let mut err = predict(p, ctx, Mode::Divergence, dt) / n;
-        if c.warm_start > 0.0 {
-            warm(p, Attr::KappaV, c.warm_start / dt);
+        // the first pass also computes α; with a warm start it sets the
+        // stiffness to half the previous κ_V where compressed. κ_V is stored
+        // as κ_V·dt (an impulse), so a changed dt rescales it.
+        let warm = (c.warm_start > 0.0).then_some((Attr::KappaV, c.warm_start / dt));
+        let mut err = predict(p, ctx, Mode::Divergence, dt, First { factor: true, warm }) / n;
+        if warm.is_some() {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
-            err = predict(p, ctx, Mode::Divergence, dt) / n;
+            err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
         } else {
             p.attr_mut(Attr::KappaV).fill(0.0);
         }
         let mut it = 0;
         while (err * dt as f64 > c.max_divergence_error || it < 1) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
-            err = predict(p, ctx, Mode::Divergence, dt) / n;
+            err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
             it += 1;
         }
         for k in p.attr_mut(Attr::KappaV) {
@@ -140,18 +142,18 @@ impl PressureSolver for Dfsph {
         let dt = ctx.dt;
         self.dt = dt;
         let n = p.len().max(1) as f64;
-        let mut err = predict(p, ctx, Mode::Density, dt) / n;
-        if c.warm_start > 0.0 {
-            warm(p, Attr::Kappa, c.warm_start);
+        let warm = (c.warm_start > 0.0).then_some((Attr::Kappa, c.warm_start));
+        let mut err = predict(p, ctx, Mode::Density, dt, First { factor: false, warm }) / n;
+        if warm.is_some() {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
-            err = predict(p, ctx, Mode::Density, dt) / n;
+            err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
         } else {
             p.attr_mut(Attr::Kappa).fill(0.0);
         }
         let mut it = 0;
         while (err > c.max_density_error || it < c.min_iterations) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
-            err = predict(p, ctx, Mode::Density, dt) / n;
+            err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
             it += 1;
         }
         stats.iterations = it;
@@ -169,34 +171,52 @@ impl PressureSolver for Dfsph {
     }
 }
 
-/// Start a solve from `share ×` the stored stiffness where the particle is
-/// compressed now (Predicted > 0), and reset the accumulator.
-fn warm(p: &mut Particles, acc: Attr, share: f32) {
-    let (_, mut extra) = p.split_mut();
-    let kap = extra[acc as usize].take().unwrap();
-    let pred = extra[Attr::Predicted as usize].take().unwrap();
-    let stiff = extra[Attr::Stiffness as usize].take().unwrap();
-    for ((s, k), &b) in stiff.iter_mut().zip(kap.iter_mut()).zip(pred.iter()) {
-        *s = if b > 0.0 { share * *k } else { 0.0 };
-        *k = 0.0;
-    }
+/// What the first prediction of a solve does besides predicting.
+#[derive(Clone, Copy)]
+struct First {
+    /// Compute the factor α of every particle first (in the same pass).
+    factor: bool,
+    /// Warm start: the stiffness is `share ×` the accumulator `acc` where the
+    /// particle is compressed now (prediction > 0), else 0; `acc` is reset.
+    warm: Option<(Attr, f32)>,
 }
 
-/// The factor α of every particle.
+impl First {
+    const NONE: First = First {
+        factor: false,
+        warm: None,
+    };
+}
+
+/// The factor α of every particle (when the divergence solve, which computes
+/// it in its first pass, is off).
 fn factor(p: &mut Particles, lists: &NeighbourLists, volume: f32, radius: f32, par: &Par) {
     let eps = 1e-6 / (radius * radius);
     let out = Out::new(p.attr_mut(Attr::Factor));
     for_chunks(par, lists, |_, ch| {
         // SAFETY: chunks cover disjoint particle ranges.
         let a = unsafe { out.range(ch.begin..ch.end) };
-        for (k, a) in a.iter_mut().enumerate() {
-            let (s0, s1, s2, sq) = (ch.gsx[k], ch.gsy[k], ch.gsz[k], ch.gsq[k]);
-            let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
-            let (t0, t1, t2) = (volume * s0 + b0, volume * s1 + b1, volume * s2 + b2);
-            let d = t0 * t0 + t1 * t1 + t2 * t2 + volume * volume * sq;
-            *a = if d > eps { -1.0 / d } else { 0.0 };
-        }
+        factor_rows(ch, 0, a, volume, eps);
     });
+}
+
+/// α of the chunk's particles `k0..k0 + a.len()` into `a`.
+#[inline(always)]
+fn factor_rows(ch: &Chunk, k0: usize, a: &mut [f32], volume: f32, eps: f32) {
+    let n = a.len();
+    let r = k0..k0 + n;
+    let (s0, s1, s2, sq) = (
+        &ch.gsx[r.clone()],
+        &ch.gsy[r.clone()],
+        &ch.gsz[r.clone()],
+        &ch.gsq[r.clone()],
+    );
+    let (b0, b1, b2) = (&ch.bsx[r.clone()], &ch.bsy[r.clone()], &ch.bsz[r]);
+    for k in 0..n {
+        let (t0, t1, t2) = (volume * s0[k] + b0[k], volume * s1[k] + b1[k], volume * s2[k] + b2[k]);
+        let d = t0 * t0 + t1 * t1 + t2 * t2 + volume * volume * sq[k];
+        a[k] = if d > eps { -1.0 / d } else { 0.0 };
+    }
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -205,18 +225,28 @@ enum Mode {
     Divergence,
 }
 
+/// Rows per block of a Jacobi pass: the pair sums of a block's particles are
+/// taken first (one SIMD row body each), then the per-particle updates run
+/// over the block as one loop the compiler vectorises across particles.
+const BLOCK: usize = 64;
+
 /// Predicted error per particle into `Predicted`, stiffness into `Stiffness`;
 /// returns the sum of the errors.
-fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32) -> f64 {
+fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32, first: First) -> f64 {
     let (core, mut extra) = p.split_mut();
     let [_, _, _, vx, vy, vz, _, _, _, rho] = core;
     let (vx, vy, vz, rho) = (&*vx, &*vy, &*vz, &*rho);
-    let alpha = &*extra[Attr::Factor as usize].take().unwrap();
+    let oalpha = Out::new(extra[Attr::Factor as usize].take().unwrap());
     let opred = Out::new(extra[Attr::Predicted as usize].take().unwrap());
     let ostiff = Out::new(extra[Attr::Stiffness as usize].take().unwrap());
+    let (oacc, share) = match first.warm {
+        Some((acc, share)) => (Some(Out::new(extra[acc as usize].take().unwrap())), share),
+        None => (None, 0.0),
+    };
     let mut sums = PerChunk::new(0.0f64);
     let osum = sums.out();
     let (volume, inv_rho0) = (ctx.volume, 1.0 / ctx.rho0);
+    let eps = 1e-6 / (ctx.radius * ctx.radius);
     let scale = match mode {
         Mode::Density => 1.0 / (dt * dt),
         Mode::Divergence => 1.0 / dt,
@@ -224,35 +254,87 @@ fn predict(p: &mut Particles, ctx: &SolveCtx<'_>, mode: Mode, dt: f32) -> f64 {
     let simd = V4::try_new();
     assert_eq!(ctx.lists.particles(), vx.len(), "neighbour lists of other particles");
     for_chunks(ctx.par, ctx.lists, |ci, ch| {
-        // SAFETY: chunks cover disjoint particle ranges.
-        let (pred, stiff) = unsafe { (opred.range(ch.begin..ch.end), ostiff.range(ch.begin..ch.end)) };
-        // the particle loop, expanded once per body of the pair sum
+        // SAFETY: chunks cover disjoint particle ranges; each pass reads α,
+        // the accumulator and its outputs only at its own particles.
+        let (alpha, pred, stiff) = unsafe {
+            (
+                oalpha.range(ch.begin..ch.end),
+                opred.range(ch.begin..ch.end),
+                ostiff.range(ch.begin..ch.end),
+            )
+        };
+        // SAFETY: as above.
+        let mut acc = oacc.as_ref().map(|o| unsafe { o.range(ch.begin..ch.end) });
+        // the block loop, expanded once per body of the pair sum
         macro_rules! rows {
             ($div_of:expr) => {{
                 let div_of = $div_of;
+                let len = ch.end - ch.begin;
+                let mut s = [0.0f32; BLOCK];
                 let mut sum = 0.0f64;
-                for k in 0..ch.end - ch.begin {
-                    let i = ch.begin + k;
-                    let vi = [vx[i], vy[i], vz[i]];
-                    let fl = ch.fluid(k);
-                    let nf = fl.len();
-                    let s = div_of(row(ch, fl), vi);
-                    let nb = ch.boundary(k).len();
-                    let sb = vi[0] * ch.bsx[k] + vi[1] * ch.bsy[k] + vi[2] * ch.bsz[k];
-                    let div = volume * s + sb;
-                    let b = match mode {
-                        Mode::Density => (rho[i] * inv_rho0 + dt * div - 1.0).max(0.0),
-                        Mode::Divergence => {
-                            if nf + nb < MIN_NEIGHBOURS_DIVERGENCE {
-                                0.0
-                            } else {
-                                div.max(0.0)
+                let mut k0 = 0;
+                while k0 < len {
+                    let m = BLOCK.min(len - k0);
+                    let i0 = ch.begin + k0;
+                    for q in 0..m {
+                        let (i, fl) = (i0 + q, ch.fluid(k0 + q));
+                        // a free-surface particle's divergence is not used
+                        let surface = mode == Mode::Divergence
+                            && fl.len() + ch.boundary(k0 + q).len() < MIN_NEIGHBOURS_DIVERGENCE;
+                        s[q] = if surface {
+                            0.0
+                        } else {
+                            div_of(row(ch, fl), [vx[i], vy[i], vz[i]])
+                        };
+                    }
+                    let r = k0..k0 + m;
+                    let (al, pr, st) = (&mut alpha[r.clone()], &mut pred[r.clone()], &mut stiff[r.clone()]);
+                    if first.factor {
+                        factor_rows(ch, k0, al, volume, eps);
+                    }
+                    let v = (&vx[i0..i0 + m], &vy[i0..i0 + m], &vz[i0..i0 + m]);
+                    let bs = (&ch.bsx[r.clone()], &ch.bsy[r.clone()], &ch.bsz[r.clone()]);
+                    match mode {
+                        Mode::Density => {
+                            let rh = &rho[i0..i0 + m];
+                            for q in 0..m {
+                                let sb = v.0[q] * bs.0[q] + v.1[q] * bs.1[q] + v.2[q] * bs.2[q];
+                                let div = volume * s[q] + sb;
+                                pr[q] = (rh[q] * inv_rho0 + dt * div - 1.0).max(0.0);
                             }
                         }
-                    };
-                    pred[k] = b;
-                    stiff[k] = b * alpha[i] * scale;
-                    sum += b as f64;
+                        Mode::Divergence => {
+                            let (off, boff) = (&ch.off[k0..k0 + m + 1], &ch.boff[k0..k0 + m + 1]);
+                            for q in 0..m {
+                                let sb = v.0[q] * bs.0[q] + v.1[q] * bs.1[q] + v.2[q] * bs.2[q];
+                                let div = volume * s[q] + sb;
+                                let nn = (off[q + 1] - off[q]) + (boff[q + 1] - boff[q]);
+                                pr[q] = if (nn as usize) < MIN_NEIGHBOURS_DIVERGENCE {
+                                    0.0
+                                } else {
+                                    div.max(0.0)
+                                };
+                            }
+                        }
+                    }
+                    match acc.as_mut() {
+                        None => {
+                            for q in 0..m {
+                                st[q] = pr[q] * al[q] * scale;
+                            }
+                        }
+                        Some(acc) => {
+                            let ac = &mut acc[r];
+                            for q in 0..m {
+                                st[q] = if pr[q] > 0.0 { share * ac[q] } else { 0.0 };
+                                ac[q] = 0.0;
+                            }
+                        }
+                    }
+                    for &b in pr.iter() {
+                        sum += b as f64;
+                    }
+                    k0 += m;
                 }
                 sum
             }};
@@ -290,14 +372,31 @@ fn apply(p: &mut Particles, lists: &NeighbourLists, acc: Attr, volume: f32, dt: 
         macro_rules! rows {
             ($sum_of:expr) => {{
                 let sum_of = $sum_of;
-                for k in 0..ch.end - ch.begin {
-                    let ki = stiff[ch.begin + k];
-                    let [s0, s1, s2] = sum_of(row(ch, ch.fluid(k)), ki);
-                    let (b0, b1, b2) = (ch.bsx[k], ch.bsy[k], ch.bsz[k]);
-                    vx[k] += dt * (volume * s0 + ki * b0);
-                    vy[k] += dt * (volume * s1 + ki * b1);
-                    vz[k] += dt * (volume * s2 + ki * b2);
-                    acc[k] += ki;
+                let len = ch.end - ch.begin;
+                let (mut s0, mut s1, mut s2) = ([0.0f32; BLOCK], [0.0f32; BLOCK], [0.0f32; BLOCK]);
+                let mut k0 = 0;
+                while k0 < len {
+                    let m = BLOCK.min(len - k0);
+                    let ks = &stiff[ch.begin + k0..ch.begin + k0 + m];
+                    for q in 0..m {
+                        [s0[q], s1[q], s2[q]] = sum_of(row(ch, ch.fluid(k0 + q)), ks[q]);
+                    }
+                    let r = k0..k0 + m;
+                    let (b0, b1, b2) = (&ch.bsx[r.clone()], &ch.bsy[r.clone()], &ch.bsz[r.clone()]);
+                    let (vx, vy, vz, ac) = (
+                        &mut vx[r.clone()],
+                        &mut vy[r.clone()],
+                        &mut vz[r.clone()],
+                        &mut acc[r],
+                    );
+                    for q in 0..m {
+                        let ki = ks[q];
+                        vx[q] += dt * (volume * s0[q] + ki * b0[q]);
+                        vy[q] += dt * (volume * s1[q] + ki * b1[q]);
+                        vz[q] += dt * (volume * s2[q] + ki * b2[q]);
+                        ac[q] += ki;
+                    }
+                    k0 += m;
                 }
             }};
         }
