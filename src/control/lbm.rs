@@ -44,7 +44,12 @@
 //! the next step's sweep on. The World does not use it yet: a run driven that
 //! way did not resume from a checkpoint to the same frames
 //! (`tests/io_resume.rs`, `resume_keeps_held_control_forces`), for a reason
-//! not found.
+//! not found: the resumed run's density differs from the uninterrupted one's
+//! by 1–3 ulp (max 1.2e-7 at the first frame after the first update that
+//! follows the checkpoint, growing to 3.6e-7), while 1 and 2 threads, and
+//! runs with and without checkpoints, agree bit for bit. So some value the
+//! swept update uses depends, at rounding level, on state a checkpoint does
+//! not carry (the sweep's run structure, a buffer's old contents).
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
