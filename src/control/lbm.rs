@@ -49,7 +49,13 @@
 //! follows the checkpoint, growing to 3.6e-7), while 1 and 2 threads, and
 //! runs with and without checkpoints, agree bit for bit. So some value the
 //! swept update uses depends, at rounding level, on state a checkpoint does
-//! not carry (the sweep's run structure, a buffer's old contents).
+//! not carry. Reproduced in one process (the io_resume control scene, state
+//! saved at step 100 and restored into a fresh solver, update at step 128):
+//! the moments of the two sweeps agree bit for bit, yet 889 force values
+//! differ in their last bit, also when the populations-based update is called
+//! at the same point, and also when the restored control had run the same 100
+//! steps first. So the difference enters through what `restore_held` sets
+//! (the held rows are restored as whole blocks), not through the sample.
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
