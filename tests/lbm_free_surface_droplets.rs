@@ -197,3 +197,51 @@ fn a_surge_across_a_periodic_face_keeps_each_interface_cell_listed_once() {
     // the surface did cross the periodic face
     assert!(across > 100, "interface cells at the x face next to liquid: {across}");
 }
+
+/// A free surface restored from a saved state continues exactly as the run it
+/// was saved from (`LbmSolver::state` / `restore`): every step's fill
+/// fractions, masses and populations are bit-equal. Fill fractions used to be
+/// set again, in every step without conversions, for the cells that joined
+/// the surface in the last step with conversions, from that step's density:
+/// a restored run, which has no such cells, then drifted from the original
+/// by up to 0.5 % in φ from its first step on.
+#[test]
+fn a_restored_surface_continues_bit_for_bit() {
+    // a pool sloshing gently: cells convert now and then, not in every step
+    let (nx, ny, nz) = (32usize, 20usize, 8usize);
+    let pool = |_x: usize, y: usize, _z: usize| if y < 8 { Phase::Liquid } else { Phase::Gas };
+    let build = || {
+        let mut s = tank([nx, ny, nz], 2e-4);
+        s.enable_free_surface(FreeSurfaceConfig::default(), pool);
+        let k = std::f32::consts::TAU / nx as f32;
+        s.initialise(|x, _, _| (1.0, [0.02 * (k * (x as f32 + 0.5)).sin(), 0.0, 0.0]));
+        s
+    };
+    let par = Par::Seq;
+    let mut a = build();
+    for _ in 0..300 {
+        a.step(&par);
+    }
+    // restored before each of 200 steps (some convert cells, most do not),
+    // the next step must be the same as the original's
+    let same = |x: &[f32], y: &[f32]| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+    let conversions = |s: &LbmSolver| s.free_surface().unwrap().conversions();
+    let mut quiet = 0;
+    for step in 300..500 {
+        let mut b = build();
+        b.restore(&a.state()).unwrap();
+        let before = conversions(&a);
+        a.step(&par);
+        b.step(&par);
+        quiet += usize::from(conversions(&a) == before);
+        let (sa, sb) = (a.state(), b.state());
+        assert!(
+            same(sa.fill.unwrap(), sb.fill.unwrap()),
+            "step {step}: fill fractions differ"
+        );
+        assert!(same(sa.mass.unwrap(), sb.mass.unwrap()), "step {step}: masses differ");
+        assert!(same(sa.df, sb.df), "step {step}: populations differ");
+        assert_eq!(sa.flags, sb.flags, "step {step}: cell types differ");
+    }
+    assert!(quiet > 20, "steps without conversions: {quiet}");
+}

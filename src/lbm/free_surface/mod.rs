@@ -325,6 +325,11 @@ impl FreeSurface {
         self.exchange_and_reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
+            // no cell joins the surface in this step: the joining lists of the
+            // last step with conversions must not reach `update_fill` (it would
+            // give those cells their fill from that step's density again)
+            self.fresh.clear();
+            self.exposed.clear();
             self.share_surplus(lattice);
             self.spread_stray_excess(lattice);
             self.update_fill();
