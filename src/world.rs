@@ -3,10 +3,12 @@
 //!
 //! 0. **free surface** (scenes with one) — mass exchange, reconstruction,
 //!    conversions (`lbm::free_surface`);
-//! 1. **control** (scenes with control particles) — every `interval` steps,
-//!    the control forces of paper eqs. 4–9 rasterized into the force field
-//!    (`control::lbm`); a scene without control sets has no such stage;
-//! 2. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
+//! 1. **stream + collide** — the fluid sweep (paper eq. 3 with the force of eq. 8);
+//! 2. **control** (scenes with control particles) — every `interval` steps,
+//!    right after the sweep (which then also wrote the density and velocity it
+//!    collided with), the control forces of paper eqs. 4–9 rasterized into the
+//!    force field (`control::lbm`), acting from the next step's sweep on; a
+//!    scene without control sets has no such stage;
 //! 3. **boundaries** — walls, moving walls, periodic ghosts, inlets/outlets;
 //! 4. **stability check** — every `check_interval` steps, stop on the first
 //!    non-finite value or a lattice speed past the stable range.
@@ -68,12 +70,18 @@ impl World {
         if lbm.free_surface().is_some() {
             timers.time(Stage::FreeSurface, || lbm.move_surface(par));
         }
-        if let Some(control) = &mut self.control {
-            if control.due(lbm.time()) {
-                timers.time(Stage::Control, || control.update(lbm, par));
+        match &mut self.control {
+            // the sweep of an update step also writes the density and velocity
+            // it collided with, and the update samples those (its forces act
+            // from the next sweep on)
+            Some(control) if control.due(lbm.time()) => {
+                timers.time(Stage::StreamCollide, || {
+                    lbm.stream_collide_with_moments(par, control.swept_mut())
+                });
+                timers.time(Stage::Control, || control.update_swept(lbm, par));
             }
+            _ => timers.time(Stage::StreamCollide, || lbm.stream_collide(par)),
         }
-        timers.time(Stage::StreamCollide, || lbm.stream_collide(par));
         timers.time(Stage::Boundaries, || lbm.complete_boundaries(par));
         if self.check_interval > 0 && lbm.time() % self.check_interval == 0 {
             timers.time(Stage::StabilityCheck, || check_with(lbm, par))?;

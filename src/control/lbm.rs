@@ -35,27 +35,18 @@
 //! Gather and scatter take one block per work item and give the same
 //! result, bit for bit, on any number of threads.
 //!
-//! **When.** [`LbmControl::update`] (what the World runs) reads the state the
-//! next sweep will collide, and its forces act from that sweep on.
-//! [`LbmControl::update_swept`] runs right after the sweep of the same step
-//! (which wrote the density and velocity it collided with,
-//! [`LbmSolver::stream_collide_with_moments`]): it sees the same state to f32
-//! rounding without reading the 19 populations again, and its forces act from
-//! the next step's sweep on. The World does not use it yet: a run driven that
-//! way did not resume from a checkpoint to the same frames
-//! (`tests/io_resume.rs`, `resume_keeps_held_control_forces`), for a reason
-//! not found: the resumed run's density differs from the uninterrupted one's
-//! by 1–3 ulp (max 1.2e-7 at the first frame after the first update that
-//! follows the checkpoint, growing to 3.6e-7), while 1 and 2 threads, and
-//! runs with and without checkpoints, agree bit for bit. So some value the
-//! swept update uses depends, at rounding level, on state a checkpoint does
-//! not carry. Reproduced in one process (the io_resume control scene, state
-//! saved at step 100 and restored into a fresh solver, update at step 128):
-//! the moments of the two sweeps agree bit for bit, yet 889 force values
-//! differ in their last bit, also when the populations-based update is called
-//! at the same point, and also when the restored control had run the same 100
-//! steps first. So the difference enters through what `restore_held` sets
-//! (the held rows are restored as whole blocks), not through the sample.
+//! **When.** The World runs [`LbmControl::update_swept`] right after the
+//! sweep of an update step, which then also wrote the density and velocity
+//! each liquid cell collided with ([`LbmSolver::stream_collide_with_moments`]):
+//! the update sees the state to f32 rounding without reading the 19
+//! populations again, and its forces act from the next step's sweep on.
+//! [`LbmControl::update`] reads the populations the next sweep will collide
+//! (forces act from that sweep on); tests compare both with brute force.
+//! Runs driven by the swept update resume from a checkpoint to the frames of
+//! an uninterrupted run (`tests/io_resume.rs`); that once failed in the last
+//! bit, through a free-surface fault since fixed (fill fractions of cells that
+//! had joined the surface in an earlier step were set again from that step's
+//! density, so a restored run, which lacked those lists, drifted).
 //!
 //! Units are lattice units: positions in cells (cell `(x, y, z)` has its
 //! centre at `x + ½`, as for tracers), time in steps, velocities in cells
