@@ -81,6 +81,15 @@ fn sets(rng: &mut Rng, size: [usize; 3]) -> Vec<ControlSet> {
 /// free surface (fill-weighted samples, gas cells) and with gravity fading.
 /// Tolerance: 2e-5 of the largest control force plus 1e-9 absolute (f32 sums
 /// in a different order).
+/// A smooth, non-uniform start (density and velocity varying over a few cells).
+fn wavy(x: usize, y: usize, z: usize) -> (f32, [f32; 3]) {
+    let (x, y, z) = (x as f32, y as f32, z as f32);
+    (
+        1.0 + 0.01 * (0.3 * x).sin(),
+        [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
+    )
+}
+
 #[test]
 fn raster_with_early_reject_equals_brute_force() {
     let size = [45, 18, 13];
@@ -107,13 +116,7 @@ fn raster_with_early_reject_equals_brute_force() {
                     }
                 });
             }
-            lbm.initialise(|x, y, z| {
-                let (x, y, z) = (x as f32, y as f32, z as f32);
-                (
-                    1.0 + 0.01 * (0.3 * x).sin(),
-                    [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
-                )
-            });
+            lbm.initialise(wavy);
             let config = ControlConfig {
                 mode,
                 fade_gravity: fade,
@@ -177,13 +180,7 @@ fn wide_kernels_equal_brute_force_on_any_thread_count() {
                 Phase::Gas
             }
         });
-        lbm.initialise(|x, y, z| {
-            let (x, y, z) = (x as f32, y as f32, z as f32);
-            (
-                1.0 + 0.01 * (0.3 * x).sin(),
-                [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
-            )
-        });
+        lbm.initialise(wavy);
         lbm
     };
     // with attraction, and without (the paper's T-junction: eqs. 6, 7, 9 a row at a time)
