@@ -13,7 +13,8 @@
 //! | [`units`] | physical ↔ lattice units and the stability checks |
 //! | [`shapes`] | shapes and meshes as cell masks; the liquid surface by marching cubes |
 //! | [`checkpoint`] | the solver state between steps: save ([`LbmSolver::state`]) and restore exactly |
-//! | [`solver`] | [`LbmSolver`]: owns the above, `step`, macroscopic fields |
+//! | [`solver`] | [`LbmSolver`]: owns the above, `step` and its stages |
+//! | `observe` | reading the state between steps: moments, fields, mass, fastest speed, stability scan |
 
 pub mod boundary;
 pub mod checkpoint;
@@ -22,6 +23,7 @@ pub mod d3q19;
 pub mod fields;
 pub mod free_surface;
 pub mod lattice;
+mod observe;
 pub mod rows;
 pub mod shapes;
 pub mod solver;
