@@ -158,23 +158,29 @@ impl LbmSolver {
         m
     }
 
+    /// Largest |u|² over the run starting at cell `start` with populations `f`,
+    /// with the force each of its cells feels.
+    fn run_speed2(&self, start: usize, f: [&[f32]; Q]) -> f32 {
+        let len = f[0].len();
+        match &self.force_field {
+            Some([x, y, z]) => {
+                let (x, y, z) = (
+                    &x.as_slice()[start..start + len],
+                    &y.as_slice()[start..],
+                    &z.as_slice()[start..],
+                );
+                run_max_speed2(f, |k| [x[k], y[k], z[k]])
+            }
+            None => run_max_speed2(f, |_| self.config.body_force),
+        }
+    }
+
     /// Largest speed |u| over fluid cells (u as in [`moments`](Self::moments)).
     /// Non-finite cells are not seen here; [`first_non_finite`](Self::first_non_finite) finds them.
     pub fn max_speed(&self) -> f32 {
         let mut m2 = 0.0f32;
         for (start, f) in self.run_populations() {
-            let len = f[0].len();
-            m2 = m2.max(match &self.force_field {
-                Some([x, y, z]) => {
-                    let (x, y, z) = (
-                        &x.as_slice()[start..start + len],
-                        &y.as_slice()[start..],
-                        &z.as_slice()[start..],
-                    );
-                    run_max_speed2(f, |k| [x[k], y[k], z[k]])
-                }
-                None => run_max_speed2(f, |_| self.config.body_force),
-            });
+            m2 = m2.max(self.run_speed2(start, f));
         }
         m2.sqrt()
     }
@@ -204,17 +210,7 @@ impl LbmSolver {
                         &self.lattice.plane(i)[start..start + len]
                     }
                 });
-                let v = match &self.force_field {
-                    Some([x, y, z]) => {
-                        let (x, y, z) = (
-                            &x.as_slice()[start..start + len],
-                            &y.as_slice()[start..],
-                            &z.as_slice()[start..],
-                        );
-                        run_max_speed2(f, |k| [x[k], y[k], z[k]])
-                    }
-                    None => run_max_speed2(f, |_| self.config.body_force),
-                };
+                let v = self.run_speed2(start, f);
                 if !v.is_finite() && bad == u32::MAX {
                     bad = j as u32;
                 }

@@ -185,7 +185,7 @@ pub fn boundary_row_scalar<K: Kernel>(k: &K, pi: [f32; 3], idx: &[u32], b: Bound
 
 /// Lane mask of the vector starting at pair `q` of `n`.
 #[inline(always)]
-fn lanes(q: usize, n: usize) -> u16 {
+pub(crate) fn lanes(q: usize, n: usize) -> u16 {
     let rem = n - q;
     if rem >= 16 {
         u16::MAX

@@ -13,6 +13,7 @@
 //! stride; the gathers of `v_j` / `k_j` hit particles that sit close in
 //! memory after the reorder along the grid's curve.
 
+use crate::sph::density::lanes;
 use pulp::x86::V4;
 
 /// The fluid pairs of one particle.
@@ -57,17 +58,6 @@ pub fn stiffness_scalar(row: Row<'_>, ki: f32, k: &[f32]) -> [f32; 3] {
         s2 += f * gz[q];
     }
     [s0, s1, s2]
-}
-
-/// Lane mask of the vector starting at pair `q` of `n`.
-#[inline(always)]
-fn lanes(q: usize, n: usize) -> u16 {
-    let rem = n - q;
-    if rem >= 16 {
-        u16::MAX
-    } else {
-        ((1u32 << rem) - 1) as u16
-    }
 }
 
 /// AVX-512 body of [`divergence_scalar`].
