@@ -74,24 +74,21 @@ pub use checkpoint::HeldState;
 const NONE: u32 = u32::MAX;
 
 /// Run `f` compiled for AVX2 + FMA when the machine has them (pulp's V3
-/// level), else as it is: the 8-lane loops of the row kernels inlined into
-/// it then become single 256-bit operations instead of pairs of SSE2 ones.
-/// (AVX-512 brings nothing to 8-lane rows.)
+/// level), else as it is; `f` gets the V3 token when there is one. The
+/// 8-lane loops of the row kernels inlined into it then become single
+/// 256-bit operations instead of pairs of SSE2 ones, and the explicit vector
+/// bodies ([`super::raster::gather_block_v3`]) can run. (AVX-512 brings
+/// nothing to 8-lane rows.)
 #[inline(always)]
-fn avx2<R>(f: impl FnOnce() -> R) -> R {
+fn avx2<R>(f: impl FnOnce(Option<pulp::x86::V3>) -> R) -> R {
     match pulp::x86::V3::try_new() {
-        Some(v3) => v3.vectorize(f),
-        None => f(),
+        Some(v3) => v3.vectorize(
+            #[inline(always)]
+            move || f(Some(v3)),
+        ),
+        None => f(None),
     }
 }
-/// Identity that lets a closure carry `#[inline(always)]` (an attribute a
-/// closure may have as an argument, not in a `let`): a row closure left out of
-/// line would be compiled without the AVX2 of [`avx2`] around it.
-#[inline(always)]
-fn inlined<F>(f: F) -> F {
-    f
-}
-
 /// Sample planes per block: u_x, u_y, u_z, fill, ρ.
 const SAMPLE_PLANES: usize = 5;
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
@@ -104,6 +101,9 @@ struct Bins {
     boxes: Vec<[i32; 6]>,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Per entry of a block with liquid: the liquid rows of that block the
+    /// particle's kernel reaches (written by the gather, read by the scatter).
+    reach: Vec<u64>,
 }
 
 #[derive(Clone, Copy)]
@@ -144,6 +144,8 @@ pub struct LbmControl {
     /// Per block: bit `ly + 8 lz` set when that row's cells hold control
     /// forces (0: the block holds gravity alone).
     held: Vec<u64>,
+    /// Per set: what each particle emits in the scatter.
+    sources: Vec<Vec<super::raster::Source>>,
     /// Per bin entry: the gathered sums of its particle over its block.
     partial: Vec<[f32; 4]>,
     gathered: Vec<[f32; 4]>,
@@ -204,6 +206,7 @@ impl LbmControl {
             wet: Vec::new(),
             work: Vec::new(),
             partial: Vec::new(),
+            sources: Vec::new(),
             sample: Vec::new(),
             per_block: Vec::new(),
             rows: Vec::new(),
@@ -237,11 +240,18 @@ impl LbmControl {
             + self
                 .bins
                 .iter()
-                .map(|b| b.boxes.capacity() * 24 + (b.start.capacity() + b.items.capacity()) * 4)
+                .map(|b| {
+                    b.boxes.capacity() * 24 + (b.start.capacity() + b.items.capacity()) * 4 + b.reach.capacity() * 8
+                })
                 .sum::<usize>()
             + self.sample.capacity() * 4
             + (self.slot.capacity() + self.active.capacity() + self.was_active.capacity() + self.cursor.capacity()) * 4
             + (self.gathered.capacity() + self.partial.capacity()) * 16
+            + self
+                .sources
+                .iter()
+                .map(|s| s.capacity() * std::mem::size_of::<super::raster::Source>())
+                .sum::<usize>()
             + (self.wet.capacity() + self.work.capacity() + self.lines.capacity() * 2) * 4
             + self.per_block.capacity() * 16
             + (self.held.capacity() + self.rows.capacity()) * 8

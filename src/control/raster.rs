@@ -21,6 +21,9 @@
 
 use super::kernel::ControlKernel;
 
+mod avx2;
+pub use avx2::{exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
+
 /// Block edge in cells.
 pub const BLOCK: usize = 8;
 /// Cells per block.
@@ -132,8 +135,94 @@ pub fn gather_row_scalar(k: &ControlKernel, p: RowParticle, s: &RowSample<'_>, a
     }
 }
 
+/// The rows of the block at `o` that [`reach_rows`] gives for the particle
+/// at `p`, as bits `ly + BLOCK · lz`.
+#[inline(always)]
+pub fn reach_mask(k: &ControlKernel, p: [f32; 3], o: [usize; 3]) -> u64 {
+    let mut m = 0u64;
+    reach_rows(
+        k,
+        p,
+        o,
+        #[inline(always)]
+        |r, _, _, _| m |= 1 << r,
+    );
+    m
+}
+
+/// Row `r` of the block at `o` as [`reach_rows`] gives it for the particle at
+/// `p` (the same roundings): the particle as the row kernels see it, and
+/// `dy`, `dz` from the row's cell centres to `p`.
+#[inline(always)]
+pub fn block_row(p: [f32; 3], o: [usize; 3], r: usize) -> (RowParticle, f32, f32) {
+    let dy = (p[1] - (o[1] as f32 + 0.5)) - (r % BLOCK) as f32;
+    let dz = (p[2] - (o[2] as f32 + 0.5)) - (r / BLOCK) as f32;
+    let rp = RowParticle {
+        x0: p[0] - (o[0] as f32 + 0.5),
+        dyz2: dy * dy + dz * dz,
+    };
+    (rp, dy, dz)
+}
+
+/// The gathered sums `[Σ V_e W, Σ V_e W v(e)]` of the particle at `p` over
+/// the rows `rows` (bits `ly + BLOCK · lz`: the liquid rows its kernel
+/// reaches) of the block at `o`, from the block's samples `s` (planes of
+/// [`BLOCK_CELLS`]: u_x, u_y, u_z, fill), rows in increasing order.
+/// Portable body; [`gather_block_v3`] is its AVX2 twin (equal bit for bit).
+#[inline(always)]
+pub fn gather_block(k: &ControlKernel, p: [f32; 3], o: [usize; 3], rows: u64, s: &[f32]) -> [f32; 4] {
+    let mut acc = [[0.0f32; BLOCK]; 4];
+    let mut left = rows;
+    while left != 0 {
+        let r = left.trailing_zeros() as usize;
+        left &= left - 1;
+        let lane = |pl: usize| -> &[f32; BLOCK] { s[pl * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap() };
+        let rs = RowSample {
+            u: [lane(0), lane(1), lane(2)],
+            fill: lane(3),
+        };
+        gather_row(k, block_row(p, o, r).0, &rs, &mut acc);
+    }
+    [0, 1, 2, 3].map(|c| acc[c].iter().sum())
+}
+
+/// One control particle for the scatter: its position, what it emits, and
+/// whether it attracts (`α_i > 0` in a set with `w_a ≠ 0`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Source {
+    pub p: [f32; 3],
+    pub e: Emitter,
+    pub attract: bool,
+}
+
+/// The element sums ([`scatter_row`]) of row `r` of the block at `o` from the
+/// particles `list` (indices into `sources`) whose `reach` (one row mask per
+/// list entry) holds the row, added in list order. Portable body;
+/// [`scatter_row_sums_v3`] is its AVX2 twin (equal bit for bit).
+#[inline(always)]
+pub fn scatter_row_sums(
+    k: &ControlKernel,
+    o: [usize; 3],
+    r: usize,
+    list: &[u32],
+    reach: &[u64],
+    sources: &[Source],
+) -> ScatterAcc {
+    let mut acc = [[0.0f32; BLOCK]; 10];
+    for (&i, &m) in list.iter().zip(reach) {
+        if m >> r & 1 == 0 {
+            continue;
+        }
+        let s = &sources[i as usize];
+        let (rp, dy, dz) = block_row(s.p, o, r);
+        let e = Emitter { dy, dz, ..s.e };
+        scatter_row(k, rp, &e, s.attract, &mut acc);
+    }
+    acc
+}
+
 /// What one control particle contributes to the element sums.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Emitter {
     /// `V_c · influence_i`.
     pub weight: f32,

@@ -3,7 +3,8 @@
 //!
 //! The work items are the reached blocks that hold liquid (`wet`): each takes
 //! the particles binned to its block and sums, per particle, the kernel
-//! weights of the block's liquid rows ([`gather_row`]) into that particle's
+//! weights of the block's liquid rows ([`gather_block`], in explicit AVX2
+//! vectors where the machine has them: [`gather_block_v3`]) into that particle's
 //! entry of the bins (`partial[j]` for bin entry `j`, so items never share an
 //! output). The particles' totals are then the entries added up in block
 //! order, one sequential pass over a few thousand entries: the result does
@@ -11,11 +12,12 @@
 //! (their fill is zero, so they add nothing).
 //!
 //! Inside a block a particle visits only the liquid rows its kernel ball
-//! reaches ([`reach_rows`]); every skipped row has kernel weight zero in all
-//! its cells.
+//! reaches ([`reach_mask`], from [`crate::control::raster::reach_rows`]);
+//! every skipped row has kernel weight zero in all its cells. Those rows are
+//! kept per bin entry (`Bins::reach`) for the scatter.
 
 use super::{avx2, is_empty, LbmControl, SyncPtr, SLOT};
-use crate::control::raster::{gather_row, reach_rows, RowParticle, RowSample, BLOCK, BLOCK_CELLS};
+use crate::control::raster::{gather_block, gather_block_v3, reach_mask, BLOCK};
 use crate::par::Par;
 
 impl LbmControl {
@@ -23,7 +25,7 @@ impl LbmControl {
         let mut covered = 0usize;
         let mut coverage = 0.0f64;
         let mut counted = 0usize;
-        for (set, bins) in self.sets.iter_mut().zip(&self.bins) {
+        for (set, bins) in self.sets.iter_mut().zip(&mut self.bins) {
             if !bins.active {
                 continue;
             }
@@ -34,13 +36,19 @@ impl LbmControl {
                 self.partial.resize(bins.items.len(), [0.0; 4]);
             }
             let out = SyncPtr(self.partial.as_mut_ptr());
+            // like `partial`: the entries of wet blocks are written below and only those read
+            if bins.reach.len() < bins.items.len() {
+                bins.reach.resize(bins.items.len(), 0);
+            }
+            let reach_out = SyncPtr(bins.reach.as_mut_ptr());
+            let bins = &*bins;
             let (k, sample, rows, active, wet) = (*set.kernel(), &self.sample, &self.rows, &self.active, &self.wet);
             let (nb, reject) = (self.nb, self.config.early_reject);
             let (x, y, z) = (&set.x, &set.y, &set.z);
             par.for_each(wet.len(), |w| {
                 avx2(
                     #[inline(always)]
-                    move || {
+                    move |simd| {
                         let s_idx = wet[w] as usize;
                         let b = active[s_idx] as usize;
                         let mask = rows[s_idx];
@@ -50,47 +58,17 @@ impl LbmControl {
                             let i = bins.items[j] as usize;
                             debug_assert!(!is_empty(&bins.boxes[i]));
                             let p = [x[i], y[i], z[i]];
-                            let mut acc = [[0.0f32; BLOCK]; 4];
-                            // inlined, so the row kernel is compiled with the caller's AVX2
-                            let mut row = super::inlined(
-                                #[inline(always)]
-                                |r: usize, rp: RowParticle| {
-                                    if mask >> r & 1 == 0 {
-                                        return; // no liquid in the row
-                                    }
-                                    let lane = |pl: usize| -> &[f32; BLOCK] {
-                                        s[pl * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
-                                    };
-                                    let rs = RowSample {
-                                        u: [lane(0), lane(1), lane(2)],
-                                        fill: lane(3),
-                                    };
-                                    gather_row(&k, rp, &rs, &mut acc);
-                                },
-                            );
-                            if reject {
-                                reach_rows(
-                                    &k,
-                                    p,
-                                    o,
-                                    #[inline(always)]
-                                    |r, rp, _, _| row(r, rp),
-                                );
-                            } else {
-                                for r in 0..BLOCK * BLOCK {
-                                    let dy = (o[1] + r % BLOCK) as f32 + 0.5 - p[1];
-                                    let dz = (o[2] + r / BLOCK) as f32 + 0.5 - p[2];
-                                    row(
-                                        r,
-                                        RowParticle {
-                                            x0: p[0] - (o[0] as f32 + 0.5),
-                                            dyz2: dy * dy + dz * dz,
-                                        },
-                                    );
-                                }
-                            }
+                            let reach = if reject { reach_mask(&k, p, o) } else { u64::MAX };
+                            let rows = reach & mask;
+                            let sums = match simd {
+                                Some(v3) => gather_block_v3(v3, &k, p, o, rows, s),
+                                None => gather_block(&k, p, o, rows, s),
+                            };
                             // SAFETY: bin entry j belongs to block b, and each block is one work item.
-                            unsafe { *out.get().add(j) = [0, 1, 2, 3].map(|c| acc[c].iter().sum()) };
+                            unsafe {
+                                *out.get().add(j) = sums;
+                                *reach_out.get().add(j) = rows;
+                            }
                         }
                     },
                 )

@@ -5,8 +5,12 @@
 //! Work items are the blocks that hold liquid, and the blocks without liquid
 //! that held forces (they get gravity back); a reached block with neither has
 //! nothing to write. Inside a block only liquid rows are accumulated, read
-//! out and cleared, and a particle visits only the rows its kernel ball
-//! reaches ([`reach_rows`]).
+//! out and cleared. A row's sums come from the particles whose kernel
+//! reaches it (the gather's row masks, `Bins::reach`), with the row's
+//! accumulators held in registers over the particles
+//! ([`scatter_row_sums_v3`]; portable twin [`scatter_row_sums`]); the
+//! particles are added in bin order, so every cell's sums are the same
+//! whichever body runs.
 
 // Negated comparisons (`!(chi > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -14,7 +18,8 @@
 use super::{avx2, LbmControl, SyncPtr, SLOT};
 use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
 use crate::control::raster::{
-    reach_rows, scatter_row, velocity_change_row, Emitter, RowParticle, ScatterAcc, BLOCK, BLOCK_CELLS,
+    scatter_row_sums, scatter_row_sums_v3, velocity_change_row, velocity_change_row_v3, Emitter, ScatterAcc, Source,
+    BLOCK, BLOCK_CELLS,
 };
 use crate::lbm::LbmSolver;
 use crate::par::Par;
@@ -30,6 +35,22 @@ struct RowCells {
     chi_all: [f32; BLOCK],
     chi_att: [f32; BLOCK],
     t_all: [[f32; BLOCK]; 3],
+}
+
+/// Per-thread scratch of the scatter: the rows' collected changes and the
+/// element sums of one set. Only the liquid rows of a block are cleared and
+/// read, so the 45 kB are not zeroed per block (which took about a quarter of
+/// the scatter on the paper's T-junction).
+struct Scratch {
+    cells: [RowCells; BLOCK * BLOCK],
+    acc: [ScatterAcc; BLOCK * BLOCK],
+}
+
+thread_local! {
+    static SCRATCH: std::cell::UnsafeCell<Box<Scratch>> = std::cell::UnsafeCell::new(Box::new(Scratch {
+        cells: [EMPTY_ROW; BLOCK * BLOCK],
+        acc: [[[0.0; BLOCK]; 10]; BLOCK * BLOCK],
+    }));
 }
 
 const EMPTY_ROW: RowCells = RowCells {
@@ -86,13 +107,37 @@ impl LbmControl {
         self.per_block.clear();
         self.per_block.resize(self.work.len(), [0.0; 2]);
         let pb = SyncPtr(self.per_block.as_mut_ptr());
+        // what each particle emits, once per update (`Source`)
+        self.sources.resize_with(self.sets.len(), Vec::new);
+        for ((set, bins), out) in self.sets.iter().zip(&self.bins).zip(&mut self.sources) {
+            out.clear();
+            if !bins.active {
+                continue;
+            }
+            let attract = set.params.w_a * set.strength() != 0.0;
+            out.extend((0..set.len()).map(|i| {
+                let e = Emitter {
+                    weight: set.volume() * set.influence[i],
+                    v: [set.vx[i], set.vy[i], set.vz[i]],
+                    t: [set.tx[i], set.ty[i], set.tz[i]],
+                    alpha: set.alpha[i],
+                    dy: 0.0,
+                    dz: 0.0,
+                };
+                Source {
+                    p: [set.x[i], set.y[i], set.z[i]],
+                    attract: attract && e.alpha > 0.0,
+                    e,
+                }
+            }));
+        }
         let this = &*self;
         let span = this.config.interval as f32;
         let per_step = 1.0 / span;
         par.for_each(this.work.len(), |w| {
             avx2(
                 #[inline(always)]
-                move || {
+                move |simd| {
                     let s_idx = this.work[w] as usize;
                     let b = this.active[s_idx] as usize;
                     let o = this.block_coords(b).map(|c| c * BLOCK);
@@ -104,71 +149,36 @@ impl LbmControl {
                     }
                     let sample = &this.sample[s_idx * SLOT..][..SLOT];
                     let liquid_rows = || (0..BLOCK * BLOCK).filter(move |r| mask >> r & 1 == 1);
-                    let mut cells = [EMPTY_ROW; BLOCK * BLOCK];
-                    let mut acc: [ScatterAcc; BLOCK * BLOCK] = [[[0.0; BLOCK]; 10]; BLOCK * BLOCK];
+                    // SAFETY: the scratch of this thread, used by this work item alone: nothing
+                    // below enters the pool, so no other item runs on this thread meanwhile.
+                    // (A closure through `LocalKey::with` would be compiled without the AVX2 around it.)
+                    let Scratch { cells, acc } = unsafe { &mut **SCRATCH.with(|c| c.get()) };
+                    for r in liquid_rows() {
+                        cells[r] = EMPTY_ROW;
+                    }
                     let lane = |p: usize, r: usize| -> &[f32; BLOCK] {
                         sample[p * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
                     };
-                    for (set, bins) in this.sets.iter().zip(&this.bins) {
+                    for (set_index, (set, bins)) in this.sets.iter().zip(&this.bins).enumerate() {
                         if !bins.active {
                             continue;
                         }
-                        let list = &bins.items[bins.start[b] as usize..bins.start[b + 1] as usize];
+                        let entries = bins.start[b] as usize..bins.start[b + 1] as usize;
+                        let list = &bins.items[entries.clone()];
                         if list.is_empty() {
                             continue;
-                        }
-                        for r in liquid_rows() {
-                            acc[r] = [[0.0; BLOCK]; 10];
                         }
                         let k = *set.kernel();
                         let force = SetForce {
                             w_a: set.params.w_a * set.strength(),
                             w_v: set.params.w_v * set.strength(),
                         };
-                        let attract = force.w_a != 0.0;
-                        for &i in list {
-                            let i = i as usize;
-                            let p = [set.x[i], set.y[i], set.z[i]];
-                            let mut e = Emitter {
-                                weight: set.volume() * set.influence[i],
-                                v: [set.vx[i], set.vy[i], set.vz[i]],
-                                t: [set.tx[i], set.ty[i], set.tz[i]],
-                                alpha: set.alpha[i],
-                                dy: 0.0,
-                                dz: 0.0,
+                        let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
+                        for r in liquid_rows() {
+                            acc[r] = match simd {
+                                Some(v3) => scatter_row_sums_v3(v3, &k, o, r, list, reach, sources),
+                                None => scatter_row_sums(&k, o, r, list, reach, sources),
                             };
-                            let attract = attract && e.alpha > 0.0;
-                            // inlined, so the row kernel is compiled with the caller's AVX2
-                            let mut row = super::inlined(
-                                #[inline(always)]
-                                |r: usize, rp: RowParticle, dy: f32, dz: f32| {
-                                    if mask >> r & 1 == 0 {
-                                        return; // no liquid in the row
-                                    }
-                                    e.dy = dy;
-                                    e.dz = dz;
-                                    scatter_row(&k, rp, &e, attract, &mut acc[r]);
-                                },
-                            );
-                            if this.config.early_reject {
-                                reach_rows(
-                                    &k,
-                                    p,
-                                    o,
-                                    #[inline(always)]
-                                    |r, rp, dy, dz| row(r, rp, dy, dz),
-                                );
-                            } else {
-                                for r in 0..BLOCK * BLOCK {
-                                    let dy = p[1] - ((o[1] + r % BLOCK) as f32 + 0.5);
-                                    let dz = p[2] - ((o[2] + r / BLOCK) as f32 + 0.5);
-                                    let rp = RowParticle {
-                                        x0: p[0] - (o[0] as f32 + 0.5),
-                                        dyz2: dy * dy + dz * dz,
-                                    };
-                                    row(r, rp, dy, dz);
-                                }
-                            }
                         }
                         let mode = this.config.mode;
                         if force.w_a == 0.0 && force.w_v > 0.0 && mode != ControlMode::Off {
@@ -176,14 +186,11 @@ impl LbmControl {
                             let detail = mode == ControlMode::DetailPreserving;
                             for r in liquid_rows() {
                                 let (a, fill) = (&acc[r], lane(3, r));
-                                let ch = velocity_change_row(
-                                    a,
-                                    [lane(0, r), lane(1, r), lane(2, r)],
-                                    fill,
-                                    detail,
-                                    force.w_v,
-                                    span,
-                                );
+                                let v_e = [lane(0, r), lane(1, r), lane(2, r)];
+                                let ch = match simd {
+                                    Some(v3) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
+                                    None => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
+                                };
                                 let cell = &mut cells[r];
                                 for l in 0..BLOCK {
                                     // the lanes the kernel controls (χ > 0, fill > 0)
