@@ -190,14 +190,23 @@ fn sample_swept_line(
                         }
                         slot[4 * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(1.0);
                     }
-                    for x in (a..b).filter(|x| liquid >> (x - a) & 1 == 1) {
-                        let (c, i) = (BLOCK * r + x - o, x - run.x0);
+                    // the overlap in one copy per plane, then the cells the surface emptied
+                    // (not liquid by the flags; rare) back to u = 0 (their fill is 0, ρ 1)
+                    let (n, c0, i0) = (b - a, BLOCK * r + a - o, a - run.x0);
+                    for p in 0..3 {
+                        slot[p * BLOCK_CELLS + c0..][..n].copy_from_slice(&run.u[p][i0..i0 + n]);
+                    }
+                    slot[3 * BLOCK_CELLS + c0..][..n].copy_from_slice(&fill[..n]);
+                    for (k, rho) in slot[4 * BLOCK_CELLS + c0..][..n].iter_mut().enumerate() {
+                        *rho = if fill[k] > 0.0 { run.rho[i0 + k] } else { 1.0 };
+                    }
+                    let mut dry = !liquid & ((1u32 << n) - 1);
+                    while dry != 0 {
+                        let k = dry.trailing_zeros() as usize;
+                        dry &= dry - 1;
                         for p in 0..3 {
-                            slot[p * BLOCK_CELLS + c] = run.u[p][i];
+                            slot[p * BLOCK_CELLS + c0 + k] = 0.0;
                         }
-                        let f = fill[x - a];
-                        slot[3 * BLOCK_CELLS + c] = f;
-                        slot[4 * BLOCK_CELLS + c] = if f > 0.0 { run.rho[i] } else { 1.0 };
                     }
                 }
             }

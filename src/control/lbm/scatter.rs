@@ -260,6 +260,7 @@ impl LbmControl {
                                 let (rho, fill) = (lane(4, r), lane(3, r));
                                 let fade = this.config.fade_gravity;
                                 let mut e2 = [0.0f32; BLOCK];
+                                let u = [lane(0, r), lane(1, r), lane(2, r)];
                                 for l in 0..BLOCK {
                                     // `Combined::total` (a convex blend), then ρ Δv / N + g (faded where asked)
                                     let k = cell.k[l];
@@ -271,7 +272,7 @@ impl LbmControl {
                                     }
                                     let chi = if cell.chi_all[l] > 0.0 { cell.chi_all[l] } else { 1.0 };
                                     for q in 0..3 {
-                                        let hp = lane(q, r)[l] - cell.t_all[q][l] / chi;
+                                        let hp = u[q][l] - cell.t_all[q][l] / chi;
                                         e2[l] += hp * hp;
                                     }
                                 }
