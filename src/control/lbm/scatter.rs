@@ -23,6 +23,8 @@ use crate::control::raster::{
 };
 use crate::lbm::LbmSolver;
 use crate::par::Par;
+use pulp::x86::V3;
+use pulp::{cast, f32x8};
 
 /// What one block row's cells collect over the sets, one lane per cell:
 /// the [`Combined`](crate::control::forces::Combined) change (Δv, Δa, k), χ summed over the sets and over the
@@ -191,17 +193,7 @@ impl LbmControl {
                                     Some(v3) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
                                     None => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
                                 };
-                                let cell = &mut cells[r];
-                                for l in 0..BLOCK {
-                                    // the lanes the kernel controls (χ > 0, fill > 0)
-                                    let on = a[0][l] > 0.0 && fill[l] > 0.0;
-                                    for q in 0..3 {
-                                        cell.dv[q][l] += ch[q][l];
-                                        cell.t_all[q][l] += if on { a[4 + q][l] } else { 0.0 };
-                                    }
-                                    cell.k[l] += ch[3][l];
-                                    cell.chi_all[l] += if on { a[0][l] } else { 0.0 };
-                                }
+                                add_velocity_change(simd, &mut cells[r], a, &ch, fill);
                             }
                             continue;
                         }
@@ -258,24 +250,8 @@ impl LbmControl {
                             if liquid {
                                 let cell = &cells[r];
                                 let (rho, fill) = (lane(4, r), lane(3, r));
-                                let fade = this.config.fade_gravity;
-                                let mut e2 = [0.0f32; BLOCK];
                                 let u = [lane(0, r), lane(1, r), lane(2, r)];
-                                for l in 0..BLOCK {
-                                    // `Combined::total` (a convex blend), then ρ Δv / N + g (faded where asked)
-                                    let k = cell.k[l];
-                                    let sc = if k > 1.0 { 1.0 / k } else { 1.0 };
-                                    let keep = if fade { 1.0 - cell.chi_att[l].min(1.0) } else { 1.0 };
-                                    for a in 0..3 {
-                                        let total = cell.dv[a][l] * sc + cell.da[a][l];
-                                        f[a][l] = rho[l] * total * per_step + g[a] * keep;
-                                    }
-                                    let chi = if cell.chi_all[l] > 0.0 { cell.chi_all[l] } else { 1.0 };
-                                    for q in 0..3 {
-                                        let hp = u[q][l] - cell.t_all[q][l] / chi;
-                                        e2[l] += hp * hp;
-                                    }
-                                }
+                                let e2 = row_force(simd, cell, rho, u, g, per_step, this.config.fade_gravity, &mut f);
                                 if this.config.measure {
                                     for l in 0..nl {
                                         if cell.chi_all[l] > 0.0 && fill[l] > 0.0 {
@@ -307,5 +283,174 @@ impl LbmControl {
         self.stats.high_pass_energy = e;
         self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * n + e) / (n + 1.0);
         self.stats.controlled_elements = c as usize;
+    }
+}
+
+/// Add one set's velocity change `ch` (`[Δv_x, Δv_y, Δv_z, k]`, from
+/// [`velocity_change_row`]) and its sums `a` to a row's cells, on the lanes
+/// the kernel controls (χ > 0, fill > 0).
+#[inline(always)]
+fn add_velocity_change(
+    simd: Option<V3>,
+    cell: &mut RowCells,
+    a: &ScatterAcc,
+    ch: &[[f32; BLOCK]; 4],
+    fill: &[f32; BLOCK],
+) {
+    if let Some(simd) = simd {
+        let v = |x: &[f32; BLOCK]| -> f32x8 { cast(*x) };
+        let zero = simd.splat_f32x8(0.0);
+        let on = simd.and_m32x8(simd.cmp_gt_f32x8(v(&a[0]), zero), simd.cmp_gt_f32x8(v(fill), zero));
+        let add = |x: &mut [f32; BLOCK], y: f32x8| *x = cast(simd.add_f32x8(v(x), y));
+        for q in 0..3 {
+            add(&mut cell.dv[q], v(&ch[q]));
+            add(&mut cell.t_all[q], simd.select_f32x8(on, v(&a[4 + q]), zero));
+        }
+        add(&mut cell.k, v(&ch[3]));
+        add(&mut cell.chi_all, simd.select_f32x8(on, v(&a[0]), zero));
+        return;
+    }
+    for l in 0..BLOCK {
+        let on = a[0][l] > 0.0 && fill[l] > 0.0;
+        for q in 0..3 {
+            cell.dv[q][l] += ch[q][l];
+            cell.t_all[q][l] += if on { a[4 + q][l] } else { 0.0 };
+        }
+        cell.k[l] += ch[3][l];
+        cell.chi_all[l] += if on { a[0][l] } else { 0.0 };
+    }
+}
+
+/// A liquid row's cell forces into `f`: `Combined::total` (a convex blend
+/// of the sets' changes), then `ρ Δv / N + g` (gravity faded where asked);
+/// returns the squared high-pass velocity `|v(e) − ṽ_f(e)|²` per lane. The
+/// vector body performs the portable loop's operations in its order.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn row_force(
+    simd: Option<V3>,
+    cell: &RowCells,
+    rho: &[f32; BLOCK],
+    u: [&[f32; BLOCK]; 3],
+    g: [f32; 3],
+    per_step: f32,
+    fade: bool,
+    f: &mut [[f32; BLOCK]; 3],
+) -> [f32; BLOCK] {
+    if let Some(simd) = simd {
+        let v = |x: &[f32; BLOCK]| -> f32x8 { cast(*x) };
+        let s = |c: f32| simd.splat_f32x8(c);
+        let (zero, one) = (s(0.0), s(1.0));
+        let k = v(&cell.k);
+        let sc = simd.select_f32x8(simd.cmp_gt_f32x8(k, one), simd.div_f32x8(one, k), one);
+        let keep = if fade {
+            simd.sub_f32x8(one, simd.min_f32x8(v(&cell.chi_att), one))
+        } else {
+            one
+        };
+        for a in 0..3 {
+            let total = simd.add_f32x8(simd.mul_f32x8(v(&cell.dv[a]), sc), v(&cell.da[a]));
+            let push = simd.mul_f32x8(simd.mul_f32x8(v(rho), total), s(per_step));
+            f[a] = cast(simd.add_f32x8(push, simd.mul_f32x8(s(g[a]), keep)));
+        }
+        let chi_all = v(&cell.chi_all);
+        let chi = simd.select_f32x8(simd.cmp_gt_f32x8(chi_all, zero), chi_all, one);
+        let mut e2 = zero;
+        for q in 0..3 {
+            let hp = simd.sub_f32x8(v(u[q]), simd.div_f32x8(v(&cell.t_all[q]), chi));
+            e2 = simd.add_f32x8(e2, simd.mul_f32x8(hp, hp));
+        }
+        return cast(e2);
+    }
+    let mut e2 = [0.0f32; BLOCK];
+    for l in 0..BLOCK {
+        let k = cell.k[l];
+        let sc = if k > 1.0 { 1.0 / k } else { 1.0 };
+        let keep = if fade { 1.0 - cell.chi_att[l].min(1.0) } else { 1.0 };
+        for a in 0..3 {
+            let total = cell.dv[a][l] * sc + cell.da[a][l];
+            f[a][l] = rho[l] * total * per_step + g[a] * keep;
+        }
+        let chi = if cell.chi_all[l] > 0.0 { cell.chi_all[l] } else { 1.0 };
+        for q in 0..3 {
+            let hp = u[q][l] - cell.t_all[q][l] / chi;
+            e2[l] += hp * hp;
+        }
+    }
+    e2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+        fn lanes(&mut self, lo: f32, hi: f32) -> [f32; BLOCK] {
+            std::array::from_fn(|_| lo + (hi - lo) * self.f())
+        }
+    }
+
+    fn bits(x: &[[f32; BLOCK]]) -> Vec<u32> {
+        x.iter().flatten().map(|v| v.to_bits()).collect()
+    }
+
+    /// The vector bodies of the row read-out give the portable loops' bits,
+    /// with and without gravity fading, on lanes with χ ≤ 0, fill 0 and k > 1.
+    #[test]
+    fn vector_row_read_out_equals_the_portable_loops() {
+        let Some(simd) = V3::try_new() else {
+            return;
+        };
+        let mut r = Rng(21);
+        for case in 0..2000 {
+            let mut cell = RowCells {
+                dv: [0; 3].map(|_| r.lanes(-0.01, 0.01)),
+                da: [0; 3].map(|_| r.lanes(-0.01, 0.01)),
+                k: r.lanes(0.0, 2.0),
+                chi_all: r.lanes(-0.5, 2.0),
+                chi_att: r.lanes(0.0, 1.5),
+                t_all: [0; 3].map(|_| r.lanes(-0.1, 0.1)),
+            };
+            let a: ScatterAcc = std::array::from_fn(|c| r.lanes(if c == 0 { -0.3 } else { -0.1 }, 1.0));
+            let ch: [[f32; BLOCK]; 4] = std::array::from_fn(|_| r.lanes(-0.01, 0.01));
+            let mut fill = r.lanes(0.0, 1.0);
+            fill[case % BLOCK] = 0.0;
+            let mut other = cell;
+            add_velocity_change(Some(simd), &mut cell, &a, &ch, &fill);
+            add_velocity_change(None, &mut other, &a, &ch, &fill);
+            assert_eq!(bits(&cell.dv), bits(&other.dv), "case {case}");
+            assert_eq!(bits(&cell.t_all), bits(&other.t_all), "case {case}");
+            assert_eq!(
+                bits(&[cell.k, cell.chi_all]),
+                bits(&[other.k, other.chi_all]),
+                "case {case}"
+            );
+            let rho = r.lanes(0.95, 1.05);
+            let u = [0; 3].map(|_| r.lanes(-0.1, 0.1));
+            let g = [0.0, -1e-4, 2e-5];
+            let fade = case % 2 == 0;
+            let (mut f1, mut f2) = ([[0.0; BLOCK]; 3], [[0.0; BLOCK]; 3]);
+            let e1 = row_force(
+                Some(simd),
+                &cell,
+                &rho,
+                [&u[0], &u[1], &u[2]],
+                g,
+                1.0 / 24.0,
+                fade,
+                &mut f1,
+            );
+            let e2 = row_force(None, &cell, &rho, [&u[0], &u[1], &u[2]], g, 1.0 / 24.0, fade, &mut f2);
+            assert_eq!(bits(&f1), bits(&f2), "case {case}");
+            assert_eq!(bits(&[e1]), bits(&[e2]), "case {case}");
+        }
     }
 }
