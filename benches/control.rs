@@ -5,7 +5,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use detailflow::control::raster::{
-    gather_row, gather_row_scalar, scatter_row, scatter_row_scalar, Emitter, RowParticle, RowSample, BLOCK,
+    gather_block, gather_block_v3, gather_row, gather_row_scalar, reach_mask, scatter_row, scatter_row_scalar,
+    scatter_row_sums, scatter_row_sums_v3, Emitter, RowParticle, RowSample, Source, BLOCK, BLOCK_CELLS,
 };
 use detailflow::control::{ControlConfig, ControlKernel, ControlSet, Keys, LbmControl, Motion, SetParams};
 use detailflow::lbm::{LbmConfig, LbmSolver};
@@ -49,6 +50,82 @@ fn rows(c: &mut Criterion) {
     g.finish();
 }
 
+/// One block as on the paper's T-junction: h = 19.2 cells, 22 particles
+/// around it, every row liquid. Per iteration: each particle's gather over
+/// the block (`gather_*`, rows its kernel reaches), or every row's scatter
+/// sums (`scatter_*`); divide by `pairs` (printed) for the cost per
+/// particle × row pair.
+fn blocks(c: &mut Criterion) {
+    let k = ControlKernel::new(19.2);
+    let o = [64usize, 16, 40];
+    let mut seed = 7u64;
+    let mut rnd = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let s: Vec<f32> = (0..5 * BLOCK_CELLS)
+        .map(|i| if i / BLOCK_CELLS >= 3 { 1.0 } else { 0.05 * rnd() })
+        .collect();
+    let sources: Vec<Source> = (0..22)
+        .map(|_| Source {
+            p: [0, 1, 2].map(|a| o[a] as f32 + 4.0 + 30.0 * (rnd() - 0.5)),
+            e: Emitter {
+                weight: 1.0,
+                v: [0.1, 0.0, 0.0],
+                t: [0.0, 0.05, 0.0],
+                alpha: 0.5,
+                dy: 0.0,
+                dz: 0.0,
+            },
+            attract: false,
+        })
+        .collect();
+    let list: Vec<u32> = (0..sources.len() as u32).collect();
+    let reach: Vec<u64> = sources.iter().map(|q| reach_mask(&k, q.p, o)).collect();
+    let pairs: u32 = reach.iter().map(|m| m.count_ones()).sum();
+    eprintln!(
+        "control_blocks: {} particles, {pairs} particle × row pairs per iteration",
+        sources.len()
+    );
+    let mut g = c.benchmark_group("control_blocks");
+    let v3 = pulp::x86::V3::try_new();
+    g.bench_function("gather_portable", |b| {
+        b.iter(|| {
+            for (q, &m) in sources.iter().zip(&reach) {
+                black_box(gather_block(&k, black_box(q.p), o, m, &s));
+            }
+        })
+    });
+    g.bench_function("scatter_portable", |b| {
+        b.iter(|| {
+            for r in 0..BLOCK * BLOCK {
+                black_box(scatter_row_sums(&k, o, r, &list, &reach, black_box(&sources)));
+            }
+        })
+    });
+    if let Some(simd) = v3 {
+        g.bench_function("gather_avx2", |b| {
+            b.iter(|| {
+                simd.vectorize(|| {
+                    for (q, &m) in sources.iter().zip(&reach) {
+                        black_box(gather_block_v3(simd, &k, black_box(q.p), o, m, &s));
+                    }
+                })
+            })
+        });
+        g.bench_function("scatter_avx2", |b| {
+            b.iter(|| {
+                simd.vectorize(|| {
+                    for r in 0..BLOCK * BLOCK {
+                        black_box(scatter_row_sums_v3(simd, &k, o, r, &list, &reach, black_box(&sources)));
+                    }
+                })
+            })
+        });
+    }
+    g.finish();
+}
+
 fn update(c: &mut Criterion) {
     let n = 64;
     let mut cfg = LbmConfig::periodic([n; 3], 0.6);
@@ -89,5 +166,5 @@ fn update(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rows, update);
+criterion_group!(benches, rows, blocks, update);
 criterion_main!(benches);
