@@ -40,8 +40,9 @@ fn stepping_allocates_nothing() {
     };
     let mut s = LbmSolver::new(cfg).unwrap();
     s.add_obstacle(|x, y, z| (x as i32 - 20).pow(2) + (y as i32 - 20).pow(2) + (z as i32 - 20).pow(2) < 36);
-    for threads in [1, 2] {
-        let par = Par::threads(threads).unwrap();
+    // one thread, two with the default sharing threshold, two sharing every stage
+    for (threads, share_from) in [(1, 0), (2, detailflow::par::SHARE_FROM_NS), (2, 0)] {
+        let par = Par::threads(threads).unwrap().sharing_from(share_from);
         for _ in 0..4 {
             s.step(&par); // warm-up: thread start-up and first-use allocations
         }
@@ -63,7 +64,7 @@ fn stepping_allocates_nothing() {
         let during = ALLOCS.load(Ordering::SeqCst) - before;
         assert_eq!(
             during, 0,
-            "{threads} thread(s): {during} allocations during 200 steps inside the pool"
+            "{threads} thread(s) sharing from {share_from} ns: {during} allocations during 200 steps inside the pool"
         );
     }
 }

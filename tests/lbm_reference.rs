@@ -402,7 +402,8 @@ fn one_and_two_threads_agree_bitwise() {
 
     let init = InitState::random(size, 600, 0.02, 0.05);
     let one = Par::threads(1).unwrap();
-    let two = Par::threads(2).unwrap();
+    // every stage shared, however small its work estimate
+    let two = Par::threads(2).unwrap().sharing_from(0);
     for (k, cfg) in scenes.into_iter().enumerate() {
         let build = || {
             let mut s = LbmSolver::new(cfg.clone()).unwrap();

@@ -280,7 +280,7 @@ impl Boundaries {
         if n <= 1 {
             (0..n).for_each(group);
         } else {
-            par.for_each(n, group);
+            par.for_each_costed(n, (sweep.cells() / n) as u64 * LINKS_NS_PER_CELL, group);
         }
     }
 
@@ -387,6 +387,11 @@ impl Boundaries {
         });
     }
 }
+
+/// Bounce-back time per liquid cell at one thread, for [`Par`]'s choice to
+/// share it (the whole boundary stage measured 2.5–4.4 ns per liquid cell in
+/// T-junctions of 8–100k liquid cells).
+const LINKS_NS_PER_CELL: u64 = 3;
 
 /// List entries per parallel work item; shorter lists run on the caller.
 const CHUNK: usize = 2048;

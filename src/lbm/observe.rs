@@ -7,6 +7,10 @@ use super::lattice::cell;
 use super::solver::{LbmSolver, Moments};
 use crate::par::Par;
 
+/// Stability-scan time per liquid cell at one thread, for [`Par`]'s choice to
+/// share it (about 20 ns measured in the default T-junction, 7k liquid cells).
+const SCAN_NS: u64 = 20;
+
 impl LbmSolver {
     /// True when `(x, y, z)` (0-based interior) is a fluid cell.
     pub fn is_fluid(&self, x: usize, y: usize, z: usize) -> bool {
@@ -198,7 +202,8 @@ impl LbmSolver {
         let n = runs.len().div_ceil(chunk);
         let parts = &mut parts[..n.min(64)];
         let per = runs.len().div_ceil(parts.len().max(1)).max(1);
-        par.for_each_chunk_mut(parts, 1, |k, out| {
+        let per_part = (self.sweep.cells() / parts.len().max(1)) as u64 * SCAN_NS;
+        par.for_each_chunk_mut_costed(parts, 1, per_part, |k, out| {
             let (mut m2, mut bad) = (0.0f32, u32::MAX);
             for (j, r) in runs.iter().enumerate().skip(k * per).take(per) {
                 let (start, len) = (r.start as usize, r.len as usize);

@@ -91,6 +91,10 @@ pub struct Sweep {
     cells: usize,
 }
 
+/// Sweep time per liquid cell at one thread, for [`Par`]'s choice to share
+/// it (13–15 ns measured in free-surface T-junctions, 9–10 in a full tank).
+const SWEEP_NS: u64 = 12;
+
 /// Cells per chunk below which a lattice is not split further.
 const MIN_CHUNK_CELLS: usize = 16 * 1024;
 /// Upper bound on chunks (coarse work items for 1–2 threads, a few per thread
@@ -404,7 +408,8 @@ fn sweep_impl(
             k,
         });
     };
-    par.for_each(sweep.chunk_count(), chunk);
+    let per_chunk = (sweep.cells / sweep.chunk_count().max(1)) as u64 * SWEEP_NS;
+    par.for_each_costed(sweep.chunk_count(), per_chunk, chunk);
 }
 
 struct ChunkOp<'a> {

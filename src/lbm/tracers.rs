@@ -69,7 +69,7 @@ impl Tracers {
     pub fn advect_with(&mut self, s: &LbmSolver, par: &Par) {
         const CHUNK: usize = 256;
         match par {
-            Par::Rayon(pool) if self.len() > CHUNK => pool.install(|| {
+            Par::Rayon(pool, _) if self.len() > CHUNK => pool.install(|| {
                 use rayon::prelude::*;
                 self.x
                     .par_chunks_mut(CHUNK)

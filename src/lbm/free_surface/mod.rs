@@ -385,7 +385,7 @@ impl FreeSurface {
                 survey_chunk::<false>(&surface, interface, first, out);
             }
         };
-        par.for_each_chunk_mut(&mut self.seen, chunk, run);
+        par.for_each_chunk_mut_costed(&mut self.seen, chunk, SURVEY_NS, run);
         drop(surface);
         if normal_reconstruction {
             let df = lattice.raw_mut();
@@ -505,6 +505,11 @@ fn survey_chunk<const ODD: bool>(surface: &Surface, interface: &[u32], first: us
         *r = survey_cell::<ODD>(surface, interface[first + k] as usize, first + k);
     }
 }
+
+/// Survey time per interface cell at one thread, for [`Par`]'s choice to
+/// share it (the whole surface stage measured 77–130 ns per interface cell
+/// in T-junctions of 4–31k interface cells).
+const SURVEY_NS: u64 = 80;
 
 /// Interface cells per parallel work item: at least (the hand-off costs a
 /// few microseconds) ...
