@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use detailflow::control::raster::{
     gather_block, gather_block_v3, gather_row, gather_row_scalar, reach_mask, scatter_row, scatter_row_scalar,
-    scatter_row_sums, scatter_row_sums_v3, Emitter, RowParticle, RowSample, Source, BLOCK, BLOCK_CELLS,
+    scatter_row_sums, scatter_row_sums_v3, Emitter, RowParticle, RowSample, Source, BLOCK, BLOCK_CELLS, SAMPLE_PLANES,
 };
 use detailflow::control::{ControlConfig, ControlKernel, ControlSet, Keys, LbmControl, Motion, SetParams};
 use detailflow::lbm::{LbmConfig, LbmSolver};
@@ -63,8 +63,14 @@ fn blocks(c: &mut Criterion) {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (seed >> 40) as f32 / (1u64 << 24) as f32
     };
-    let s: Vec<f32> = (0..5 * BLOCK_CELLS)
-        .map(|i| if i / BLOCK_CELLS >= 3 { 1.0 } else { 0.05 * rnd() })
+    let s: Vec<f32> = (0..SAMPLE_PLANES * BLOCK_CELLS)
+        .map(|i| {
+            if (i / BLOCK) % SAMPLE_PLANES >= 3 {
+                1.0
+            } else {
+                0.05 * rnd()
+            }
+        })
         .collect();
     let sources: Vec<Source> = (0..22)
         .map(|_| Source {

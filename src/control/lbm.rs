@@ -58,7 +58,7 @@
 
 use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
-use super::raster::{BLOCK, BLOCK_CELLS};
+use super::raster::{BLOCK, BLOCK_CELLS, SAMPLE_PLANES};
 use super::set::ControlSet;
 use crate::lbm::{LbmSolver, SweptMoments};
 use crate::par::Par;
@@ -89,8 +89,7 @@ fn avx2<R>(f: impl FnOnce(Option<pulp::x86::V3>) -> R) -> R {
         None => f(None),
     }
 }
-/// Sample planes per block: u_x, u_y, u_z, fill, ρ.
-const SAMPLE_PLANES: usize = 5;
+/// Samples per reached block ([`super::raster::sample_at`]).
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
 
 /// Particles binned to blocks for one set.

@@ -28,6 +28,17 @@ pub use avx2::{exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row
 pub const BLOCK: usize = 8;
 /// Cells per block.
 pub const BLOCK_CELLS: usize = BLOCK * BLOCK * BLOCK;
+/// Fluid samples per cell of a reached block: u_x, u_y, u_z, fill, ρ.
+pub const SAMPLE_PLANES: usize = 5;
+
+/// Where row `r` (`ly + BLOCK · lz`) of sample plane `plane` starts in a
+/// block's samples. The planes of one row lie together (`[row][plane][lane]`,
+/// 160 B per row), so the liquid rows of a block are written and read as one
+/// stream rather than five lines 2 kB apart.
+#[inline(always)]
+pub const fn sample_at(plane: usize, r: usize) -> usize {
+    (r * SAMPLE_PLANES + plane) * BLOCK
+}
 
 /// One control particle as the kernels see it; `x0` is the particle's x
 /// relative to the centre of the row's first cell.
@@ -167,7 +178,7 @@ pub fn block_row(p: [f32; 3], o: [usize; 3], r: usize) -> (RowParticle, f32, f32
 /// The gathered sums `[Σ V_e W, Σ V_e W v(e)]` of the particle at `p` over
 /// the rows `rows` (bits `ly + BLOCK · lz`: the liquid rows its kernel
 /// reaches) of the block at `o`, from the block's samples `s` (planes of
-/// [`BLOCK_CELLS`]: u_x, u_y, u_z, fill), rows in increasing order.
+/// [`sample_at`]: u_x, u_y, u_z, fill), rows in increasing order.
 /// Portable body; [`gather_block_v3`] is its AVX2 twin (equal bit for bit).
 #[inline(always)]
 pub fn gather_block(k: &ControlKernel, p: [f32; 3], o: [usize; 3], rows: u64, s: &[f32]) -> [f32; 4] {
@@ -176,7 +187,7 @@ pub fn gather_block(k: &ControlKernel, p: [f32; 3], o: [usize; 3], rows: u64, s:
     while left != 0 {
         let r = left.trailing_zeros() as usize;
         left &= left - 1;
-        let lane = |pl: usize| -> &[f32; BLOCK] { s[pl * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap() };
+        let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, r)..][..BLOCK].try_into().unwrap() };
         let rs = RowSample {
             u: [lane(0), lane(1), lane(2)],
             fill: lane(3),

@@ -18,7 +18,7 @@
 //! neither sampled nor read again this update.
 
 use super::{LbmControl, SyncPtr, SLOT};
-use crate::control::raster::{BLOCK, BLOCK_CELLS};
+use crate::control::raster::{sample_at, BLOCK};
 use crate::lbm::lattice::cell;
 use crate::lbm::LbmSolver;
 use crate::par::Par;
@@ -117,7 +117,7 @@ impl LbmControl {
                 if let Some((sa, ya, za, _)) = next.next() {
                     lbm.prefetch_row8(x_range(sa).0, ya, za);
                 }
-                sample_row(lbm, x0, x1, y, z, BLOCK * r, slot);
+                sample_row(lbm, x0, x1, y, z, r, slot);
             }
         });
         self.wet.clear();
@@ -186,18 +186,19 @@ fn sample_swept_line(
                     if masks[k] >> r & 1 == 0 {
                         masks[k] |= 1 << r;
                         for p in 0..4 {
-                            slot[p * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(0.0);
+                            slot[sample_at(p, r)..][..BLOCK].fill(0.0);
                         }
-                        slot[4 * BLOCK_CELLS + BLOCK * r..][..BLOCK].fill(1.0);
+                        slot[sample_at(4, r)..][..BLOCK].fill(1.0);
                     }
                     // the overlap in one copy per plane, then the cells the surface emptied
                     // (not liquid by the flags; rare) back to u = 0 (their fill is 0, ρ 1)
-                    let (n, c0, i0) = (b - a, BLOCK * r + a - o, a - run.x0);
+                    let (n, i0) = (b - a, a - run.x0);
+                    let at = |p: usize| sample_at(p, r) + a - o;
                     for p in 0..3 {
-                        slot[p * BLOCK_CELLS + c0..][..n].copy_from_slice(&run.u[p][i0..i0 + n]);
+                        slot[at(p)..][..n].copy_from_slice(&run.u[p][i0..i0 + n]);
                     }
-                    slot[3 * BLOCK_CELLS + c0..][..n].copy_from_slice(&fill[..n]);
-                    for (k, rho) in slot[4 * BLOCK_CELLS + c0..][..n].iter_mut().enumerate() {
+                    slot[at(3)..][..n].copy_from_slice(&fill[..n]);
+                    for (k, rho) in slot[at(4)..][..n].iter_mut().enumerate() {
                         *rho = if fill[k] > 0.0 { run.rho[i0 + k] } else { 1.0 };
                     }
                     let mut dry = !liquid & ((1u32 << n) - 1);
@@ -205,7 +206,7 @@ fn sample_swept_line(
                         let k = dry.trailing_zeros() as usize;
                         dry &= dry - 1;
                         for p in 0..3 {
-                            slot[p * BLOCK_CELLS + c0 + k] = 0.0;
+                            slot[at(p) + k] = 0.0;
                         }
                     }
                 }
@@ -215,31 +216,31 @@ fn sample_swept_line(
 }
 
 /// Write the samples `[u_x, u_y, u_z, fill, ρ]` of the cells `x0..x1` of
-/// row `(y, z)` at offset `row` of each plane of `slot`.
+/// row `(y, z)` into block row `r` of `slot` ([`sample_at`]).
 #[inline]
-fn sample_row(lbm: &LbmSolver, x0: usize, x1: usize, y: usize, z: usize, row: usize, slot: &mut [f32]) {
+fn sample_row(lbm: &LbmSolver, x0: usize, x1: usize, y: usize, z: usize, r: usize, slot: &mut [f32]) {
     if x1 - x0 == BLOCK {
         let mut m = [[0.0f32; BLOCK]; 5];
         lbm.row_moments8(x0, y, z, &mut m);
         for (p, lanes) in m.iter().enumerate() {
-            slot[p * BLOCK_CELLS + row..][..BLOCK].copy_from_slice(lanes);
+            slot[sample_at(p, r)..][..BLOCK].copy_from_slice(lanes);
         }
         return;
     }
     for l in 0..BLOCK {
         for p in 0..4 {
-            slot[p * BLOCK_CELLS + row + l] = 0.0;
+            slot[sample_at(p, r) + l] = 0.0;
         }
-        slot[4 * BLOCK_CELLS + row + l] = 1.0;
+        slot[sample_at(4, r) + l] = 1.0;
     }
     lbm.visit_row(x0, x1, y, z, |x, _kind, rho, u, fill| {
-        let c = row + x - x0;
-        slot[c] = u[0];
-        slot[BLOCK_CELLS + c] = u[1];
-        slot[2 * BLOCK_CELLS + c] = u[2];
-        slot[3 * BLOCK_CELLS + c] = fill;
+        let at = |p: usize| sample_at(p, r) + x - x0;
+        slot[at(0)] = u[0];
+        slot[at(1)] = u[1];
+        slot[at(2)] = u[2];
+        slot[at(3)] = fill;
         if fill > 0.0 {
-            slot[4 * BLOCK_CELLS + c] = rho;
+            slot[at(4)] = rho;
         }
     });
 }

@@ -18,8 +18,8 @@
 use super::{avx2, LbmControl, SyncPtr, SLOT};
 use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
 use crate::control::raster::{
-    scatter_row_sums, scatter_row_sums_v3, velocity_change_row, velocity_change_row_v3, Emitter, ScatterAcc, Source,
-    BLOCK, BLOCK_CELLS,
+    sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row, velocity_change_row_v3, Emitter, ScatterAcc,
+    Source, BLOCK,
 };
 use crate::lbm::LbmSolver;
 use crate::par::Par;
@@ -159,7 +159,7 @@ impl LbmControl {
                         cells[r] = EMPTY_ROW;
                     }
                     let lane = |p: usize, r: usize| -> &[f32; BLOCK] {
-                        sample[p * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap()
+                        sample[sample_at(p, r)..][..BLOCK].try_into().unwrap()
                     };
                     for (set_index, (set, bins)) in this.sets.iter().zip(&this.bins).enumerate() {
                         if !bins.active {
@@ -201,8 +201,7 @@ impl LbmControl {
                             let a = &acc[r];
                             for l in 0..BLOCK {
                                 let chi = a[0][l];
-                                let c = l + BLOCK * r;
-                                let fill = sample[3 * BLOCK_CELLS + c];
+                                let fill = sample[sample_at(3, r) + l];
                                 if !(chi > 0.0) || !(fill > 0.0) {
                                     continue; // only liquid cells within reach are controlled
                                 }
@@ -212,7 +211,7 @@ impl LbmControl {
                                     t: [a[4][l], a[5][l], a[6][l]],
                                     a: [a[7][l], a[8][l], a[9][l]],
                                 };
-                                let v_e = [sample[c], sample[BLOCK_CELLS + c], sample[2 * BLOCK_CELLS + c]];
+                                let v_e = [0, 1, 2].map(|q| sample[sample_at(q, r) + l]);
                                 let ch = element_change(
                                     &sums,
                                     v_e,

@@ -13,14 +13,14 @@
 //! therefore equal bit for bit, which a test checks, and a run gives the same
 //! frames with or without AVX2.
 
-use super::{block_row, ScatterAcc, Source, BLOCK, BLOCK_CELLS};
+use super::{block_row, sample_at, ScatterAcc, Source, BLOCK};
 use crate::control::kernel::ControlKernel;
 use pulp::x86::V3;
 use pulp::{cast, f32x8};
 
 #[inline(always)]
 fn row(s: &[f32], plane: usize, r: usize) -> f32x8 {
-    let lanes: [f32; BLOCK] = s[plane * BLOCK_CELLS + BLOCK * r..][..BLOCK].try_into().unwrap();
+    let lanes: [f32; BLOCK] = s[sample_at(plane, r)..][..BLOCK].try_into().unwrap();
     cast(lanes)
 }
 
@@ -174,7 +174,9 @@ pub fn velocity_change_row_v3(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{exp_row, gather_block, reach_mask, scatter_row_sums, velocity_change_row, Emitter};
+    use super::super::{
+        exp_row, gather_block, reach_mask, scatter_row_sums, velocity_change_row, Emitter, BLOCK_CELLS, SAMPLE_PLANES,
+    };
     use super::*;
 
     struct Rng(u64);
@@ -194,8 +196,8 @@ mod tests {
 
     /// Samples of one block: u in [−0.1, 0.1], fill 0 on a third of the cells.
     fn block_samples(r: &mut Rng) -> Vec<f32> {
-        (0..5 * BLOCK_CELLS)
-            .map(|i| match i / BLOCK_CELLS {
+        (0..SAMPLE_PLANES * BLOCK_CELLS)
+            .map(|i| match (i / BLOCK) % SAMPLE_PLANES {
                 3 if i % 3 == 0 => 0.0,
                 3 => r.f(),
                 4 => 1.0 + 0.01 * r.f(),
@@ -250,8 +252,7 @@ mod tests {
                     same(a.as_flattened(), b.as_flattened()),
                     "scatter case {case} row {row}"
                 );
-                let lane =
-                    |pl: usize| -> &[f32; BLOCK] { s[pl * BLOCK_CELLS + BLOCK * row..][..BLOCK].try_into().unwrap() };
+                let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, row)..][..BLOCK].try_into().unwrap() };
                 let (v_e, fill) = ([lane(0), lane(1), lane(2)], lane(3));
                 let w_v = [1e-4, 0.02, 0.6, 1e6][row % 4];
                 for detail in [false, true] {
