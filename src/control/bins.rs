@@ -457,16 +457,7 @@ mod tests {
     use super::*;
     use pulp::Simd;
 
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-        }
-    }
+    use crate::control::test_rng::Rng;
 
     /// [`inv_sqrt`] against `1/√x` on scalar and SIMD lanes, over the range
     /// the scatter sees (squared distances from 1e-12 to padding's 1e36).

@@ -37,6 +37,8 @@ pub mod recorded;
 pub mod set;
 pub mod spacing;
 pub mod sph;
+#[cfg(test)]
+mod test_rng;
 pub mod track;
 
 pub use config::{ControlConfig, ControlStats};

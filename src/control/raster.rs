@@ -374,16 +374,7 @@ pub fn velocity_change_row(
 mod tests {
     use super::*;
 
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-        }
-    }
+    use crate::control::test_rng::Rng;
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() <= 2e-6 * (1.0 + a.abs().max(b.abs()))

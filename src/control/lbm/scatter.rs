@@ -383,19 +383,7 @@ fn row_force(
 mod tests {
     use super::*;
 
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-        }
-        fn lanes(&mut self, lo: f32, hi: f32) -> [f32; BLOCK] {
-            std::array::from_fn(|_| lo + (hi - lo) * self.f())
-        }
-    }
+    use crate::control::test_rng::Rng;
 
     fn bits(x: &[[f32; BLOCK]]) -> Vec<u32> {
         x.iter().flatten().map(|v| v.to_bits()).collect()

@@ -179,16 +179,7 @@ mod tests {
     };
     use super::*;
 
-    struct Rng(u64);
-    impl Rng {
-        fn f(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-        }
-    }
+    use crate::control::test_rng::Rng;
 
     fn same(a: &[f32], b: &[f32]) -> bool {
         a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
