@@ -99,7 +99,7 @@ pub fn scatter_row_sums_v3(
             a[9] = simd.add_f32x8(a[9], simd.mul_f32x8(s, simd.splat_f32x8(dz)));
         }
     }
-    a.map(|v| cast::<f32x8, [f32; BLOCK]>(v))
+    a.map(cast::<f32x8, [f32; BLOCK]>)
 }
 
 /// [`super::exp_row`] in one vector, the same operations in the same order.
