@@ -185,6 +185,11 @@ fn sample_swept_line(
                     }
                     if masks[k] >> r & 1 == 0 {
                         masks[k] |= 1 << r;
+                        // this slot's row two ahead (the same block, most likely liquid too):
+                        // its lines are cold after the sweeps since the last update
+                        if r + 2 < BLOCK * BLOCK {
+                            prefetch_row(&slot[sample_at(0, r + 2)..]);
+                        }
                         for p in 0..4 {
                             slot[sample_at(p, r)..][..BLOCK].fill(0.0);
                         }
@@ -211,6 +216,21 @@ fn sample_swept_line(
                     }
                 }
             }
+        }
+    }
+}
+
+/// Ask for the lines of one block row's samples (160 B from `row`): a hint,
+/// no effect on results.
+#[inline(always)]
+fn prefetch_row(row: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = row.as_ptr() as *const i8;
+        for off in [0, 64, 128, 159] {
+            // SAFETY: a prefetch never faults; the addresses lie in the slice (a row is 160 B).
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(off.min(4 * row.len() - 1))) };
         }
     }
 }
