@@ -7,7 +7,10 @@
 //!   finishes quickly; the memory-bound figure against the roofline is
 //!   `detailflow bench --case lbm_fluid` on a 1.27 GB lattice;
 //! * `free_surface_dam_break`: steps of a 96×60×48 dam break after release at
-//!   1 and 2 threads (throughput in liquid cell updates).
+//!   1 and 2 threads (throughput in liquid cell updates). At 2 threads the
+//!   stages below the pool's work threshold (`par::SHARE_FROM_NS`, 1 ms of
+//!   estimated work) run on one thread, as they do in a user's run; at this
+//!   size that is most of them, so the two figures come out close.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use detailflow::lbm::collide::{collide_run, collide_run_scalar, Collision, Force};
