@@ -22,7 +22,7 @@
 use super::kernel::ControlKernel;
 
 mod avx2;
-pub use avx2::{exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
+pub use avx2::{attraction_row_v3, exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
 
 /// Block edge in cells.
 pub const BLOCK: usize = 8;
@@ -370,6 +370,40 @@ pub fn velocity_change_row(
     out
 }
 
+/// The attraction part of eq. 6 (one set) over one block row: per lane
+/// `Δa = a_Σ · w_a span / max(χ, 1)` (`a_Σ` the attraction sums of a
+/// [`scatter_row`] accumulator), shortened so that the element's speed along
+/// the pull does not pass `speed`; lanes with `χ ≤ 0` or no fill get nothing.
+/// The scalar twin is [`super::forces::element_change`] (its `da`), per cell;
+/// [`attraction_row_v3`] the vector body (equal bit for bit).
+#[inline(always)]
+pub fn attraction_row(
+    acc: &ScatterAcc,
+    v_e: [&[f32; BLOCK]; 3],
+    fill: &[f32; BLOCK],
+    w_a: f32,
+    span: f32,
+    speed: f32,
+) -> [[f32; BLOCK]; 3] {
+    let scale = w_a * span;
+    let mut out = [[0.0f32; BLOCK]; 3];
+    for l in 0..BLOCK {
+        let chi = acc[0][l];
+        let on = chi > 0.0 && fill[l] > 0.0;
+        let norm = scale / chi.max(1.0);
+        let da = [acc[7][l] * norm, acc[8][l] * norm, acc[9][l] * norm];
+        let m2 = da[0] * da[0] + da[1] * da[1] + da[2] * da[2];
+        let m = m2.sqrt();
+        let along = (v_e[0][l] * da[0] + v_e[1][l] * da[1] + v_e[2][l] * da[2]) / m;
+        let allowed = (speed - along).max(0.0);
+        let r = if m2 > 0.0 && m > allowed { allowed / m } else { 1.0 };
+        for a in 0..3 {
+            out[a][l] = if on { da[a] * r } else { 0.0 };
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -498,6 +532,62 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The row form of the attraction equals `element_change`'s `da`, with
+    /// pulls below, at and above the speed limit, lanes with χ ≤ 0, NaN and no fill.
+    #[test]
+    fn attraction_row_equals_element_change() {
+        use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
+        let mut r = Rng(13);
+        let mut shortened = 0;
+        for case in 0..3000 {
+            let acc: ScatterAcc = std::array::from_fn(|c| {
+                std::array::from_fn(|l| match c {
+                    0 if l == 3 => 0.0,
+                    0 if l == 5 => f32::NAN,
+                    0 => 2.0 * r.f() * r.f(),
+                    _ => 0.5 * (r.f() - 0.5),
+                })
+            });
+            let v_e: [[f32; BLOCK]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| 0.2 * (r.f() - 0.5)));
+            let fill: [f32; BLOCK] = std::array::from_fn(|l| if l == 6 { 0.0 } else { r.f() });
+            let w_a = [1e-5, 1e-3, -2e-3, 1e6][case % 4];
+            let speed = 0.05;
+            let got = attraction_row(&acc, [&v_e[0], &v_e[1], &v_e[2]], &fill, w_a, 32.0, speed);
+            for l in 0..BLOCK {
+                let sums = Sums {
+                    chi: acc[0][l],
+                    v: [0.0; 3],
+                    t: [0.0; 3],
+                    a: [acc[7][l], acc[8][l], acc[9][l]],
+                };
+                let want = if fill[l] > 0.0 {
+                    element_change(
+                        &sums,
+                        [v_e[0][l], v_e[1][l], v_e[2][l]],
+                        ControlMode::DetailPreserving,
+                        SetForce { w_a, w_v: 0.0 },
+                        32.0,
+                        speed,
+                    )
+                    .da
+                } else {
+                    [0.0; 3]
+                };
+                let m = (want[0] * want[0] + want[1] * want[1] + want[2] * want[2]).sqrt();
+                shortened += usize::from(m > 0.0 && (m - speed).abs() < 1e-3);
+                for a in 0..3 {
+                    assert!(
+                        (got[a][l] - want[a]).abs() <= 1e-6 * (1.0 + want[a].abs()),
+                        "case {case} lane {l} axis {a}: {} vs {}",
+                        got[a][l],
+                        want[a]
+                    );
+                }
+            }
+        }
+        assert!(shortened > 20, "{shortened} pulls at the speed limit");
     }
 
     #[test]

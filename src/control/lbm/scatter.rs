@@ -16,10 +16,10 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::{avx2, LbmControl, SyncPtr, SLOT};
-use crate::control::forces::{element_change, ControlMode, SetForce, Sums};
+use crate::control::forces::{ControlMode, SetForce};
 use crate::control::raster::{
-    sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row, velocity_change_row_v3, Emitter, ScatterAcc,
-    Source, BLOCK,
+    attraction_row, attraction_row_v3, sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row,
+    velocity_change_row_v3, Emitter, ScatterAcc, Source, BLOCK,
 };
 use crate::lbm::LbmSolver;
 use crate::par::Par;
@@ -182,56 +182,28 @@ impl LbmControl {
                                 None => scatter_row_sums(&k, o, r, list, reach, sources),
                             };
                         }
+                        // eqs. 6, 7, 9 a row at a time
                         let mode = this.config.mode;
-                        if force.w_a == 0.0 && force.w_v > 0.0 && mode != ControlMode::Off {
-                            // no attraction: eqs. 6, 7, 9 a row at a time
-                            let detail = mode == ControlMode::DetailPreserving;
-                            for r in liquid_rows() {
-                                let (a, fill) = (&acc[r], lane(3, r));
-                                let v_e = [lane(0, r), lane(1, r), lane(2, r)];
-                                let ch = match simd {
-                                    Some(v3) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
-                                    None => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
-                                };
-                                add_velocity_change(simd, &mut cells[r], a, &ch, fill);
-                            }
-                            continue;
-                        }
+                        let detail = mode == ControlMode::DetailPreserving;
+                        let (velocity, attraction) = (
+                            force.w_v > 0.0 && mode != ControlMode::Off,
+                            force.w_a != 0.0 && mode != ControlMode::Off,
+                        );
+                        let speed = this.config.attraction_speed;
                         for r in liquid_rows() {
-                            let a = &acc[r];
-                            for l in 0..BLOCK {
-                                let chi = a[0][l];
-                                let fill = sample[sample_at(3, r) + l];
-                                if !(chi > 0.0) || !(fill > 0.0) {
-                                    continue; // only liquid cells within reach are controlled
-                                }
-                                let sums = Sums {
-                                    chi,
-                                    v: [a[1][l], a[2][l], a[3][l]],
-                                    t: [a[4][l], a[5][l], a[6][l]],
-                                    a: [a[7][l], a[8][l], a[9][l]],
-                                };
-                                let v_e = [0, 1, 2].map(|q| sample[sample_at(q, r) + l]);
-                                let ch = element_change(
-                                    &sums,
-                                    v_e,
-                                    this.config.mode,
-                                    force,
-                                    span,
-                                    this.config.attraction_speed,
-                                );
-                                let cell = &mut cells[r];
-                                for q in 0..3 {
-                                    cell.dv[q][l] += ch.dv[q];
-                                    cell.da[q][l] += ch.da[q];
-                                    cell.t_all[q][l] += sums.t[q];
-                                }
-                                cell.k[l] += ch.k;
-                                cell.chi_all[l] += chi;
-                                if force.w_a > 0.0 {
-                                    cell.chi_att[l] += chi;
-                                }
-                            }
+                            let (a, fill) = (&acc[r], lane(3, r));
+                            let v_e = [lane(0, r), lane(1, r), lane(2, r)];
+                            let ch = match (velocity, simd) {
+                                (false, _) => [[0.0; BLOCK]; 4],
+                                (true, Some(v3)) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
+                                (true, None) => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
+                            };
+                            let da = match (attraction, simd) {
+                                (false, _) => [[0.0; BLOCK]; 3],
+                                (true, Some(v3)) => attraction_row_v3(v3, a, v_e, fill, force.w_a, span, speed),
+                                (true, None) => attraction_row(a, v_e, fill, force.w_a, span, speed),
+                            };
+                            add_change(simd, &mut cells[r], a, &ch, &da, fill, force.w_a > 0.0);
                         }
                     }
                     let mut energy = 0.0f64;
@@ -285,16 +257,21 @@ impl LbmControl {
     }
 }
 
-/// Add one set's velocity change `ch` (`[Δv_x, Δv_y, Δv_z, k]`, from
-/// [`velocity_change_row`]) and its sums `a` to a row's cells, on the lanes
-/// the kernel controls (χ > 0, fill > 0).
+/// Add one set's change to a row's cells on the lanes the kernel controls
+/// (χ > 0, fill > 0): the velocity change `ch` (`[Δv_x, Δv_y, Δv_z, k]`,
+/// from [`velocity_change_row`]), the attraction change `da` (from
+/// [`attraction_row`]), the set's sums `a` (χ, and χ again for an attracting
+/// set when `attracts`, for the gravity fade), as the per-cell form did with
+/// [`element_change`](crate::control::forces::element_change).
 #[inline(always)]
-fn add_velocity_change(
+fn add_change(
     simd: Option<V3>,
     cell: &mut RowCells,
     a: &ScatterAcc,
     ch: &[[f32; BLOCK]; 4],
+    da: &[[f32; BLOCK]; 3],
     fill: &[f32; BLOCK],
+    attracts: bool,
 ) {
     if let Some(simd) = simd {
         let v = |x: &[f32; BLOCK]| -> f32x8 { cast(*x) };
@@ -303,20 +280,30 @@ fn add_velocity_change(
         let add = |x: &mut [f32; BLOCK], y: f32x8| *x = cast(simd.add_f32x8(v(x), y));
         for q in 0..3 {
             add(&mut cell.dv[q], v(&ch[q]));
+            add(&mut cell.da[q], v(&da[q]));
             add(&mut cell.t_all[q], simd.select_f32x8(on, v(&a[4 + q]), zero));
         }
         add(&mut cell.k, v(&ch[3]));
-        add(&mut cell.chi_all, simd.select_f32x8(on, v(&a[0]), zero));
+        let chi = simd.select_f32x8(on, v(&a[0]), zero);
+        add(&mut cell.chi_all, chi);
+        if attracts {
+            add(&mut cell.chi_att, chi);
+        }
         return;
     }
     for l in 0..BLOCK {
         let on = a[0][l] > 0.0 && fill[l] > 0.0;
         for q in 0..3 {
             cell.dv[q][l] += ch[q][l];
+            cell.da[q][l] += da[q][l];
             cell.t_all[q][l] += if on { a[4 + q][l] } else { 0.0 };
         }
         cell.k[l] += ch[3][l];
-        cell.chi_all[l] += if on { a[0][l] } else { 0.0 };
+        let chi = if on { a[0][l] } else { 0.0 };
+        cell.chi_all[l] += chi;
+        if attracts {
+            cell.chi_att[l] += chi;
+        }
     }
 }
 
@@ -411,8 +398,9 @@ mod tests {
             let mut fill = r.lanes(0.0, 1.0);
             fill[case % BLOCK] = 0.0;
             let mut other = cell;
-            add_velocity_change(Some(simd), &mut cell, &a, &ch, &fill);
-            add_velocity_change(None, &mut other, &a, &ch, &fill);
+            let da: [[f32; BLOCK]; 3] = std::array::from_fn(|_| r.lanes(-0.01, 0.01));
+            add_change(Some(simd), &mut cell, &a, &ch, &da, &fill, case % 3 == 0);
+            add_change(None, &mut other, &a, &ch, &da, &fill, case % 3 == 0);
             assert_eq!(bits(&cell.dv), bits(&other.dv), "case {case}");
             assert_eq!(bits(&cell.t_all), bits(&other.t_all), "case {case}");
             assert_eq!(

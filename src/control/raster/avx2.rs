@@ -172,10 +172,47 @@ pub fn velocity_change_row_v3(
     out
 }
 
+/// [`super::attraction_row`] in explicit vectors, the same operations in
+/// the same order.
+#[inline(always)]
+pub fn attraction_row_v3(
+    simd: V3,
+    acc: &ScatterAcc,
+    v_e: [&[f32; BLOCK]; 3],
+    fill: &[f32; BLOCK],
+    w_a: f32,
+    span: f32,
+    speed: f32,
+) -> [[f32; BLOCK]; 3] {
+    let s = |c: f32| simd.splat_f32x8(c);
+    let a: &[f32x8; 10] = bytemuck::cast_ref(acc);
+    let v = v_e.map(|x| cast::<[f32; BLOCK], f32x8>(*x));
+    let (zero, one) = (s(0.0), s(1.0));
+    let chi = a[0];
+    let on = simd.and_m32x8(simd.cmp_gt_f32x8(chi, zero), simd.cmp_gt_f32x8(cast(*fill), zero));
+    let norm = simd.div_f32x8(s(w_a * span), simd.max_f32x8(chi, one));
+    let da = [7, 8, 9].map(|c| simd.mul_f32x8(a[c], norm));
+    let m2 = simd.add_f32x8(
+        simd.add_f32x8(simd.mul_f32x8(da[0], da[0]), simd.mul_f32x8(da[1], da[1])),
+        simd.mul_f32x8(da[2], da[2]),
+    );
+    let m = simd.sqrt_f32x8(m2);
+    let dot = simd.add_f32x8(
+        simd.add_f32x8(simd.mul_f32x8(v[0], da[0]), simd.mul_f32x8(v[1], da[1])),
+        simd.mul_f32x8(v[2], da[2]),
+    );
+    let along = simd.div_f32x8(dot, m);
+    let allowed = simd.max_f32x8(simd.sub_f32x8(s(speed), along), zero);
+    let shorten = simd.and_m32x8(simd.cmp_gt_f32x8(m2, zero), simd.cmp_gt_f32x8(m, allowed));
+    let r = simd.select_f32x8(shorten, simd.div_f32x8(allowed, m), one);
+    da.map(|x| cast(simd.select_f32x8(on, simd.mul_f32x8(x, r), zero)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{
-        exp_row, gather_block, reach_mask, scatter_row_sums, velocity_change_row, Emitter, BLOCK_CELLS, SAMPLE_PLANES,
+        attraction_row, exp_row, gather_block, reach_mask, scatter_row_sums, velocity_change_row, Emitter, BLOCK_CELLS,
+        SAMPLE_PLANES,
     };
     use super::*;
 
@@ -254,6 +291,13 @@ mod tests {
                         "velocity change case {case} row {row}"
                     );
                 }
+                let w_a = [1e-4, -3e-3, 0.5, 1e6][row % 4];
+                let x = attraction_row_v3(simd, &a, v_e, fill, w_a, 24.0, 0.05);
+                let y = attraction_row(&a, v_e, fill, w_a, 24.0, 0.05);
+                assert!(
+                    same(x.as_flattened(), y.as_flattened()),
+                    "attraction case {case} row {row}"
+                );
             }
         }
         assert!(reached > 5_000, "{reached} rows reached");
