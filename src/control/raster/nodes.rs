@@ -1,0 +1,672 @@
+//! The raster on nodes: inside each `8³` block the kernel of eq. 5 is
+//! replaced by its piecewise-linear interpolant from nodes `s` cells apart
+//! (`s` = 2 or 4, [`crate::control::ControlConfig::node_spacing`]).
+//!
+//! Along each axis a block's nodes sit at the cell centres `0, s, …, 8`
+//! (the last one is the next block's first cell), `8/s + 1` per axis: 125
+//! nodes for `s = 2`, 27 for `s = 4`, packed into vectors of 8 lanes
+//! ([`NODE_LANES`]). A cell at local position `l` takes the hat weights
+//! `λ_j(l)` of the two nodes around it (one where it sits on a node), and
+//! the interpolated kernel is `W̃(x_i, e) = Σ_j λ_j(e) W(x_i − n_j)`.
+//!
+//! * **Scatter** (the element sums of [`super::super::forces::Sums`]): the
+//!   sums depend on the particles alone, so they are computed at the nodes
+//!   ([`scatter_node_sums`], one vector of nodes over the particles that
+//!   reach it) and interpolated to the liquid rows ([`Nodes::interpolate`]).
+//! * **Gather** (eq. 4 coverage and the §3.3 filtered velocity): with the
+//!   same `W̃`, `Σ_e V_e W̃ v(e) = Σ_j W(x_i − n_j) Q_j` where
+//!   `Q_j = Σ_e λ_j(e) V_e v(e)` is the fluid restricted to the nodes once
+//!   per block ([`Nodes::restrict`]); each particle then visits nodes, not
+//!   cells ([`gather_nodes`]).
+//!
+//! Gather and scatter therefore use one and the same approximate kernel,
+//! each the other's transpose. The hat weights are non-negative, so every
+//! interpolated sum is a convex blend of node sums and the ratios the forces
+//! are made of (`Σ ω v / χ`, `Σ ω ṽ / χ`) stay within the nodes' values: the
+//! bounds of eqs. 6–9 hold as on cells. The interpolation error of `W` is at
+//! most `s²/8 · max |∂²W|` per axis, about `0.8 %` of the kernel's peak for
+//! `s = 2` and `h = 19.2` (the paper's T-junction); `report accuracy --case
+//! control_nodes` measures the forces against the cell raster.
+//!
+//! Per particle and block the cell raster evaluates up to 64 rows, the nodes
+//! 16 vectors (`s = 2`) or 4 (`s = 4`). Vector bodies ([`gather_nodes_v3`],
+//! [`scatter_node_sums_v3`]) equal the portable ones bit for bit.
+
+use super::{sample_at, ScatterAcc, Source, BLOCK};
+use crate::control::kernel::ControlKernel;
+use pulp::x86::V3;
+use pulp::{cast, f32x8};
+
+/// Node lanes per block (125 nodes of `s = 2`, padded to 16 vectors).
+pub const NODE_LANES: usize = 128;
+/// Vectors of 8 nodes per block, at most.
+pub const NODE_VECTORS: usize = NODE_LANES / BLOCK;
+const MAX_AXIS: usize = BLOCK / 2 + 1;
+/// Where padding lanes sit (far outside any kernel; `W = 0` there).
+const FAR: f32 = 1.0e6;
+
+/// Node sums of one block: ten per node (χ, v, ṽ, attraction; [`ScatterAcc`]'s order).
+pub type NodeSums = [[f32; NODE_LANES]; 10];
+/// The fluid of one block restricted to its nodes: `Σ λ V`, `Σ λ V u` (3).
+pub type NodeFluid = [[f32; NODE_LANES]; 4];
+
+/// The node layout and weights of one spacing.
+#[derive(Clone, Debug)]
+pub struct Nodes {
+    spacing: usize,
+    axis: usize,
+    vectors: usize,
+    /// Local position of each node lane per axis (cell `l`'s centre at `l`).
+    at: [[f32; NODE_LANES]; 3],
+    /// `weight[l][j]`: hat weight of node `j` for cell `l` along one axis.
+    weight: [[f32; MAX_AXIS]; BLOCK],
+    /// `column[j][l]` = `weight[l][j]` (one vector of cells per node).
+    column: [[f32; BLOCK]; MAX_AXIS],
+    /// The nodes with a weight for cell `l`: `first[l] ..= first[l] + 1`.
+    first: [usize; BLOCK],
+    /// Per node vector: the block rows (`ly + 8 lz`) its nodes weigh.
+    rows_of: [u64; NODE_VECTORS],
+    /// Per node vector: its nodes' bounding box, local.
+    lo: [[f32; 3]; NODE_VECTORS],
+    hi: [[f32; 3]; NODE_VECTORS],
+}
+
+impl Nodes {
+    /// Nodes `spacing` cells apart (2 or 4).
+    ///
+    /// # Panics
+    /// For another spacing (the configuration validates it first).
+    pub fn new(spacing: usize) -> Self {
+        assert!(spacing == 2 || spacing == 4, "node spacing 2 or 4");
+        let axis = BLOCK / spacing + 1;
+        let count = axis * axis * axis;
+        let vectors = count.div_ceil(BLOCK);
+        let mut at = [[FAR; NODE_LANES]; 3];
+        for n in 0..count {
+            let j = [n % axis, (n / axis) % axis, n / (axis * axis)];
+            for a in 0..3 {
+                at[a][n] = (j[a] * spacing) as f32;
+            }
+        }
+        let mut weight = [[0.0f32; MAX_AXIS]; BLOCK];
+        let mut column = [[0.0f32; BLOCK]; MAX_AXIS];
+        let mut first = [0usize; BLOCK];
+        for l in 0..BLOCK {
+            let j = l / spacing;
+            let f = (l % spacing) as f32 / spacing as f32;
+            first[l] = j;
+            weight[l][j] = 1.0 - f;
+            weight[l][j + 1] = f;
+            column[j][l] = 1.0 - f;
+            column[j + 1][l] = f;
+        }
+        let mut rows_of = [0u64; NODE_VECTORS];
+        let mut lo = [[FAR; 3]; NODE_VECTORS];
+        let mut hi = [[-FAR; 3]; NODE_VECTORS];
+        for n in 0..count {
+            let v = n / BLOCK;
+            let j = [n % axis, (n / axis) % axis, n / (axis * axis)];
+            for a in 0..3 {
+                lo[v][a] = lo[v][a].min(at[a][n]);
+                hi[v][a] = hi[v][a].max(at[a][n]);
+            }
+            // the rows whose cells give this node a weight along y and z
+            for lz in 0..BLOCK {
+                for ly in 0..BLOCK {
+                    if weight[ly][j[1]] > 0.0 && weight[lz][j[2]] > 0.0 {
+                        rows_of[v] |= 1 << (ly + BLOCK * lz);
+                    }
+                }
+            }
+        }
+        Self {
+            spacing,
+            axis,
+            vectors,
+            at,
+            weight,
+            column,
+            first,
+            rows_of,
+            lo,
+            hi,
+        }
+    }
+
+    /// Cells between nodes.
+    pub fn spacing(&self) -> usize {
+        self.spacing
+    }
+
+    /// Vectors of 8 node lanes per block.
+    pub fn vectors(&self) -> usize {
+        self.vectors
+    }
+
+    /// The node vectors the rows `rows` (bits `ly + 8 lz`) need: those with a
+    /// node that weighs a cell of one of them.
+    pub fn needed(&self, rows: u64) -> u64 {
+        (0..self.vectors).fold(0, |m, v| m | (u64::from(self.rows_of[v] & rows != 0) << v))
+    }
+
+    /// The node vectors with a node closer than `h` to the particle at `rel`
+    /// (its position relative to the centre of the block's first cell), as
+    /// bits; the others have `W = 0` at every node.
+    #[inline(always)]
+    pub fn reach(&self, k: &ControlKernel, rel: [f32; 3]) -> u64 {
+        let mut m = 0u64;
+        for v in 0..self.vectors {
+            let mut d2 = 0.0f32;
+            for a in 0..3 {
+                let e = (self.lo[v][a] - rel[a]).max(rel[a] - self.hi[v][a]).max(0.0);
+                d2 += e * e;
+            }
+            m |= u64::from(d2 < k.radius2()) << v;
+        }
+        m
+    }
+
+    /// `Q_j = Σ_e λ_j(e) V_e (1, u(e))` over the rows `rows` of a block's
+    /// samples `s` ([`sample_at`] planes u_x, u_y, u_z, fill) into `q`.
+    pub fn restrict(&self, s: &[f32], rows: u64, q: &mut NodeFluid) {
+        let n = self.axis;
+        for plane in q.iter_mut() {
+            plane.fill(0.0);
+        }
+        for lz in 0..BLOCK {
+            let plane_rows = (rows >> (BLOCK * lz)) & 0xff;
+            if plane_rows == 0 {
+                continue;
+            }
+            // Σ over the plane's rows of λ(y) × (Σ over a row's cells of λ(x) × value)
+            let mut p = [[[0.0f32; MAX_AXIS]; MAX_AXIS]; 4];
+            for ly in 0..BLOCK {
+                if plane_rows >> ly & 1 == 0 {
+                    continue;
+                }
+                let r = ly + BLOCK * lz;
+                let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, r)..][..BLOCK].try_into().unwrap() };
+                let fill = lane(3);
+                let vals: [[f32; BLOCK]; 4] = [
+                    *fill,
+                    std::array::from_fn(|l| fill[l] * lane(0)[l]),
+                    std::array::from_fn(|l| fill[l] * lane(1)[l]),
+                    std::array::from_fn(|l| fill[l] * lane(2)[l]),
+                ];
+                for (q, val) in vals.iter().enumerate() {
+                    for jx in 0..n {
+                        let mut sum = 0.0f32;
+                        for l in 0..BLOCK {
+                            sum += self.column[jx][l] * val[l];
+                        }
+                        let jy = self.first[ly];
+                        p[q][jy][jx] += self.weight[ly][jy] * sum;
+                        p[q][jy + 1][jx] += self.weight[ly][jy + 1] * sum;
+                    }
+                }
+            }
+            let jz = self.first[lz];
+            for (dz, wz) in [(0, self.weight[lz][jz]), (1, self.weight[lz][jz + 1])] {
+                if wz == 0.0 {
+                    continue;
+                }
+                for (qp, pp) in q.iter_mut().zip(&p) {
+                    for jy in 0..n {
+                        for jx in 0..n {
+                            qp[jx + n * (jy + n * (jz + dz))] += wz * pp[jy][jx];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The element sums of the rows `rows` interpolated from the node sums
+    /// `s` into `out[r]` (only the rows in `rows` are written).
+    pub fn interpolate(&self, s: &NodeSums, rows: u64, out: &mut [ScatterAcc; BLOCK * BLOCK]) {
+        let n = self.axis;
+        for lz in 0..BLOCK {
+            let plane_rows = (rows >> (BLOCK * lz)) & 0xff;
+            if plane_rows == 0 {
+                continue;
+            }
+            let jz = self.first[lz];
+            let (w0, w1) = (self.weight[lz][jz], self.weight[lz][jz + 1]);
+            let mut p = [[[0.0f32; MAX_AXIS]; MAX_AXIS]; 10];
+            for (pc, sc) in p.iter_mut().zip(s) {
+                for jy in 0..n {
+                    for jx in 0..n {
+                        let at = jx + n * (jy + n * jz);
+                        pc[jy][jx] = w0 * sc[at] + if w1 == 0.0 { 0.0 } else { w1 * sc[at + n * n] };
+                    }
+                }
+            }
+            for ly in 0..BLOCK {
+                if plane_rows >> ly & 1 == 0 {
+                    continue;
+                }
+                let jy = self.first[ly];
+                let (v0, v1) = (self.weight[ly][jy], self.weight[ly][jy + 1]);
+                let acc = &mut out[ly + BLOCK * lz];
+                for (ac, pc) in acc.iter_mut().zip(&p) {
+                    let mut lanes = [0.0f32; BLOCK];
+                    for jx in 0..n {
+                        let r = v0 * pc[jy][jx] + v1 * pc[jy + 1][jx];
+                        for l in 0..BLOCK {
+                            lanes[l] += self.column[jx][l] * r;
+                        }
+                    }
+                    *ac = lanes;
+                }
+            }
+        }
+    }
+}
+
+/// The position of the particle at `p` relative to the centre of the first
+/// cell of the block at `o` (the frame of [`Nodes`]).
+#[inline(always)]
+pub fn relative(p: [f32; 3], o: [usize; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|a| p[a] - (o[a] as f32 + 0.5))
+}
+
+/// The gathered sums `[Σ V_e W̃, Σ V_e W̃ v(e)]` of the particle at `rel`
+/// ([`relative`]) from a block's restricted fluid `q`, over the node vectors
+/// `vectors` (bits), lanes summed left to right. Portable body;
+/// [`gather_nodes_v3`] is its twin.
+#[inline(always)]
+pub fn gather_nodes(nodes: &Nodes, k: &ControlKernel, rel: [f32; 3], vectors: u64, q: &NodeFluid) -> [f32; 4] {
+    let (h2, norm) = (k.radius2(), k.norm());
+    let mut acc = [[0.0f32; BLOCK]; 4];
+    let mut left = vectors;
+    while left != 0 {
+        let v = left.trailing_zeros() as usize;
+        left &= left - 1;
+        for l in 0..BLOCK {
+            let i = v * BLOCK + l;
+            let dx = rel[0] - nodes.at[0][i];
+            let dy = rel[1] - nodes.at[1][i];
+            let dz = rel[2] - nodes.at[2][i];
+            let t = (h2 - (dx * dx + dy * dy + dz * dz)).max(0.0);
+            let w = norm * t * t * t;
+            for c in 0..4 {
+                acc[c][l] += w * q[c][i];
+            }
+        }
+    }
+    acc.map(|a| a.iter().sum())
+}
+
+/// [`gather_nodes`] with the sums in registers (equal bit for bit).
+#[inline(always)]
+pub fn gather_nodes_v3(
+    simd: V3,
+    nodes: &Nodes,
+    k: &ControlKernel,
+    rel: [f32; 3],
+    vectors: u64,
+    q: &NodeFluid,
+) -> [f32; 4] {
+    let (h2, norm, zero) = (
+        simd.splat_f32x8(k.radius2()),
+        simd.splat_f32x8(k.norm()),
+        simd.splat_f32x8(0.0),
+    );
+    let r = rel.map(|c| simd.splat_f32x8(c));
+    let lanes = |a: &[f32; NODE_LANES], v: usize| -> f32x8 {
+        cast::<[f32; BLOCK], f32x8>(a[v * BLOCK..][..BLOCK].try_into().unwrap())
+    };
+    let mut acc = [zero; 4];
+    let mut left = vectors;
+    while left != 0 {
+        let v = left.trailing_zeros() as usize;
+        left &= left - 1;
+        let d = [0, 1, 2].map(|a| simd.sub_f32x8(r[a], lanes(&nodes.at[a], v)));
+        let d2 = simd.add_f32x8(
+            simd.add_f32x8(simd.mul_f32x8(d[0], d[0]), simd.mul_f32x8(d[1], d[1])),
+            simd.mul_f32x8(d[2], d[2]),
+        );
+        let t = simd.max_f32x8(simd.sub_f32x8(h2, d2), zero);
+        let w = simd.mul_f32x8(simd.mul_f32x8(simd.mul_f32x8(norm, t), t), t);
+        for c in 0..4 {
+            acc[c] = simd.add_f32x8(acc[c], simd.mul_f32x8(w, lanes(&q[c], v)));
+        }
+    }
+    acc.map(|a| cast::<f32x8, [f32; BLOCK]>(a).iter().sum())
+}
+
+/// The element sums at node vector `v` of the block whose first cell centre
+/// is at `base` (`o + ½`) from the particles `list` (indices into
+/// `sources`) whose `reach` (node-vector bits per list entry) holds `v`,
+/// added in list order: per node the sums [`super::scatter_row`] gives a
+/// cell there. Portable body; [`scatter_node_sums_v3`] is its twin.
+#[inline(always)]
+pub fn scatter_node_sums(
+    nodes: &Nodes,
+    k: &ControlKernel,
+    base: [f32; 3],
+    v: usize,
+    list: &[u32],
+    reach: &[u64],
+    sources: &[Source],
+) -> ScatterAcc {
+    let (h2, norm) = (k.radius2(), k.norm());
+    let mut acc = [[0.0f32; BLOCK]; 10];
+    for (&i, &m) in list.iter().zip(reach) {
+        if m >> v & 1 == 0 {
+            continue;
+        }
+        let s = &sources[i as usize];
+        let e = &s.e;
+        let rel = [0, 1, 2].map(|a| s.p[a] - base[a]);
+        let scale = e.weight * norm;
+        for l in 0..BLOCK {
+            let i = v * BLOCK + l;
+            let d = [0, 1, 2].map(|a| rel[a] - nodes.at[a][i]);
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let t = (h2 - d2).max(0.0);
+            let w = scale * t * t * t;
+            acc[0][l] += w;
+            for c in 0..3 {
+                acc[1 + c][l] += w * e.v[c];
+                acc[4 + c][l] += w * e.t[c];
+            }
+            if s.attract {
+                // n̂ = (p − x_e)/|p − x_e|; zero at the particle itself
+                let inv = if d2 > 0.0 { 1.0 / d2.sqrt() } else { 0.0 };
+                let sc = w * e.alpha * inv;
+                for c in 0..3 {
+                    acc[7 + c][l] += sc * d[c];
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// [`scatter_node_sums`] with the ten sums in registers (equal bit for bit).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn scatter_node_sums_v3(
+    simd: V3,
+    nodes: &Nodes,
+    k: &ControlKernel,
+    base: [f32; 3],
+    v: usize,
+    list: &[u32],
+    reach: &[u64],
+    sources: &[Source],
+) -> ScatterAcc {
+    let (h2, zero, one) = (
+        simd.splat_f32x8(k.radius2()),
+        simd.splat_f32x8(0.0),
+        simd.splat_f32x8(1.0),
+    );
+    let norm = k.norm();
+    let at = [0, 1, 2].map(|a| cast::<[f32; BLOCK], f32x8>(nodes.at[a][v * BLOCK..][..BLOCK].try_into().unwrap()));
+    let mut acc = [zero; 10];
+    for (&i, &m) in list.iter().zip(reach) {
+        if m >> v & 1 == 0 {
+            continue;
+        }
+        let s = &sources[i as usize];
+        let e = &s.e;
+        let d = [0, 1, 2].map(|a| simd.sub_f32x8(simd.splat_f32x8(s.p[a] - base[a]), at[a]));
+        let d2 = simd.add_f32x8(
+            simd.add_f32x8(simd.mul_f32x8(d[0], d[0]), simd.mul_f32x8(d[1], d[1])),
+            simd.mul_f32x8(d[2], d[2]),
+        );
+        let t = simd.max_f32x8(simd.sub_f32x8(h2, d2), zero);
+        let w = simd.mul_f32x8(
+            simd.mul_f32x8(simd.mul_f32x8(simd.splat_f32x8(e.weight * norm), t), t),
+            t,
+        );
+        acc[0] = simd.add_f32x8(acc[0], w);
+        for c in 0..3 {
+            acc[1 + c] = simd.add_f32x8(acc[1 + c], simd.mul_f32x8(w, simd.splat_f32x8(e.v[c])));
+            acc[4 + c] = simd.add_f32x8(acc[4 + c], simd.mul_f32x8(w, simd.splat_f32x8(e.t[c])));
+        }
+        if s.attract {
+            let positive = simd.cmp_gt_f32x8(d2, zero);
+            let inv = simd.select_f32x8(positive, simd.div_f32x8(one, simd.sqrt_f32x8(d2)), zero);
+            let sc = simd.mul_f32x8(simd.mul_f32x8(w, simd.splat_f32x8(e.alpha)), inv);
+            for c in 0..3 {
+                acc[7 + c] = simd.add_f32x8(acc[7 + c], simd.mul_f32x8(sc, d[c]));
+            }
+        }
+    }
+    acc.map(cast::<f32x8, [f32; BLOCK]>)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{gather_block, scatter_row, Emitter, BLOCK_CELLS, SAMPLE_PLANES};
+    use super::*;
+    use crate::control::test_rng::Rng;
+
+    fn random_sources(r: &mut Rng, n: usize, spread: f32) -> Vec<Source> {
+        (0..n)
+            .map(|i| Source {
+                p: [0, 1, 2].map(|_| 4.0 + spread * (r.f() - 0.5)),
+                e: Emitter {
+                    weight: 0.5 + r.f(),
+                    v: [r.f() - 0.5, r.f(), -r.f()],
+                    t: [r.f(), r.f() - 0.5, 0.2],
+                    alpha: r.f(),
+                    dy: 0.0,
+                    dz: 0.0,
+                },
+                attract: i % 3 != 0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn vector_node_bodies_equal_the_portable_ones_bit_for_bit() {
+        let Some(simd) = V3::try_new() else {
+            return; // nothing to compare on this machine
+        };
+        let bits = |a: &[f32]| a.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut r = Rng(21);
+        for case in 0..300 {
+            let nodes = Nodes::new([2, 4][case % 2]);
+            let k = ControlKernel::new(2.0 + 20.0 * r.f());
+            let o = [8usize, 16, 0];
+            let base = o.map(|c| c as f32 + 0.5);
+            let q: NodeFluid = std::array::from_fn(|_| std::array::from_fn(|_| r.f() - 0.3));
+            let sources = random_sources(&mut r, 12, 3.0 * k.radius());
+            let list: Vec<u32> = (0..12).collect();
+            let reach: Vec<u64> = sources
+                .iter()
+                .map(|s| nodes.reach(&k, relative(s.p, o)) & if case % 5 == 0 { 0x5a5a } else { u64::MAX })
+                .collect();
+            for (s, &m) in sources.iter().zip(&reach) {
+                let rel = relative(s.p, o);
+                let a = gather_nodes(&nodes, &k, rel, m, &q);
+                let b = simd.vectorize(|| gather_nodes_v3(simd, &nodes, &k, rel, m, &q));
+                assert_eq!(bits(&a), bits(&b), "gather case {case}");
+            }
+            for v in 0..nodes.vectors() {
+                let a = scatter_node_sums(&nodes, &k, base, v, &list, &reach, &sources);
+                let b = simd.vectorize(|| scatter_node_sums_v3(simd, &nodes, &k, base, v, &list, &reach, &sources));
+                assert_eq!(
+                    bits(a.as_flattened()),
+                    bits(b.as_flattened()),
+                    "scatter case {case} vector {v}"
+                );
+            }
+        }
+    }
+
+    /// Every node vector left out of `reach` has `W = 0` at all its nodes,
+    /// and the hat weights reproduce linear functions exactly.
+    #[test]
+    fn reach_and_weights_are_exact() {
+        let mut r = Rng(4);
+        for spacing in [2, 4] {
+            let nodes = Nodes::new(spacing);
+            for _ in 0..2000 {
+                let k = ControlKernel::new(1.0 + 15.0 * r.f());
+                let rel = [0, 1, 2].map(|_| 4.0 + (2.0 * k.radius() + 10.0) * (r.f() - 0.5));
+                let m = nodes.reach(&k, rel);
+                for v in (0..nodes.vectors()).filter(|v| m >> v & 1 == 0) {
+                    for l in 0..BLOCK {
+                        let i = v * BLOCK + l;
+                        let d2: f32 = (0..3).map(|a| (rel[a] - nodes.at[a][i]).powi(2)).sum();
+                        assert!(d2 >= k.radius2(), "node {i} within h left out");
+                    }
+                }
+            }
+            // S = 1 + 2x − y + 3z at the nodes: the interpolated rows give it at every cell
+            let mut s: NodeSums = [[0.0; NODE_LANES]; 10];
+            for i in 0..NODE_LANES {
+                let [x, y, z] = [0, 1, 2].map(|a| nodes.at[a][i]);
+                s[0][i] = 1.0 + 2.0 * x - y + 3.0 * z;
+            }
+            let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
+            nodes.interpolate(&s, u64::MAX, &mut out);
+            for (row, acc) in out.iter().enumerate() {
+                let (y, z) = ((row % BLOCK) as f32, (row / BLOCK) as f32);
+                for l in 0..BLOCK {
+                    let want = 1.0 + 2.0 * l as f32 - y + 3.0 * z;
+                    assert!((acc[0][l] - want).abs() < 1e-4, "spacing {spacing} row {row} lane {l}");
+                }
+            }
+        }
+    }
+
+    /// Restriction is the transpose of interpolation: for any node sums `S`
+    /// and cell values `V`, `Σ_cells V · interpolate(S) = Σ_nodes S · restrict(V)`
+    /// (to f32 rounding, 1e-4 relative).
+    #[test]
+    fn restriction_is_the_transpose_of_interpolation() {
+        let mut r = Rng(8);
+        for spacing in [2, 4] {
+            let nodes = Nodes::new(spacing);
+            let rows = 0x0f0f_ffff_00ff_f0f0u64;
+            let mut sample = vec![0.0f32; SAMPLE_PLANES * BLOCK_CELLS];
+            for v in sample.iter_mut() {
+                *v = r.f();
+            }
+            let mut q: NodeFluid = [[0.0; NODE_LANES]; 4];
+            nodes.restrict(&sample, rows, &mut q);
+            let mut s: NodeSums = [[0.0; NODE_LANES]; 10];
+            for i in 0..nodes.vectors() * BLOCK {
+                s[0][i] = if nodes.at[0][i] < FAR { r.f() } else { 0.0 };
+            }
+            let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
+            nodes.interpolate(&s, rows, &mut out);
+            for c in 0..4 {
+                let mut fine = 0.0f64;
+                for row in (0..BLOCK * BLOCK).filter(|row| rows >> row & 1 == 1) {
+                    for l in 0..BLOCK {
+                        let fill = sample[sample_at(3, row) + l];
+                        let val = if c == 0 {
+                            fill
+                        } else {
+                            fill * sample[sample_at(c - 1, row) + l]
+                        };
+                        fine += (val * out[row][0][l]) as f64;
+                    }
+                }
+                let coarse: f64 = (0..NODE_LANES).map(|i| (s[0][i] * q[c][i]) as f64).sum();
+                assert!(
+                    (fine - coarse).abs() <= 1e-4 * fine.abs(),
+                    "spacing {spacing} c {c}: {fine} vs {coarse}"
+                );
+            }
+        }
+    }
+
+    /// Against the cell raster for the paper's T-junction radius (h = 19.2),
+    /// uniform fluid. Measured: spacing 2 (4): gathered sums 0.43 % (2.1 %)
+    /// off over 6³ blocks around each particle (the kernels cut by the
+    /// region's faces, as by a free surface); scattered χ 1.5 % (4.9 %) of
+    /// its peak; the velocity ratios `Σ ω v / χ` 0.0085 (0.042) off for
+    /// velocities within ±1. Tolerances: 0.6 % (2.5 %), 2 % (6 %), 0.012 (0.05).
+    #[test]
+    fn nodes_approximate_the_cell_raster() {
+        let mut r = Rng(17);
+        let k = ControlKernel::new(19.2);
+        let o = [0usize, 0, 0];
+        let mut sample = vec![0.0f32; SAMPLE_PLANES * BLOCK_CELLS];
+        for row in 0..BLOCK * BLOCK {
+            for l in 0..BLOCK {
+                sample[sample_at(0, row) + l] = 0.05;
+                sample[sample_at(3, row) + l] = 1.0;
+                sample[sample_at(4, row) + l] = 1.0;
+            }
+        }
+        for (spacing, tol_gather, tol_chi, tol_ratio) in [(2, 6e-3, 2e-2, 1.2e-2), (4, 2.5e-2, 6e-2, 5e-2)] {
+            let nodes = Nodes::new(spacing);
+            let mut q: NodeFluid = [[0.0; NODE_LANES]; 4];
+            nodes.restrict(&sample, u64::MAX, &mut q);
+            let sources = random_sources(&mut r, 20, 2.0 * k.radius());
+            let base = o.map(|c| c as f32 + 0.5);
+            let reach: Vec<u64> = sources.iter().map(|s| nodes.reach(&k, relative(s.p, o))).collect();
+            // each particle's totals over the 6³ blocks around it (uniform fluid)
+            for src in &sources {
+                let (mut exact, mut approx) = ([0.0f64; 4], [0.0f64; 4]);
+                for b in 0..216 {
+                    let ob = [b % 6, (b / 6) % 6, b / 36].map(|c| c * BLOCK);
+                    let rel = relative([0, 1, 2].map(|a| src.p[a] + 24.0), ob);
+                    let e = gather_block(&k, [0, 1, 2].map(|a| src.p[a] + 24.0), ob, u64::MAX, &sample);
+                    let a = gather_nodes(&nodes, &k, rel, nodes.reach(&k, rel), &q);
+                    for c in 0..4 {
+                        exact[c] += e[c] as f64;
+                        approx[c] += a[c] as f64;
+                    }
+                }
+                for c in [0, 1] {
+                    assert!(
+                        (exact[c] - approx[c]).abs() <= tol_gather * exact[c].abs(),
+                        "spacing {spacing}: sum {c} {} vs {}",
+                        approx[c],
+                        exact[c]
+                    );
+                }
+            }
+            let list: Vec<u32> = (0..sources.len() as u32).collect();
+            let mut s: NodeSums = [[0.0; NODE_LANES]; 10];
+            for v in 0..nodes.vectors() {
+                let a = scatter_node_sums(&nodes, &k, base, v, &list, &reach, &sources);
+                for c in 0..10 {
+                    s[c][v * BLOCK..][..BLOCK].copy_from_slice(&a[c]);
+                }
+            }
+            let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
+            nodes.interpolate(&s, u64::MAX, &mut out);
+            let mut worst = 0.0f32;
+            let mut peak = 0.0f32;
+            let mut worst_ratio = 0.0f32;
+            for (row, got) in out.iter().enumerate() {
+                let mut want = [[0.0f32; BLOCK]; 10];
+                for src in &sources {
+                    let (rp, dy, dz) = super::super::block_row(src.p, o, row);
+                    let e = Emitter { dy, dz, ..src.e };
+                    scatter_row(&k, rp, &e, src.attract, &mut want);
+                }
+                for l in 0..BLOCK {
+                    worst = worst.max((got[0][l] - want[0][l]).abs());
+                    peak = peak.max(want[0][l]);
+                    if want[0][l] > 0.0 {
+                        for c in 1..7 {
+                            let (a, b) = (got[c][l] / got[0][l], want[c][l] / want[0][l]);
+                            worst_ratio = worst_ratio.max((a - b).abs());
+                        }
+                    }
+                }
+            }
+            assert!(peak > 0.0);
+            assert!(
+                worst <= tol_chi * peak,
+                "spacing {spacing}: χ off by {worst:e} of {peak:e}"
+            );
+            // the velocity sums over χ (|v|, |ṽ| ≤ 1 here)
+            assert!(
+                worst_ratio <= tol_ratio,
+                "spacing {spacing}: Σ ω v / χ off by {worst_ratio:e}"
+            );
+        }
+    }
+}
