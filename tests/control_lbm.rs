@@ -523,3 +523,115 @@ fn extreme_strengths_stay_finite_and_meaningful() {
         }
     }
 }
+
+/// The raster on nodes two cells apart (chosen by default for h ≥ 16 cells):
+/// against the brute-force sum over every cell, on a partly filled lattice
+/// with a free surface, both modes, with and without attraction.
+/// Tolerances: rms within 1.5 % of the largest control force, at most 1 % of
+/// the controlled cells off by more than 5 % of it, and in direct mode the
+/// largest difference within 10 %. (Measured, h = 16: rms 0.3–0.9 %; direct
+/// worst 2.5 % without attraction, 7.2 % with it, next to particles, where
+/// the pull's direction turns within a cell; detail-preserving worst 27–34 %
+/// in 0.3 % of the cells, where eq. 9's rule "no push past the control
+/// velocity" switches the force on or off and the nodes move the switch by a
+/// cell.) Bit for bit the same forces on one and two threads.
+#[test]
+fn nodes_approximate_brute_force() {
+    let size = [64, 40, 36];
+    let build = || {
+        let mut cfg = LbmConfig::periodic(size, 0.6);
+        cfg.faces = [[Face::Wall; 2]; 3];
+        cfg.force_field = true;
+        cfg.body_force = [0.0, -1e-5, 0.0];
+        let mut lbm = LbmSolver::new(cfg).unwrap();
+        lbm.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
+            if y < 15 || (x > 25 && x < 45 && z > 8 && z < 26) {
+                Phase::Liquid
+            } else {
+                Phase::Gas
+            }
+        });
+        lbm.initialise(wavy);
+        lbm
+    };
+    for (mode, w_a) in [
+        (ControlMode::DetailPreserving, 0.0f32),
+        (ControlMode::DetailPreserving, 1e-3),
+        (ControlMode::Direct, 0.0),
+        (ControlMode::Direct, 1e-3),
+    ] {
+        let (mut lbm, mut lbm2) = (build(), build());
+        let mut rng = Rng(29);
+        let pts: Vec<[f32; 3]> = (0..60)
+            .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
+            .collect();
+        let vel: Vec<[f32; 3]> = (0..60).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
+        let make = |lbm: &LbmSolver, spacing: usize| {
+            let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel.clone()]).unwrap();
+            let set = ControlSet::new(
+                "wide",
+                Motion::Keys(keys),
+                SetParams {
+                    radius: Some(16.0),
+                    spacing: Some(6.4),
+                    w_a,
+                    w_v: 0.05,
+                    ..SetParams::default()
+                },
+            )
+            .unwrap();
+            let config = ControlConfig {
+                mode,
+                interval: 8,
+                node_spacing: spacing,
+                ..ControlConfig::lbm()
+            };
+            LbmControl::new(vec![set], config, lbm).unwrap()
+        };
+        let mut one = make(&lbm, 0);
+        assert_eq!(one.node_spacing(), 2, "h = 16 puts the raster on nodes");
+        assert_eq!(make(&lbm, 1).node_spacing(), 1);
+        let reference = one.reference_forces(&lbm);
+        one.update(&mut lbm, &Par::Seq);
+        let mut two = make(&lbm2, 2);
+        two.update(&mut lbm2, &Par::threads(2).unwrap());
+        let (got, got2) = (field(&mut lbm), field(&mut lbm2));
+        assert!(got == got2, "one and two threads differ");
+        let g = [0.0f32, -1e-5, 0.0];
+        let (mut scale, mut worst, mut sq, mut n) = (0.0f32, 0.0f32, 0.0f64, 0usize);
+        let mut diffs = Vec::new();
+        for i in 0..got[0].len() {
+            let c = (0..3).map(|a| (reference[a][i] - g[a]).powi(2)).sum::<f32>().sqrt();
+            let d = (0..3)
+                .map(|a| (got[a][i] - reference[a][i]).powi(2))
+                .sum::<f32>()
+                .sqrt();
+            if c > 0.0 || d > 0.0 {
+                scale = scale.max(c);
+                worst = worst.max(d);
+                diffs.push(d);
+                sq += (d as f64).powi(2);
+                n += 1;
+            }
+        }
+        let rms = (sq / n as f64).sqrt() as f32;
+        let off = diffs.iter().filter(|&&d| d > 0.05 * scale).count() as f32 / n as f32;
+        println!(
+            "{mode:?} w_a {w_a}: nodes against cells: worst {:.3e}, rms {:.3e} of the largest control force \
+             {scale:.3e}; {:.3} % of the {n} cells off by more than 5 %",
+            worst / scale,
+            rms / scale,
+            100.0 * off
+        );
+        assert!(scale > 1e-5, "the test must exercise real forces: {scale:e}");
+        assert!(rms <= 0.015 * scale, "{mode:?} w_a {w_a}: rms {rms:e} of {scale:e}");
+        assert!(
+            off <= 0.01,
+            "{mode:?} w_a {w_a}: {off} of the cells off by more than 5 %"
+        );
+        if mode == ControlMode::Direct {
+            assert!(worst <= 0.1 * scale, "{mode:?} w_a {w_a}: worst {worst:e} of {scale:e}");
+        }
+        assert_eq!(one.stats.controlled_elements, two.stats.controlled_elements);
+    }
+}

@@ -38,7 +38,11 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         scene.per_axis.pow(3),
         scene.interval
     ));
-    for &t in threads {
+    for (&t, spacing) in threads.iter().flat_map(|t| [1usize, 2].map(move |s| (t, s))) {
+        let scene = TJunction {
+            node_spacing: spacing,
+            ..scene
+        };
         let par = Par::threads(t)?;
         let lbm = scene.solver().map_err(anyhow::Error::msg)?;
         let control = scene.control(&lbm).map_err(anyhow::Error::msg)?;
@@ -79,6 +83,14 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
             phases[0], phases[1], phases[2], phases[3]
         ));
         let step_ms = 1e3 * secs / steps as f64;
+        let error = match spacing {
+            1 => [0.0; 2],
+            _ => node_error(&scene, &mut world)?,
+        };
+        log(&format!(
+            "  {t} thread(s), node spacing {spacing}: force error {:.2e} max, {:.2e} rms of the largest control force",
+            error[0], error[1]
+        ));
         log(&format!(
             "  {t} thread(s): control {:.2} % of the step time ({per_update:.2} ms per update, {:.2} ms per step); \
              {} of {} blocks reached; {} liquid cells; {:.1} MLUPS",
@@ -93,6 +105,9 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
             Json::obj()
                 .with("case", "control_lbm")
                 .with("threads", t)
+                .with("node_spacing", spacing)
+                .with("force_error_max", error[0])
+                .with("force_error_rms", error[1])
                 .with("control_share", share)
                 .with("control_ms_per_update", per_update)
                 .with("step_ms", step_ms)
@@ -115,6 +130,53 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         }
     }
     Ok(out)
+}
+
+/// The control forces of `world`'s raster on nodes against the cell raster,
+/// one update each from the same state: the largest and the root-mean-square
+/// difference over the controlled cells, as fractions of the largest control
+/// force (force minus gravity) of the cell raster.
+fn node_error(scene: &TJunction, world: &mut World) -> anyhow::Result<[f64; 2]> {
+    let exact = TJunction {
+        node_spacing: 1,
+        ..*scene
+    };
+    let mut cells = exact
+        .control(&world.lbm)
+        .map_err(anyhow::Error::msg)?
+        .expect("controlled scene");
+    let par = world.par().clone();
+    let g = world.lbm.config().body_force;
+    let copy = |lbm: &mut crate::lbm::LbmSolver| -> Vec<Vec<f32>> {
+        lbm.force_field_mut().expect("force field").map(|p| p.to_vec()).to_vec()
+    };
+    world
+        .control
+        .as_mut()
+        .expect("controlled scene")
+        .update(&mut world.lbm, &par);
+    let approx = copy(&mut world.lbm);
+    cells.update(&mut world.lbm, &par);
+    let want = copy(&mut world.lbm);
+    let (mut peak, mut worst, mut sq, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for i in 0..want[0].len() {
+        let c: [f64; 3] = [0, 1, 2].map(|a| (want[a][i] - g[a]) as f64);
+        let d: [f64; 3] = [0, 1, 2].map(|a| (approx[a][i] - want[a][i]) as f64);
+        let (cm, dm) = (
+            c.iter().map(|x| x * x).sum::<f64>().sqrt(),
+            d.iter().map(|x| x * x).sum::<f64>().sqrt(),
+        );
+        if cm > 0.0 || dm > 0.0 {
+            peak = peak.max(cm);
+            worst = worst.max(dm);
+            sq += dm * dm;
+            n += 1;
+        }
+    }
+    if peak == 0.0 {
+        anyhow::bail!("no control force to compare the nodes against");
+    }
+    Ok([worst / peak, (sq / n.max(1) as f64).sqrt() / peak])
 }
 
 /// `control_raster`: particles × radius, early reject on and off.

@@ -3,6 +3,12 @@
 use super::error::ControlError;
 use super::forces::ControlMode;
 
+/// The smallest kernel radius (cells) at which `node_spacing = 0` puts the
+/// raster on nodes two cells apart: there the interpolation error of the
+/// kernel is at most `(19.2/16)²` = 1.44 times the 1.6 % measured at the
+/// paper's h = 19.2.
+pub const AUTO_NODES_FROM_H: f32 = 16.0;
+
 /// How and how often control forces are applied.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlConfig {
@@ -26,6 +32,15 @@ pub struct ControlConfig {
     /// LBM raster: liquid rows the sampler prefetches ahead of the one it
     /// reads (0: none). A memory hint only: results do not depend on it.
     pub prefetch_rows: usize,
+    /// LBM raster: cells between the nodes the kernel is interpolated from
+    /// inside each block (`raster::nodes`). 1 evaluates it at every cell (the
+    /// paper's raster, exact); 2 at nodes two cells apart, with up to 4 times
+    /// fewer kernel evaluations, for an error that falls as `1/h²` (measured on
+    /// the paper's T-junction, h = 19.2: 1.6 % of the largest control force
+    /// at worst, 0.5 % rms; `bench --case control_lbm` measures it each run).
+    /// 0 (the default) chooses 2 when every set's radius is at least
+    /// [`AUTO_NODES_FROM_H`] cells, else 1.
+    pub node_spacing: usize,
 }
 
 impl ControlConfig {
@@ -39,6 +54,7 @@ impl ControlConfig {
             measure: true,
             early_reject: true,
             prefetch_rows: 4,
+            node_spacing: 0,
         }
     }
 
@@ -63,6 +79,12 @@ impl ControlConfig {
             return Err(ControlError::Config(format!(
                 "attraction_speed = {} must be positive and finite",
                 self.attraction_speed
+            )));
+        }
+        if self.node_spacing > 2 {
+            return Err(ControlError::Config(format!(
+                "node_spacing = {}: the raster takes 0 (chosen from the radii), 1 (every cell) or 2",
+                self.node_spacing
             )));
         }
         Ok(())

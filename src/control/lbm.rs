@@ -150,6 +150,8 @@ pub struct LbmControl {
     gathered: Vec<[f32; 4]>,
     /// Density and velocity from the sweep of an update step ([`Self::update_swept`]).
     swept: SweptMoments,
+    /// The raster's nodes when it interpolates the kernel (`node_spacing` > 1).
+    nodes: Option<Box<super::raster::nodes::Nodes>>,
     pub stats: ControlStats,
 }
 
@@ -190,6 +192,17 @@ impl LbmControl {
         let size = lbm.dims().size();
         let nb = size.map(|n| n.div_ceil(BLOCK));
         let blocks = nb[0] * nb[1] * nb[2];
+        let nodes = match config.node_spacing {
+            0 if !sets.is_empty()
+                && sets
+                    .iter()
+                    .all(|s| s.kernel().radius() >= super::config::AUTO_NODES_FROM_H) =>
+            {
+                Some(Box::new(super::raster::nodes::Nodes::new(2)))
+            }
+            0 | 1 => None,
+            s => Some(Box::new(super::raster::nodes::Nodes::new(s))),
+        };
         Ok(Self {
             config,
             bins: sets.iter().map(|_| Bins::default()).collect(),
@@ -212,11 +225,18 @@ impl LbmControl {
             held: vec![0; blocks],
             gathered: Vec::new(),
             swept: SweptMoments::default(),
+            nodes,
             stats: ControlStats {
                 blocks_total: blocks,
                 ..ControlStats::default()
             },
         })
+    }
+
+    /// Cells between the raster's nodes (1: every cell; see
+    /// [`ControlConfig::node_spacing`]).
+    pub fn node_spacing(&self) -> usize {
+        self.nodes.as_ref().map_or(1, |n| n.spacing())
     }
 
     pub fn sets(&self) -> &[ControlSet] {

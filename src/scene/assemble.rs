@@ -166,6 +166,7 @@ impl Scene {
             mode,
             interval: c.interval_or(32),
             fade_gravity: c.fade_gravity,
+            node_spacing: c.node_spacing.as_ref().map_or(0, |n| *n.get_ref() as usize),
             ..ControlConfig::lbm()
         };
         LbmControl::new(sets, config, lbm)

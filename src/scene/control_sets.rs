@@ -230,6 +230,17 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
             ));
         }
     }
+    if let Some(n) = &c.node_spacing {
+        let v = *n.get_ref();
+        if !(0..=2).contains(&v) {
+            return Err(range_error(
+                n.span(),
+                "control.node_spacing",
+                v.to_string(),
+                "accepted 0 (chosen from the radii), 1 (every cell) or 2",
+            ));
+        }
+    }
     for s in &c.set {
         let n = usize::from(s.points.is_some())
             + usize::from(s.grid.is_some())

@@ -28,6 +28,7 @@
 //! mode = "detail_preserving"    # off | direct | detail_preserving
 //! interval = 32                  # steps between force updates
 //! fade_gravity = false
+//! node_spacing = 0               # raster: 1 every cell, 2 kernel nodes two cells apart, 0 (default) 2 when h ≥ 16 cells
 //!
 //! [[control.set]]
 //! name = "left"
@@ -343,6 +344,8 @@ pub struct Control {
     pub interval: Option<Spanned<i64>>,
     #[serde(default)]
     pub fade_gravity: bool,
+    /// Lattice raster: cells between kernel nodes (0 chosen from the radii, 1, 2).
+    pub node_spacing: Option<Spanned<i64>>,
     #[serde(default)]
     pub set: Vec<SetEntry>,
 }

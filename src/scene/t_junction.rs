@@ -36,6 +36,8 @@ pub struct TJunction {
     pub w_v: f64,
     /// Steps between control updates.
     pub interval: u64,
+    /// Raster node spacing ([`ControlConfig::node_spacing`]).
+    pub node_spacing: usize,
     /// Simulated time in s.
     pub duration: f64,
 }
@@ -52,6 +54,7 @@ impl Default for TJunction {
             control_speed: 1.0,
             w_v: 20.0,
             interval: 32,
+            node_spacing: 0,
             duration: 1.0,
         }
     }
@@ -176,6 +179,7 @@ impl TJunction {
         let config = ControlConfig {
             mode,
             interval: self.interval,
+            node_spacing: self.node_spacing,
             ..ControlConfig::lbm()
         };
         LbmControl::new(vec![set], config, lbm)

@@ -15,8 +15,14 @@
 //! reaches ([`reach_mask`], from [`crate::control::raster::reach_rows`]);
 //! every skipped row has kernel weight zero in all its cells. Those rows are
 //! kept per bin entry (`Bins::reach`) for the scatter.
+//!
+//! With nodes (`node_spacing` > 1, [`crate::control::raster::nodes`]) a
+//! block's fluid is first restricted to its nodes, and a particle visits the
+//! node vectors its kernel reaches that weigh liquid rows (kept per bin entry
+//! the same way).
 
 use super::{avx2, is_empty, LbmControl, SyncPtr, SLOT};
+use crate::control::raster::nodes::{gather_nodes, gather_nodes_v3, relative, NodeFluid, NODE_LANES};
 use crate::control::raster::{gather_block, gather_block_v3, reach_mask, BLOCK};
 use crate::par::Par;
 
@@ -43,7 +49,7 @@ impl LbmControl {
             let reach_out = SyncPtr(bins.reach.as_mut_ptr());
             let bins = &*bins;
             let (k, sample, rows, active, wet) = (*set.kernel(), &self.sample, &self.rows, &self.active, &self.wet);
-            let (nb, reject) = (self.nb, self.config.early_reject);
+            let (nb, reject, nodes) = (self.nb, self.config.early_reject, self.nodes.as_deref());
             let (x, y, z) = (&set.x, &set.y, &set.z);
             par.for_each(wet.len(), |w| {
                 avx2(
@@ -54,7 +60,29 @@ impl LbmControl {
                         let mask = rows[s_idx];
                         let s = &sample[s_idx * SLOT..][..SLOT];
                         let o = [b % nb[0], (b / nb[0]) % nb[1], b / (nb[0] * nb[1])].map(|c| c * BLOCK);
-                        for j in bins.start[b] as usize..bins.start[b + 1] as usize {
+                        let entries = bins.start[b] as usize..bins.start[b + 1] as usize;
+                        if let Some(nodes) = nodes {
+                            // the block's fluid on its nodes, then each particle over the nodes
+                            let mut q: NodeFluid = [[0.0; NODE_LANES]; 4];
+                            nodes.restrict(s, mask, &mut q);
+                            let need = nodes.needed(mask);
+                            for j in entries {
+                                let i = bins.items[j] as usize;
+                                let rel = relative([x[i], y[i], z[i]], o);
+                                let vectors = need & if reject { nodes.reach(&k, rel) } else { u64::MAX };
+                                let sums = match simd {
+                                    Some(v3) => gather_nodes_v3(v3, nodes, &k, rel, vectors, &q),
+                                    None => gather_nodes(nodes, &k, rel, vectors, &q),
+                                };
+                                // SAFETY: as below.
+                                unsafe {
+                                    *out.get().add(j) = sums;
+                                    *reach_out.get().add(j) = vectors;
+                                }
+                            }
+                            return;
+                        }
+                        for j in entries {
                             let i = bins.items[j] as usize;
                             debug_assert!(!is_empty(&bins.boxes[i]));
                             let p = [x[i], y[i], z[i]];

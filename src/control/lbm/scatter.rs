@@ -17,6 +17,7 @@
 
 use super::{avx2, LbmControl, SyncPtr, SLOT};
 use crate::control::forces::{ControlMode, SetForce};
+use crate::control::raster::nodes::{scatter_node_sums, scatter_node_sums_v3, NodeSums, NODE_LANES};
 use crate::control::raster::{
     attraction_row, attraction_row_v3, sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row,
     velocity_change_row_v3, Emitter, ScatterAcc, Source, BLOCK,
@@ -46,12 +47,15 @@ struct RowCells {
 struct Scratch {
     cells: [RowCells; BLOCK * BLOCK],
     acc: [ScatterAcc; BLOCK * BLOCK],
+    /// Node sums of one set (raster on nodes).
+    nodes: NodeSums,
 }
 
 thread_local! {
     static SCRATCH: std::cell::UnsafeCell<Box<Scratch>> = std::cell::UnsafeCell::new(Box::new(Scratch {
         cells: [EMPTY_ROW; BLOCK * BLOCK],
         acc: [[[0.0; BLOCK]; 10]; BLOCK * BLOCK],
+        nodes: [[0.0; NODE_LANES]; 10],
     }));
 }
 
@@ -154,7 +158,14 @@ impl LbmControl {
                     // SAFETY: the scratch of this thread, used by this work item alone: nothing
                     // below enters the pool, so no other item runs on this thread meanwhile.
                     // (A closure through `LocalKey::with` would be compiled without the AVX2 around it.)
-                    let Scratch { cells, acc } = unsafe { &mut **SCRATCH.with(|c| c.get()) };
+                    let Scratch {
+                        cells,
+                        acc,
+                        nodes: node_sums,
+                    } = unsafe { &mut **SCRATCH.with(|c| c.get()) };
+                    let nodes = this.nodes.as_deref();
+                    let need = nodes.map_or(0, |n| n.needed(mask));
+                    let base = o.map(|c| c as f32 + 0.5);
                     for r in liquid_rows() {
                         cells[r] = EMPTY_ROW;
                     }
@@ -176,11 +187,28 @@ impl LbmControl {
                             w_v: set.params.w_v * set.strength(),
                         };
                         let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
-                        for r in liquid_rows() {
-                            acc[r] = match simd {
-                                Some(v3) => scatter_row_sums_v3(v3, &k, o, r, list, reach, sources),
-                                None => scatter_row_sums(&k, o, r, list, reach, sources),
-                            };
+                        if let Some(nodes) = nodes {
+                            // the sums at the nodes, interpolated to the liquid rows
+                            for v in 0..nodes.vectors() {
+                                let sums = match (need >> v & 1 == 1, simd) {
+                                    (false, _) => [[0.0; BLOCK]; 10],
+                                    (true, Some(v3)) => {
+                                        scatter_node_sums_v3(v3, nodes, &k, base, v, list, reach, sources)
+                                    }
+                                    (true, None) => scatter_node_sums(nodes, &k, base, v, list, reach, sources),
+                                };
+                                for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
+                                    plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                                }
+                            }
+                            nodes.interpolate(node_sums, mask, acc);
+                        } else {
+                            for r in liquid_rows() {
+                                acc[r] = match simd {
+                                    Some(v3) => scatter_row_sums_v3(v3, &k, o, r, list, reach, sources),
+                                    None => scatter_row_sums(&k, o, r, list, reach, sources),
+                                };
+                            }
                         }
                         // eqs. 6, 7, 9 a row at a time
                         let mode = this.config.mode;
@@ -206,8 +234,8 @@ impl LbmControl {
                             add_change(simd, &mut cells[r], a, &ch, &da, fill, force.w_a > 0.0);
                         }
                     }
-                    let mut energy = 0.0f64;
-                    let mut controlled = 0.0f64;
+                    let mut energy = [0.0f64; BLOCK];
+                    let mut controlled = [0.0f64; BLOCK];
                     for lz in 0..BLOCK.min(this.size[2] - o[2]) {
                         for ly in 0..BLOCK.min(this.size[1] - o[1]) {
                             let r = ly + BLOCK * lz;
@@ -224,11 +252,11 @@ impl LbmControl {
                                 let u = [lane(0, r), lane(1, r), lane(2, r)];
                                 let e2 = row_force(simd, cell, rho, u, g, per_step, this.config.fade_gravity, &mut f);
                                 if this.config.measure {
+                                    // per lane (a chain of f64 adds per cell was a tenth of the scatter)
                                     for l in 0..nl {
-                                        if cell.chi_all[l] > 0.0 && fill[l] > 0.0 {
-                                            energy += 0.5 * (fill[l] * e2[l]) as f64;
-                                            controlled += 1.0;
-                                        }
+                                        let on = cell.chi_all[l] > 0.0 && fill[l] > 0.0;
+                                        energy[l] += if on { 0.5 * (fill[l] * e2[l]) as f64 } else { 0.0 };
+                                        controlled[l] += if on { 1.0 } else { 0.0 };
                                     }
                                 }
                             }
@@ -241,7 +269,7 @@ impl LbmControl {
                         }
                     }
                     // SAFETY: one writer per work item.
-                    unsafe { *pb.get().add(w) = [energy, controlled] };
+                    unsafe { *pb.get().add(w) = [energy.iter().sum(), controlled.iter().sum()] };
                 },
             )
         });

@@ -64,11 +64,14 @@ pub struct Nodes {
     column: [[f32; BLOCK]; MAX_AXIS],
     /// The nodes with a weight for cell `l`: `first[l] ..= first[l] + 1`.
     first: [usize; BLOCK],
+    /// The cells node `j` weighs along an axis: `cells[j][0]..cells[j][1]`.
+    cells: [[usize; 2]; MAX_AXIS],
     /// Per node vector: the block rows (`ly + 8 lz`) its nodes weigh.
     rows_of: [u64; NODE_VECTORS],
-    /// Per node vector: its nodes' bounding box, local.
-    lo: [[f32; 3]; NODE_VECTORS],
-    hi: [[f32; 3]; NODE_VECTORS],
+    /// Per axis and node vector: its nodes' bounding box, local (padding
+    /// vectors far away).
+    lo: [[f32; NODE_VECTORS]; 3],
+    hi: [[f32; NODE_VECTORS]; 3],
 }
 
 impl Nodes {
@@ -100,15 +103,27 @@ impl Nodes {
             column[j][l] = 1.0 - f;
             column[j + 1][l] = f;
         }
+        let mut cells = [[BLOCK, 0]; MAX_AXIS];
+        for (j, c) in column.iter().enumerate() {
+            for (l, &w) in c.iter().enumerate() {
+                if w > 0.0 {
+                    cells[j] = [cells[j][0].min(l), l + 1];
+                }
+            }
+        }
         let mut rows_of = [0u64; NODE_VECTORS];
-        let mut lo = [[FAR; 3]; NODE_VECTORS];
-        let mut hi = [[-FAR; 3]; NODE_VECTORS];
+        let mut lo = [[FAR; NODE_VECTORS]; 3];
+        let mut hi = [[FAR; NODE_VECTORS]; 3];
         for n in 0..count {
             let v = n / BLOCK;
             let j = [n % axis, (n / axis) % axis, n / (axis * axis)];
             for a in 0..3 {
-                lo[v][a] = lo[v][a].min(at[a][n]);
-                hi[v][a] = hi[v][a].max(at[a][n]);
+                lo[a][v] = lo[a][v].min(at[a][n]);
+                hi[a][v] = if n % BLOCK == 0 {
+                    at[a][n]
+                } else {
+                    hi[a][v].max(at[a][n])
+                };
             }
             // the rows whose cells give this node a weight along y and z
             for lz in 0..BLOCK {
@@ -127,6 +142,7 @@ impl Nodes {
             weight,
             column,
             first,
+            cells,
             rows_of,
             lo,
             hi,
@@ -154,110 +170,142 @@ impl Nodes {
     /// bits; the others have `W = 0` at every node.
     #[inline(always)]
     pub fn reach(&self, k: &ControlKernel, rel: [f32; 3]) -> u64 {
-        let mut m = 0u64;
-        for v in 0..self.vectors {
-            let mut d2 = 0.0f32;
-            for a in 0..3 {
-                let e = (self.lo[v][a] - rel[a]).max(rel[a] - self.hi[v][a]).max(0.0);
-                d2 += e * e;
+        // lanes over the vectors, for the vectoriser
+        let mut d2 = [0.0f32; NODE_VECTORS];
+        for a in 0..3 {
+            for v in 0..NODE_VECTORS {
+                let e = (self.lo[a][v] - rel[a]).max(rel[a] - self.hi[a][v]).max(0.0);
+                d2[v] += e * e;
             }
-            m |= u64::from(d2 < k.radius2()) << v;
+        }
+        let mut m = 0u64;
+        for (v, &d) in d2.iter().enumerate() {
+            m |= u64::from(d < k.radius2()) << v;
         }
         m
     }
 
     /// `Q_j = Σ_e λ_j(e) V_e (1, u(e))` over the rows `rows` of a block's
     /// samples `s` ([`sample_at`] planes u_x, u_y, u_z, fill) into `q`.
+    /// Each liquid row is added, as lanes, to the node rows `(j_y, j_z)` it
+    /// weighs; each node row is then summed along x over the cells of each node.
+    #[inline(always)]
     pub fn restrict(&self, s: &[f32], rows: u64, q: &mut NodeFluid) {
         let n = self.axis;
         for plane in q.iter_mut() {
             plane.fill(0.0);
         }
-        for lz in 0..BLOCK {
-            let plane_rows = (rows >> (BLOCK * lz)) & 0xff;
-            if plane_rows == 0 {
-                continue;
-            }
-            // Σ over the plane's rows of λ(y) × (Σ over a row's cells of λ(x) × value)
-            let mut p = [[[0.0f32; MAX_AXIS]; MAX_AXIS]; 4];
-            for ly in 0..BLOCK {
-                if plane_rows >> ly & 1 == 0 {
-                    continue;
-                }
-                let r = ly + BLOCK * lz;
-                let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, r)..][..BLOCK].try_into().unwrap() };
-                let fill = lane(3);
-                let vals: [[f32; BLOCK]; 4] = [
-                    *fill,
-                    std::array::from_fn(|l| fill[l] * lane(0)[l]),
-                    std::array::from_fn(|l| fill[l] * lane(1)[l]),
-                    std::array::from_fn(|l| fill[l] * lane(2)[l]),
-                ];
-                for (q, val) in vals.iter().enumerate() {
-                    for jx in 0..n {
-                        let mut sum = 0.0f32;
+        // per node row (j_y + n j_z): the weighted sum of the liquid rows, per lane
+        let mut lanes = [[[0.0f32; BLOCK]; 4]; MAX_AXIS * MAX_AXIS];
+        let mut touched = 0u32;
+        let mut left = rows;
+        while left != 0 {
+            let r = left.trailing_zeros() as usize;
+            left &= left - 1;
+            let (ly, lz) = (r % BLOCK, r / BLOCK);
+            let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, r)..][..BLOCK].try_into().unwrap() };
+            let fill = lane(3);
+            let vals: [[f32; BLOCK]; 4] = [
+                *fill,
+                std::array::from_fn(|l| fill[l] * lane(0)[l]),
+                std::array::from_fn(|l| fill[l] * lane(1)[l]),
+                std::array::from_fn(|l| fill[l] * lane(2)[l]),
+            ];
+            for (jz, wz) in self.pair(lz) {
+                for (jy, wy) in self.pair(ly) {
+                    let w = wy * wz;
+                    let row = jy + n * jz;
+                    touched |= 1 << row;
+                    for (acc, val) in lanes[row].iter_mut().zip(&vals) {
                         for l in 0..BLOCK {
-                            sum += self.column[jx][l] * val[l];
-                        }
-                        let jy = self.first[ly];
-                        p[q][jy][jx] += self.weight[ly][jy] * sum;
-                        p[q][jy + 1][jx] += self.weight[ly][jy + 1] * sum;
-                    }
-                }
-            }
-            let jz = self.first[lz];
-            for (dz, wz) in [(0, self.weight[lz][jz]), (1, self.weight[lz][jz + 1])] {
-                if wz == 0.0 {
-                    continue;
-                }
-                for (qp, pp) in q.iter_mut().zip(&p) {
-                    for jy in 0..n {
-                        for jx in 0..n {
-                            qp[jx + n * (jy + n * (jz + dz))] += wz * pp[jy][jx];
+                            acc[l] += w * val[l];
                         }
                     }
                 }
             }
         }
+        while touched != 0 {
+            let row = touched.trailing_zeros() as usize;
+            touched &= touched - 1;
+            for (qc, acc) in q.iter_mut().zip(&lanes[row]) {
+                for jx in 0..n {
+                    let mut sum = 0.0f32;
+                    for l in self.cells[jx][0]..self.cells[jx][1] {
+                        sum += self.column[jx][l] * acc[l];
+                    }
+                    qc[jx + n * row] = sum;
+                }
+            }
+        }
+    }
+
+    /// The nodes with a weight for cell `l` along one axis and their weights
+    /// (the second left out where the cell sits on a node).
+    #[inline(always)]
+    fn pair(&self, l: usize) -> impl Iterator<Item = (usize, f32)> {
+        let j = self.first[l];
+        let w = (self.weight[l][j], self.weight[l][j + 1]);
+        std::iter::once((j, w.0)).chain((w.1 != 0.0).then_some((j + 1, w.1)))
     }
 
     /// The element sums of the rows `rows` interpolated from the node sums
-    /// `s` into `out[r]` (only the rows in `rows` are written).
+    /// `s` into `out[r]` (only the rows in `rows` are written): each node row
+    /// `(j_y, j_z)` the rows weigh is expanded along x to the cells, once,
+    /// then each row is the weighted sum of its (up to 4) node rows.
+    #[inline(always)]
     pub fn interpolate(&self, s: &NodeSums, rows: u64, out: &mut [ScatterAcc; BLOCK * BLOCK]) {
         let n = self.axis;
-        for lz in 0..BLOCK {
-            let plane_rows = (rows >> (BLOCK * lz)) & 0xff;
-            if plane_rows == 0 {
-                continue;
-            }
-            let jz = self.first[lz];
-            let (w0, w1) = (self.weight[lz][jz], self.weight[lz][jz + 1]);
-            let mut p = [[[0.0f32; MAX_AXIS]; MAX_AXIS]; 10];
-            for (pc, sc) in p.iter_mut().zip(s) {
-                for jy in 0..n {
-                    for jx in 0..n {
-                        let at = jx + n * (jy + n * jz);
-                        pc[jy][jx] = w0 * sc[at] + if w1 == 0.0 { 0.0 } else { w1 * sc[at + n * n] };
-                    }
+        let mut need = 0u32;
+        let mut left = rows;
+        while left != 0 {
+            let r = left.trailing_zeros() as usize;
+            left &= left - 1;
+            for (jz, _) in self.pair(r / BLOCK) {
+                for (jy, _) in self.pair(r % BLOCK) {
+                    need |= 1 << (jy + n * jz);
                 }
             }
-            for ly in 0..BLOCK {
-                if plane_rows >> ly & 1 == 0 {
-                    continue;
-                }
-                let jy = self.first[ly];
-                let (v0, v1) = (self.weight[ly][jy], self.weight[ly][jy + 1]);
-                let acc = &mut out[ly + BLOCK * lz];
-                for (ac, pc) in acc.iter_mut().zip(&p) {
-                    let mut lanes = [0.0f32; BLOCK];
-                    for jx in 0..n {
-                        let r = v0 * pc[jy][jx] + v1 * pc[jy + 1][jx];
-                        for l in 0..BLOCK {
-                            lanes[l] += self.column[jx][l] * r;
-                        }
+        }
+        let mut lanes = [[[0.0f32; BLOCK]; 10]; MAX_AXIS * MAX_AXIS];
+        let mut left = need;
+        while left != 0 {
+            let row = left.trailing_zeros() as usize;
+            left &= left - 1;
+            for (e, sc) in lanes[row].iter_mut().zip(s) {
+                let nodes = &sc[n * row..][..n];
+                let mut a = [0.0f32; BLOCK];
+                for (col, &node) in self.column.iter().zip(nodes) {
+                    for l in 0..BLOCK {
+                        a[l] += col[l] * node;
                     }
-                    *ac = lanes;
                 }
+                *e = a;
+            }
+        }
+        let mut left = rows;
+        while left != 0 {
+            let r = left.trailing_zeros() as usize;
+            left &= left - 1;
+            let (ly, lz) = (r % BLOCK, r / BLOCK);
+            let (jy, jz) = (self.first[ly], self.first[lz]);
+            let (wy, wz) = (self.weight[ly], self.weight[lz]);
+            // the four node rows around the row (weight 0 where it sits on a node)
+            let corner = [
+                (jy + n * jz, wy[jy] * wz[jz]),
+                (jy + 1 + n * jz, wy[jy + 1] * wz[jz]),
+                (jy + n * (jz + 1), wy[jy] * wz[jz + 1]),
+                (jy + 1 + n * (jz + 1), wy[jy + 1] * wz[jz + 1]),
+            ];
+            let acc = &mut out[r];
+            for c in 0..10 {
+                let mut a = [0.0f32; BLOCK];
+                for &(row, w) in &corner {
+                    let e = &lanes[row][c];
+                    for l in 0..BLOCK {
+                        a[l] += w * e[l];
+                    }
+                }
+                acc[c] = a;
             }
         }
     }
