@@ -38,7 +38,11 @@ fn main() {
             .collect();
         let mut best = vec![[f64::MAX; 5]; 2];
         for _ in 0..rounds {
-            for (k, c) in ctls.iter_mut().enumerate() {
+            for (k, c) in ctls
+                .iter_mut()
+                .enumerate()
+                .filter(|(k, _)| std::env::var("ONLY").map_or(true, |o| o == k.to_string()))
+            {
                 c.stats.phase_seconds = [0.0; 4];
                 let t0 = std::time::Instant::now();
                 for _ in 0..reps {

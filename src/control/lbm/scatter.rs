@@ -166,9 +166,10 @@ impl LbmControl {
                     let nodes = this.nodes.as_deref();
                     let need = nodes.map_or(0, |n| n.needed(mask));
                     let base = o.map(|c| c as f32 + 0.5);
-                    for r in liquid_rows() {
-                        cells[r] = EMPTY_ROW;
-                    }
+                    // Rows no kernel reaches (χ ≤ 0 in every lane for every set) keep
+                    // gravity alone: their change would be zero, so they skip the read-out
+                    // (the same forces bit for bit).
+                    let mut touched = 0u64;
                     let lane = |p: usize, r: usize| -> &[f32; BLOCK] {
                         sample[sample_at(p, r)..][..BLOCK].try_into().unwrap()
                     };
@@ -220,6 +221,13 @@ impl LbmControl {
                         let speed = this.config.attraction_speed;
                         for r in liquid_rows() {
                             let (a, fill) = (&acc[r], lane(3, r));
+                            if !a[0].iter().any(|&chi| chi > 0.0) {
+                                continue;
+                            }
+                            if touched >> r & 1 == 0 {
+                                touched |= 1 << r;
+                                cells[r] = EMPTY_ROW;
+                            }
                             let v_e = [lane(0, r), lane(1, r), lane(2, r)];
                             let ch = match (velocity, simd) {
                                 (false, _) => [[0.0; BLOCK]; 4],
@@ -246,7 +254,7 @@ impl LbmControl {
                             // the row's cells are consecutive in the planes
                             let (idx0, nl) = (d.interior(o[0], o[1] + ly, o[2] + lz), BLOCK.min(this.size[0] - o[0]));
                             let mut f = g.map(|x| [x; BLOCK]);
-                            if liquid {
+                            if touched >> r & 1 == 1 {
                                 let cell = &cells[r];
                                 let (rho, fill) = (lane(4, r), lane(3, r));
                                 let u = [lane(0, r), lane(1, r), lane(2, r)];
