@@ -12,7 +12,7 @@
 //!   wall.
 
 use detailflow::par::Par;
-use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
+use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, Kernel, SphConfig, SphSolver};
 
 const D: f32 = 0.02;
 const W: f32 = 0.24;
@@ -35,21 +35,26 @@ struct Settled {
     mean_speed: f64,
 }
 
-fn settle() -> Settled {
+/// Settle the tank; `wall_pressure`: lattice wall samples carry a pressure of their own (`DfsphConfig`).
+fn settle(wall_pressure: bool) -> Settled {
     let par = Par::threads(2).unwrap();
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], [W, H + 0.1, DEPTH], D, 2, true);
     let mut cfg = SphConfig::water(D, ([-0.1; 3], [W + 0.1, H + 0.3, DEPTH + 0.1]));
     cfg.viscosity = 1e-3;
     cfg.dt_max = 4e-3;
-    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+    let dfsph = Dfsph::new(DfsphConfig {
+        wall_pressure,
+        ..DfsphConfig::default()
+    });
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, dfsph, walls, &par).unwrap();
     sph.add_fluid(&box_lattice([0.0; 3], [W, H, DEPTH], D), |_| [0.0; 3])
         .unwrap();
     let layers = (H / D).round() as usize;
     let layer = |y: f32| ((y / D).floor().max(0.0) as usize).min(layers - 1);
     let (mut psum, mut asum, mut cnt) = (vec![0.0f64; layers], vec![0.0f64; layers], vec![0usize; layers]);
     let (mut isum, mut icnt) = (vec![0.0f64; layers], vec![0usize; layers]);
-    let mut p = Vec::new();
+    let (mut p, mut pb) = (Vec::new(), Vec::new());
     let mut worst = 0.0f64;
     let (mut acc_all, mut speed, mut samples) = (0.0f64, 0.0f64, 0usize);
     while sph.time() < 1.5 {
@@ -63,6 +68,8 @@ fn settle() -> Settled {
         // pressure and its acceleration on the state the step solved for
         // (lists and gradients are those of this step's start)
         sph.pressures(&mut p);
+        sph.boundary_pressures(&mut pb);
+        let (bpos, bvol) = (sph.boundary().positions(), sph.boundary().volumes());
         let parts = sph.particles();
         let (xs, ys, zs, rho) = (
             parts.plane(core::X),
@@ -85,6 +92,13 @@ fn settle() -> Settled {
                     a -= m * (qi + p[j] / (rho[j] * rho[j])) * ch.gy[r];
                 }
                 a -= 1000.0 * qi * ch.bsy[k];
+                // walls with a pressure of their own: −Σ_b V_b (p_b/ρ0) ∇W_ib
+                for r in ch.boundary(k) {
+                    let b = ch.bidx[r] as usize;
+                    let dv = [xs[i] - bpos[0][b], ys[i] - bpos[1][b], zs[i] - bpos[2][b]];
+                    let dist = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+                    a -= bvol[b] * pb[b] / 1000.0 * dv[1] * sph.kernel().grad_over_r(dist);
+                }
                 acc_all += a as f64 / parts.len() as f64;
                 let l = layer(ys[i]);
                 psum[l] += p[i] as f64;
@@ -121,12 +135,17 @@ fn settle() -> Settled {
 
 #[test]
 fn settled_tank_is_incompressible_and_in_equilibrium() {
-    let s = settle();
+    let s = settle(false);
     println!("worst mean compression {:.2e}", s.worst_compression);
     assert!(s.worst_compression < 1e-3, "mean compression {}", s.worst_compression);
     for (l, a) in s.accel.iter().enumerate() {
         println!("layer {l:2}: pressure acceleration {a:.3} m/s²");
     }
+    let rel = s.mean_accel / G as f64 - 1.0;
+    println!(
+        "wall force per unit mass {:.4} m/s² ({rel:+.4}), mean speed {:.2e} m/s",
+        s.mean_accel, s.mean_speed
+    );
     // every layer that holds particles (the top one stays empty once the column has settled)
     for (l, a) in s.accel.iter().enumerate().filter(|(l, _)| s.count[*l] > 0) {
         assert!(
@@ -134,11 +153,6 @@ fn settled_tank_is_incompressible_and_in_equilibrium() {
             "layer {l}: pressure acceleration {a} m/s²"
         );
     }
-    let rel = s.mean_accel / G as f64 - 1.0;
-    println!(
-        "wall force per unit mass {:.4} m/s² ({rel:+.4}), mean speed {:.2e} m/s",
-        s.mean_accel, s.mean_speed
-    );
     assert!(rel.abs() < 0.02, "walls carry {:.4} g", 1.0 + rel);
     assert!(s.mean_speed < (G * 4e-3) as f64, "mean speed {} m/s", s.mean_speed);
 }
@@ -153,7 +167,28 @@ fn settled_tank_is_incompressible_and_in_equilibrium() {
             from every side wall are -0.5 to -7 % in layers 2-10. A kernel-gradient correction and three wall-pressure \
             variants were tried and not kept; see ARCHITECTURE.md, SPH, Known limits"]
 fn pressure_matches_rho_g_depth() {
-    let s = settle();
+    let worst = profile_error(&settle(false));
+    assert!(worst < 0.02, "layer pressure off rho g (H - y) by {worst}");
+}
+
+/// With wall pressures solved with the fluid's (Band et al. 2018 pressure boundaries, `DfsphConfig::wall_pressure`)
+/// the profile holds to 2 % (1.7 % in the floor layer over this window), at the cost of more jitter: the mean speed
+/// is 4.7 cm/s (2.8 cm/s with Akinci's term alone, the bound of the resting test is 3.9 cm/s).
+#[test]
+fn wall_pressures_match_rho_g_depth() {
+    let s = settle(true);
+    println!(
+        "worst mean compression {:.2e}, mean speed {:.2e} m/s",
+        s.worst_compression, s.mean_speed
+    );
+    assert!(s.worst_compression < 1e-3, "mean compression {}", s.worst_compression);
+    let worst = profile_error(&s);
+    assert!(worst < 0.02, "layer pressure off rho g (H - y) by {worst}");
+    assert!(s.mean_speed < 0.06, "mean speed {} m/s", s.mean_speed);
+}
+
+/// Prints the layer pressures against ρ0 g (H − y) below the top two layers and returns the largest relative error.
+fn profile_error(s: &Settled) -> f64 {
     let layers = s.pressure.len();
     let mut worst = 0.0f64;
     for l in 0..layers - 2 {
@@ -169,5 +204,5 @@ fn pressure_matches_rho_g_depth() {
         );
         worst = worst.max(rel.abs());
     }
-    assert!(worst < 0.02, "layer pressure off rho g (H - y) by {worst}");
+    worst
 }

@@ -186,6 +186,11 @@ impl Boundary {
         [self.normals[0][b], self.normals[1][b], self.normals[2][b]]
     }
 
+    /// Whether each particle was sampled on the fluid lattice (takes the fluid volume).
+    pub(crate) fn lattice(&self) -> &[bool] {
+        &self.lattice
+    }
+
     /// Volumes `V_b` (after the solver prepared the boundary).
     pub fn volumes(&self) -> &[f32] {
         &self.volume

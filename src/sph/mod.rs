@@ -16,6 +16,7 @@
 //! | `boundary_mesh.rs` | [`Boundary::add_mesh`]: walls on closed meshes (obstacle or container); [`mesh_lattice`]: fluid in a mesh | Akinci 2012 §3 |
 //! | `surface_tension.rs` | optional surface tension: cohesion kernel, normals, curvature, `K_ij` | Akinci 2013 eqs. 1–6 |
 //! | `solver.rs` | [`SphSolver`]: the step as timed stages; CFL; stability guard | — |
+//! | `wall_pairs.rs` | [`WallPairs`]: fluid–wall pairs both ways, for wall samples with a pressure of their own | Band et al. 2018 |
 //! | `front.rs` | [`surge_front`]: a spreading liquid's front by column fill, as the lattice dam break measures it | — |
 //!
 //! Units are SI. Storage is `f32`; particle loops run over the chunks of the
@@ -53,6 +54,7 @@ mod shared;
 mod solver;
 pub mod solvers;
 mod surface_tension;
+mod wall_pairs;
 
 pub use boundary::{box_lattice, Boundary};
 pub use boundary_mesh::{mesh_lattice, MeshSampleError, MeshWall};
@@ -66,3 +68,4 @@ pub use particles::{core, Attr, Particles};
 pub use solver::{OnViolation, SphConfig, SphError, SphSolver, StepReport};
 pub use solvers::{Dfsph, DfsphConfig, Muller, PressureSolver, SolveStats, StateEquation, Tait};
 pub use surface_tension::Cohesion;
+pub use wall_pairs::WallPairs;

@@ -23,6 +23,7 @@ use super::neighbours::NeighbourLists;
 use super::particles::{core, Attr, Particles};
 use super::solvers::{PressureSolver, SolveCtx, SolveStats};
 use super::surface_tension;
+use super::wall_pairs::WallPairs;
 use crate::metrics::{Stage, StageTimers};
 use crate::par::Par;
 use thiserror::Error;
@@ -208,6 +209,8 @@ pub struct SphSolver<K: Kernel, P: PressureSolver> {
     boundary: Boundary,
     grid: Grid,
     lists: NeighbourLists,
+    /// Fluid–wall pairs both ways (built only when the solver asks).
+    walls: WallPairs,
     volume: f32,
     steps: u64,
     time: f64,
@@ -257,6 +260,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             grid,
             particles: Particles::new(1024, &attrs),
             lists: NeighbourLists::default(),
+            walls: WallPairs::default(),
             dt: config.dt_max,
             kernel,
             solver,
@@ -347,9 +351,16 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             .pressure_field(&self.particles, self.config.rest_density, out);
     }
 
+    /// Pressure of every boundary particle (Pa; 0 unless the solver gives
+    /// walls a pressure of their own, see [`PressureSolver::wall_pairs`]).
+    pub fn boundary_pressures(&self, out: &mut Vec<f32>) {
+        self.solver
+            .wall_pressure_field(self.boundary.len(), self.config.rest_density, out);
+    }
+
     /// Bytes allocated by particles, boundary, grid and lists.
     pub fn bytes(&self) -> usize {
-        self.particles.bytes() + self.boundary.bytes() + self.grid.bytes() + self.lists.bytes()
+        self.particles.bytes() + self.boundary.bytes() + self.grid.bytes() + self.lists.bytes() + self.walls.bytes()
     }
 
     /// Neighbour grid and lists (stage 1).
@@ -396,6 +407,11 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             rho,
             par,
         );
+        if self.solver.wall_pairs() && !self.boundary.is_empty() {
+            let pos = self.particles.positions();
+            self.walls
+                .build(&self.kernel, pos, &self.boundary, &self.lists, self.volume, par);
+        }
     }
 
     /// One time step.
@@ -423,6 +439,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             radius: c.radius(),
             dt: self.dt,
             par,
+            walls: (self.solver.wall_pairs() && !self.boundary.is_empty()).then_some(&self.walls),
         };
         let (particles, solver) = (&mut self.particles, &mut self.solver);
         t.time(Stage::SphPressure, || {

@@ -24,11 +24,12 @@
 //!   0.6–2.4 % of the whole (`tests/sph_hydrostatic.rs`).
 
 use super::jacobi::{divergence_scalar, divergence_v4, stiffness_scalar, stiffness_v4, Row};
+use super::wall_rows::{Acc, WallState};
 use super::{PressureSolver, SolveCtx, SolveStats};
 use crate::par::Par;
 use crate::sph::neighbours::Chunk;
 use crate::sph::neighbours::NeighbourLists;
-use crate::sph::particles::{Attr, Particles};
+use crate::sph::particles::{core, Attr, Particles};
 use crate::sph::shared::{for_chunks, put, Out, PerChunk};
 use pulp::x86::V4;
 use std::ops::Range;
@@ -57,6 +58,10 @@ pub struct DfsphConfig {
     pub max_iterations: u32,
     /// Share of the previous step's stiffness applied first (0 disables).
     pub warm_start: f32,
+    /// Lattice wall samples carry a pressure of their own, solved with the
+    /// fluid's (`wall_rows.rs`, Band et al. 2018 pressure boundaries);
+    /// false: Akinci's one-sided term only.
+    pub wall_pressure: bool,
 }
 
 impl Default for DfsphConfig {
@@ -68,6 +73,7 @@ impl Default for DfsphConfig {
             min_iterations: 2,
             max_iterations: 100,
             warm_start: 0.5,
+            wall_pressure: false,
         }
     }
 }
@@ -79,11 +85,37 @@ pub struct Dfsph {
     /// Time step of the last constant-density solve (the step the stored
     /// stiffnesses belong to); 0 before the first.
     dt: f32,
+    /// Wall rows (with [`DfsphConfig::wall_pressure`]).
+    walls: WallState,
 }
 
 impl Dfsph {
     pub fn new(config: DfsphConfig) -> Self {
-        Self { config, dt: 0.0 }
+        Self {
+            config,
+            dt: 0.0,
+            walls: WallState::default(),
+        }
+    }
+
+    /// New stiffnesses of the wall rows (when walls carry pressure).
+    fn walls_predict(&mut self, p: &Particles, ctx: &SolveCtx<'_>, acc: Acc, dt: f32, warm: Option<f32>) -> f64 {
+        if let Some(w) = ctx.walls.filter(|_| self.config.wall_pressure) {
+            let v = [core::VX, core::VY, core::VZ].map(|k| p.plane(k));
+            let min = MIN_NEIGHBOURS_DIVERGENCE as u32;
+            self.walls.predict(w, v, acc, dt, warm, min, ctx.par)
+        } else {
+            0.0
+        }
+    }
+
+    /// Fluid velocity update of the wall rows' stiffnesses.
+    fn walls_apply(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, acc: Acc, dt: f32) {
+        if let Some(w) = ctx.walls.filter(|_| self.config.wall_pressure) {
+            let (c, _) = p.split_mut();
+            let [_, _, _, vx, vy, vz, ..] = c;
+            self.walls.apply(w, ctx.lists, [vx, vy, vz], acc, dt, ctx.par);
+        }
     }
 }
 
@@ -117,22 +149,30 @@ impl PressureSolver for Dfsph {
         // stiffness to half the previous κ_V where compressed. κ_V is stored
         // as κ_V·dt (an impulse), so a changed dt rescales it.
         let warm = (c.warm_start > 0.0).then_some((Attr::KappaV, c.warm_start / dt));
+        let d = Acc::Divergence;
         let mut err = predict(p, ctx, Mode::Divergence, dt, First { factor: true, warm }) / n;
+        let mut werr = self.walls_predict(p, ctx, d, dt, Some(c.warm_start / dt).filter(|_| warm.is_some()));
         if warm.is_some() {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
+            self.walls_apply(p, ctx, d, dt);
             err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
+            werr = self.walls_predict(p, ctx, d, dt, None);
         } else {
             p.attr_mut(Attr::KappaV).fill(0.0);
+            self.walls.reset(d);
         }
         let mut it = 0;
-        while (err * dt as f64 > c.max_divergence_error || it < 1) && it < c.max_iterations {
+        while (err.max(werr) * dt as f64 > c.max_divergence_error || it < 1) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
+            self.walls_apply(p, ctx, d, dt);
             err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
+            werr = self.walls_predict(p, ctx, d, dt, None);
             it += 1;
         }
         for k in p.attr_mut(Attr::KappaV) {
             *k *= dt;
         }
+        self.walls.scale_divergence(dt);
         stats.divergence_iterations = it;
         stats.divergence_error = err * dt as f64;
     }
@@ -143,17 +183,24 @@ impl PressureSolver for Dfsph {
         self.dt = dt;
         let n = p.len().max(1) as f64;
         let warm = (c.warm_start > 0.0).then_some((Attr::Kappa, c.warm_start));
+        let d = Acc::Density;
         let mut err = predict(p, ctx, Mode::Density, dt, First { factor: false, warm }) / n;
+        let mut werr = self.walls_predict(p, ctx, d, dt, Some(c.warm_start).filter(|_| warm.is_some()));
         if warm.is_some() {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
+            self.walls_apply(p, ctx, d, dt);
             err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
+            werr = self.walls_predict(p, ctx, d, dt, None);
         } else {
             p.attr_mut(Attr::Kappa).fill(0.0);
+            self.walls.reset(d);
         }
         let mut it = 0;
-        while (err > c.max_density_error || it < c.min_iterations) && it < c.max_iterations {
+        while (err.max(werr) > c.max_density_error || it < c.min_iterations) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
+            self.walls_apply(p, ctx, d, dt);
             err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
+            werr = self.walls_predict(p, ctx, d, dt, None);
             it += 1;
         }
         stats.iterations = it;
@@ -168,6 +215,15 @@ impl PressureSolver for Dfsph {
         let (kappa, kappa_v) = (p.attr(Attr::Kappa), p.attr(Attr::KappaV));
         let k = kappa.iter().zip(kappa_v).map(|(k, kv)| k + kv * inv_dt);
         out.extend(k.zip(rho).map(|(k, r)| -k * r * r / rho0));
+    }
+
+    fn wall_pairs(&self) -> bool {
+        self.config.wall_pressure
+    }
+
+    fn wall_pressure_field(&self, n: usize, rho0: f32, out: &mut Vec<f32>) {
+        let inv_dt = if self.dt > 0.0 { 1.0 / self.dt } else { 0.0 };
+        self.walls.pressure_field(n, rho0, inv_dt, out);
     }
 }
 

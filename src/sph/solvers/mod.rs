@@ -20,12 +20,14 @@
 mod dfsph;
 pub mod jacobi;
 mod state_equation;
+mod wall_rows;
 
 pub use dfsph::{Dfsph, DfsphConfig};
 pub use state_equation::{Eos, Muller, StateEquation, Tait};
 
 use super::neighbours::NeighbourLists;
 use super::particles::{Attr, Particles};
+use super::wall_pairs::WallPairs;
 use crate::par::Par;
 
 /// What a solver sees of one step.
@@ -41,6 +43,9 @@ pub struct SolveCtx<'a> {
     /// previous step's in [`PressureSolver::before_forces`]).
     pub dt: f32,
     pub par: &'a Par,
+    /// The fluid–wall pairs both ways, when the solver asked for them
+    /// ([`PressureSolver::wall_pairs`]) and there are walls.
+    pub walls: Option<&'a WallPairs>,
 }
 
 /// What a solve did.
@@ -68,4 +73,15 @@ pub trait PressureSolver: Send {
     fn pressure(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, stats: &mut SolveStats);
     /// Pressure of every particle into `out` (Pa).
     fn pressure_field(&self, p: &Particles, rho0: f32, out: &mut Vec<f32>);
+    /// Whether the solver needs [`SolveCtx::walls`] (wall samples with a
+    /// pressure of their own). Default: no.
+    fn wall_pairs(&self) -> bool {
+        false
+    }
+    /// Pressure of each of the `n` wall samples into `out` (Pa). Default: 0
+    /// (Akinci's one-sided term: walls carry no pressure of their own).
+    fn wall_pressure_field(&self, n: usize, _rho0: f32, out: &mut Vec<f32>) {
+        out.clear();
+        out.resize(n, 0.0);
+    }
 }
