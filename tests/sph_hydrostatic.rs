@@ -9,7 +9,10 @@
 //!   (3.9 cm/s: what is left is the solver's per-step jitter at its 0.05 % tolerance, not flow);
 //! * `pressure_matches_rho_g_depth` (ignored: a known miss, see its note) holds the layer-averaged pressure itself
 //!   to 2 % of ρ0 g (H − y); it also prints the layer average of the particles more than h = 2d from every side
-//!   wall.
+//!   wall;
+//! * `wall_pressures_match_rho_g_depth`: the same profile with `DfsphConfig::wall_pressure` (wall samples with
+//!   pressure rows of their own) holds to 2 %, the mean compression below 0.1 %, the mean speed below 6 cm/s (more
+//!   jitter than the default's 2.8 cm/s: the option is off by default).
 
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, Kernel, SphConfig, SphSolver};
