@@ -10,9 +10,8 @@
 //! * `pressure_matches_rho_g_depth` (ignored: a known miss, see its note) holds the layer-averaged pressure itself
 //!   to 2 % of ρ0 g (H − y); it also prints the layer average of the particles more than h = 2d from every side
 //!   wall;
-//! * `wall_pressures_match_rho_g_depth`: the same profile with `DfsphConfig::wall_pressure` (wall samples with
-//!   pressure rows of their own) holds to 2 %, the mean compression below 0.1 %, the mean speed below 6 cm/s (more
-//!   jitter than the default's 2.8 cm/s: the option is off by default).
+//! * `wall_pressures_match_rho_g_depth`: with `DfsphConfig::wall_pressure` (wall samples with pressure rows of their
+//!   own, solved with the fluid's) the tank passes the same equilibrium checks and the profile holds to 2 %.
 
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, Kernel, SphConfig, SphSolver};
@@ -138,7 +137,11 @@ fn settle(wall_pressure: bool) -> Settled {
 
 #[test]
 fn settled_tank_is_incompressible_and_in_equilibrium() {
-    let s = settle(false);
+    check_equilibrium(&settle(false));
+}
+
+/// The checks of `settled_tank_is_incompressible_and_in_equilibrium` on a settled tank.
+fn check_equilibrium(s: &Settled) {
     println!("worst mean compression {:.2e}", s.worst_compression);
     assert!(s.worst_compression < 1e-3, "mean compression {}", s.worst_compression);
     for (l, a) in s.accel.iter().enumerate() {
@@ -175,19 +178,15 @@ fn pressure_matches_rho_g_depth() {
 }
 
 /// With wall pressures solved with the fluid's (Band et al. 2018 pressure boundaries, `DfsphConfig::wall_pressure`)
-/// the profile holds to 2 % (1.7 % in the floor layer over this window), at the cost of more jitter: the mean speed
-/// is 4.7 cm/s (2.8 cm/s with Akinci's term alone, the bound of the resting test is 3.9 cm/s).
+/// the tank passes the same equilibrium checks (mean speed 1.6 cm/s, 2.8 cm/s with Akinci's term alone) and the
+/// profile holds to 2 % (worst: the floor layer, +1.95 % over this window; +2.4 … +2.6 % averaged over 1.25–2.5 s or
+/// 1.25–3 s, see ARCHITECTURE.md, SPH, Known limits).
 #[test]
 fn wall_pressures_match_rho_g_depth() {
     let s = settle(true);
-    println!(
-        "worst mean compression {:.2e}, mean speed {:.2e} m/s",
-        s.worst_compression, s.mean_speed
-    );
-    assert!(s.worst_compression < 1e-3, "mean compression {}", s.worst_compression);
+    check_equilibrium(&s);
     let worst = profile_error(&s);
     assert!(worst < 0.02, "layer pressure off rho g (H - y) by {worst}");
-    assert!(s.mean_speed < 0.06, "mean speed {} m/s", s.mean_speed);
 }
 
 /// Prints the layer pressures against ρ0 g (H − y) below the top two layers and returns the largest relative error.

@@ -248,3 +248,70 @@ impl WallPairs {
                 .sum::<usize>()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::{box_lattice, CubicSpline, Dfsph, SphConfig, SphSolver};
+
+    #[test]
+    fn pairs_agree_both_ways_and_rest_density_is_one() {
+        let d = 0.1;
+        let par = Par::Seq;
+        let mut walls = Boundary::new();
+        walls.add_tank([0.0; 3], [0.6; 3], d, 2, false);
+        let cfg = SphConfig::water(d, ([-0.3; 3], [0.9; 3]));
+        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+        sph.add_fluid(&box_lattice([0.0; 3], [0.6, 0.3, 0.6], d), |_| [0.0; 3])
+            .unwrap();
+        sph.update_neighbours(&par).unwrap();
+        sph.update_densities(&par);
+        let mut w = WallPairs::default();
+        let pos = sph.particles().positions();
+        w.build(sph.kernel(), pos, sph.boundary(), sph.lists(), sph.volume(), &par);
+        assert!(!w.active.is_empty());
+        // fluid side: the pairs sum to the density pass's Σ_b V_b ∇W_ib
+        let (mut fluid_pairs, mut fluid_sum) = (0usize, [0.0f64; 3]);
+        for (ch, cw) in sph.lists().chunks().iter().zip(&w.chunks) {
+            for k in 0..ch.end - ch.begin {
+                let mut s = [0.0f32; 3];
+                for q in ch.boundary(k) {
+                    s[0] += cw.gx[q];
+                    s[1] += cw.gy[q];
+                    s[2] += cw.gz[q];
+                    if cw.slot[q] != NONE {
+                        fluid_pairs += 1;
+                        fluid_sum[0] += cw.gx[q] as f64;
+                        fluid_sum[1] += cw.gy[q] as f64;
+                        fluid_sum[2] += cw.gz[q] as f64;
+                    }
+                }
+                let b = [ch.bsx[k], ch.bsy[k], ch.bsz[k]];
+                for a in 0..3 {
+                    assert!((s[a] - b[a]).abs() <= 1e-4 * (1.0 + b[a].abs()), "{s:?} vs {b:?}");
+                }
+            }
+        }
+        // wall side: the same pairs, transposed
+        assert_eq!(fluid_pairs, *w.off.last().unwrap() as usize);
+        let wall_sum = [&w.gx, &w.gy, &w.gz].map(|g| g.iter().map(|&v| v as f64).sum::<f64>());
+        for a in 0..3 {
+            assert!((wall_sum[a] - fluid_sum[a]).abs() <= 1e-6 * (1.0 + fluid_sum[a].abs()));
+        }
+        // fluid at rest on the lattice: no wall sample is compressed, and the
+        // floor's first layer (under the fluid, away from the edges) is at ρ0
+        let bp = sph.boundary().positions();
+        let mut floor = 0;
+        for (s, &b) in w.active.iter().enumerate() {
+            let b = b as usize;
+            assert!(w.ratio[s] <= 1.0 + 1e-5, "sample {b}: {}", w.ratio[s]);
+            let (x, y, z) = (bp[0][b], bp[1][b], bp[2][b]);
+            if (y + 0.5 * d).abs() < 1e-4 && (0.2..0.4).contains(&x) && (0.2..0.4).contains(&z) {
+                assert!((w.ratio[s] - 1.0).abs() < 1e-5, "floor sample {b}: {}", w.ratio[s]);
+                assert!(w.alpha[s] < 0.0);
+                floor += 1;
+            }
+        }
+        assert!(floor > 0);
+    }
+}

@@ -22,6 +22,14 @@
 //!   stiffnesses, `p_i = −(κ_i + κ_V,i / dt) ρ_i² / ρ0` (`κ_V` is stored as an
 //!   impulse, see `before_forces`). In a settled tank the divergence part is
 //!   0.6–2.4 % of the whole (`tests/sph_hydrostatic.rs`).
+//! * wall pressures (opt-in, [`DfsphConfig::wall_pressure`]): lattice wall
+//!   samples get rows of their own (`wall_rows.rs`, Band et al. 2018
+//!   pressure boundaries). Each iteration is a block Gauss–Seidel step: the
+//!   fluid rows' update, then the wall rows predicted from the velocities it
+//!   left and applied (updating both blocks from the same velocities, Jacobi
+//!   style, over-corrects a fluid particle that its own row and several wall
+//!   rows all push, and the resting tank jitters at 4.7 cm/s instead of
+//!   1.6). A solve stops when both blocks' mean errors are below tolerance.
 
 use super::jacobi::{divergence_scalar, divergence_v4, stiffness_scalar, stiffness_v4, Row};
 use super::wall_rows::{Acc, WallState};
@@ -109,6 +117,16 @@ impl Dfsph {
         }
     }
 
+    /// One block step of the wall rows after the fluid's: new stiffnesses
+    /// from the velocities the fluid rows have just corrected, then their
+    /// velocity update (block Gauss–Seidel between fluid and wall rows).
+    /// Returns the wall rows' mean error before the step.
+    fn walls_step(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, acc: Acc, dt: f32, warm: Option<f32>) -> f64 {
+        let e = self.walls_predict(p, ctx, acc, dt, warm);
+        self.walls_apply(p, ctx, acc, dt);
+        e
+    }
+
     /// Fluid velocity update of the wall rows' stiffnesses.
     fn walls_apply(&mut self, p: &mut Particles, ctx: &SolveCtx<'_>, acc: Acc, dt: f32) {
         if let Some(w) = ctx.walls.filter(|_| self.config.wall_pressure) {
@@ -151,12 +169,11 @@ impl PressureSolver for Dfsph {
         let warm = (c.warm_start > 0.0).then_some((Attr::KappaV, c.warm_start / dt));
         let d = Acc::Divergence;
         let mut err = predict(p, ctx, Mode::Divergence, dt, First { factor: true, warm }) / n;
-        let mut werr = self.walls_predict(p, ctx, d, dt, Some(c.warm_start / dt).filter(|_| warm.is_some()));
+        let mut werr = 0.0;
         if warm.is_some() {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
-            self.walls_apply(p, ctx, d, dt);
+            werr = self.walls_step(p, ctx, d, dt, Some(c.warm_start / dt));
             err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
-            werr = self.walls_predict(p, ctx, d, dt, None);
         } else {
             p.attr_mut(Attr::KappaV).fill(0.0);
             self.walls.reset(d);
@@ -164,9 +181,8 @@ impl PressureSolver for Dfsph {
         let mut it = 0;
         while (err.max(werr) * dt as f64 > c.max_divergence_error || it < 1) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::KappaV, ctx.volume, dt, ctx.par);
-            self.walls_apply(p, ctx, d, dt);
+            werr = self.walls_step(p, ctx, d, dt, None);
             err = predict(p, ctx, Mode::Divergence, dt, First::NONE) / n;
-            werr = self.walls_predict(p, ctx, d, dt, None);
             it += 1;
         }
         for k in p.attr_mut(Attr::KappaV) {
@@ -185,12 +201,11 @@ impl PressureSolver for Dfsph {
         let warm = (c.warm_start > 0.0).then_some((Attr::Kappa, c.warm_start));
         let d = Acc::Density;
         let mut err = predict(p, ctx, Mode::Density, dt, First { factor: false, warm }) / n;
-        let mut werr = self.walls_predict(p, ctx, d, dt, Some(c.warm_start).filter(|_| warm.is_some()));
+        let mut werr = 0.0;
         if warm.is_some() {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
-            self.walls_apply(p, ctx, d, dt);
+            werr = self.walls_step(p, ctx, d, dt, Some(c.warm_start));
             err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
-            werr = self.walls_predict(p, ctx, d, dt, None);
         } else {
             p.attr_mut(Attr::Kappa).fill(0.0);
             self.walls.reset(d);
@@ -198,9 +213,8 @@ impl PressureSolver for Dfsph {
         let mut it = 0;
         while (err.max(werr) > c.max_density_error || it < c.min_iterations) && it < c.max_iterations {
             apply(p, ctx.lists, Attr::Kappa, ctx.volume, dt, ctx.par);
-            self.walls_apply(p, ctx, d, dt);
+            werr = self.walls_step(p, ctx, d, dt, None);
             err = predict(p, ctx, Mode::Density, dt, First::NONE) / n;
-            werr = self.walls_predict(p, ctx, d, dt, None);
             it += 1;
         }
         stats.iterations = it;

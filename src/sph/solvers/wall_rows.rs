@@ -13,8 +13,10 @@
 //! * warm start and accumulators per wall sample (`κ_b`, `κ_V,b` as an
 //!   impulse), pressure `p_b = −(κ_b + κ_V,b/dt) ρ0` (the sample at ρ0).
 //!
-//! The wall rows do not enter the solve's error measure (the mean fluid
-//! compression); they are iterated with every fluid iteration.
+//! The solve (`dfsph.rs`) runs these rows after the fluid rows in every
+//! iteration (block Gauss–Seidel) and also stops only when their mean error
+//! (over the rows with `α_b ≠ 0`) is below the tolerance;
+//! `SolveStats::density_error` stays the fluid's.
 
 use crate::par::Par;
 use crate::sph::neighbours::NeighbourLists;
@@ -60,7 +62,9 @@ impl WallState {
 
     /// New stiffnesses of the active wall rows from the fluid velocities `v`.
     /// With `warm = Some(share)` they are `share ×` the accumulator where the
-    /// row is compressed now, and every accumulator is reset.
+    /// row is compressed now, and every accumulator is reset. Returns the mean
+    /// error of the rows with `α_b ≠ 0` (compression, or divergence for the
+    /// divergence solve).
     #[allow(clippy::too_many_arguments)]
     pub fn predict(
         &mut self,
