@@ -171,7 +171,8 @@ fn check_equilibrium(s: &Settled) {
             neighbours complete density and first moment but, with p_b = p_i, carry no pressure difference \
             (fluid-only moment V sum grad W_ij (x) x_ji 0.85-0.89, 0.98-0.99 with the walls); the particles 2d \
             from every side wall are -0.5 to -7 % in layers 2-10. A kernel-gradient correction and three wall-pressure \
-            variants were tried and not kept; see ARCHITECTURE.md, SPH, Known limits"]
+            variants were tried and not kept; with DfsphConfig::wall_pressure (opt-in, wall_pressures_match_rho_g_depth) the \
+            profile holds to 2 %; see ARCHITECTURE.md, SPH, Known limits"]
 fn pressure_matches_rho_g_depth() {
     let worst = profile_error(&settle(false));
     assert!(worst < 0.02, "layer pressure off rho g (H - y) by {worst}");

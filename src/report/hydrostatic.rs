@@ -11,7 +11,8 @@
 use super::{Case, Measured, Spec};
 use crate::par::Par;
 use crate::sph::{
-    box_lattice, core, Boundary, CubicSpline, Dfsph, Muller, PressureSolver, SphConfig, SphSolver, StateEquation, Tait,
+    box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, Muller, PressureSolver, SphConfig, SphSolver,
+    StateEquation, Tait,
 };
 
 /// The error measure.
@@ -28,10 +29,10 @@ dt_max and the CFL number (0.4). The DFSPH pressure is that of both solves, −(
 of the engine (ARCHITECTURE.md, SPH): settled DFSPH pressures run 10–21 % above ρ0 g (H − y) in layers 1–14 (carried by the \
 particles next to the side walls, whose wall neighbours take Akinci's p_b = p_i and so carry no pressure \
 difference; the particles 2d from every side wall are 1–7 % below the weight above them in the lower half) and \
-about 2× in the floor layer (one-sided wall term).";
+about 2× in the floor layer (one-sided wall term). `DFSPH wall p`: the same with `DfsphConfig::wall_pressure` (lattice wall samples with pressure rows of their own, solved with the fluid's: Band et al. 2018 pressure boundaries).";
 
 /// Solver variants.
-pub const VARIANTS: [&str; 3] = ["DFSPH", "WCSPH", "Muller"];
+pub const VARIANTS: [&str; 4] = ["DFSPH", "DFSPH wall p", "WCSPH", "Muller"];
 
 const W: f32 = 0.24;
 const H: f32 = 0.4;
@@ -65,6 +66,13 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
     let eos_dt = f * 0.4 * d / SOUND_SPEED;
     match spec.variant {
         "DFSPH" => settle(Dfsph::default(), d, f * 0.2 * d, f, par),
+        "DFSPH wall p" => {
+            let wall = Dfsph::new(DfsphConfig {
+                wall_pressure: true,
+                ..DfsphConfig::default()
+            });
+            settle(wall, d, f * 0.2 * d, f, par)
+        }
         "WCSPH" => settle(
             StateEquation::new(Tait {
                 sound_speed: SOUND_SPEED,

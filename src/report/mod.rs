@@ -12,7 +12,7 @@
 //! | `poiseuille.rs` | body-force channel vs the analytic parabola (LBM BGK / TRT) |
 //! | `taylor_green.rs` | Taylor–Green decay rate vs 2νk² (LBM BGK / TRT / BGK + LES) |
 //! | `cavity.rs` | lid-driven cavity Re 100 vs Ghia et al. 1982 and vs the finest run (LBM TRT / BGK) |
-//! | `hydrostatic.rs` | settled SPH tank: pressure vs ρg(H − y), mean compression (DFSPH / WCSPH / Müller) |
+//! | `hydrostatic.rs` | settled SPH tank: pressure vs ρg(H − y), mean compression (DFSPH, DFSPH with wall pressures / WCSPH / Müller) |
 //! | `standing_wave.rs` | free-surface LBM standing wave period vs ω² = g k tanh(k h) |
 //! | `dam_break.rs` | dam-break front vs Martin & Moyce 1952 (free-surface LBM, SPH DFSPH) |
 //! | `control_interval.rs` | control forces updated every N steps vs every step (LBM T-junction, SPH block) |
