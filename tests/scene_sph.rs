@@ -110,6 +110,28 @@ fn lbm_only_keys_are_refused_in_sph_scenes() {
         e.contains("test.toml:14: `sph.sound_speed`") && e.contains("wcsph"),
         "{e}"
     );
+    let e = parse(&BASE.replace(
+        "spacing = 0.02",
+        "spacing = 0.02
+pressure = \"wcsph\"
+wall_pressure = true",
+    ))
+    .unwrap_err();
+    assert!(
+        e.contains("test.toml:15: `sph.wall_pressure`") && e.contains("dfsph"),
+        "{e}"
+    );
+    match parse(&BASE.replace(
+        "spacing = 0.02",
+        "spacing = 0.02
+wall_pressure = true",
+    ))
+    .unwrap()
+    .pressure()
+    {
+        Pressure::Dfsph(c) => assert!(c.wall_pressure),
+        _ => panic!("dfsph expected"),
+    }
 }
 
 #[test]
@@ -173,8 +195,9 @@ fn missing_mesh_files_name_file_and_line() {
 #[test]
 fn tiny_scene_runs_finite_and_keeps_its_particles() {
     let par = Par::threads(2).unwrap();
-    for pressure in ["dfsph", "wcsph", "mueller"] {
-        let s = parse(&BASE.replace("[sph]\n", &format!("[sph]\npressure = \"{pressure}\"\n"))).unwrap();
+    let with_walls = "wall_pressure = true\n";
+    for (pressure, extra) in [("dfsph", ""), ("dfsph", with_walls), ("wcsph", ""), ("mueller", "")] {
+        let s = parse(&BASE.replace("[sph]\n", &format!("[sph]\npressure = \"{pressure}\"\n{extra}"))).unwrap();
         macro_rules! check {
             ($solver:expr) => {{
                 let mut w = s.world($solver, &par).unwrap();

@@ -143,6 +143,9 @@ impl SphScene {
                 if let Some(e) = &s.density_error {
                     cfg.max_density_error = *e.get_ref();
                 }
+                if let Some(w) = &s.wall_pressure {
+                    cfg.wall_pressure = *w.get_ref();
+                }
                 Pressure::Dfsph(cfg)
             }
         }

@@ -74,6 +74,8 @@
 //!                               #   accepted 1e-4 ..= 1 m, 4 ..= 2048 spacings along each axis
 //! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
 //! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
+//! wall_pressure = false         # dfsph: tank walls carry pressure rows of their own, solved with the
+//!                               #   fluid's (Band et al. 2018; hydrostatic pressure within 2 %, ~18 % dearer)
 //! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
 //!                               #   default 10 √(2 |g| size[1]))
 //! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
@@ -115,7 +117,7 @@
 //! `domain.faces` (→ `domain.walls`), `fluid.max_speed`, `fluid.dt` (→
 //! `sph.cfl`, `sph.dt_min`, `sph.dt_max`), `fluid.free_surface`, `fluid.les`,
 //! `[[inflow]]`, `[[outflow]]`, `output.tracers`; a pressure solver's key
-//! (`density_error`, `sound_speed`, `stiffness`) is refused for another
+//! (`density_error`, `wall_pressure`, `sound_speed`, `stiffness`) is refused for another
 //! solver.
 
 use serde::de::IgnoredAny;

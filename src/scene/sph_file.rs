@@ -80,6 +80,8 @@ pub struct SphParams {
     #[serde(default = "dfsph")]
     pub pressure: Spanned<String>,
     pub density_error: Option<Spanned<f64>>,
+    /// DFSPH: lattice wall samples carry pressure rows of their own (`DfsphConfig::wall_pressure`).
+    pub wall_pressure: Option<Spanned<bool>>,
     pub sound_speed: Option<Spanned<f64>>,
     pub stiffness: Option<Spanned<f64>>,
     #[serde(default = "cfl")]
@@ -389,6 +391,14 @@ impl SphScene {
                     });
                 }
             }
+        }
+        if let Some(v) = s.wall_pressure.as_ref().filter(|_| pressure != "dfsph") {
+            return Err(SceneError::Misplaced {
+                file: self.path.display().to_string(),
+                line: self.line(v.span().start),
+                key: "sph.wall_pressure".into(),
+                what: format!("applies only to `sph.pressure = \"dfsph\"` (this scene uses \"{pressure}\")"),
+            });
         }
         if let Some(e) = &s.density_error {
             let v = *e.get_ref();
