@@ -1,6 +1,8 @@
 //! The raster on nodes: inside each `8³` block the kernel of eq. 5 is
 //! replaced by its piecewise-linear interpolant from nodes `s` cells apart
-//! (`s` = 2 or 4, [`crate::control::ControlConfig::node_spacing`]).
+//! (`s` = 2 or 4 here; the scene setting
+//! [`crate::control::ControlConfig::node_spacing`] offers 2 only, since 4
+//! measured 2.1 % rms and up to 17–77 % worst-case force error at h = 19.2).
 //!
 //! Along each axis a block's nodes sit at the cell centres `0, s, …, 8`
 //! (the last one is the next block's first cell), `8/s + 1` per axis: 125
@@ -25,8 +27,10 @@
 //! are made of (`Σ ω v / χ`, `Σ ω ṽ / χ`) stay within the nodes' values: the
 //! bounds of eqs. 6–9 hold as on cells. The interpolation error of `W` is at
 //! most `s²/8 · max |∂²W|` per axis, about `0.8 %` of the kernel's peak for
-//! `s = 2` and `h = 19.2` (the paper's T-junction); `report accuracy --case
-//! control_nodes` measures the forces against the cell raster.
+//! `s = 2` and `h = 19.2` (the paper's T-junction); `bench --case
+//! control_lbm` measures the forces of one update against the cell raster
+//! from the same state (`force_error_max`, `force_error_rms`), and
+//! `tests/control_lbm.rs::nodes_approximate_brute_force` bounds them.
 //!
 //! Per particle and block the cell raster evaluates up to 64 rows, the nodes
 //! 16 vectors (`s = 2`) or 4 (`s = 4`). Vector bodies ([`gather_nodes_v3`],
