@@ -90,6 +90,49 @@ fn wavy(x: usize, y: usize, z: usize) -> (f32, [f32; 3]) {
     )
 }
 
+/// A walled lattice of `size` with a free surface: liquid below `floor` and
+/// in the column `x0 < x < x1`, `z0 < z < z1` above it, gravity, the `wavy`
+/// start.
+fn pool(size: [usize; 3], floor: usize, [x0, x1, z0, z1]: [usize; 4]) -> LbmSolver {
+    let mut cfg = LbmConfig::periodic(size, 0.6);
+    cfg.faces = [[Face::Wall; 2]; 3];
+    cfg.force_field = true;
+    cfg.body_force = [0.0, -1e-5, 0.0];
+    let mut lbm = LbmSolver::new(cfg).unwrap();
+    lbm.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
+        if y < floor || (x > x0 && x < x1 && z > z0 && z < z1) {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    lbm.initialise(wavy);
+    lbm
+}
+
+/// One set of `n` drifting particles at random positions, some reaching past
+/// the lattice's faces, with radius `h` and sample spacing `spacing`.
+fn wide_set(seed: u64, n: usize, size: [usize; 3], h: f32, spacing: f32, w_a: f32) -> ControlSet {
+    let mut rng = Rng(seed);
+    let pts: Vec<[f32; 3]> = (0..n)
+        .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
+        .collect();
+    let vel: Vec<[f32; 3]> = (0..n).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
+    let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel]).unwrap();
+    ControlSet::new(
+        "wide",
+        Motion::Keys(keys),
+        SetParams {
+            radius: Some(h),
+            spacing: Some(spacing),
+            w_a,
+            w_v: 0.05,
+            ..SetParams::default()
+        },
+    )
+    .unwrap()
+}
+
 #[test]
 fn raster_with_early_reject_equals_brute_force() {
     let size = [45, 18, 13];
@@ -167,50 +210,17 @@ fn raster_with_early_reject_equals_brute_force() {
 #[test]
 fn wide_kernels_equal_brute_force_on_any_thread_count() {
     let size = [44, 27, 21];
-    let build = || {
-        let mut cfg = LbmConfig::periodic(size, 0.6);
-        cfg.faces = [[Face::Wall; 2]; 3];
-        cfg.force_field = true;
-        cfg.body_force = [0.0, -1e-5, 0.0];
-        let mut lbm = LbmSolver::new(cfg).unwrap();
-        lbm.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
-            if y < 12 || (x > 20 && x < 30 && z > 6 && z < 14) {
-                Phase::Liquid
-            } else {
-                Phase::Gas
-            }
-        });
-        lbm.initialise(wavy);
-        lbm
-    };
+    let build = || pool(size, 12, [20, 30, 6, 14]);
     // with attraction, and without (the paper's T-junction: eqs. 6, 7, 9 a row at a time)
     for w_a in [1e-3f32, 0.0] {
         let (mut lbm, mut lbm2) = (build(), build());
-        let mut rng = Rng(5);
-        let pts: Vec<[f32; 3]> = (0..40)
-            .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
-            .collect();
-        let vel: Vec<[f32; 3]> = (0..40).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
         let make = |lbm: &LbmSolver| {
-            let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel.clone()]).unwrap();
-            let set = ControlSet::new(
-                "wide",
-                Motion::Keys(keys),
-                SetParams {
-                    radius: Some(11.0),
-                    spacing: Some(4.4),
-                    w_a,
-                    w_v: 0.05,
-                    ..SetParams::default()
-                },
-            )
-            .unwrap();
             let config = ControlConfig {
                 mode: ControlMode::DetailPreserving,
                 interval: 8,
                 ..ControlConfig::lbm()
             };
-            LbmControl::new(vec![set], config, lbm).unwrap()
+            LbmControl::new(vec![wide_set(5, 40, size, 11.0, 4.4, w_a)], config, lbm).unwrap()
         };
         let mut one = make(&lbm);
         let reference = one.reference_forces(&lbm);
@@ -538,22 +548,7 @@ fn extreme_strengths_stay_finite_and_meaningful() {
 #[test]
 fn nodes_approximate_brute_force() {
     let size = [64, 40, 36];
-    let build = || {
-        let mut cfg = LbmConfig::periodic(size, 0.6);
-        cfg.faces = [[Face::Wall; 2]; 3];
-        cfg.force_field = true;
-        cfg.body_force = [0.0, -1e-5, 0.0];
-        let mut lbm = LbmSolver::new(cfg).unwrap();
-        lbm.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
-            if y < 15 || (x > 25 && x < 45 && z > 8 && z < 26) {
-                Phase::Liquid
-            } else {
-                Phase::Gas
-            }
-        });
-        lbm.initialise(wavy);
-        lbm
-    };
+    let build = || pool(size, 15, [25, 45, 8, 26]);
     for (mode, w_a) in [
         (ControlMode::DetailPreserving, 0.0f32),
         (ControlMode::DetailPreserving, 1e-3),
@@ -561,32 +556,14 @@ fn nodes_approximate_brute_force() {
         (ControlMode::Direct, 1e-3),
     ] {
         let (mut lbm, mut lbm2) = (build(), build());
-        let mut rng = Rng(29);
-        let pts: Vec<[f32; 3]> = (0..60)
-            .map(|_| [0, 1, 2].map(|a| -3.0 + (size[a] as f32 + 6.0) * rng.f()))
-            .collect();
-        let vel: Vec<[f32; 3]> = (0..60).map(|_| [-0.03 * rng.f(), 0.01, 0.02 * rng.f()]).collect();
         let make = |lbm: &LbmSolver, spacing: usize| {
-            let keys = Keys::fixed(&pts).unwrap().with_velocities(vec![vel.clone()]).unwrap();
-            let set = ControlSet::new(
-                "wide",
-                Motion::Keys(keys),
-                SetParams {
-                    radius: Some(16.0),
-                    spacing: Some(6.4),
-                    w_a,
-                    w_v: 0.05,
-                    ..SetParams::default()
-                },
-            )
-            .unwrap();
             let config = ControlConfig {
                 mode,
                 interval: 8,
                 node_spacing: spacing,
                 ..ControlConfig::lbm()
             };
-            LbmControl::new(vec![set], config, lbm).unwrap()
+            LbmControl::new(vec![wide_set(29, 60, size, 16.0, 6.4, w_a)], config, lbm).unwrap()
         };
         let mut one = make(&lbm, 0);
         assert_eq!(one.node_spacing(), 2, "h = 16 puts the raster on nodes");
