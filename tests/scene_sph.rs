@@ -89,6 +89,21 @@ fn lbm_only_keys_are_refused_in_sph_scenes() {
             "{key}: {e}"
         );
     }
+    // the lattice raster's node spacing, at any value, with control sets or without
+    for (value, set) in [("2", true), ("7", true), ("0", false)] {
+        let sets = if set {
+            "[[control.set]]\nname = \"a\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n"
+        } else {
+            ""
+        };
+        let e = parse(&format!("{BASE}\n[control]\nnode_spacing = {value}\n{sets}")).unwrap_err();
+        assert!(
+            e.contains("test.toml:19: `control.node_spacing`")
+                && e.contains("only to LBM scenes")
+                && e.contains("remove it"),
+            "node_spacing = {value}: {e}"
+        );
+    }
     let e = parse(&format!("{BASE}\n[output]\ntracers = 2\n")).unwrap_err();
     assert!(e.contains("`output.tracers`") && e.contains("only to LBM"), "{e}");
     let e = parse(&format!(

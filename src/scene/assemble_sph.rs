@@ -387,12 +387,6 @@ impl SphScene {
             path: &self.path,
             line: &line,
         };
-        if let Some(n) = &c.node_spacing {
-            return Err(self.err(format!(
-                "control.node_spacing (line {}) applies to lattice scenes; SPH finds its pairs through the neighbour grid: remove it",
-                self.line(n.span().start)
-            )));
-        }
         let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {
             mode,

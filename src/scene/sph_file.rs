@@ -471,6 +471,15 @@ impl SphScene {
         }
         pos(&f.output.fps, "output.fps", "frames per simulated second")?;
         if let Some(c) = &f.control {
+            // before the shared checks, so that no value (in range or not, with
+            // sets or without) reads as accepted here
+            if let Some(n) = &c.node_spacing {
+                return Err(self.lbm_only(
+                    "control.node_spacing",
+                    n.span(),
+                    "SPH finds its pairs through the neighbour grid: remove it",
+                ));
+            }
             check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
         }
         Ok(())
