@@ -1,0 +1,492 @@
+//! Edges of the control raster on nodes (`ControlConfig::node_spacing`,
+//! `control/raster/nodes.rs`; paper eqs. 4–9 with the kernel of eq. 5
+//! interpolated from nodes two cells apart): lattices whose sizes are not
+//! multiples of the 8³ blocks (partial blocks at the far faces), kernels
+//! reaching past the domain, a periodic axis (kernels do not wrap), the
+//! choice of `node_spacing = 0`, sets of each kind (velocity only,
+//! attraction only, repulsion, radii mixed), empty and inactive sets, and
+//! rows a kernel left since the last update (they must hold gravity alone,
+//! with the gravity fade on). Every comparison is against the brute force
+//! `LbmControl::reference_forces`.
+
+use detailflow::control::{ControlConfig, ControlMode, ControlSet, Keys, LbmControl, Motion, SetParams, Timing};
+use detailflow::lbm::{Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
+use detailflow::par::Par;
+
+const G: [f32; 3] = [0.0, -1e-5, 0.0];
+
+struct Rng(u64);
+impl Rng {
+    fn f(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+}
+
+/// The force planes over the interior, x fastest (the layout of `reference_forces`).
+fn field(lbm: &mut LbmSolver) -> [Vec<f32>; 3] {
+    let d = lbm.dims();
+    let [nx, ny, nz] = d.size();
+    let planes = lbm.force_field_mut().unwrap();
+    let mut out = [0; 3].map(|_| vec![0.0; nx * ny * nz]);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                for a in 0..3 {
+                    out[a][x + nx * (y + ny * z)] = planes[a][d.interior(x, y, z)];
+                }
+            }
+        }
+    }
+    out
+}
+
+fn wavy(x: usize, y: usize, z: usize) -> (f32, [f32; 3]) {
+    let (x, y, z) = (x as f32, y as f32, z as f32);
+    (
+        1.0 + 0.01 * (0.3 * x).sin(),
+        [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
+    )
+}
+
+/// A lattice with a free surface (liquid below `level` and in a column), x
+/// periodic or walled, gravity `G`.
+fn lattice(size: [usize; 3], level: usize, periodic_x: bool) -> LbmSolver {
+    let mut cfg = LbmConfig::periodic(size, 0.6);
+    cfg.faces = [[Face::Wall; 2]; 3];
+    if periodic_x {
+        cfg.faces[0] = [Face::Periodic; 2];
+    }
+    cfg.force_field = true;
+    cfg.body_force = G;
+    let mut lbm = LbmSolver::new(cfg).unwrap();
+    let [nx, _, nz] = size;
+    lbm.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
+        if y < level || (x > nx / 3 && x < 2 * nx / 3 && z > nz / 4 && z < 3 * nz / 4) {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    lbm.initialise(wavy);
+    lbm
+}
+
+fn cloud_set(name: &str, pts: &[[f32; 3]], vel: &[[f32; 3]], h: f32, w_a: f32, w_v: f32) -> ControlSet {
+    let keys = Keys::fixed(pts).unwrap().with_velocities(vec![vel.to_vec()]).unwrap();
+    ControlSet::new(
+        name,
+        Motion::Keys(keys),
+        SetParams {
+            radius: Some(h),
+            spacing: Some(h / 2.5),
+            w_a,
+            w_v,
+            ..SetParams::default()
+        },
+    )
+    .unwrap()
+}
+
+/// `n` particles uniformly in the box `lo..hi` with small velocities.
+fn cloud(rng: &mut Rng, n: usize, lo: [f32; 3], hi: [f32; 3]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let pts = (0..n)
+        .map(|_| [0, 1, 2].map(|a| lo[a] + (hi[a] - lo[a]) * rng.f()))
+        .collect();
+    let vel = (0..n)
+        .map(|_| [-0.03 * rng.f(), 0.01 + 0.01 * rng.f(), 0.02 * rng.f()])
+        .collect();
+    (pts, vel)
+}
+
+fn control(lbm: &LbmSolver, sets: Vec<ControlSet>, mode: ControlMode, spacing: usize, fade: bool) -> LbmControl {
+    let config = ControlConfig {
+        mode,
+        interval: 8,
+        fade_gravity: fade,
+        node_spacing: spacing,
+        ..ControlConfig::lbm()
+    };
+    LbmControl::new(sets, config, lbm).unwrap()
+}
+
+/// Forces against the reference over all cells: (largest control force
+/// `|f − g|` of the reference, rms and largest difference, the share of the
+/// cells with control or difference off by more than 5 % of the largest force).
+struct Error {
+    scale: f32,
+    rms: f32,
+    worst: f32,
+    off: f32,
+}
+
+fn compare(got: &[Vec<f32>; 3], reference: &[Vec<f32>; 3], select: impl Fn(usize) -> bool) -> Error {
+    let (mut scale, mut worst, mut sq, mut n) = (0.0f32, 0.0f32, 0.0f64, 0usize);
+    let mut diffs = Vec::new();
+    for i in (0..got[0].len()).filter(|&i| select(i)) {
+        let c = (0..3).map(|a| (reference[a][i] - G[a]).powi(2)).sum::<f32>().sqrt();
+        let d = (0..3)
+            .map(|a| (got[a][i] - reference[a][i]).powi(2))
+            .sum::<f32>()
+            .sqrt();
+        if c > 0.0 || d > 0.0 {
+            scale = scale.max(c);
+            worst = worst.max(d);
+            diffs.push(d);
+            sq += (d as f64).powi(2);
+            n += 1;
+        }
+    }
+    let rms = (sq / n.max(1) as f64).sqrt() as f32;
+    let off = diffs.iter().filter(|&&d| d > 0.05 * scale).count() as f32 / n.max(1) as f32;
+    Error { scale, rms, worst, off }
+}
+
+/// Cells farther than `reach` from every particle of `pts` hold gravity
+/// exactly; returns how many were checked.
+fn far_cells_hold_gravity(got: &[Vec<f32>; 3], size: [usize; 3], pts: &[[f32; 3]], reach: f32, what: &str) -> usize {
+    let [nx, ny, _] = size;
+    let mut checked = 0;
+    for i in 0..got[0].len() {
+        let c = [i % nx, (i / nx) % ny, i / (nx * ny)].map(|c| c as f32 + 0.5);
+        let near = pts
+            .iter()
+            .any(|p| (0..3).map(|a| (p[a] - c[a]).powi(2)).sum::<f32>() < reach * reach);
+        if near {
+            continue;
+        }
+        checked += 1;
+        let f = [got[0][i], got[1][i], got[2][i]];
+        assert_eq!(
+            f, G,
+            "{what}: cell {c:?}, beyond {reach} of every particle, holds {f:?}"
+        );
+    }
+    checked
+}
+
+/// Lattice 45 × 29 × 19 (every axis ends in a partial block: 5, 5 and 3
+/// cells), h = 16, particles spread over and up to 6 cells beyond the far
+/// corner (kernels cut by three far faces), x periodic. Nodes against brute
+/// force, with and without attraction and gravity fade. Direct mode: rms
+/// within 1 % of the largest control force and the largest difference within
+/// 10 %, over all cells and over the partial blocks alone (measured: rms
+/// 0.22–0.38 %, 0.22–0.51 % in the partial blocks, worst 1.3–4.8 %).
+/// Detail-preserving: rms within 2.5 %, at most 1 % of the cells off by more
+/// than 5 % (measured: rms 1.6–1.8 %, 0.10–0.43 % of the cells, worst 80–91 %,
+/// where eq. 9's rule "no push past the control velocity" switches and the
+/// nodes move the switch by a cell). Cells farther than h + √3 from every
+/// particle (no node within h weighs them) hold gravity exactly, so no kernel
+/// wraps the periodic x faces; one and two threads bit for bit; the update
+/// right after the sweep (`update_swept`, against the state the sweep
+/// collided with) within the same bounds.
+#[test]
+fn partial_blocks_at_the_far_faces() {
+    let size = [45usize, 29, 19];
+    let [nx, ny, nz] = size;
+    let mut rng = Rng(41);
+    let (pts, vel) = cloud(&mut rng, 40, [22.0, 10.0, 6.0], [51.0, 35.0, 25.0]);
+    let partial = |i: usize| i % nx >= 40 || (i / nx) % ny >= 24 || i / (nx * ny) >= 16;
+    for (mode, w_a, fade) in [
+        (ControlMode::DetailPreserving, 1e-3f32, true),
+        (ControlMode::DetailPreserving, 0.0, false),
+        (ControlMode::Direct, 1e-3, true),
+        (ControlMode::Direct, 0.0, false),
+    ] {
+        let bounds = |e: &Error, scale: f32, what: &str| match mode {
+            ControlMode::Direct => {
+                assert!(
+                    e.rms <= 0.01 * scale,
+                    "{mode:?} w_a {w_a} {what}: rms {:e} of {scale:e}",
+                    e.rms
+                );
+                assert!(
+                    e.worst <= 0.1 * scale,
+                    "{mode:?} w_a {w_a} {what}: worst {:e} of {scale:e}",
+                    e.worst
+                );
+            }
+            _ => {
+                assert!(
+                    e.rms <= 0.025 * scale,
+                    "{mode:?} w_a {w_a} {what}: rms {:e} of {scale:e}",
+                    e.rms
+                );
+                assert!(e.off <= 0.01, "{mode:?} w_a {w_a} {what}: {} of the cells off", e.off);
+            }
+        };
+        let make = |lbm: &LbmSolver, spacing| {
+            control(
+                lbm,
+                vec![cloud_set("corner", &pts, &vel, 16.0, w_a, 0.05)],
+                mode,
+                spacing,
+                fade,
+            )
+        };
+        let (mut one, mut two) = (lattice(size, 12, true), lattice(size, 12, true));
+        let mut a = make(&one, 0);
+        assert_eq!(a.node_spacing(), 2);
+        let reference = a.reference_forces(&one);
+        a.update(&mut one, &Par::Seq);
+        let mut b = make(&two, 2);
+        b.update(&mut two, &Par::threads(2).unwrap());
+        let (got, got2) = (field(&mut one), field(&mut two));
+        assert!(got == got2, "{mode:?} w_a {w_a}: one and two threads differ");
+        let all = compare(&got, &reference, |_| true);
+        let edge = compare(&got, &reference, partial);
+        println!(
+            "{mode:?} w_a {w_a} fade {fade}: rms {:.2e} worst {:.2e} off {:.3} %; partial blocks rms {:.2e} worst {:.2e}; of {:.2e}",
+            all.rms / all.scale,
+            all.worst / all.scale,
+            100.0 * all.off,
+            edge.rms / all.scale,
+            edge.worst / all.scale,
+            all.scale
+        );
+        assert!(
+            all.scale > 1e-5 && edge.scale > 0.1 * all.scale,
+            "real forces, in the partial blocks too"
+        );
+        bounds(&all, all.scale, "all cells");
+        bounds(&edge, all.scale, "partial blocks");
+        let checked = far_cells_hold_gravity(&got, size, &pts, 16.0 + 3f32.sqrt(), "nodes");
+        assert!(checked > nx * ny * nz / 10, "{checked} far cells");
+        // particles reach x = 51, so a kernel wrapping the periodic x faces would reach x = 0
+        let wrapped = (0..ny * nz).map(|r| r * nx).any(|i| got[1][i] != G[1]);
+        assert!(!wrapped, "a kernel wrapped the periodic x faces");
+
+        // right after the sweep, from the moments it collided with: the state
+        // before it (the populations in between are not a complete step)
+        let mut swept = lattice(size, 12, true);
+        let mut c = make(&swept, 2);
+        let reference = c.reference_forces(&swept);
+        swept.stream_collide_with_moments(&Par::Seq, c.swept_mut());
+        c.update_swept(&mut swept, &Par::Seq);
+        let e = compare(&field(&mut swept), &reference, |_| true);
+        bounds(&e, e.scale, "after the sweep");
+    }
+}
+
+/// `node_spacing = 0` puts the raster on nodes only when there are sets and
+/// every radius is at least 16 cells (inactive sets count, as their radius
+/// is known before they act); 1 and 2 are taken as given; 3 and 4 are refused.
+#[test]
+fn the_automatic_choice() {
+    let lbm = lattice([16, 16, 16], 8, false);
+    let p = [[8.0f32, 8.0, 8.0], [9.0, 8.0, 8.0]];
+    let v = [[0.0f32; 3]; 2];
+    let set = |h: f32| cloud_set("s", &p, &v, h, 0.0, 0.1);
+    let mut later = set(20.0);
+    later.params.timing = Timing {
+        start: 1e9,
+        ..Timing::default()
+    };
+    let spacing =
+        |sets: Vec<ControlSet>, s: usize| control(&lbm, sets, ControlMode::DetailPreserving, s, false).node_spacing();
+    assert_eq!(spacing(vec![], 0), 1, "no sets");
+    assert_eq!(spacing(vec![set(15.99)], 0), 1, "h below 16");
+    assert_eq!(spacing(vec![set(1.0)], 0), 1, "tiny h");
+    assert_eq!(spacing(vec![set(16.0)], 0), 2);
+    assert_eq!(spacing(vec![set(16.0), set(4.0)], 0), 1, "mixed radii");
+    assert_eq!(spacing(vec![set(16.0), set(30.0)], 0), 2);
+    assert_eq!(spacing(vec![set(16.0), later], 0), 2, "an inactive set counts");
+    assert_eq!(spacing(vec![set(40.0)], 1), 1);
+    assert_eq!(spacing(vec![set(3.0)], 2), 2);
+    for s in [3, 4] {
+        let config = ControlConfig {
+            node_spacing: s,
+            ..ControlConfig::lbm()
+        };
+        let e = LbmControl::new(vec![set(16.0)], config, &lbm).err().expect("refused");
+        assert!(e.to_string().contains("node_spacing"), "{e}");
+    }
+}
+
+/// Sets of each kind on nodes, h = 16, on a 45 × 29 × 19 lattice: a
+/// sampled sphere (radius 12, spacing h / 2.5) around (34, 18, 12), cut by
+/// the far x face, velocity only, attraction only (w_v = 0) or repulsion
+/// only (w_a < 0); and three layers with a second radius (h = 22, a random
+/// cloud) beside it. Nodes against brute force, gravity fade on, both modes.
+/// Tolerances: velocity only and the layers rms within 1.5 % of the largest
+/// control force, at most 1 % of the cells off by more than 5 % (measured:
+/// rms 0.19–0.46 %, at most 0.016 % of the cells); attraction or repulsion
+/// alone rms within 3 %, at most 4 % of the cells off (measured: rms 1.9 %,
+/// 2.4 % of the cells, worst 30 %: the pull's direction turns within a cell
+/// next to each particle, and the nodes smooth it).
+#[test]
+fn sets_of_each_kind() {
+    use detailflow::control::functions::MovingSphere;
+    let size = [45usize, 29, 19];
+    let sphere = |name: &str, w_a: f32, w_v: f32| {
+        let f = MovingSphere::new([34.0, 18.0, 12.0], 12.0, [0.01, 0.0, 0.0], 6.4).unwrap();
+        ControlSet::new(
+            name,
+            Motion::Function(Box::new(f)),
+            SetParams {
+                radius: Some(16.0),
+                w_a,
+                w_v,
+                ..SetParams::default()
+            },
+        )
+        .unwrap()
+    };
+    let mut rng = Rng(7);
+    let (p2, v2) = cloud(&mut rng, 12, [0.0, 0.0, 0.0], [45.0, 29.0, 19.0]);
+    let cases: [(
+        &str,
+        fn(&dyn Fn(&str, f32, f32) -> ControlSet, &[[f32; 3]], &[[f32; 3]]) -> Vec<ControlSet>,
+        f32,
+        f32,
+    ); 4] = [
+        ("velocity", |s, _, _| vec![s("velocity", 0.0, 0.05)], 0.015, 0.01),
+        ("attraction", |s, _, _| vec![s("attraction", 2e-3, 0.0)], 0.03, 0.04),
+        ("repulsion", |s, _, _| vec![s("repulsion", -2e-3, 0.0)], 0.03, 0.04),
+        (
+            "layers, h 16 and 22",
+            |s, p, v| {
+                vec![
+                    s("velocity", 0.0, 0.05),
+                    cloud_set("repulsion", p, v, 22.0, -1e-3, 0.0),
+                    cloud_set("attraction", p, v, 22.0, 1e-3, 0.02),
+                ]
+            },
+            0.015,
+            0.01,
+        ),
+    ];
+    for (name, build, tol_rms, tol_off) in cases {
+        for mode in [ControlMode::DetailPreserving, ControlMode::Direct] {
+            let mut lbm = lattice(size, 12, false);
+            let mut ctl = control(&lbm, build(&sphere, &p2, &v2), mode, 0, true);
+            assert_eq!(ctl.node_spacing(), 2, "{name}");
+            let reference = ctl.reference_forces(&lbm);
+            ctl.update(&mut lbm, &Par::Seq);
+            let e = compare(&field(&mut lbm), &reference, |_| true);
+            println!(
+                "{name} {mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
+                e.rms / e.scale,
+                e.worst / e.scale,
+                100.0 * e.off,
+                e.scale
+            );
+            assert!(e.scale > 1e-5, "{name} {mode:?}: real forces ({:e})", e.scale);
+            assert!(
+                e.rms <= tol_rms * e.scale,
+                "{name} {mode:?}: rms {:e} of {:e}",
+                e.rms,
+                e.scale
+            );
+            assert!(e.off <= tol_off, "{name} {mode:?}: {} off", e.off);
+        }
+    }
+}
+
+/// Three updates of one set (h = 16, attraction and velocity, gravity
+/// fade on) that jumps between them: at t = 1 the kernel has left rows of
+/// blocks it still reaches (liquid rows that held forces, now χ = 0 at every
+/// node around them), at t = 2 the set's window has closed. Each update
+/// equals brute force (cells: 2e-5 of the largest force; nodes: the rms
+/// bound above), the rows left behind hold gravity exactly, and after the
+/// window closes every cell does. Both rasters.
+#[test]
+fn rows_left_behind_get_gravity_alone() {
+    let size = [64usize, 48, 48];
+    let [nx, ny, _] = size;
+    let a = vec![[26.0f32, 12.0, 12.0], [30.0, 14.0, 11.0]];
+    let b = vec![[44.0f32, 28.0, 28.0], [46.0, 30.0, 29.0]];
+    for spacing in [1usize, 2] {
+        let mut lbm = lattice(size, 48, false); // all liquid
+        let keys = Keys::new(vec![0.0, 1.0], vec![a.clone(), b.clone()])
+            .unwrap()
+            .with_velocities(vec![vec![[0.02, 0.01, 0.0]; 2]; 2])
+            .unwrap();
+        let set = ControlSet::new(
+            "jump",
+            Motion::Keys(keys),
+            SetParams {
+                radius: Some(16.0),
+                spacing: Some(6.4),
+                w_a: 2e-3,
+                w_v: 0.05,
+                timing: Timing {
+                    end: 1.5,
+                    ..Timing::default()
+                },
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        let mut ctl = control(&lbm, vec![set], ControlMode::DetailPreserving, spacing, true);
+        assert_eq!(ctl.node_spacing(), spacing);
+        let par = Par::threads(2).unwrap();
+        // the row y = 8, z = 8 of the block at (24, 8, 8): reached from a, not from b
+        let row = |f: &[Vec<f32>; 3]| {
+            (24..32)
+                .map(|x| [0, 1, 2].map(|c| f[c][x + nx * (8 + ny * 8)]))
+                .collect::<Vec<_>>()
+        };
+        for (t, pts) in [(0u64, Some(&a)), (1, Some(&b)), (2, None)] {
+            while lbm.time() < t {
+                lbm.step(&par);
+            }
+            let reference = ctl.reference_forces(&lbm);
+            ctl.update(&mut lbm, &par);
+            let got = field(&mut lbm);
+            let e = compare(&got, &reference, |_| true);
+            let what = format!("spacing {spacing} t {t}");
+            match spacing {
+                1 => assert!(
+                    e.worst <= 2e-5 * e.scale + 1e-9,
+                    "{what}: worst {:e} of {:e}",
+                    e.worst,
+                    e.scale
+                ),
+                _ => assert!(e.rms <= 0.015 * e.scale, "{what}: rms {:e} of {:e}", e.rms, e.scale),
+            }
+            match (t, pts) {
+                (0, _) => assert!(
+                    row(&got).iter().all(|f| *f != G),
+                    "{what}: the row is controlled at first"
+                ),
+                (_, Some(p)) => {
+                    assert!(row(&got).iter().all(|f| *f == G), "{what}: {:?}", row(&got));
+                    far_cells_hold_gravity(&got, size, p, 16.0 + 3f32.sqrt(), &what);
+                }
+                (_, None) => {
+                    assert!(e.scale == 0.0, "{what}: the closed window leaves no control");
+                    far_cells_hold_gravity(&got, size, &[], 0.0, &what);
+                }
+            }
+        }
+    }
+}
+
+/// No sets, an empty set, or a set wholly outside the lattice: the update
+/// on nodes leaves gravity in every cell.
+#[test]
+fn nothing_to_control() {
+    let size = [21usize, 13, 11];
+    for sets in [
+        vec![],
+        vec![cloud_set("empty", &[], &[], 16.0, 1e-3, 0.1)],
+        vec![cloud_set(
+            "outside",
+            &[[-20.0, 5.0, 5.0]],
+            &[[0.1, 0.0, 0.0]],
+            16.0,
+            1e-3,
+            0.1,
+        )],
+    ] {
+        let mut lbm = lattice(size, 6, false);
+        let mut ctl = control(&lbm, sets, ControlMode::DetailPreserving, 2, true);
+        ctl.update(&mut lbm, &Par::threads(2).unwrap());
+        far_cells_hold_gravity(&field(&mut lbm), size, &[], 0.0, "no control");
+        assert_eq!(ctl.stats.controlled_elements, 0);
+    }
+}
