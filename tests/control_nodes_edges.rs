@@ -490,3 +490,47 @@ fn nothing_to_control() {
         assert_eq!(ctl.stats.controlled_elements, 0);
     }
 }
+
+/// `node_spacing = 2` asked for explicitly is taken at any radius, and its
+/// error falls with h: a sampled sphere (radius 10, spacing h / 2.5),
+/// velocity and attraction, detail-preserving, h = 3, 5, 8, 16. The rms
+/// difference from brute force (share of the largest control force) falls
+/// at each larger h and is within 1.5 % at h = 16 (measured: 6.7 %, 3.5 %,
+/// 2.2 %, 0.74 %; with 44 %, 14 %, 5.9 %, 0.42 % of the cells off by more
+/// than 5 %): below h = 16 the automatic choice keeps every cell.
+#[test]
+fn explicit_nodes_at_small_radii() {
+    use detailflow::control::functions::MovingSphere;
+    let size = [48usize, 40, 40];
+    let mut last = f32::INFINITY;
+    for h in [3.0f32, 5.0, 8.0, 16.0] {
+        let mut lbm = lattice(size, 16, false);
+        let sphere = MovingSphere::new([24.0, 20.0, 20.0], 10.0, [0.01, 0.0, 0.0], h / 2.5).unwrap();
+        let set = ControlSet::new(
+            "s",
+            Motion::Function(Box::new(sphere)),
+            SetParams {
+                radius: Some(h),
+                w_a: 2e-3,
+                w_v: 0.05,
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        let mut ctl = control(&lbm, vec![set], ControlMode::DetailPreserving, 2, false);
+        assert_eq!(ctl.node_spacing(), 2);
+        let reference = ctl.reference_forces(&lbm);
+        ctl.update(&mut lbm, &Par::Seq);
+        let e = compare(&field(&mut lbm), &reference, |_| true);
+        let rms = e.rms / e.scale;
+        println!(
+            "h {h}: rms {rms:.2e} worst {:.2e}, {:.3} % of the cells off by more than 5 %",
+            e.worst / e.scale,
+            100.0 * e.off
+        );
+        assert!(e.scale > 1e-5);
+        assert!(rms < last, "h {h}: rms {rms:e} not below {last:e}");
+        last = rms;
+    }
+    assert!(last <= 0.015, "h 16: rms {last:e}");
+}
