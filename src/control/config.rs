@@ -37,9 +37,12 @@ pub struct ControlConfig {
     /// paper's raster, exact); 2 at nodes two cells apart, with up to 4 times
     /// fewer kernel evaluations, for an error that falls as `1/h²` (measured on
     /// the paper's T-junction, h = 19.2: 1.6 % of the largest control force
-    /// at worst, 0.5 % rms; `bench --case control_lbm` measures it each run).
-    /// 0 (the default) chooses 2 when every set's radius is at least
-    /// [`AUTO_NODES_FROM_H`] cells, else 1.
+    /// at worst, 0.5 % rms; `bench --case control_lbm` measures it each run;
+    /// at h = 16 an attraction-only set is off by 1.9 % rms and up to 30 % in
+    /// cells next to a particle, `tests/control_nodes_edges.rs`). 2 is taken
+    /// at any radius when asked for (h = 5: 3.5 % rms). 0 (the default)
+    /// chooses 2 when there are sets and every set's radius (active or not)
+    /// is at least [`AUTO_NODES_FROM_H`] cells, else 1.
     pub node_spacing: usize,
 }
 

@@ -31,6 +31,9 @@
 //! control_lbm` measures the forces of one update against the cell raster
 //! from the same state (`force_error_max`, `force_error_rms`), and
 //! `tests/control_lbm.rs::nodes_approximate_brute_force` bounds them.
+//! Attraction alone is the least accurate: its direction `n̂` turns within
+//! a cell next to each particle, which the interpolant smooths
+//! (`tests/control_nodes_edges.rs`).
 //!
 //! Per particle and block the cell raster evaluates up to 64 rows, the nodes
 //! 16 vectors (`s = 2`) or 4 (`s = 4`). Vector bodies ([`gather_nodes_v3`],
