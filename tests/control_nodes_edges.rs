@@ -150,7 +150,7 @@ fn compare(got: &[Vec<f32>; 3], reference: &[Vec<f32>; 3], select: impl Fn(usize
 fn far_cells_hold_gravity(got: &[Vec<f32>; 3], size: [usize; 3], pts: &[[f32; 3]], reach: f32, what: &str) -> usize {
     let [nx, ny, _] = size;
     let mut checked = 0;
-    for i in 0..got[0].len() {
+    for (i, &fx) in got[0].iter().enumerate() {
         let c = [i % nx, (i / nx) % ny, i / (nx * ny)].map(|c| c as f32 + 0.5);
         let near = pts
             .iter()
@@ -159,7 +159,7 @@ fn far_cells_hold_gravity(got: &[Vec<f32>; 3], size: [usize; 3], pts: &[[f32; 3]
             continue;
         }
         checked += 1;
-        let f = [got[0][i], got[1][i], got[2][i]];
+        let f = [fx, got[1][i], got[2][i]];
         assert_eq!(
             f, G,
             "{what}: cell {c:?}, beyond {reach} of every particle, holds {f:?}"
@@ -306,6 +306,9 @@ fn the_automatic_choice() {
     }
 }
 
+/// The sets of one case of [`sets_of_each_kind`] from a sphere maker and a cloud.
+type Build = fn(&dyn Fn(&str, f32, f32) -> ControlSet, &[[f32; 3]], &[[f32; 3]]) -> Vec<ControlSet>;
+
 /// Sets of each kind on nodes, h = 16, on a 45 × 29 × 19 lattice: a
 /// sampled sphere (radius 12, spacing h / 2.5) around (34, 18, 12), cut by
 /// the far x face, velocity only, attraction only (w_v = 0) or repulsion
@@ -337,12 +340,7 @@ fn sets_of_each_kind() {
     };
     let mut rng = Rng(7);
     let (p2, v2) = cloud(&mut rng, 12, [0.0, 0.0, 0.0], [45.0, 29.0, 19.0]);
-    let cases: [(
-        &str,
-        fn(&dyn Fn(&str, f32, f32) -> ControlSet, &[[f32; 3]], &[[f32; 3]]) -> Vec<ControlSet>,
-        f32,
-        f32,
-    ); 4] = [
+    let cases: [(&str, Build, f32, f32); 4] = [
         ("velocity", |s, _, _| vec![s("velocity", 0.0, 0.05)], 0.015, 0.01),
         ("attraction", |s, _, _| vec![s("attraction", 2e-3, 0.0)], 0.03, 0.04),
         ("repulsion", |s, _, _| vec![s("repulsion", -2e-3, 0.0)], 0.03, 0.04),
@@ -417,7 +415,6 @@ fn rows_left_behind_get_gravity_alone() {
                     end: 1.5,
                     ..Timing::default()
                 },
-                ..SetParams::default()
             },
         )
         .unwrap();
