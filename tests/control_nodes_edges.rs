@@ -390,7 +390,8 @@ fn sets_of_each_kind() {
 /// node around them), at t = 2 the set's window has closed. Each update
 /// equals brute force (cells: 2e-5 of the largest force; nodes: the rms
 /// bound above), the rows left behind hold gravity exactly, and after the
-/// window closes every cell does. Both rasters.
+/// window closes every cell does. Both rasters; one and two threads bit
+/// for bit at each update.
 #[test]
 fn rows_left_behind_get_gravity_alone() {
     let size = [64usize, 48, 48];
@@ -399,26 +400,30 @@ fn rows_left_behind_get_gravity_alone() {
     let b = vec![[44.0f32, 28.0, 28.0], [46.0, 30.0, 29.0]];
     for spacing in [1usize, 2] {
         let mut lbm = lattice(size, 48, false); // all liquid
-        let keys = Keys::new(vec![0.0, 1.0], vec![a.clone(), b.clone()])
-            .unwrap()
-            .with_velocities(vec![vec![[0.02, 0.01, 0.0]; 2]; 2])
-            .unwrap();
-        let set = ControlSet::new(
-            "jump",
-            Motion::Keys(keys),
-            SetParams {
-                radius: Some(16.0),
-                spacing: Some(6.4),
-                w_a: 2e-3,
-                w_v: 0.05,
-                timing: Timing {
-                    end: 1.5,
-                    ..Timing::default()
+        let mut seq = lattice(size, 48, false); // the same on one thread
+        let make = || {
+            let keys = Keys::new(vec![0.0, 1.0], vec![a.clone(), b.clone()])
+                .unwrap()
+                .with_velocities(vec![vec![[0.02, 0.01, 0.0]; 2]; 2])
+                .unwrap();
+            ControlSet::new(
+                "jump",
+                Motion::Keys(keys),
+                SetParams {
+                    radius: Some(16.0),
+                    spacing: Some(6.4),
+                    w_a: 2e-3,
+                    w_v: 0.05,
+                    timing: Timing {
+                        end: 1.5,
+                        ..Timing::default()
+                    },
                 },
-            },
-        )
-        .unwrap();
-        let mut ctl = control(&lbm, vec![set], ControlMode::DetailPreserving, spacing, true);
+            )
+            .unwrap()
+        };
+        let mut ctl = control(&lbm, vec![make()], ControlMode::DetailPreserving, spacing, true);
+        let mut ctl_seq = control(&seq, vec![make()], ControlMode::DetailPreserving, spacing, true);
         assert_eq!(ctl.node_spacing(), spacing);
         let par = Par::threads(2).unwrap();
         // the row y = 8, z = 8 of the block at (24, 8, 8): reached from a, not from b
@@ -430,10 +435,16 @@ fn rows_left_behind_get_gravity_alone() {
         for (t, pts) in [(0u64, Some(&a)), (1, Some(&b)), (2, None)] {
             while lbm.time() < t {
                 lbm.step(&par);
+                seq.step(&Par::Seq);
             }
             let reference = ctl.reference_forces(&lbm);
             ctl.update(&mut lbm, &par);
+            ctl_seq.update(&mut seq, &Par::Seq);
             let got = field(&mut lbm);
+            assert!(
+                got == field(&mut seq),
+                "spacing {spacing} t {t}: one and two threads differ"
+            );
             let e = compare(&got, &reference, |_| true);
             let what = format!("spacing {spacing} t {t}");
             match spacing {
