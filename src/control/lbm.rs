@@ -32,6 +32,10 @@
 //!    forces and hold no liquid now, and blocks reached last update but not
 //!    now, get gravity back.
 //!
+//! With `node_spacing` 2 ([`ControlConfig::node_spacing`]) gather and
+//! scatter evaluate the kernel at nodes two cells apart and interpolate
+//! inside each block ([`super::raster::nodes`]); the other steps are the same.
+//!
 //! Gather and scatter take one block per work item and give the same
 //! result, bit for bit, on any number of threads.
 //!
@@ -101,7 +105,8 @@ struct Bins {
     start: Vec<u32>,
     items: Vec<u32>,
     /// Per entry of a block with liquid: the liquid rows of that block the
-    /// particle's kernel reaches (written by the gather, read by the scatter).
+    /// particle's kernel reaches, or with nodes the node vectors it reaches
+    /// that weigh liquid rows (written by the gather, read by the scatter).
     reach: Vec<u64>,
 }
 

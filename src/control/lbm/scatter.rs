@@ -10,7 +10,11 @@
 //! accumulators held in registers over the particles
 //! ([`scatter_row_sums_v3`]; portable twin [`scatter_row_sums`]); the
 //! particles are added in bin order, so every cell's sums are the same
-//! whichever body runs.
+//! whichever body runs. With nodes ([`crate::control::raster::nodes`]) the
+//! sums are taken at the node vectors the liquid rows need, from the
+//! particles whose node-vector mask holds them, and interpolated to the rows.
+//! Liquid rows where no set has χ > 0 in any lane keep gravity alone and skip
+//! the read-out (their change would be zero).
 
 // Negated comparisons (`!(chi > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
