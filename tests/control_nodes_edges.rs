@@ -542,3 +542,42 @@ fn explicit_nodes_at_small_radii() {
     }
     assert!(last <= 0.015, "h 16: rms {last:e}");
 }
+
+/// Axes shorter than one block (13 × 6 × 5: every block is partial, two
+/// axes hold a single one), h = 16, 12 particles in and up to 4 cells around
+/// it, attraction and velocity, gravity fade. Nodes against brute force:
+/// direct rms within 2 % of the largest control force and worst within 10 %
+/// (measured 1.3 %, 4.4 %; the same cloud gives 1.3 % on 16 × 8 × 8 and on
+/// 32 × 24 × 24, whole blocks: the crowded kernels, not the partial blocks),
+/// detail-preserving rms within 3 % and worst within 15 % (measured 1.75 %,
+/// 6.0 %); one and two threads bit for bit.
+#[test]
+fn axes_shorter_than_a_block() {
+    let size = [13usize, 6, 5];
+    let mut rng = Rng(3);
+    let (pts, vel) = cloud(&mut rng, 12, [-4.0, -4.0, -4.0], [17.0, 10.0, 9.0]);
+    for mode in [ControlMode::Direct, ControlMode::DetailPreserving] {
+        let (mut one, mut two) = (lattice(size, 3, false), lattice(size, 3, false));
+        let make = |lbm: &LbmSolver| control(lbm, vec![cloud_set("c", &pts, &vel, 16.0, 1e-3, 0.05)], mode, 0, true);
+        let mut a = make(&one);
+        assert_eq!(a.node_spacing(), 2);
+        let reference = a.reference_forces(&one);
+        a.update(&mut one, &Par::Seq);
+        make(&two).update(&mut two, &Par::threads(2).unwrap());
+        let got = field(&mut one);
+        assert!(got == field(&mut two), "{mode:?}: one and two threads differ");
+        let e = compare(&got, &reference, |_| true);
+        println!(
+            "{mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
+            e.rms / e.scale,
+            e.worst / e.scale,
+            100.0 * e.off,
+            e.scale
+        );
+        assert!(e.scale > 1e-5);
+        match mode {
+            ControlMode::Direct => assert!(e.rms <= 0.02 * e.scale && e.worst <= 0.1 * e.scale),
+            _ => assert!(e.rms <= 0.03 * e.scale && e.worst <= 0.15 * e.scale),
+        }
+    }
+}
