@@ -547,8 +547,7 @@ fn explicit_nodes_at_small_radii() {
 /// axes hold a single one), h = 16, 12 particles in and up to 4 cells around
 /// it, attraction and velocity, gravity fade. Nodes against brute force:
 /// direct rms within 2 % of the largest control force and worst within 10 %
-/// (measured 1.3 %, 4.4 %; the same cloud gives 1.3 % on 16 × 8 × 8 and on
-/// 32 × 24 × 24, whole blocks: the crowded kernels, not the partial blocks),
+/// (measured 1.3 %, 4.4 %: twelve kernels crowded into a few hundred cells),
 /// detail-preserving rms within 3 % and worst within 15 % (measured 1.75 %,
 /// 6.0 %); one and two threads bit for bit.
 #[test]
