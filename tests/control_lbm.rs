@@ -565,9 +565,11 @@ fn nodes_approximate_brute_force() {
             };
             LbmControl::new(vec![wide_set(29, 60, size, 16.0, 6.4, w_a)], config, lbm).unwrap()
         };
-        let mut one = make(&lbm, 0);
-        assert_eq!(one.node_spacing(), 2, "h = 16 puts the raster on nodes");
+        // the automatic choice takes nodes at h = 16 for velocity sets, cells for attracting ones
+        let auto = if w_a == 0.0 { 2 } else { 1 };
+        assert_eq!(make(&lbm, 0).node_spacing(), auto, "h = 16, w_a {w_a}");
         assert_eq!(make(&lbm, 1).node_spacing(), 1);
+        let mut one = make(&lbm, 2);
         let reference = one.reference_forces(&lbm);
         one.update(&mut lbm, &Par::Seq);
         let mut two = make(&lbm2, 2);

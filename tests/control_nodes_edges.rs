@@ -228,7 +228,7 @@ fn partial_blocks_at_the_far_faces() {
             )
         };
         let (mut one, mut two) = (lattice(size, 12, true), lattice(size, 12, true));
-        let mut a = make(&one, 0);
+        let mut a = make(&one, 2);
         assert_eq!(a.node_spacing(), 2);
         let reference = a.reference_forces(&one);
         a.update(&mut one, &Par::Seq);
@@ -272,8 +272,9 @@ fn partial_blocks_at_the_far_faces() {
 }
 
 /// `node_spacing = 0` puts the raster on nodes only when there are sets and
-/// every radius is at least 16 cells (inactive sets count, as their radius
-/// is known before they act); 1 and 2 are taken as given; 3 and 4 are refused.
+/// every radius is at least 16 cells, 24 for a set that attracts or repels
+/// (inactive sets count, as their radius is known before they act); 1 and 2
+/// are taken as given; 3 and 4 are refused.
 #[test]
 fn the_automatic_choice() {
     let lbm = lattice([16, 16, 16], 8, false);
@@ -294,6 +295,16 @@ fn the_automatic_choice() {
     assert_eq!(spacing(vec![set(16.0), set(4.0)], 0), 1, "mixed radii");
     assert_eq!(spacing(vec![set(16.0), set(30.0)], 0), 2);
     assert_eq!(spacing(vec![set(16.0), later], 0), 2, "an inactive set counts");
+    let pull = |h: f32, w_a: f32| cloud_set("a", &p, &v, h, w_a, 0.1);
+    assert_eq!(spacing(vec![pull(16.0, 1e-3)], 0), 1, "attracting, h below 24");
+    assert_eq!(spacing(vec![pull(23.9, -1e-3)], 0), 1, "repelling, h below 24");
+    assert_eq!(spacing(vec![pull(24.0, 1e-3)], 0), 2);
+    assert_eq!(spacing(vec![set(16.0), pull(24.0, -1e-3)], 0), 2);
+    assert_eq!(
+        spacing(vec![set(30.0), pull(20.0, 1e-3)], 0),
+        1,
+        "one attracting set of h < 24"
+    );
     assert_eq!(spacing(vec![set(40.0)], 1), 1);
     assert_eq!(spacing(vec![set(3.0)], 2), 2);
     for s in [3, 4] {
@@ -360,7 +371,8 @@ fn sets_of_each_kind() {
     for (name, build, tol_rms, tol_off) in cases {
         for mode in [ControlMode::DetailPreserving, ControlMode::Direct] {
             let mut lbm = lattice(size, 12, false);
-            let mut ctl = control(&lbm, build(&sphere, &p2, &v2), mode, 0, true);
+            // asked for explicitly: the automatic choice keeps attracting sets of h < 24 on cells
+            let mut ctl = control(&lbm, build(&sphere, &p2, &v2), mode, 2, true);
             assert_eq!(ctl.node_spacing(), 2, "{name}");
             let reference = ctl.reference_forces(&lbm);
             ctl.update(&mut lbm, &Par::Seq);
@@ -380,6 +392,55 @@ fn sets_of_each_kind() {
                 e.scale
             );
             assert!(e.off <= tol_off, "{name} {mode:?}: {} off", e.off);
+        }
+    }
+}
+
+/// The radius from which the automatic choice puts an attracting set on
+/// nodes (h = 24): an attraction-only (and a repulsion-only) sampled sphere
+/// of radius 18 (spacing h / 2.5) on a 72 × 48 × 40 pool, gravity fade on,
+/// both modes, meets the bounds the velocity sets meet at h = 16: rms within
+/// 1.5 % of the largest control force, at most 1 % of the cells off by more
+/// than 5 %.
+#[test]
+fn attracting_sets_at_the_automatic_radius() {
+    use detailflow::control::functions::MovingSphere;
+    let size = [72usize, 48, 40];
+    for w_a in [2e-3f32, -2e-3] {
+        for mode in [ControlMode::DetailPreserving, ControlMode::Direct] {
+            let f = MovingSphere::new([40.0, 22.0, 20.0], 18.0, [0.01, 0.0, 0.0], 9.6).unwrap();
+            let set = ControlSet::new(
+                "pull",
+                Motion::Function(Box::new(f)),
+                SetParams {
+                    radius: Some(24.0),
+                    w_a,
+                    w_v: 0.0,
+                    ..SetParams::default()
+                },
+            )
+            .unwrap();
+            let mut lbm = lattice(size, 20, false);
+            let mut ctl = control(&lbm, vec![set], mode, 0, true);
+            assert_eq!(ctl.node_spacing(), 2, "h = 24 goes on nodes");
+            let reference = ctl.reference_forces(&lbm);
+            ctl.update(&mut lbm, &Par::Seq);
+            let e = compare(&field(&mut lbm), &reference, |_| true);
+            println!(
+                "w_a {w_a} {mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
+                e.rms / e.scale,
+                e.worst / e.scale,
+                100.0 * e.off,
+                e.scale
+            );
+            assert!(e.scale > 1e-5, "w_a {w_a} {mode:?}: real forces ({:e})", e.scale);
+            assert!(
+                e.rms <= 0.015 * e.scale,
+                "w_a {w_a} {mode:?}: rms {:e} of {:e}",
+                e.rms,
+                e.scale
+            );
+            assert!(e.off <= 0.01, "w_a {w_a} {mode:?}: {} off", e.off);
         }
     }
 }
@@ -557,7 +618,7 @@ fn axes_shorter_than_a_block() {
     let (pts, vel) = cloud(&mut rng, 12, [-4.0, -4.0, -4.0], [17.0, 10.0, 9.0]);
     for mode in [ControlMode::Direct, ControlMode::DetailPreserving] {
         let (mut one, mut two) = (lattice(size, 3, false), lattice(size, 3, false));
-        let make = |lbm: &LbmSolver| control(lbm, vec![cloud_set("c", &pts, &vel, 16.0, 1e-3, 0.05)], mode, 0, true);
+        let make = |lbm: &LbmSolver| control(lbm, vec![cloud_set("c", &pts, &vel, 16.0, 1e-3, 0.05)], mode, 2, true);
         let mut a = make(&one);
         assert_eq!(a.node_spacing(), 2);
         let reference = a.reference_forces(&one);

@@ -9,6 +9,23 @@ use super::forces::ControlMode;
 /// paper's h = 19.2.
 pub const AUTO_NODES_FROM_H: f32 = 16.0;
 
+/// The same for a set that attracts or repels (`w_a ≠ 0`): its pull turns
+/// direction within a cell next to each particle, which the nodes smooth
+/// (`tests/control_nodes_edges.rs`: at h = 16 an attraction-only sphere is
+/// off by 1.9 % rms, 2.4 % of the cells by more than 5 %; at this radius it
+/// meets the bounds of the velocity sets).
+pub const AUTO_NODES_ATTRACTING_FROM_H: f32 = 24.0;
+
+/// The radius from which `node_spacing = 0` lets a set of attraction
+/// strength `w_a` go on nodes.
+pub(crate) fn auto_nodes_from_h(w_a: f32) -> f32 {
+    if w_a != 0.0 {
+        AUTO_NODES_ATTRACTING_FROM_H
+    } else {
+        AUTO_NODES_FROM_H
+    }
+}
+
 /// How and how often control forces are applied.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlConfig {
@@ -42,7 +59,8 @@ pub struct ControlConfig {
     /// cells next to a particle, `tests/control_nodes_edges.rs`). 2 is taken
     /// at any radius when asked for (h = 5: 3.5 % rms). 0 (the default)
     /// chooses 2 when there are sets and every set's radius (active or not)
-    /// is at least [`AUTO_NODES_FROM_H`] cells, else 1.
+    /// is at least [`AUTO_NODES_FROM_H`] cells ([`AUTO_NODES_ATTRACTING_FROM_H`]
+    /// for a set with `w_a ≠ 0`), else 1.
     pub node_spacing: usize,
 }
 

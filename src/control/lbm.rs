@@ -201,7 +201,7 @@ impl LbmControl {
             0 if !sets.is_empty()
                 && sets
                     .iter()
-                    .all(|s| s.kernel().radius() >= super::config::AUTO_NODES_FROM_H) =>
+                    .all(|s| s.kernel().radius() >= super::config::auto_nodes_from_h(s.params.w_a)) =>
             {
                 Some(Box::new(super::raster::nodes::Nodes::new(2)))
             }

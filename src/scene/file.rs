@@ -28,7 +28,7 @@
 //! mode = "detail_preserving"    # off | direct | detail_preserving
 //! interval = 32                  # steps between force updates
 //! fade_gravity = false
-//! node_spacing = 0               # raster: 1 every cell, 2 kernel nodes two cells apart, 0 (default) 2 when h ≥ 16 cells
+//! node_spacing = 0               # raster: 1 every cell, 2 kernel nodes two cells apart, 0 (default) 2 when every h ≥ 16 cells (≥ 24 for sets with w_a ≠ 0)
 //!
 //! [[control.set]]
 //! name = "left"
