@@ -176,6 +176,8 @@ fn batch_reports_a_failed_scene_and_runs_the_others() {
         summary.contains("\"control\"") && summary.contains("\"detail_preserving\""),
         "{summary}"
     );
+    // the raster the automatic choice took (the T-junction's h of 7.7 cells: every cell)
+    assert!(summary.contains("\"node_spacing\":1"), "{summary}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

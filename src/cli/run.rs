@@ -205,10 +205,11 @@ pub fn run(
     if let Some(c) = &world.control {
         let st = c.stats;
         println!(
-            "control        {} ({} particles): {:.2} % of the run, {} updates, covered {:.1} %, mean coverage {:.3}, \
+            "control        {} ({} particles, {}): {:.2} % of the run, {} updates, covered {:.1} %, mean coverage {:.3}, \
              high-pass energy {:.4e} (mean {:.4e})",
             c.config.mode.name(),
             st.particles,
+            if c.node_spacing() > 1 { "raster on nodes 2 cells apart" } else { "cell raster" },
             100.0 * world.timers.share(Stage::Control),
             st.updates,
             100.0 * st.covered_share,
@@ -270,10 +271,9 @@ pub fn run(
             summary.set(k, v);
         }
         if let Some(c) = &world.control {
-            summary.set(
-                "control",
-                summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells"),
-            );
+            let mut record = summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells");
+            record.set("node_spacing", c.node_spacing());
+            summary.set("control", record);
         }
         summary::write_summary(&dir, &summary)?;
     }
