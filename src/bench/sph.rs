@@ -15,7 +15,9 @@
 use crate::io::json::Json;
 use crate::metrics::{Stage, StageTimers};
 use crate::par::Par;
-use crate::sph::{box_lattice, Boundary, CubicSpline, Dfsph, Grid, NeighbourLists, Particles, SphConfig, SphSolver};
+use crate::sph::{
+    box_lattice, Boundary, CubicSpline, Dfsph, DfsphConfig, Grid, NeighbourLists, Particles, SphConfig, SphSolver,
+};
 use std::time::Instant;
 
 /// The jittered lattice of the neighbour case: positions and the box.
@@ -109,6 +111,15 @@ pub fn neighbours(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> 
 
 /// The dam-break scene of the DFSPH case.
 pub fn dam_break_scene(quick: bool, par: &Par) -> anyhow::Result<SphSolver<CubicSpline, Dfsph>> {
+    dam_break_scene_with(quick, DfsphConfig::default(), par)
+}
+
+/// [`dam_break_scene`] with other DFSPH settings (`examples/wall_pressure_cost.rs`).
+pub fn dam_break_scene_with(
+    quick: bool,
+    config: DfsphConfig,
+    par: &Par,
+) -> anyhow::Result<SphSolver<CubicSpline, Dfsph>> {
     let d = if quick { 0.08 } else { 0.05 };
     let tank = [4.0, 3.0, 1.0];
     let mut walls = Boundary::new();
@@ -116,7 +127,7 @@ pub fn dam_break_scene(quick: bool, par: &Par) -> anyhow::Result<SphSolver<Cubic
     let mut cfg = SphConfig::water(d, ([-0.2; 3], [tank[0] + 0.2, tank[1] + 0.2, tank[2] + 0.2]));
     cfg.dt_min = 2e-3;
     cfg.dt_max = 2e-3;
-    let mut sph = SphSolver::new(cfg, Dfsph::default(), walls, par)?;
+    let mut sph = SphSolver::new(cfg, Dfsph::new(config), walls, par)?;
     sph.add_fluid(&box_lattice([0.0; 3], [1.0, 2.0, 1.0], d), |_| [0.0; 3])?;
     Ok(sph)
 }

@@ -41,6 +41,20 @@ impl<'a, T> Out<'a, T> {
         assert!(r.start <= r.end && r.end <= self.len);
         std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
     }
+
+    /// Write `v` at `i` (scattered writes: element by element).
+    ///
+    /// # Safety
+    /// No other thread may access element `i` while this call runs, and no
+    /// range covering it may be alive.
+    #[inline(always)]
+    pub(crate) unsafe fn set(&self, i: usize, v: T)
+    where
+        T: Copy,
+    {
+        assert!(i < self.len);
+        *self.ptr.add(i) = v;
+    }
 }
 
 /// Run `f(chunk_number, chunk)` for every chunk of `lists`, in parallel.

@@ -111,7 +111,7 @@ impl Dfsph {
         if let Some(w) = ctx.walls.filter(|_| self.config.wall_pressure) {
             let v = [core::VX, core::VY, core::VZ].map(|k| p.plane(k));
             let min = MIN_NEIGHBOURS_DIVERGENCE as u32;
-            self.walls.predict(w, v, acc, dt, warm, min, ctx.par)
+            self.walls.predict(w, v, acc, dt, warm, min, V4::try_new(), ctx.par)
         } else {
             0.0
         }
@@ -132,7 +132,8 @@ impl Dfsph {
         if let Some(w) = ctx.walls.filter(|_| self.config.wall_pressure) {
             let (c, _) = p.split_mut();
             let [_, _, _, vx, vy, vz, ..] = c;
-            self.walls.apply(w, ctx.lists, [vx, vy, vz], acc, dt, ctx.par);
+            self.walls
+                .apply(w, ctx.lists, [vx, vy, vz], acc, dt, V4::try_new(), ctx.par);
         }
     }
 }
