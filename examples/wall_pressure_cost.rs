@@ -3,10 +3,12 @@
 //! 300 steps): the scene with the option off and with it on, stepped in one
 //! process, alternating blocks of steps so both see the same load from
 //! other jobs. Each round starts both from the initial state and runs the
-//! bench's 300 steps. Prints per round and configuration the ms per step,
-//! M fluid-particle-steps/s, the density and pressure stages per step (the
-//! density stage builds the wall pairs too), iterations per step and the
-//! density errors the bench reports.
+//! bench's 300 steps. Prints per round and configuration the ms per step
+//! (wall time, and the process's CPU time), M fluid-particle-steps/s, the
+//! density and pressure stages per step (the density stage builds the wall
+//! pairs too), iterations per step and the density errors the bench reports;
+//! then the median and range over the blocks of the on / off time ratio of
+//! blocks run back to back (the figure least disturbed by other jobs).
 //!
 //! `cargo run --release --example wall_pressure_cost -- [THREADS ...] [--rounds R] [--quick]`
 //! (default threads 1 2, 3 rounds).
@@ -19,9 +21,13 @@ use std::time::Instant;
 
 const BLOCK: usize = 25;
 
-#[derive(Default, Clone, Copy)]
+#[derive(Default, Clone)]
 struct Tally {
     secs: f64,
+    /// Wall time of each block.
+    blocks: Vec<f64>,
+    /// Process CPU time (user + system, all threads).
+    cpu: f64,
     density: f64,
     pressure: f64,
     iters: u64,
@@ -65,7 +71,7 @@ fn main() -> anyhow::Result<()> {
                 .map(|(_, c)| dam_break_scene_with(quick, *c, &par))
                 .collect::<anyhow::Result<Vec<_>>>()?;
             let n = solvers[0].particles().len();
-            let mut tally = [Tally::default(); 2];
+            let mut tally = [Tally::default(), Tally::default()];
             par.install(|| -> anyhow::Result<()> {
                 let mut done = 0;
                 while done < steps {
@@ -75,7 +81,7 @@ fn main() -> anyhow::Result<()> {
                             sph.timers.seconds(Stage::SphDensity),
                             sph.timers.seconds(Stage::SphPressure),
                         );
-                        let t0 = Instant::now();
+                        let (t0, c0) = (Instant::now(), cpu_seconds());
                         for _ in 0..m {
                             let r = sph.step(&par)?;
                             tl.worst_pred = tl.worst_pred.max(r.solve.density_error);
@@ -84,7 +90,10 @@ fn main() -> anyhow::Result<()> {
                             tl.iters += r.solve.iterations as u64;
                             tl.div_iters += r.solve.divergence_iterations as u64;
                         }
-                        tl.secs += t0.elapsed().as_secs_f64();
+                        let b = t0.elapsed().as_secs_f64();
+                        tl.secs += b;
+                        tl.blocks.push(b);
+                        tl.cpu += cpu_seconds() - c0;
                         tl.density += sph.timers.seconds(Stage::SphDensity) - d0;
                         tl.pressure += sph.timers.seconds(Stage::SphPressure) - p0;
                     }
@@ -95,10 +104,11 @@ fn main() -> anyhow::Result<()> {
             for ((name, _), tl) in configs.iter().zip(&tally) {
                 let s = steps as f64;
                 println!(
-                    "round {round} {t} thread(s) wall_pressure {name}: {:.2} ms/step, {:.3} M particle-steps/s, \
+                    "round {round} {t} thread(s) wall_pressure {name}: {:.2} ms/step (CPU {:.2}), {:.3} M particle-steps/s, \
                      density {:.2} ms, pressure {:.2} ms, {:.2} + {:.2} iterations/step, \
                      density error {:.4}% (actual max {:.4}%, mean {:.4}%)",
                     1e3 * tl.secs / s,
+                    1e3 * tl.cpu / s,
                     n as f64 * s / tl.secs / 1e6,
                     1e3 * tl.density / s,
                     1e3 * tl.pressure / s,
@@ -109,7 +119,35 @@ fn main() -> anyhow::Result<()> {
                     100.0 * tl.sum_act / s,
                 );
             }
+            // blocks run back to back see the same load from other jobs
+            let mut r: Vec<f64> = tally[1]
+                .blocks
+                .iter()
+                .zip(&tally[0].blocks)
+                .map(|(on, off)| on / off)
+                .collect();
+            r.sort_by(f64::total_cmp);
+            println!(
+                "round {round} {t} thread(s): on / off per block of {BLOCK} steps: median {:.3} (range {:.3}–{:.3})",
+                r[r.len() / 2],
+                r[0],
+                r[r.len() - 1]
+            );
         }
     }
     Ok(())
+}
+
+/// User + system CPU time of this process so far (Linux `/proc/self/stat`,
+/// in clock ticks of 10 ms; 0 elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // fields after the command name (which ends with the last ')'): state is
+    // field 3, utime 14, stime 15
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
 }
