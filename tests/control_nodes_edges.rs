@@ -123,6 +123,28 @@ struct Error {
     off: f32,
 }
 
+impl Error {
+    /// Print the error as shares of the largest control force and hold it to
+    /// `rms` and to a share `off` of the cells off by more than 5 %.
+    fn check(&self, what: &str, rms: f32, off: f32) {
+        println!(
+            "{what}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
+            self.rms / self.scale,
+            self.worst / self.scale,
+            100.0 * self.off,
+            self.scale
+        );
+        assert!(self.scale > 1e-5, "{what}: real forces ({:e})", self.scale);
+        assert!(
+            self.rms <= rms * self.scale,
+            "{what}: rms {:e} of {:e}",
+            self.rms,
+            self.scale
+        );
+        assert!(self.off <= off, "{what}: {} off", self.off);
+    }
+}
+
 fn compare(got: &[Vec<f32>; 3], reference: &[Vec<f32>; 3], select: impl Fn(usize) -> bool) -> Error {
     let (mut scale, mut worst, mut sq, mut n) = (0.0f32, 0.0f32, 0.0f64, 0usize);
     let mut diffs = Vec::new();
@@ -376,22 +398,7 @@ fn sets_of_each_kind() {
             assert_eq!(ctl.node_spacing(), 2, "{name}");
             let reference = ctl.reference_forces(&lbm);
             ctl.update(&mut lbm, &Par::Seq);
-            let e = compare(&field(&mut lbm), &reference, |_| true);
-            println!(
-                "{name} {mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
-                e.rms / e.scale,
-                e.worst / e.scale,
-                100.0 * e.off,
-                e.scale
-            );
-            assert!(e.scale > 1e-5, "{name} {mode:?}: real forces ({:e})", e.scale);
-            assert!(
-                e.rms <= tol_rms * e.scale,
-                "{name} {mode:?}: rms {:e} of {:e}",
-                e.rms,
-                e.scale
-            );
-            assert!(e.off <= tol_off, "{name} {mode:?}: {} off", e.off);
+            compare(&field(&mut lbm), &reference, |_| true).check(&format!("{name} {mode:?}"), tol_rms, tol_off);
         }
     }
 }
@@ -425,22 +432,7 @@ fn attracting_sets_at_the_automatic_radius() {
             assert_eq!(ctl.node_spacing(), 2, "h = 24 goes on nodes");
             let reference = ctl.reference_forces(&lbm);
             ctl.update(&mut lbm, &Par::Seq);
-            let e = compare(&field(&mut lbm), &reference, |_| true);
-            println!(
-                "w_a {w_a} {mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
-                e.rms / e.scale,
-                e.worst / e.scale,
-                100.0 * e.off,
-                e.scale
-            );
-            assert!(e.scale > 1e-5, "w_a {w_a} {mode:?}: real forces ({:e})", e.scale);
-            assert!(
-                e.rms <= 0.015 * e.scale,
-                "w_a {w_a} {mode:?}: rms {:e} of {:e}",
-                e.rms,
-                e.scale
-            );
-            assert!(e.off <= 0.01, "w_a {w_a} {mode:?}: {} off", e.off);
+            compare(&field(&mut lbm), &reference, |_| true).check(&format!("w_a {w_a} {mode:?}"), 0.015, 0.01);
         }
     }
 }
