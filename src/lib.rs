@@ -44,4 +44,6 @@ pub mod par;
 pub mod report;
 pub mod scene;
 pub mod sph;
+#[cfg(test)]
+mod test_rng;
 pub mod world;

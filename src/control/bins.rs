@@ -457,7 +457,7 @@ mod tests {
     use super::*;
     use pulp::Simd;
 
-    use crate::control::test_rng::Rng;
+    use crate::test_rng::Rng;
 
     /// [`inv_sqrt`] against `1/√x` on scalar and SIMD lanes, over the range
     /// the scatter sees (squared distances from 1e-12 to padding's 1e36).

@@ -37,8 +37,6 @@ pub mod recorded;
 pub mod set;
 pub mod spacing;
 pub mod sph;
-#[cfg(test)]
-mod test_rng;
 pub mod track;
 
 pub use config::{ControlConfig, ControlStats};

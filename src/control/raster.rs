@@ -409,7 +409,7 @@ pub fn attraction_row(
 mod tests {
     use super::*;
 
-    use crate::control::test_rng::Rng;
+    use crate::test_rng::Rng;
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() <= 2e-6 * (1.0 + a.abs().max(b.abs()))

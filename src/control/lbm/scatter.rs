@@ -410,7 +410,7 @@ fn row_force(
 mod tests {
     use super::*;
 
-    use crate::control::test_rng::Rng;
+    use crate::test_rng::Rng;
 
     fn bits(x: &[[f32; BLOCK]]) -> Vec<u32> {
         x.iter().flatten().map(|v| v.to_bits()).collect()

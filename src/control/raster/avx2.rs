@@ -216,7 +216,7 @@ mod tests {
     };
     use super::*;
 
-    use crate::control::test_rng::Rng;
+    use crate::test_rng::Rng;
 
     fn same(a: &[f32], b: &[f32]) -> bool {
         a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())

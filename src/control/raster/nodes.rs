@@ -323,7 +323,7 @@ impl Nodes {
 mod tests {
     use super::super::{gather_block, scatter_row, Emitter, Source, BLOCK_CELLS, SAMPLE_PLANES};
     use super::*;
-    use crate::control::test_rng::Rng;
+    use crate::test_rng::Rng;
     use pulp::x86::V3;
 
     fn random_sources(r: &mut Rng, n: usize, spread: f32) -> Vec<Source> {

@@ -138,13 +138,8 @@ mod tests {
         let Some(simd) = V4::try_new() else {
             return; // no AVX-512 here: only the scalar bodies run
         };
-        let mut state = 987654321u64;
-        let mut rnd = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 40) as f32) / (1u64 << 24) as f32 - 0.5
-        };
+        let mut rng = crate::test_rng::Rng(987654321);
+        let mut rnd = || rng.f() - 0.5;
         let np = 500;
         let v: Vec<Vec<f32>> = (0..3).map(|_| (0..np).map(|_| rnd()).collect()).collect();
         let k: Vec<f32> = (0..np).map(|_| rnd()).collect();

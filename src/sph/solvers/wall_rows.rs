@@ -407,13 +407,8 @@ mod tests {
         let Some(simd) = V4::try_new() else {
             return; // no AVX-512 here: only the scalar bodies run
         };
-        let mut state = 123456789u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            state >> 33
-        };
+        let mut rng = crate::test_rng::Rng(123456789);
+        let mut next = || rng.bits();
         let np = 700;
         for rows in [0usize, 1, 15, 16, 17, 40, 97] {
             let mut off = vec![0u32];
