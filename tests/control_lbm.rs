@@ -10,37 +10,8 @@ use detailflow::lbm::{Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
 use detailflow::par::Par;
 use detailflow::world::World;
 
-struct Rng(u64);
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
-}
-
-fn field(lbm: &mut LbmSolver) -> [Vec<f32>; 3] {
-    let d = lbm.dims();
-    let [nx, ny, nz] = d.size();
-    let planes = lbm.force_field_mut().unwrap();
-    let mut out = [
-        vec![0.0; nx * ny * nz],
-        vec![0.0; nx * ny * nz],
-        vec![0.0; nx * ny * nz],
-    ];
-    for z in 0..nz {
-        for y in 0..ny {
-            for x in 0..nx {
-                for a in 0..3 {
-                    out[a][x + nx * (y + ny * z)] = planes[a][d.interior(x, y, z)];
-                }
-            }
-        }
-    }
-    out
-}
+mod common;
+use common::{compare, field, wavy, Rng};
 
 fn sets(rng: &mut Rng, size: [usize; 3]) -> Vec<ControlSet> {
     // A loose cloud, partly outside the domain, with given velocities.
@@ -81,14 +52,6 @@ fn sets(rng: &mut Rng, size: [usize; 3]) -> Vec<ControlSet> {
 /// free surface (fill-weighted samples, gas cells) and with gravity fading.
 /// Tolerance: 2e-5 of the largest control force plus 1e-9 absolute (f32 sums
 /// in a different order).
-/// A smooth, non-uniform start (density and velocity varying over a few cells).
-fn wavy(x: usize, y: usize, z: usize) -> (f32, [f32; 3]) {
-    let (x, y, z) = (x as f32, y as f32, z as f32);
-    (
-        1.0 + 0.01 * (0.3 * x).sin(),
-        [0.03 * (0.4 * y).sin(), 0.02 * (0.5 * z + x).cos(), 0.01],
-    )
-}
 
 /// A walled lattice of `size` with a free surface: liquid below `floor` and
 /// in the column `x0 < x < x1`, `z0 < z < z1` above it, gravity, the `wavy`
@@ -576,40 +539,15 @@ fn nodes_approximate_brute_force() {
         two.update(&mut lbm2, &Par::threads(2).unwrap());
         let (got, got2) = (field(&mut lbm), field(&mut lbm2));
         assert!(got == got2, "one and two threads differ");
-        let g = [0.0f32, -1e-5, 0.0];
-        let (mut scale, mut worst, mut sq, mut n) = (0.0f32, 0.0f32, 0.0f64, 0usize);
-        let mut diffs = Vec::new();
-        for i in 0..got[0].len() {
-            let c = (0..3).map(|a| (reference[a][i] - g[a]).powi(2)).sum::<f32>().sqrt();
-            let d = (0..3)
-                .map(|a| (got[a][i] - reference[a][i]).powi(2))
-                .sum::<f32>()
-                .sqrt();
-            if c > 0.0 || d > 0.0 {
-                scale = scale.max(c);
-                worst = worst.max(d);
-                diffs.push(d);
-                sq += (d as f64).powi(2);
-                n += 1;
-            }
-        }
-        let rms = (sq / n as f64).sqrt() as f32;
-        let off = diffs.iter().filter(|&&d| d > 0.05 * scale).count() as f32 / n as f32;
-        println!(
-            "{mode:?} w_a {w_a}: nodes against cells: worst {:.3e}, rms {:.3e} of the largest control force \
-             {scale:.3e}; {:.3} % of the {n} cells off by more than 5 %",
-            worst / scale,
-            rms / scale,
-            100.0 * off
-        );
-        assert!(scale > 1e-5, "the test must exercise real forces: {scale:e}");
-        assert!(rms <= 0.015 * scale, "{mode:?} w_a {w_a}: rms {rms:e} of {scale:e}");
-        assert!(
-            off <= 0.01,
-            "{mode:?} w_a {w_a}: {off} of the cells off by more than 5 %"
-        );
+        let e = compare(&got, &reference, |_| true);
+        e.check(&format!("{mode:?} w_a {w_a}: nodes against cells"), 0.015, 0.01);
         if mode == ControlMode::Direct {
-            assert!(worst <= 0.1 * scale, "{mode:?} w_a {w_a}: worst {worst:e} of {scale:e}");
+            assert!(
+                e.worst <= 0.1 * e.scale,
+                "{mode:?} w_a {w_a}: worst {:e} of {:e}",
+                e.worst,
+                e.scale
+            );
         }
         assert_eq!(one.stats.controlled_elements, two.stats.controlled_elements);
     }
