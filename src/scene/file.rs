@@ -76,7 +76,8 @@
 //! pressure = "dfsph"            # "dfsph" (default) | "wcsph" (Tait) | "mueller" (Müller 2003 EOS)
 //! density_error = 5e-4          # dfsph: mean compression tolerance (fraction, 5e-4 = 0.05 %)
 //! wall_pressure = false         # dfsph: tank walls carry pressure rows of their own, solved with the
-//!                               #   fluid's (Band et al. 2018; hydrostatic pressure within 2 %, ~18 % dearer)
+//!                               #   fluid's (Band et al. 2018; hydrostatic profile within 2–9 % instead of
+//!                               #   10–21 %, 16–27 % dearer per step)
 //! sound_speed = 30.0            # wcsph: numerical speed of sound in m/s (≈ 10 × the fastest flow;
 //!                               #   default 10 √(2 |g| size[1]))
 //! stiffness = 1000.0            # mueller: gas constant k in m²/s² (default the square of that speed)
