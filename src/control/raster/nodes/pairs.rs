@@ -86,7 +86,7 @@ pub fn gather_nodes_v3(
 /// The element sums at node vector `v` of the block whose first cell centre
 /// is at `base` (`o + ½`) from the particles `list` (indices into
 /// `sources`) whose `reach` (node-vector bits per list entry) holds `v`,
-/// added in list order: per node the sums [`super::scatter_row`] gives a
+/// added in list order: per node the sums [`crate::control::raster::scatter_row`] gives a
 /// cell there. Portable body; [`scatter_node_sums_v3`] is its twin.
 #[inline(always)]
 pub fn scatter_node_sums(
