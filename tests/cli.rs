@@ -351,3 +351,31 @@ fn zero_threads_are_refused() {
         assert!(err.contains("0 threads cannot run anything"), "{args:?}: {err}");
     }
 }
+
+/// `run` says which control raster a scene took, and cautions when nodes are
+/// asked for at a radius below the automatic choice's (the T-junction scene
+/// file at its 7.7-cell radius: the cell raster by default, nodes when
+/// `[control] node_spacing = 2`).
+#[test]
+fn run_names_the_control_raster() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/t_junction.toml");
+    let out = detailflow(&["run", scene, "--until", "0.005", "--threads", "1"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("smallest h 7.7 cells: cell raster"), "{stdout}");
+    assert!(!stdout.contains("caution"), "{stdout}");
+    let text = std::fs::read_to_string(scene)
+        .unwrap()
+        .replacen("[control]", "[control]\nnode_spacing = 2", 1);
+    let path = std::env::temp_dir().join(format!("detailflow-cli-nodes-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let out = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("raster on nodes 2 cells apart"), "{stdout}");
+    assert!(
+        stdout.contains("caution        node_spacing = 2 with h = 7.7 cells"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_file(&path);
+}

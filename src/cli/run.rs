@@ -80,6 +80,9 @@ pub fn run(
         .tracer_stride()
         .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
     let mut control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
+    if let Some(c) = &control {
+        describe_raster(c);
+    }
     // the scene's `output.checkpoint` applies when there are frames; the flags need them
     let asked = checkpointing.resume || checkpointing.every.is_some();
     let checkpointing = Checkpointing {
@@ -307,4 +310,32 @@ pub struct RunRow {
     /// Bytes allocated per lattice cell (LBM) or per fluid particle (SPH).
     pub bytes_per_element: f64,
     pub frames: u64,
+}
+
+/// Say which raster the control took, and caution when nodes were asked for
+/// at radii where they are inaccurate (ARCHITECTURE.md, "Raster on nodes").
+fn describe_raster(c: &detailflow::control::LbmControl) {
+    if c.sets().is_empty() {
+        return;
+    }
+    let h = c
+        .sets()
+        .iter()
+        .map(|s| s.kernel().radius())
+        .fold(f32::INFINITY, f32::min);
+    let raster = if c.node_spacing() > 1 {
+        "raster on nodes 2 cells apart"
+    } else {
+        "cell raster"
+    };
+    println!(
+        "control        {} set(s), smallest h {h:.1} cells: {raster}",
+        c.sets().len()
+    );
+    if c.node_spacing() > 1 && h < detailflow::control::config::AUTO_NODES_FROM_H {
+        println!(
+            "caution        node_spacing = 2 with h = {h:.1} cells: the forces are off by about 2 % rms at h = 8 and 7 % at \
+             h = 3 (tests/control_nodes_edges.rs); node_spacing = 0 or 1 keeps the cell raster"
+        );
+    }
 }
