@@ -533,13 +533,7 @@ fn axes_shorter_than_a_block() {
         let got = field(&mut one);
         assert!(got == field(&mut two), "{mode:?}: one and two threads differ");
         let e = compare(&got, &reference, |_| true);
-        println!(
-            "{mode:?}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
-            e.rms / e.scale,
-            e.worst / e.scale,
-            100.0 * e.off,
-            e.scale
-        );
+        e.print(&format!("{mode:?}"));
         assert!(e.scale > 1e-5);
         match mode {
             ControlMode::Direct => assert!(e.rms <= 0.02 * e.scale && e.worst <= 0.1 * e.scale),

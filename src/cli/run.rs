@@ -212,7 +212,7 @@ pub fn run(
              high-pass energy {:.4e} (mean {:.4e})",
             c.config.mode.name(),
             st.particles,
-            if c.node_spacing() > 1 { "raster on nodes 2 cells apart" } else { "cell raster" },
+            raster_name(c),
             100.0 * world.timers.share(Stage::Control),
             st.updates,
             100.0 * st.covered_share,
@@ -323,11 +323,7 @@ fn describe_raster(c: &detailflow::control::LbmControl) {
         .iter()
         .map(|s| s.kernel().radius())
         .fold(f32::INFINITY, f32::min);
-    let raster = if c.node_spacing() > 1 {
-        "raster on nodes 2 cells apart"
-    } else {
-        "cell raster"
-    };
+    let raster = raster_name(c);
     println!(
         "control        {} set(s), smallest h {h:.1} cells: {raster}",
         c.sets().len()
@@ -337,5 +333,14 @@ fn describe_raster(c: &detailflow::control::LbmControl) {
             "caution        node_spacing = 2 with h = {h:.1} cells: the forces are off by about 2 % rms at h = 8 and 7 % at \
              h = 3 (tests/control_nodes_edges.rs); node_spacing = 0 or 1 keeps the cell raster"
         );
+    }
+}
+
+/// The control raster a lattice run took, in words.
+fn raster_name(c: &detailflow::control::LbmControl) -> &'static str {
+    if c.node_spacing() > 1 {
+        "raster on nodes 2 cells apart"
+    } else {
+        "cell raster"
     }
 }

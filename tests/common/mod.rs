@@ -61,9 +61,8 @@ pub struct Error {
 }
 
 impl Error {
-    /// Print the error as shares of the largest control force and hold it to
-    /// `rms` and to a share `off` of the cells off by more than 5 %.
-    pub fn check(&self, what: &str, rms: f32, off: f32) {
+    /// Print the error as shares of the largest control force.
+    pub fn print(&self, what: &str) {
         println!(
             "{what}: rms {:.2e} worst {:.2e} off {:.3} % of {:.2e}",
             self.rms / self.scale,
@@ -71,6 +70,12 @@ impl Error {
             100.0 * self.off,
             self.scale
         );
+    }
+
+    /// [`Error::print`], and hold the error to `rms` and to a share `off` of
+    /// the cells off by more than 5 %.
+    pub fn check(&self, what: &str, rms: f32, off: f32) {
+        self.print(what);
         assert!(self.scale > 1e-5, "{what}: real forces ({:e})", self.scale);
         assert!(
             self.rms <= rms * self.scale,
