@@ -103,6 +103,14 @@ pub fn fluid(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyho
 /// per liquid (fluid + interface) cell, beside the fluid-only MLUPS of the same
 /// tank completely full, measured in the same run.
 ///
+/// The headline figures (`mlups`, `fluid_only_ratio`) time the collapsing
+/// column at T = t √(2g/a) = 0.5. The run then goes on to T = 3, and blocks
+/// at T = 1, 1.5, 2, 2.5 and 3 (each again alternated with the full tank)
+/// give the cost as the surge spreads and the surface grows (`over_run_*`:
+/// the six blocks together, `phases`: `[T, ratio, interface cells]` each), so
+/// a batch run of the whole dam break can be costed, not only its first
+/// moments.
+///
 /// # Errors
 /// A failure to build a thread pool or the lattice.
 pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<Json>> {
@@ -166,22 +174,62 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
             (full_secs, secs, updates) = (full_secs + tf, secs + ts, updates + u);
         }
         let fluid_mlups = full.fluid_cells() as f64 * steps as f64 / full_secs / 1e6;
-        drop(full);
         let mlups = updates as f64 / secs / 1e6;
         let (lo, hi) = ratios
             .iter()
             .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
-        let fs = s.free_surface().expect("enabled above");
+        let (liquid_cells, interface_cells) = (s.fluid_cells(), s.free_surface().map_or(0, |f| f.interface_cells()));
         log(&format!(
-            "  {t} thread(s): {mlups:.1} MLUPS per liquid cell vs {fluid_mlups:.1} fluid-only ({:.0} %; {:.0}–{:.0} % over {rounds} alternated rounds); per step: surface {:.2} ms, sweep {:.2} ms, boundaries {:.2} ms; {} liquid, {} interface cells",
+            "  {t} thread(s): {mlups:.1} MLUPS per liquid cell vs {fluid_mlups:.1} fluid-only ({:.0} %; {:.0}–{:.0} % over {rounds} alternated rounds); per step: surface {:.2} ms, sweep {:.2} ms, boundaries {:.2} ms; {liquid_cells} liquid, {interface_cells} interface cells",
             100.0 * mlups / fluid_mlups,
             100.0 * lo,
             100.0 * hi,
             1e3 * timers.seconds(Stage::FreeSurface) / steps as f64,
             1e3 * timers.seconds(Stage::StreamCollide) / steps as f64,
             1e3 * timers.seconds(Stage::Boundaries) / steps as f64,
-            s.fluid_cells(),
-            fs.interface_cells()
+        ));
+        // The rest of the run: one block per phase, alternated with the full tank.
+        let t_scale = (a as f32 / (2.0 * g)).sqrt();
+        let full_rate = |cells: u64, secs: f64| cells as f64 / secs;
+        let (mut run_full_secs, mut run_secs, mut run_updates) = (full_secs, secs, updates);
+        let mut run_full_updates = full.fluid_cells() as u64 * steps as u64;
+        let mut phases: Vec<Json> = vec![vec![0.5, mlups / fluid_mlups, interface_cells as f64].into()];
+        for phase in [1.0f32, 1.5, 2.0, 2.5, 3.0] {
+            while (s.time() as f32) < phase * t_scale {
+                s.step(&par);
+            }
+            let t0 = Instant::now();
+            for _ in 0..per_round {
+                full.step(&par);
+            }
+            let tf = t0.elapsed().as_secs_f64();
+            let (t1, mut u) = (Instant::now(), 0u64);
+            for _ in 0..per_round {
+                u += s.fluid_cells() as u64;
+                s.step(&par);
+            }
+            let ts = t1.elapsed().as_secs_f64();
+            let full_updates = full.fluid_cells() as u64 * per_round as u64;
+            let ratio = full_rate(u, ts) / full_rate(full_updates, tf);
+            let interface = s.free_surface().map_or(0, |f| f.interface_cells());
+            log(&format!(
+                "    T = {phase:.1}: {:.1} MLUPS per liquid cell, {:.0} % of the full tank; {} liquid, {interface} interface cells",
+                u as f64 / ts / 1e6,
+                100.0 * ratio,
+                s.fluid_cells()
+            ));
+            phases.push(vec![phase as f64, ratio, interface as f64].into());
+            run_full_secs += tf;
+            run_secs += ts;
+            run_updates += u;
+            run_full_updates += full_updates;
+        }
+        drop(full);
+        let over_run_mlups = run_updates as f64 / run_secs / 1e6;
+        let over_run_ratio = full_rate(run_updates, run_secs) / full_rate(run_full_updates, run_full_secs);
+        log(&format!(
+            "    over the run (T = 0.5 … 3, the six blocks): {over_run_mlups:.1} MLUPS per liquid cell, {:.0} % of the full tank",
+            100.0 * over_run_ratio
         ));
         out.push(
             Json::obj()
@@ -193,8 +241,11 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
                 .with("fluid_only_ratio_min", lo)
                 .with("fluid_only_ratio_max", hi)
                 .with("free_surface_share", timers.share(Stage::FreeSurface))
-                .with("liquid_cells", s.fluid_cells())
-                .with("interface_cells", fs.interface_cells())
+                .with("over_run_mlups", over_run_mlups)
+                .with("over_run_ratio", over_run_ratio)
+                .with("phases", phases)
+                .with("liquid_cells", liquid_cells)
+                .with("interface_cells", interface_cells)
                 .with("cells", s.dims().cells())
                 .with("steps", steps)
                 .with("seconds", secs)
