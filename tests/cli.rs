@@ -112,6 +112,51 @@ fn bench_json_follows_the_contract() {
     }
 }
 
+/// The free-surface record: the T = 0.5 figures, then one block per phase up to T = 3.
+#[test]
+fn free_surface_bench_json_follows_the_contract() {
+    let out = detailflow(&[
+        "bench",
+        "--case",
+        "lbm_free_surface",
+        "--quick",
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json = String::from_utf8_lossy(&out.stdout);
+    for key in [
+        "\"case\":\"lbm_free_surface\"",
+        "\"mlups\":",
+        "\"fluid_only_mlups\":",
+        "\"fluid_only_ratio\":",
+        "\"over_run_mlups\":",
+        "\"over_run_ratio\":",
+        "\"phases\":[[0.5,",
+    ] {
+        assert!(json.contains(key), "bench record lacks {key}: {json}");
+    }
+    // six blocks, T = 0.5 … 3, each [T, ratio, interface cells] with a ratio in (0, 2)
+    let phases = json.split("\"phases\":[").nth(1).unwrap();
+    let phases = &phases[..phases.find("]]").unwrap() + 1];
+    let blocks: Vec<Vec<f64>> = phases
+        .split("],")
+        .map(|b| {
+            b.trim_matches(|c| c == '[' || c == ']')
+                .split(',')
+                .map(|x| x.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(blocks.len(), 6, "{phases}");
+    for (b, t) in blocks.iter().zip([0.5, 1.0, 1.5, 2.0, 2.5, 3.0]) {
+        assert_eq!(b[0], t, "{phases}");
+        assert!(b[1] > 0.0 && b[1] < 2.0, "ratio {} at T = {t}", b[1]);
+        assert!(b[2] >= 1.0, "no interface at T = {t}");
+    }
+}
+
 #[test]
 fn sph_bench_json_follows_the_contract() {
     for (case, keys) in [
