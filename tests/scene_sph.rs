@@ -173,6 +173,15 @@ fn out_of_range_spacing_names_the_range() {
         e.contains("test.toml:13: `sph.surface_tension` = -1: accepted range 0 ..= 10"),
         "{e}"
     );
+    let e = parse(&BASE.replace("[sph]\n", "[sph]\nwall_viscosity = -1e-3\n")).unwrap_err();
+    assert!(
+        e.contains("test.toml:13: `sph.wall_viscosity` = -0.001: accepted range 0 ..= 1 m²/s"),
+        "{e}"
+    );
+    // in range, it reaches the solver's configuration (default 0: free-slip walls)
+    let s = parse(&BASE.replace("[sph]\n", "[sph]\nwall_viscosity = 2e-3\n")).unwrap();
+    assert_eq!(s.config().wall_viscosity, 2e-3);
+    assert_eq!(parse(BASE).unwrap().config().wall_viscosity, 0.0);
     let e = parse(&BASE.replace("[sph]\n", "[sph]\ncfl = 1.5\n")).unwrap_err();
     assert!(
         e.contains("test.toml:13: `sph.cfl` = 1.5: accepted range (0, 1]"),

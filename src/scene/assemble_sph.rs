@@ -172,6 +172,7 @@ impl SphScene {
         cfg.dt_min = *f.sph.dt_min.get_ref() as f32;
         cfg.dt_max = *f.sph.dt_max.get_ref() as f32;
         cfg.xsph = *f.sph.xsph.get_ref() as f32;
+        cfg.wall_viscosity = *f.sph.wall_viscosity.get_ref() as f32;
         let gamma = *f.sph.surface_tension.get_ref() as f32;
         cfg.surface_tension = (gamma > 0.0).then_some(gamma);
         // state equations are explicit in the pressure: dt ≤ 0.4 h / c

@@ -86,6 +86,8 @@
 //! dt_max = 5e-3                 # s, largest time step (wcsph, mueller: capped at 0.4 h / c,
 //!                               #   c = sound_speed or √stiffness)
 //! xsph = 0.0                    # XSPH velocity smoothing, 0 ..= 1 (0 leaves it out)
+//! wall_viscosity = 0.0          # m²/s, viscosity ν_b of the fluid against the walls, 0 ..= 1: no-slip
+//!                               #   walls with a boundary layer (0: free-slip walls, the pass left out)
 //! surface_tension = 0.0         # Akinci 2013 cohesion + curvature γ, 0 ..= 10 (0 leaves it out;
 //!                               #   the normals are then not allocated)
 //!

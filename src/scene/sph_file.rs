@@ -92,6 +92,9 @@ pub struct SphParams {
     pub dt_max: Spanned<f64>,
     #[serde(default = "zero")]
     pub xsph: Spanned<f64>,
+    /// Kinematic viscosity against the walls, m²/s (`SphConfig::wall_viscosity`; 0: free-slip walls).
+    #[serde(default = "zero")]
+    pub wall_viscosity: Spanned<f64>,
     #[serde(default = "zero")]
     pub surface_tension: Spanned<f64>,
 }
@@ -435,6 +438,15 @@ impl SphScene {
         let x = *s.xsph.get_ref();
         if !(0.0..=1.0).contains(&x) {
             return Err(self.range_error(s.xsph.span(), "sph.xsph", x, "accepted range 0 ..= 1"));
+        }
+        let nu_b = *s.wall_viscosity.get_ref();
+        if !(0.0..=1.0).contains(&nu_b) {
+            return Err(self.range_error(
+                s.wall_viscosity.span(),
+                "sph.wall_viscosity",
+                nu_b,
+                "accepted range 0 ..= 1 m²/s (ν_b against the walls; 0 leaves them free-slip)",
+            ));
         }
         let st = *s.surface_tension.get_ref();
         if !(0.0..=10.0).contains(&st) {

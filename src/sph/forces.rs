@@ -5,12 +5,21 @@
 //!   Laplacian of its viscosity kernel instead; this form conserves linear
 //!   and angular momentum with the kernel gradient we already store):
 //!   `a_i = 2(d + 2) ν Σ_j V (v_ij · x_ij)/(|x_ij|² + 0.01 h²) ∇W_ij`.
-//!   Walls are free-slip (no boundary viscosity).
+//!   Walls are free-slip unless `ν_b > 0` (below).
+//! * No-slip walls, when `ν_b > 0` ([`wall_friction`]): the same term against
+//!   the static boundary samples, `a_i += 2(d + 2) ν_b Σ_b V_b (v_ib · x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib`
+//!   with the samples moving at the mirrored velocity `2 v_w − v_i` of Adami
+//!   et al. 2012's no-slip condition, so `v_ib = 2 v_i` for walls at rest.
+//!   It removes momentum along a wall and slows the flow next to it in a
+//!   boundary layer (`tests/sph_wall_friction.rs`, Stokes' first problem:
+//!   with `v_ib = v_i` instead, as SPlisHSPlasH's boundary viscosity, the
+//!   first layer slid at 0.21 U against Stokes' 0.10 U).
 //! * Time step (CFL): `dt = min(λ d / |v|_max, λ √(d / |a|_max))` with the
 //!   particle spacing `d`, clamped to `[dt_min, dt_max]`.
 //! * XSPH (Monaghan 1989), when `c > 0`: `v_i ← v_i + c Σ_j V (v_j − v_i) W_ij`.
 //! * Symplectic Euler: `x ← x + dt v` after the pressure solve has corrected `v`.
 
+use super::boundary::Boundary;
 use super::kernels::Kernel;
 use super::neighbours::NeighbourLists;
 use super::particles::{core, Attr, Particles};
@@ -77,6 +86,66 @@ pub fn non_pressure(
     let a2 = amax.values(nc).iter().copied().fold(0.0, f32::max);
     let v2 = vmax.values(nc).iter().copied().fold(0.0, f32::max);
     (a2, v2)
+}
+
+/// No-slip walls: adds the wall viscosity term (module docs) with kinematic
+/// viscosity `nu_b` to the accelerations of the particles with boundary
+/// neighbours; returns the largest `|a|²` among them afterwards.
+pub fn wall_friction<K: Kernel>(
+    p: &mut Particles,
+    lists: &NeighbourLists,
+    walls: &Boundary,
+    k: &K,
+    nu_b: f32,
+    par: &Par,
+) -> f32 {
+    let (c, _) = p.split_mut();
+    let [x, y, z, vx, vy, vz, ax, ay, az, _rho] = c;
+    let (x, y, z, vx, vy, vz) = (&*x, &*y, &*z, &*vx, &*vy, &*vz);
+    let (oax, oay, oaz) = (Out::new(ax), Out::new(ay), Out::new(az));
+    let [bx, by, bz] = walls.positions();
+    let bv = walls.volumes();
+    let mut amax = PerChunk::new(0.0f32);
+    let oam = amax.out();
+    let h = k.radius();
+    let eps = 0.01 * h * h;
+    // 2(d + 2) ν_b, times 2 for v_ib = 2 v_i (mirrored wall velocity)
+    let visc = 20.0 * nu_b;
+    for_chunks(par, lists, |ci, ch| {
+        // SAFETY: chunks cover disjoint particle ranges.
+        let (ax, ay, az) = unsafe {
+            (
+                oax.range(ch.begin..ch.end),
+                oay.range(ch.begin..ch.end),
+                oaz.range(ch.begin..ch.end),
+            )
+        };
+        let mut am = 0.0f32;
+        for kk in 0..ch.end - ch.begin {
+            let walls = ch.boundary(kk);
+            if walls.is_empty() {
+                continue;
+            }
+            let i = ch.begin + kk;
+            let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+            for q in walls {
+                let b = ch.bidx[q] as usize;
+                let (dx, dy, dz) = (x[i] - bx[b], y[i] - by[b], z[i] - bz[b]);
+                let r2 = dx * dx + dy * dy + dz * dz;
+                let g = k.grad_over_r(r2.sqrt());
+                let f = bv[b] * g * (vx[i] * dx + vy[i] * dy + vz[i] * dz) / (r2 + eps);
+                s0 += f * dx;
+                s1 += f * dy;
+                s2 += f * dz;
+            }
+            ax[kk] += visc * s0;
+            ay[kk] += visc * s1;
+            az[kk] += visc * s2;
+            am = am.max(ax[kk] * ax[kk] + ay[kk] * ay[kk] + az[kk] * az[kk]);
+        }
+        put(&oam, ci, am);
+    });
+    amax.values(lists.chunks().len()).iter().copied().fold(0.0, f32::max)
 }
 
 /// CFL time step from the largest speed and acceleration, clamped.

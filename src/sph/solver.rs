@@ -5,7 +5,7 @@
 //! 2. **density** — densities and per-pair kernel gradients;
 //! 3. **pressure** (first part) — the solver's `before_forces` (DFSPH: α and
 //!    the divergence-free solve);
-//! 4. **forces** — gravity, viscosity and (when asked) surface tension, the CFL time step, `v ← v + dt a`;
+//! 4. **forces** — gravity, viscosity, (when asked) wall friction and surface tension, the CFL time step, `v ← v + dt a`;
 //! 5. **pressure** — the solver corrects `v` (constant density / state equation);
 //! 6. **forces** — XSPH when asked;
 //! 7. **integrate** — `x ← x + dt v`;
@@ -51,6 +51,11 @@ pub struct SphConfig {
     pub viscosity: f32,
     /// XSPH strength; 0 leaves XSPH out.
     pub xsph: f32,
+    /// Kinematic viscosity ν_b (m²/s) of the fluid against the boundary
+    /// samples (`forces::wall_friction`): no-slip walls, the flow along a
+    /// wall slowed in a boundary layer. 0 (the default) leaves walls
+    /// free-slip and the pass out.
+    pub wall_viscosity: f32,
     /// CFL number λ.
     pub cfl: f32,
     pub dt_min: f32,
@@ -84,6 +89,7 @@ impl SphConfig {
             gravity: [0.0, -9.81, 0.0],
             viscosity: 0.0,
             xsph: 0.0,
+            wall_viscosity: 0.0,
             cfl: 0.4,
             dt_min: 1e-5,
             dt_max: 5e-3,
@@ -135,6 +141,12 @@ impl SphConfig {
             if !(g >= 0.0 && g.is_finite()) {
                 return bad(format!("surface_tension = {g} must be a finite γ >= 0 (or left out)"));
             }
+        }
+        if !(self.wall_viscosity >= 0.0 && self.wall_viscosity.is_finite()) {
+            return bad(format!(
+                "wall_viscosity = {} must be a finite ν_b >= 0 in m²/s (0: free-slip walls)",
+                self.wall_viscosity
+            ));
         }
         if self.viscosity < 0.0 || self.xsph < 0.0 {
             return bad("viscosity and xsph must not be negative".into());
@@ -455,6 +467,18 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                 c.radius(),
                 par,
             );
+            if c.wall_viscosity > 0.0 && !self.boundary.is_empty() {
+                let k = self.kernel;
+                let walls = &self.boundary;
+                a2 = a2.max(forces::wall_friction(
+                    particles,
+                    ctx.lists,
+                    walls,
+                    &k,
+                    c.wall_viscosity,
+                    par,
+                ));
+            }
             if let Some(gamma) = c.surface_tension.filter(|&g| g > 0.0) {
                 let h = c.radius();
                 a2 = surface_tension::add(particles, ctx.lists, gamma, c.rest_density, self.volume, h, par);

@@ -1,0 +1,131 @@
+//! No-slip walls (`SphConfig::wall_viscosity`) against Stokes' first problem: a slab of fluid sliding at
+//! speed U over a floor at rest, no gravity, free surfaces everywhere else, so the floor's friction alone
+//! shapes the flow. Far from the slab's ends the velocity along the floor is the viscous boundary layer
+//! `u(y, t) = U erf(y / (2 √(ν t)))`, y the height above the floor's surface (half a spacing below the
+//! first fluid layer, half a spacing above the first boundary layer).
+//!
+//! * `no_slip_floor_grows_the_stokes_boundary_layer`: with ν_b = ν, at t = 0.1 s (δ = 2 √(ν t) ≈ 5.7
+//!   spacings), the layer-mean velocity of the slab's middle (16 × 12 of its 40 × 24 columns) is within
+//!   0.10 U of the profile in every layer (measured: +0.018 U in the first layer, +0.078 U at worst, in the
+//!   fifth), and the floor does not slip: the ν that the first layer's velocity fits is within 15 % of the
+//!   median fit of the six layers above it (measured 0.721 ν against a median of 0.728 ν, fits 0.70–0.78 ν;
+//!   with the walls' term at `v_ib = v_i` instead of the mirrored `2 v_i`, 0.22 ν against 0.46–0.62 ν). The fits also say what the
+//!   0.078 U is: the fluid's own viscosity term (Monaghan's form with the factor 2(d + 2), exact for the
+//!   continuous kernel) diffuses momentum at about 0.73 ν on this lattice with h = 2 spacings, so the
+//!   layer is a Stokes layer about 15 % thinner than the nominal ν gives.
+//! * `free_slip_floor_leaves_the_slab_sliding`: with ν_b = 0 (the default) every layer keeps at least
+//!   0.98 U: the fluid's own viscosity does not act against the floor.
+
+use detailflow::par::Par;
+use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
+
+const D: f32 = 0.005;
+const U: f32 = 0.05;
+const NU: f32 = 0.002;
+const T_END: f64 = 0.1;
+const LAYERS: usize = 12;
+
+/// Layer-mean velocity along x of the slab's middle at `T_END`, per layer of height `D` above the floor.
+fn slide(wall_viscosity: f32) -> Vec<f64> {
+    let par = Par::threads(2).unwrap();
+    let (nx, nz) = (40.0 * D, 24.0 * D);
+    let mut walls = Boundary::new();
+    walls.add_lattice_points(&box_lattice(
+        [-10.0 * D, -2.0 * D, -6.0 * D],
+        [nx + 10.0 * D, 0.0, nz + 6.0 * D],
+        D,
+    ));
+    let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [nx + 0.1, 0.2, nz + 0.1]));
+    cfg.gravity = [0.0; 3];
+    cfg.viscosity = NU;
+    cfg.wall_viscosity = wall_viscosity;
+    // explicit viscosity: dt well below d²/(8ν) = 1.6 ms
+    cfg.dt_max = 1e-3;
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), walls, &par).unwrap();
+    sph.add_fluid(&box_lattice([0.0; 3], [nx, LAYERS as f32 * D, nz], D), |_| {
+        [U, 0.0, 0.0]
+    })
+    .unwrap();
+    while sph.time() < T_END {
+        sph.step(&par).unwrap();
+    }
+    let p = sph.particles();
+    let (x, y, z, vx) = (p.plane(core::X), p.plane(core::Y), p.plane(core::Z), p.plane(core::VX));
+    let shift = (sph.time() as f32) * U;
+    let (mut sum, mut n) = (vec![0.0f64; LAYERS], vec![0usize; LAYERS]);
+    for i in 0..p.len() {
+        let (xm, zm) = (x[i] - shift, z[i]);
+        if !(12.0 * D..28.0 * D).contains(&xm) || !(6.0 * D..18.0 * D).contains(&zm) {
+            continue;
+        }
+        let l = (y[i] / D).floor();
+        if (0.0..LAYERS as f32).contains(&l) {
+            sum[l as usize] += vx[i] as f64;
+            n[l as usize] += 1;
+        }
+    }
+    (0..LAYERS).map(|l| sum[l] / n[l].max(1) as f64).collect()
+}
+
+/// `erf` to 1.5e-7 (Abramowitz & Stegun 7.1.26).
+fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let poly =
+        t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    (1.0 - poly * (-x * x).exp()).copysign(x)
+}
+
+/// The ν for which `U erf(y / (2 √(ν t)))` gives `u` at height `y` (bisection).
+fn fitted_nu(u: f64, y: f64) -> f64 {
+    let (mut lo, mut hi) = (1e-9f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if U as f64 * erf(y / (2.0 * (mid * T_END).sqrt())) > u {
+            lo = mid; // too steep: more viscosity lowers u
+        } else {
+            hi = mid;
+        }
+    }
+    (lo * hi).sqrt()
+}
+
+#[test]
+fn no_slip_floor_grows_the_stokes_boundary_layer() {
+    let u = slide(NU);
+    let delta = 2.0 * (NU as f64 * T_END).sqrt();
+    let mut worst = 0.0f64;
+    let mut fits = Vec::new();
+    for (l, &ul) in u.iter().enumerate() {
+        let y = (l as f64 + 0.5) * D as f64;
+        let want = U as f64 * erf(y / delta);
+        let off = (ul - want) / U as f64;
+        let fit = fitted_nu(ul, y) / NU as f64;
+        println!("layer {l:2}: u {ul:.5} m/s, U erf(y/δ) {want:.5} ({off:+.4} U), fitted ν {fit:.3} ν");
+        worst = worst.max(off.abs());
+        if l <= 6 {
+            fits.push(fit);
+        }
+    }
+    assert!(worst <= 0.10, "boundary layer off Stokes' profile by {worst} U");
+    // no slip: the layer next to the floor fits the same ν as the layers above it
+    let mut outer = fits[1..].to_vec();
+    outer.sort_by(f64::total_cmp);
+    let median = outer[outer.len() / 2];
+    assert!(
+        (fits[0] / median - 1.0).abs() <= 0.15,
+        "first layer fits ν = {:.3} ν against {median:.3} ν above it: the floor slips",
+        fits[0]
+    );
+}
+
+#[test]
+fn free_slip_floor_leaves_the_slab_sliding() {
+    let u = slide(0.0);
+    for (l, &ul) in u.iter().enumerate() {
+        println!("layer {l:2}: u {ul:.5} m/s");
+        assert!(
+            ul >= 0.98 * U as f64,
+            "layer {l} slowed to {ul} m/s on a free-slip floor"
+        );
+    }
+}
