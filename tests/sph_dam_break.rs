@@ -13,6 +13,8 @@
 //!   [0.5, 3.0], the simulated front interpolated linearly between steps. The front is measured as the LBM
 //!   dam break measures it (`sph::surge_front`): the far edge of the furthest column one spacing wide holding at
 //!   least half a spacing of liquid, so a lone particle ahead of the surge does not count.
+//! * `front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number` (ignored: a known miss by
+//!   0.2 %, see its note): the same at the LBM dam break's Reynolds number with its no-slip floor and end walls.
 
 use detailflow::par::Par;
 use detailflow::sph::{
@@ -43,15 +45,24 @@ struct Run {
     iterations_per_step: f64,
 }
 
-fn dam_break(dt_max: f32, tolerance: f64) -> Run {
+/// `no_slip`: the fluid's viscosity ν (m²/s) and a no-slip floor and end walls at the same ν (the side
+/// walls stay free-slip, as the slab stands for a 2D flow); `None`: inviscid, every wall free-slip.
+fn dam_break(dt_max: f32, tolerance: f64, no_slip: Option<f32>) -> Run {
     let par = Par::threads(2).unwrap();
     let d = A / 16.0;
     let depth = 4.0 * d;
     let tank = [5.0 * A, 2.5 * A, depth];
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], tank, d, 2, false);
+    if no_slip.is_some() {
+        walls.set_friction(|p| if p[2] < 0.0 || p[2] > depth { 0.0 } else { 1.0 });
+    }
     let mut cfg = SphConfig::water(d, ([-0.1, -0.1, -0.1], [tank[0] + 0.1, tank[1] + 0.1, depth + 0.1]));
     cfg.dt_max = dt_max;
+    if let Some(nu) = no_slip {
+        cfg.viscosity = nu;
+        cfg.wall_viscosity = nu;
+    }
     let dfsph = Dfsph::new(DfsphConfig {
         max_density_error: tolerance,
         ..DfsphConfig::default()
@@ -90,13 +101,13 @@ fn dam_break(dt_max: f32, tolerance: f64) -> Run {
 
 #[test]
 fn density_holds() {
-    let fine = dam_break(5e-4, 3e-4);
+    let fine = dam_break(5e-4, 3e-4, None);
     assert!(
         fine.worst_actual <= 5e-4,
         "actual mean compression reached {}",
         fine.worst_actual
     );
-    let coarse = dam_break(2e-3, 5e-4);
+    let coarse = dam_break(2e-3, 5e-4, None);
     assert!(
         coarse.worst_predicted <= 5e-4,
         "predicted mean compression reached {}",
@@ -110,7 +121,24 @@ fn density_holds() {
             carries no spray that the definition could exclude), converged in resolution; the run is inviscid with \
             free-slip walls and no gate, the experiment had a lifted gate, floor friction and Re ~ 9e4"]
 fn front_follows_martin_moyce() {
-    let run = dam_break(2e-3, 5e-4);
+    front_within(&dam_break(2e-3, 5e-4, None), 0.10);
+}
+
+/// The same slab at the LBM dam break's Reynolds number, `√(g a) a / ν` = 300 (`tests/lbm_free_surface.rs`:
+/// τ = 0.51, a = 20 cells, before its Smagorinsky viscosity), with the LBM's no-slip floor and end walls
+/// (`SphConfig::wall_viscosity`; the side walls stay free-slip, as the LBM's periodic z): the floor's
+/// friction takes the worst point from +17 % to +10 %, and the LBM test reads +6.8, +8.5, +2.5, +0.2 %.
+#[test]
+#[ignore = "known miss by a hair: +7.8, +10.2, +6.9, +4.3 % at T = 0.83, 1.22, 2.00, 2.55 (d = a/16), +8.6, +11.5, \
+            +6.2, +3.7 % at d = a/28 (nu = 3.3e-4); at ν = 1e-3 (Re 100) +6.3, +6.0, +1.7, -0.7 %: the viscosity is not tuned to \
+            pass. The fluid's viscosity term diffuses at about 0.73 ν on this lattice (tests/sph_wall_friction.rs)"]
+fn front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number() {
+    let nu = (G * A).sqrt() * A / 300.0;
+    front_within(&dam_break(2e-3, 5e-4, Some(nu)), 0.10);
+}
+
+/// Prints the front against Martin & Moyce at every tabulated T in [0.5, 3.0] and asserts it within `band`.
+fn front_within(run: &Run, band: f64) {
     let front_at = |t: f64| {
         let k = run.front.iter().position(|h| h.0 >= t).unwrap();
         let ((t0, z0), (t1, z1)) = (run.front[k - 1], run.front[k]);
@@ -123,5 +151,5 @@ fn front_follows_martin_moyce() {
         println!("T = {t:.3}: Z = {sim:.3}, Martin & Moyce {z:.3} ({rel:+.3})");
         worst = worst.max(rel.abs());
     }
-    assert!(worst <= 0.10, "front off Martin & Moyce by {worst}");
+    assert!(worst <= band, "front off Martin & Moyce by {worst}");
 }

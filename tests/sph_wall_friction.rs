@@ -15,6 +15,8 @@
 //!   layer is a Stokes layer about 15 % thinner than the nominal ν gives.
 //! * `free_slip_floor_leaves_the_slab_sliding`: with ν_b = 0 (the default) every layer keeps at least
 //!   0.98 U: the fluid's own viscosity does not act against the floor.
+//! * `friction_shares_make_part_of_a_floor_free_slip`: `Boundary::set_friction` per sample, kept through
+//!   the solver's reordering of the samples.
 
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
@@ -27,6 +29,12 @@ const LAYERS: usize = 12;
 
 /// Layer-mean velocity along x of the slab's middle at `T_END`, per layer of height `D` above the floor.
 fn slide(wall_viscosity: f32) -> Vec<f64> {
+    slide_over(wall_viscosity, None, 12.0 * D..28.0 * D)
+}
+
+/// [`slide`] with the floor's friction shares set by `share` (all 1 when `None`), averaged over the slab
+/// columns whose start position (x at t = 0) lies in `columns`.
+fn slide_over(wall_viscosity: f32, share: Option<fn([f32; 3]) -> f32>, columns: std::ops::Range<f32>) -> Vec<f64> {
     let par = Par::threads(2).unwrap();
     let (nx, nz) = (40.0 * D, 24.0 * D);
     let mut walls = Boundary::new();
@@ -35,6 +43,9 @@ fn slide(wall_viscosity: f32) -> Vec<f64> {
         [nx + 10.0 * D, 0.0, nz + 6.0 * D],
         D,
     ));
+    if let Some(share) = share {
+        walls.set_friction(share);
+    }
     let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [nx + 0.1, 0.2, nz + 0.1]));
     cfg.gravity = [0.0; 3];
     cfg.viscosity = NU;
@@ -55,7 +66,7 @@ fn slide(wall_viscosity: f32) -> Vec<f64> {
     let (mut sum, mut n) = (vec![0.0f64; LAYERS], vec![0usize; LAYERS]);
     for i in 0..p.len() {
         let (xm, zm) = (x[i] - shift, z[i]);
-        if !(12.0 * D..28.0 * D).contains(&xm) || !(6.0 * D..18.0 * D).contains(&zm) {
+        if !columns.contains(&xm) || !(6.0 * D..18.0 * D).contains(&zm) {
             continue;
         }
         let l = (y[i] / D).floor();
@@ -128,4 +139,22 @@ fn free_slip_floor_leaves_the_slab_sliding() {
             "layer {l} slowed to {ul} m/s on a free-slip floor"
         );
     }
+}
+
+/// Friction shares follow the samples through the solver's reordering: a floor free-slip where x < 20
+/// spacings and no-slip beyond leaves the first layer, 8–16 spacings either side of the change, sliding
+/// over the first half (≥ 0.85 U; measured 0.92 U: the slowed fluid ahead holds it back through the
+/// pressure and the fluid's viscosity) and nearly stopped over the second (≤ 0.2 U; measured 0.12 U, as in
+/// the middle of a floor no-slip everywhere). Shares left in the samples' first order would mix both halves.
+#[test]
+fn friction_shares_make_part_of_a_floor_free_slip() {
+    let half: fn([f32; 3]) -> f32 = |p| if p[0] < 20.0 * D { 0.0 } else { 1.0 };
+    let free = slide_over(NU, Some(half), 4.0 * D..12.0 * D);
+    let stuck = slide_over(NU, Some(half), 28.0 * D..36.0 * D);
+    println!(
+        "first layer: {:.5} m/s over the free-slip part, {:.5} m/s over the no-slip part",
+        free[0], stuck[0]
+    );
+    assert!(free[0] >= 0.85 * U as f64, "free-slip part: {} m/s", free[0]);
+    assert!(stuck[0] <= 0.2 * U as f64, "no-slip part: {} m/s", stuck[0]);
 }

@@ -32,6 +32,9 @@ pub struct Boundary {
     volume: Vec<f32>,
     /// Sampled on the fluid lattice (volume = fluid volume) rather than Akinci's sum.
     lattice: Vec<bool>,
+    /// Per sample, the share of the wall viscosity it exerts (`SphConfig::wall_viscosity`):
+    /// empty when every sample exerts all of it.
+    friction: Vec<f32>,
     grid: Option<Grid>,
 }
 
@@ -67,6 +70,9 @@ impl Boundary {
     fn add(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]], lattice: bool) {
         assert_eq!(points.len(), normals.len(), "one normal per boundary point");
         self.lattice.extend(std::iter::repeat_n(lattice, points.len()));
+        if !self.friction.is_empty() {
+            self.friction.extend(std::iter::repeat_n(1.0, points.len()));
+        }
         for (p, n) in points.iter().zip(normals) {
             self.x.push(p[0]);
             self.y.push(p[1]);
@@ -145,6 +151,10 @@ impl Boundary {
         for (d, &o) in self.lattice.iter_mut().zip(&order) {
             *d = old[o as usize];
         }
+        let old = self.friction.clone();
+        for (d, &o) in self.friction.iter_mut().zip(&order) {
+            *d = old[o as usize];
+        }
         grid.mark_identity();
         self.volume.clear();
         for b in 0..self.len() {
@@ -158,6 +168,26 @@ impl Boundary {
         }
         self.grid = Some(grid);
         Ok(())
+    }
+
+    /// The share (0 ..= 1) of the wall viscosity each sample exerts, from its
+    /// position: 0 makes it free-slip, 1 (every sample's share without this
+    /// call, and that of samples added later) no-slip. E.g. a slab between
+    /// frictionless side walls over a no-slip floor.
+    ///
+    /// # Panics
+    /// When `share` gives a value outside `0 ..= 1`.
+    pub fn set_friction(&mut self, share: impl Fn([f32; 3]) -> f32) {
+        self.friction = (0..self.len()).map(|b| share(self.position(b))).collect();
+        assert!(
+            self.friction.iter().all(|f| (0.0..=1.0).contains(f)),
+            "friction shares lie in 0 ..= 1"
+        );
+    }
+
+    /// Per sample, the share of the wall viscosity it exerts; `None`: all of it.
+    pub fn friction(&self) -> Option<&[f32]> {
+        (!self.friction.is_empty()).then_some(&self.friction[..])
     }
 
     /// Bounding box of the particles.
@@ -202,7 +232,10 @@ impl Boundary {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        4 * 7 * self.x.capacity() + self.lattice.capacity() + self.grid.as_ref().map_or(0, Grid::bytes)
+        4 * 7 * self.x.capacity()
+            + 4 * self.friction.capacity()
+            + self.lattice.capacity()
+            + self.grid.as_ref().map_or(0, Grid::bytes)
     }
 }
 

@@ -90,7 +90,8 @@ pub fn non_pressure(
 
 /// No-slip walls: adds the wall viscosity term (module docs) with kinematic
 /// viscosity `nu_b` to the accelerations of the particles with boundary
-/// neighbours; returns the largest `|a|²` among them afterwards.
+/// neighbours, each sample weighted by its share ([`Boundary::set_friction`]);
+/// returns the largest `|a|²` among them afterwards.
 pub fn wall_friction<K: Kernel>(
     p: &mut Particles,
     lists: &NeighbourLists,
@@ -105,6 +106,7 @@ pub fn wall_friction<K: Kernel>(
     let (oax, oay, oaz) = (Out::new(ax), Out::new(ay), Out::new(az));
     let [bx, by, bz] = walls.positions();
     let bv = walls.volumes();
+    let share = walls.friction();
     let mut amax = PerChunk::new(0.0f32);
     let oam = amax.out();
     let h = k.radius();
@@ -133,7 +135,10 @@ pub fn wall_friction<K: Kernel>(
                 let (dx, dy, dz) = (x[i] - bx[b], y[i] - by[b], z[i] - bz[b]);
                 let r2 = dx * dx + dy * dy + dz * dz;
                 let g = k.grad_over_r(r2.sqrt());
-                let f = bv[b] * g * (vx[i] * dx + vy[i] * dy + vz[i] * dz) / (r2 + eps);
+                let mut f = bv[b] * g * (vx[i] * dx + vy[i] * dy + vz[i] * dz) / (r2 + eps);
+                if let Some(share) = share {
+                    f *= share[b];
+                }
                 s0 += f * dx;
                 s1 += f * dy;
                 s2 += f * dz;
