@@ -9,17 +9,22 @@
 //!   0.10 U of the profile in every layer (measured: +0.018 U in the first layer, +0.078 U at worst, in the
 //!   fifth), and the floor does not slip: the ν that the first layer's velocity fits is within 15 % of the
 //!   median fit of the six layers above it (measured 0.721 ν against a median of 0.728 ν, fits 0.70–0.78 ν;
-//!   with the walls' term at `v_ib = v_i` instead of the mirrored `2 v_i`, 0.22 ν against 0.46–0.62 ν). The fits also say what the
-//!   0.078 U is: the fluid's own viscosity term (Monaghan's form with the factor 2(d + 2), exact for the
-//!   continuous kernel) diffuses momentum at about 0.73 ν on this lattice with h = 2 spacings, so the
-//!   layer is a Stokes layer about 15 % thinner than the nominal ν gives.
+//!   with the walls' term at `v_ib = v_i` instead of the mirrored `2 v_i`, 0.22 ν against 0.46–0.62 ν). The
+//!   0.078 U is the fluid's own viscosity term: Monaghan's form with the factor 2(d + 2), exact for the
+//!   continuous kernel, gives `α ν ∇²v` on the rest lattice, `α` = `viscosity_lattice_factor` ≈ 0.70 for
+//!   the cubic spline at h = 2 spacings; each of the seven lowest layers fits within 15 % of `α ν`
+//!   (measured 1.01–1.11 α). Dividing ν by `α` brought every layer within 0.016 U of Stokes' profile (fits
+//!   1.01–1.10 ν); it is not done yet (see `viscosity_lattice_factor`).
 //! * `free_slip_floor_leaves_the_slab_sliding`: with ν_b = 0 (the default) every layer keeps at least
 //!   0.98 U: the fluid's own viscosity does not act against the floor.
 //! * `friction_shares_make_part_of_a_floor_free_slip`: `Boundary::set_friction` per sample, kept through
 //!   the solver's reordering of the samples.
 
 use detailflow::par::Par;
-use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, SphConfig, SphSolver};
+use detailflow::sph::{
+    box_lattice, core, viscosity_lattice_factor, Boundary, CubicSpline, Dfsph, DfsphConfig, Kernel, SphConfig,
+    SphSolver,
+};
 
 const D: f32 = 0.005;
 const U: f32 = 0.05;
@@ -118,6 +123,16 @@ fn no_slip_floor_grows_the_stokes_boundary_layer() {
         }
     }
     assert!(worst <= 0.10, "boundary layer off Stokes' profile by {worst} U");
+    // the lattice factor of the viscosity term: the layers diffuse at about α ν
+    let k = CubicSpline::with_radius(2.0 * D);
+    let alpha = viscosity_lattice_factor(&k, D, sph_volume(&k)) as f64;
+    println!("lattice factor α = {alpha:.3}");
+    for (l, f) in fits.iter().enumerate() {
+        assert!(
+            (f / alpha - 1.0).abs() <= 0.15,
+            "layer {l} diffuses at {f} ν, α = {alpha}"
+        );
+    }
     // no slip: the layer next to the floor fits the same ν as the layers above it
     let mut outer = fits[1..].to_vec();
     outer.sort_by(f64::total_cmp);
@@ -157,4 +172,9 @@ fn friction_shares_make_part_of_a_floor_free_slip() {
     );
     assert!(free[0] >= 0.85 * U as f64, "free-slip part: {} m/s", free[0]);
     assert!(stuck[0] <= 0.2 * U as f64, "no-slip part: {} m/s", stuck[0]);
+}
+
+/// The particle volume the solver uses (`lattice_volume`: 1 / Σ W over the rest lattice).
+fn sph_volume(k: &CubicSpline) -> f32 {
+    detailflow::sph::kernels::lattice_volume(k, D)
 }

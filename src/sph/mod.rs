@@ -59,7 +59,7 @@ mod wall_pairs;
 pub use boundary::{box_lattice, Boundary};
 pub use boundary_mesh::{mesh_lattice, MeshSampleError, MeshWall};
 pub use density::{compression, densities, BoundaryView};
-pub use forces::cfl_dt;
+pub use forces::{cfl_dt, viscosity_lattice_factor};
 pub use front::surge_front;
 pub use grid::{Grid, OutsideGrid};
 pub use kernels::{CubicSpline, Kernel, MullerKernels, Poly6, Spiky, ViscosityKernel, WendlandC2};
