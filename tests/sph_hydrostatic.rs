@@ -13,6 +13,8 @@
 //! * `wall_pressures_match_rho_g_depth`: with `DfsphConfig::wall_pressure` (wall samples with pressure rows of their
 //!   own, solved with the fluid's) the tank passes the same equilibrium checks and the profile holds to 10 % (1.95 %
 //!   with the AVX-512 summation order, 8.2 % with the scalar one: 2 % is not met robustly).
+//! * `wall_pressures_over_jittered_settlings` (ignored: a known miss, see its note): the same tank settled from
+//!   four lattices jittered by ±1 % of a spacing, the layer pressures averaged over the four states.
 
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, core, Boundary, CubicSpline, Dfsph, DfsphConfig, Kernel, SphConfig, SphSolver};
@@ -40,6 +42,12 @@ struct Settled {
 
 /// Settle the tank; `wall_pressure`: lattice wall samples carry a pressure of their own (`DfsphConfig`).
 fn settle(wall_pressure: bool) -> Settled {
+    settle_from(wall_pressure, 0)
+}
+
+/// [`settle`] from the lattice with every coordinate moved by up to ±1 % of a spacing (an LCG seeded with
+/// `seed`; 0 leaves the lattice as it is), so that the tank settles into another of its microstates.
+fn settle_from(wall_pressure: bool, seed: u64) -> Settled {
     let par = Par::threads(2).unwrap();
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], [W, H + 0.1, DEPTH], D, 2, true);
@@ -51,8 +59,17 @@ fn settle(wall_pressure: bool) -> Settled {
         ..DfsphConfig::default()
     });
     let mut sph = SphSolver::<CubicSpline, _>::new(cfg, dfsph, walls, &par).unwrap();
-    sph.add_fluid(&box_lattice([0.0; 3], [W, H, DEPTH], D), |_| [0.0; 3])
-        .unwrap();
+    let mut fluid = box_lattice([0.0; 3], [W, H, DEPTH], D);
+    if seed != 0 {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        for p in fluid.iter_mut().flatten() {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            *p += 0.02 * D * ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5);
+        }
+    }
+    sph.add_fluid(&fluid, |_| [0.0; 3]).unwrap();
     let layers = (H / D).round() as usize;
     let layer = |y: f32| ((y / D).floor().max(0.0) as usize).min(layers - 1);
     let (mut psum, mut asum, mut cnt) = (vec![0.0f64; layers], vec![0.0f64; layers], vec![0usize; layers]);
@@ -194,6 +211,30 @@ fn wall_pressures_match_rho_g_depth() {
     check_equilibrium(&s);
     let worst = profile_error(&s);
     assert!(worst < 0.10, "layer pressure off rho g (H - y) by {worst}");
+}
+
+/// The wall-pressure tank settled from four jittered lattices: the layer pressures averaged over the four
+/// settled states against ρ0 g (H − y) below the top two layers, with the spread between the states.
+#[test]
+#[ignore = "known miss, kept as a measurement: the mean of four jittered settlings is within 2 % in layers 1-16 \
+            (-1.8 ... +0.8 %) but the floor reads +2.2 % and layer 17 -2.7 %; single states spread by up to \
+            -5.5 ... +3.4 % in layers 14-17, so one settled state cannot hold 2 % there"]
+fn wall_pressures_over_jittered_settlings() {
+    let runs: Vec<Settled> = (1..=4).map(|seed| settle_from(true, seed)).collect();
+    let layers = runs[0].pressure.len();
+    let mut worst = 0.0f64;
+    for l in 0..layers - 2 {
+        let y = (l as f32 + 0.5) * D;
+        let want = (1000.0 * G * (H - y)) as f64;
+        let rel: Vec<f64> = runs.iter().map(|r| r.pressure[l] / want - 1.0).collect();
+        let mean = rel.iter().sum::<f64>() / rel.len() as f64;
+        let (lo, hi) = rel
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        println!("layer {l:2}: mean {mean:+.4}, states {lo:+.4} … {hi:+.4}");
+        worst = worst.max(mean.abs());
+    }
+    assert!(worst < 0.02, "mean layer pressure off rho g (H - y) by {worst}");
 }
 
 /// Prints the layer pressures against ρ0 g (H − y) below the top two layers and returns the largest relative error.
