@@ -130,6 +130,12 @@ fn drive<P: PressureSolver>(
         cfg.dt_max,
         world.control.as_ref().map_or(0, |c| c.sets().len())
     );
+    // named only when set, so scenes without it keep their description (and dump hash)
+    let describe = if cfg.wall_viscosity > 0.0 {
+        format!("{describe}, no-slip walls ν_b = {} m²/s", cfg.wall_viscosity)
+    } else {
+        describe
+    };
     println!("{describe}, {duration} s, {} thread(s)", par.thread_count());
     let mut frames = match &out {
         Some(dir) if fps > 0.0 => {
