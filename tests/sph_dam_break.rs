@@ -129,8 +129,8 @@ fn front_follows_martin_moyce() {
 /// (`SphConfig::wall_viscosity`; the side walls stay free-slip, as the LBM's periodic z): the floor's
 /// friction takes the worst point from +17 % to +10 %, and the LBM test reads +6.8, +8.5, +2.5, +0.2 %.
 #[test]
-#[ignore = "known miss by a hair: +7.8, +10.2, +6.9, +4.3 % at T = 0.83, 1.22, 2.00, 2.55 (d = a/16), +8.6, +11.5, \
-            +6.2, +3.7 % at d = a/28 (nu = 3.3e-4); at ν = 1e-3 (Re 100) +6.3, +6.0, +1.7, -0.7 %: the viscosity is not tuned to \
+#[ignore = "known miss by a hair: +7.8, +10.2, +6.3, +4.3 % at T = 0.83, 1.22, 2.00, 2.55 (d = a/16), +8.6, +11.5, \
+            +6.4, +4.9 % at d = a/28; at ν = 1e-3 (Re 100) +6.3, +6.0, +1.7, -0.7 %: the viscosity is not tuned to \
             pass. The fluid's viscosity term diffuses at about 0.73 ν on this lattice (tests/sph_wall_friction.rs)"]
 fn front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number() {
     let nu = (G * A).sqrt() * A / 300.0;

@@ -6,17 +6,21 @@
 //!
 //! * `no_slip_floor_grows_the_stokes_boundary_layer`: with ν_b = ν, at t = 0.1 s (δ = 2 √(ν t) ≈ 5.7
 //!   spacings), the layer-mean velocity of the slab's middle (16 × 12 of its 40 × 24 columns) is within
-//!   0.10 U of the profile in every layer (measured: +0.018 U in the first layer, +0.078 U at worst, in the
+//!   0.10 U of the profile in every layer (measured: +0.018 U in the first layer, +0.080 U at worst, in the
 //!   fifth), and the floor does not slip: the ν that the first layer's velocity fits is within 15 % of the
-//!   median fit of the six layers above it (measured 0.721 ν against a median of 0.728 ν, fits 0.70–0.78 ν;
+//!   median fit of the six layers above it (measured 0.714 ν against a median of 0.721 ν, fits 0.70–0.77 ν;
 //!   with the walls' term at `v_ib = v_i` instead of the mirrored `2 v_i`, 0.22 ν against 0.46–0.62 ν). The
 //!   0.078 U is the fluid's own viscosity term: Monaghan's form with the factor 2(d + 2), exact for the
 //!   continuous kernel, gives `α ν ∇²v` on the rest lattice, `α` = `viscosity_lattice_factor` ≈ 0.70 for
 //!   the cubic spline at h = 2 spacings; each of the seven lowest layers fits within 15 % of `α ν`
-//!   (measured 1.01–1.11 α). Dividing ν by `α` brought every layer within 0.016 U of Stokes' profile (fits
+//!   (measured 1.00–1.10 α). Dividing ν by `α` brought every layer within 0.016 U of Stokes' profile (fits
 //!   1.01–1.10 ν); it is not done yet (see `viscosity_lattice_factor`).
 //! * `free_slip_floor_leaves_the_slab_sliding`: with ν_b = 0 (the default) every layer keeps at least
 //!   0.98 U: the fluid's own viscosity does not act against the floor.
+//! * `stiff_wall_viscosity_slows_and_never_reverses`: ν_b = 1 m²/s, the largest a scene accepts (ν_b dt/d² =
+//!   200 at dt = 5 ms): the run stays finite and the first layer comes to rest without its flow turning
+//!   back (the term is taken implicitly; explicitly, ν_b = 0.01 m²/s already reversed it to −1.2 U and
+//!   1 m²/s threw particles out of the domain).
 //! * `friction_shares_make_part_of_a_floor_free_slip`: `Boundary::set_friction` per sample, kept through
 //!   the solver's reordering of the samples.
 
@@ -177,4 +181,49 @@ fn friction_shares_make_part_of_a_floor_free_slip() {
 /// The particle volume the solver uses (`lattice_volume`: 1 / Σ W over the rest lattice).
 fn sph_volume(k: &CubicSpline) -> f32 {
     detailflow::sph::kernels::lattice_volume(k, D)
+}
+
+#[test]
+fn stiff_wall_viscosity_slows_and_never_reverses() {
+    let par = Par::threads(2).unwrap();
+    let mut walls = Boundary::new();
+    walls.add_lattice_points(&box_lattice(
+        [-10.0 * D, -2.0 * D, -6.0 * D],
+        [50.0 * D, 0.0, 30.0 * D],
+        D,
+    ));
+    let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [0.3, 0.2, 0.3]));
+    cfg.gravity = [0.0; 3];
+    cfg.wall_viscosity = 1.0;
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), walls, &par).unwrap();
+    sph.add_fluid(&box_lattice([0.0; 3], [40.0 * D, 12.0 * D, 24.0 * D], D), |_| {
+        [U, 0.0, 0.0]
+    })
+    .unwrap();
+    while sph.time() < 0.02 {
+        sph.step(&par).expect("a stiff wall viscosity must not stop the run");
+    }
+    let p = sph.particles();
+    let (y, vx) = (p.plane(core::Y), p.plane(core::VX));
+    let (mut lo, mut hi, mut sum, mut n) = (f32::MAX, f32::MIN, 0.0f64, 0usize);
+    for i in 0..p.len() {
+        assert!(
+            vx[i].is_finite() && (-0.05 * U..=1.05 * U).contains(&vx[i]),
+            "particle {i}: vx {}",
+            vx[i]
+        );
+        if y[i] < D {
+            (lo, hi, sum, n) = (lo.min(vx[i]), hi.max(vx[i]), sum + vx[i] as f64, n + 1);
+        }
+    }
+    println!(
+        "first layer: vx {lo:.5} … {hi:.5} m/s, mean {:.5} m/s after {} steps",
+        sum / n as f64,
+        sph.steps()
+    );
+    assert!(
+        sum / n as f64 <= 0.1 * U as f64,
+        "first layer still at {} m/s",
+        sum / n as f64
+    );
 }

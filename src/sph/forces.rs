@@ -6,8 +6,9 @@
 //!   and angular momentum with the kernel gradient we already store):
 //!   `a_i = 2(d + 2) ν Σ_j V (v_ij · x_ij)/(|x_ij|² + 0.01 h²) ∇W_ij`.
 //!   Walls are free-slip unless `ν_b > 0` (below).
-//! * No-slip walls, when `ν_b > 0` ([`wall_friction`]): the same term against
-//!   the static boundary samples, `a_i += 2(d + 2) ν_b Σ_b V_b (v_ib · x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib`
+//! * No-slip walls, when `ν_b > 0` ([`wall_friction`], taken implicitly after
+//!   the kick): the same term against the static boundary samples,
+//!   `a_i += 2(d + 2) ν_b Σ_b V_b (v_ib · x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib`
 //!   with the samples moving at the mirrored velocity `2 v_w − v_i` of Adami
 //!   et al. 2012's no-slip condition, so `v_ib = 2 v_i` for walls at rest.
 //!   It removes momentum along a wall and slows the flow next to it in a
@@ -120,69 +121,95 @@ pub fn non_pressure(
     (a2, v2)
 }
 
-/// No-slip walls: adds the wall viscosity term (module docs) with kinematic
-/// viscosity `nu_b` to the accelerations of the particles with boundary
-/// neighbours, each sample weighted by its share ([`Boundary::set_friction`]);
-/// returns the largest `|a|²` among them afterwards.
+/// No-slip walls: the wall viscosity term (module docs) with kinematic
+/// viscosity `nu_b`, each sample weighted by its share
+/// ([`Boundary::set_friction`]), applied to the velocities after the kick.
+/// The term is linear in the particle's own velocity, `a_i = −K_i v_i` with
+/// `K_i = −2(d + 2) · 2 ν_b Σ_b s_b V_b g(r_ib) x_ib x_ibᵀ/(r_ib² + 0.01 h²)`
+/// (symmetric, positive semi-definite: `g = ∇W/r ≤ 0`), so it is taken
+/// implicitly, `v_i ← (I + dt K_i)⁻¹ v_i`: a wall slows a particle's motion
+/// along it towards rest and never reverses it, whatever `ν_b dt/d²` (taken
+/// explicitly, `ν_b` = 0.01 m²/s at d = 5 mm reversed the first layer's flow,
+/// and 1 m²/s threw particles out of the domain within 101 steps).
 pub fn wall_friction<K: Kernel>(
     p: &mut Particles,
     lists: &NeighbourLists,
     walls: &Boundary,
     k: &K,
     nu_b: f32,
+    dt: f32,
     par: &Par,
-) -> f32 {
+) {
     let (c, _) = p.split_mut();
-    let [x, y, z, vx, vy, vz, ax, ay, az, _rho] = c;
-    let (x, y, z, vx, vy, vz) = (&*x, &*y, &*z, &*vx, &*vy, &*vz);
-    let (oax, oay, oaz) = (Out::new(ax), Out::new(ay), Out::new(az));
+    let [x, y, z, vx, vy, vz, ..] = c;
+    let (x, y, z) = (&*x, &*y, &*z);
+    let (ovx, ovy, ovz) = (Out::new(vx), Out::new(vy), Out::new(vz));
     let [bx, by, bz] = walls.positions();
     let bv = walls.volumes();
     let share = walls.friction();
-    let mut amax = PerChunk::new(0.0f32);
-    let oam = amax.out();
     let h = k.radius();
     let eps = 0.01 * h * h;
-    // 2(d + 2) ν_b, times 2 for v_ib = 2 v_i (mirrored wall velocity)
-    let visc = 20.0 * nu_b;
-    for_chunks(par, lists, |ci, ch| {
+    // dt · 2(d + 2) ν_b, times 2 for v_ib = 2 v_i (mirrored wall velocity)
+    let c = dt * 20.0 * nu_b;
+    for_chunks(par, lists, |_, ch| {
         // SAFETY: chunks cover disjoint particle ranges.
-        let (ax, ay, az) = unsafe {
+        let (vx, vy, vz) = unsafe {
             (
-                oax.range(ch.begin..ch.end),
-                oay.range(ch.begin..ch.end),
-                oaz.range(ch.begin..ch.end),
+                ovx.range(ch.begin..ch.end),
+                ovy.range(ch.begin..ch.end),
+                ovz.range(ch.begin..ch.end),
             )
         };
-        let mut am = 0.0f32;
         for kk in 0..ch.end - ch.begin {
             let walls = ch.boundary(kk);
             if walls.is_empty() {
                 continue;
             }
             let i = ch.begin + kk;
-            let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+            // dt K, upper triangle: xx, xy, xz, yy, yz, zz
+            let mut m = [0.0f32; 6];
             for q in walls {
                 let b = ch.bidx[q] as usize;
                 let (dx, dy, dz) = (x[i] - bx[b], y[i] - by[b], z[i] - bz[b]);
                 let r2 = dx * dx + dy * dy + dz * dz;
-                let g = k.grad_over_r(r2.sqrt());
-                let mut f = bv[b] * g * (vx[i] * dx + vy[i] * dy + vz[i] * dz) / (r2 + eps);
+                let mut w = -c * bv[b] * k.grad_over_r(r2.sqrt()) / (r2 + eps);
                 if let Some(share) = share {
-                    f *= share[b];
+                    w *= share[b];
                 }
-                s0 += f * dx;
-                s1 += f * dy;
-                s2 += f * dz;
+                m[0] += w * dx * dx;
+                m[1] += w * dx * dy;
+                m[2] += w * dx * dz;
+                m[3] += w * dy * dy;
+                m[4] += w * dy * dz;
+                m[5] += w * dz * dz;
             }
-            ax[kk] += visc * s0;
-            ay[kk] += visc * s1;
-            az[kk] += visc * s2;
-            am = am.max(ax[kk] * ax[kk] + ay[kk] * ay[kk] + az[kk] * az[kk]);
+            let v = [vx[kk], vy[kk], vz[kk]];
+            let out = solve_spd([1.0 + m[0], m[1], m[2], 1.0 + m[3], m[4], 1.0 + m[5]], v);
+            (vx[kk], vy[kk], vz[kk]) = (out[0], out[1], out[2]);
         }
-        put(&oam, ci, am);
     });
-    amax.values(lists.chunks().len()).iter().copied().fold(0.0, f32::max)
+}
+
+/// `A⁻¹ b` for the symmetric 3 × 3 matrix `A` (upper triangle xx, xy, xz,
+/// yy, yz, zz) of the form `I + K`, `K` positive semi-definite (so `det A ≥ 1`),
+/// by the adjugate.
+#[inline(always)]
+fn solve_spd(a: [f32; 6], b: [f32; 3]) -> [f32; 3] {
+    let [xx, xy, xz, yy, yz, zz] = a;
+    let c = [
+        yy * zz - yz * yz,
+        xz * yz - xy * zz,
+        xy * yz - xz * yy,
+        xx * zz - xz * xz,
+        xy * xz - xx * yz,
+        xx * yy - xy * xy,
+    ];
+    let det = xx * c[0] + xy * c[1] + xz * c[2];
+    [
+        (c[0] * b[0] + c[1] * b[1] + c[2] * b[2]) / det,
+        (c[1] * b[0] + c[3] * b[1] + c[4] * b[2]) / det,
+        (c[2] * b[0] + c[4] * b[1] + c[5] * b[2]) / det,
+    ]
 }
 
 /// CFL time step from the largest speed and acceleration, clamped.

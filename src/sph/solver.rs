@@ -467,24 +467,16 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                 c.radius(),
                 par,
             );
-            if c.wall_viscosity > 0.0 && !self.boundary.is_empty() {
-                let k = self.kernel;
-                let walls = &self.boundary;
-                a2 = a2.max(forces::wall_friction(
-                    particles,
-                    ctx.lists,
-                    walls,
-                    &k,
-                    c.wall_viscosity,
-                    par,
-                ));
-            }
             if let Some(gamma) = c.surface_tension.filter(|&g| g > 0.0) {
                 let h = c.radius();
                 a2 = surface_tension::add(particles, ctx.lists, gamma, c.rest_density, self.volume, h, par);
             }
             let dt = forces::cfl_dt(c.cfl, c.spacing, v2, a2, c.dt_min, c.dt_max);
             forces::kick(particles, dt, par);
+            if c.wall_viscosity > 0.0 && !self.boundary.is_empty() {
+                let k = self.kernel;
+                forces::wall_friction(particles, ctx.lists, &self.boundary, &k, c.wall_viscosity, dt, par);
+            }
             dt
         });
         if !dt.is_finite() {
