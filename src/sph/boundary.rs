@@ -19,6 +19,7 @@
 use super::grid::{Grid, OutsideGrid};
 use super::kernels::Kernel;
 use crate::par::Par;
+use std::collections::HashSet;
 
 /// Static boundary particles.
 #[derive(Default)]
@@ -59,9 +60,17 @@ impl Boundary {
     /// Add points that lie on the fluid's lattice (a frozen continuation of
     /// it, like [`add_tank`](Self::add_tank)'s walls, e.g. a solid obstacle
     /// sampled `⌈h/d⌉` layers deep): they take the fluid volume V, not
-    /// Akinci's sum. Normals are zero.
+    /// Akinci's sum. Normals are zero. A point already held as a lattice
+    /// point (the same coordinates, e.g. where two obstacles overlap) is
+    /// left out: a doubled site would count its volume twice.
     pub fn add_lattice_points(&mut self, points: &[[f32; 3]]) {
-        self.add(points, &vec![[0.0; 3]; points.len()], true);
+        let key = |p: [f32; 3]| p.map(f32::to_bits);
+        let mut seen: HashSet<[u32; 3]> = (0..self.len())
+            .filter(|&b| self.lattice[b])
+            .map(|b| key(self.position(b)))
+            .collect();
+        let fresh: Vec<[f32; 3]> = points.iter().copied().filter(|&p| seen.insert(key(p))).collect();
+        self.add(&fresh, &vec![[0.0; 3]; fresh.len()], true);
     }
 
     fn add(&mut self, points: &[[f32; 3]], normals: &[[f32; 3]], lattice: bool) {

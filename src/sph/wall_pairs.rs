@@ -18,7 +18,11 @@
 //!   Jacobi factor `α_b = −1 / Σ_f |g_fb|²` and the neighbour count.
 //!
 //! Samples off the lattice (Akinci volumes) are never active: they keep
-//! Akinci's one-sided term only.
+//! Akinci's one-sided term only. Nor is a lattice sample whose wall part is
+//! not that of a lattice continuation: one with an off-lattice sample in
+//! reach, or with a wall part above 1 (sites given twice). The fluid cannot
+//! meet such a constraint (a mesh cube resting on the lattice floor lost 970
+//! of its 972 fluid particles in 40 steps, `tests/sph_wall_pressure_edges.rs`).
 
 use super::boundary::Boundary;
 use super::kernels::Kernel;
@@ -29,6 +33,9 @@ use crate::par::Par;
 /// Smallest `(Σ_f |g_fb|²)^½` of a row, relative to `|g|` of a fluid
 /// particle one spacing away.
 const MIN_GRADIENT: f32 = 0.02;
+
+/// Largest fixed wall part of an eligible sample's density ratio.
+const MAX_WALL_RATIO: f32 = 1.0 + 1e-4;
 
 /// Slot of a wall sample that carries no pressure (while building).
 pub const NONE: u32 = u32::MAX;
@@ -316,14 +323,19 @@ impl WallPairs {
         let lattice = walls.lattice();
         let grid = walls.grid();
         for b in 0..nb {
-            let (mut sum, mut n) = (0.0f32, 0u32);
+            let (mut sum, mut n, mut mixed) = (0.0f32, 0u32, false);
             if let Some(g) = grid {
-                g.for_each_within(walls.position(b), k.radius(), |_, d2| {
+                g.for_each_within(walls.position(b), k.radius(), |j, d2| {
                     sum += k.w(d2.sqrt());
                     n += 1;
+                    mixed |= !lattice[j as usize];
                 });
             }
-            let eligible = lattice[b] && (vol[b] - volume).abs() <= 1e-6 * volume;
+            // the wall part must be that of a lattice continuation: no
+            // off-lattice sample in reach, and not above 1 (overlapping
+            // lattice sites), else the row cannot be met by the fluid
+            let eligible =
+                lattice[b] && (vol[b] - volume).abs() <= 1e-6 * volume && !mixed && volume * sum <= MAX_WALL_RATIO;
             self.rest.push(if eligible { volume * sum } else { -1.0 });
             self.wall_count.push(n);
         }
