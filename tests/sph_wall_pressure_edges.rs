@@ -11,7 +11,8 @@
 //! * an empty fluid, and fluid out of the walls' reach: no row, wall pressures 0, the same run as without;
 //! * walls of a mesh container only (no lattice sample): the same run as without, bit for bit;
 //! * control forces on top (a scene with a sphere control set): 1 and 2 threads agree bit for bit;
-//! * `sph.wall_pressure` with `pressure = "mueller"` is refused naming file and line.
+//! * `sph.wall_pressure` with `pressure = "mueller"`, and `output.checkpoint` in an SPH scene (it was read and
+//!   ignored), are refused naming file and line.
 
 use detailflow::geometry::TriMesh;
 use detailflow::par::Par;
@@ -286,4 +287,13 @@ fn wall_pressure_with_mueller_is_refused() {
         e.contains("m.toml:12: `sph.wall_pressure`") && e.contains("dfsph"),
         "{e}"
     );
+}
+
+/// `output.checkpoint` in an SPH scene is refused naming file and line (SPH runs cannot checkpoint or resume; it
+/// was read and ignored).
+#[test]
+fn checkpoint_key_is_refused_in_sph_scenes() {
+    let text = format!("{CONTROL_SCENE}[output]\ncheckpoint = 0.1\n");
+    let e = SphScene::parse(&text, Path::new("k.toml")).unwrap_err().to_string();
+    assert!(e.contains("k.toml:22: `output.checkpoint`") && e.contains("LBM"), "{e}");
 }

@@ -118,7 +118,7 @@
 //! line and what to use instead: `domain.resolution` (→ `sph.spacing`),
 //! `domain.faces` (→ `domain.walls`), `fluid.max_speed`, `fluid.dt` (→
 //! `sph.cfl`, `sph.dt_min`, `sph.dt_max`), `fluid.free_surface`, `fluid.les`,
-//! `[[inflow]]`, `[[outflow]]`, `output.tracers`; a pressure solver's key
+//! `[[inflow]]`, `[[outflow]]`, `output.tracers`, `output.checkpoint`; a pressure solver's key
 //! (`density_error`, `wall_pressure`, `sound_speed`, `stiffness`) is refused for another
 //! solver.
 

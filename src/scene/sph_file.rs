@@ -12,7 +12,8 @@
 //! LBM-only keys, refused here: `domain.resolution`, `domain.faces`,
 //! `fluid.max_speed`, `fluid.dt` (SPH steps adapt: `sph.dt_min`, `sph.dt_max`,
 //! `sph.cfl`), `fluid.free_surface`, `fluid.les`, `[[inflow]]`,
-//! `[[outflow]]`, `output.tracers`. The assembly is [`super::assemble_sph`].
+//! `[[outflow]]`, `output.tracers`, `output.checkpoint`. The assembly is
+//! [`super::assemble_sph`].
 
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -302,6 +303,13 @@ impl SphScene {
                 "output.tracers",
                 t.span(),
                 "SPH frames hold the particles themselves (positions, velocities, densities)",
+            ));
+        }
+        if let Some(c) = &f.output.checkpoint {
+            return Err(self.lbm_only(
+                "output.checkpoint",
+                c.span(),
+                "SPH runs start from the scene (no checkpoint frames, no `run --resume`)",
             ));
         }
         let pos = |s: &Spanned<f64>, key: &str, unit: &str| -> Result<(), SceneError> {
