@@ -99,6 +99,31 @@ pub fn fluid(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyho
     Ok(out)
 }
 
+/// One alternated block of `steps` steps of the full tank, then of the dam
+/// break (its stages timed into `timers`): `(full seconds, dam-break
+/// seconds, liquid cell updates)`.
+fn alternated_block(
+    full: &mut LbmSolver,
+    s: &mut LbmSolver,
+    steps: usize,
+    par: &Par,
+    timers: &mut StageTimers,
+) -> (f64, f64, u64) {
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        full.step(par);
+    }
+    let tf = t0.elapsed().as_secs_f64();
+    let (t1, mut u) = (Instant::now(), 0u64);
+    for _ in 0..steps {
+        u += s.fluid_cells() as u64;
+        timers.time(Stage::FreeSurface, || s.move_surface(par));
+        timers.time(Stage::StreamCollide, || s.stream_collide(par));
+        timers.time(Stage::Boundaries, || s.complete_boundaries(par));
+    }
+    (tf, t1.elapsed().as_secs_f64(), u)
+}
+
 /// `lbm_free_surface`: the 3D dam break on the free-surface LBM, MLUPS counted
 /// per liquid (fluid + interface) cell, beside the fluid-only MLUPS of the same
 /// tank completely full, measured in the same run.
@@ -157,19 +182,7 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
         let (mut full_secs, mut secs, mut updates) = (0.0f64, 0.0f64, 0u64);
         let mut ratios = Vec::with_capacity(rounds);
         for _ in 0..rounds {
-            let t0 = Instant::now();
-            for _ in 0..per_round {
-                full.step(&par);
-            }
-            let tf = t0.elapsed().as_secs_f64();
-            let (t1, mut u) = (Instant::now(), 0u64);
-            for _ in 0..per_round {
-                u += s.fluid_cells() as u64;
-                timers.time(Stage::FreeSurface, || s.move_surface(&par));
-                timers.time(Stage::StreamCollide, || s.stream_collide(&par));
-                timers.time(Stage::Boundaries, || s.complete_boundaries(&par));
-            }
-            let ts = t1.elapsed().as_secs_f64();
+            let (tf, ts, u) = alternated_block(&mut full, &mut s, per_round, &par, &mut timers);
             ratios.push((u as f64 / ts) / (full.fluid_cells() as f64 * per_round as f64 / tf));
             (full_secs, secs, updates) = (full_secs + tf, secs + ts, updates + u);
         }
@@ -198,17 +211,7 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
             while (s.time() as f32) < phase * t_scale {
                 s.step(&par);
             }
-            let t0 = Instant::now();
-            for _ in 0..per_round {
-                full.step(&par);
-            }
-            let tf = t0.elapsed().as_secs_f64();
-            let (t1, mut u) = (Instant::now(), 0u64);
-            for _ in 0..per_round {
-                u += s.fluid_cells() as u64;
-                s.step(&par);
-            }
-            let ts = t1.elapsed().as_secs_f64();
+            let (tf, ts, u) = alternated_block(&mut full, &mut s, per_round, &par, &mut StageTimers::default());
             let full_updates = full.fluid_cells() as u64 * per_round as u64;
             let ratio = full_rate(u, ts) / full_rate(full_updates, tf);
             let interface = s.free_surface().map_or(0, |f| f.interface_cells());
