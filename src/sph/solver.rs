@@ -5,7 +5,8 @@
 //! 2. **density** — densities and per-pair kernel gradients;
 //! 3. **pressure** (first part) — the solver's `before_forces` (DFSPH: α and
 //!    the divergence-free solve);
-//! 4. **forces** — gravity, viscosity, (when asked) wall friction and surface tension, the CFL time step, `v ← v + dt a`;
+//! 4. **forces** — gravity, viscosity and (when asked) surface tension, the CFL time step, `v ← v + dt a`,
+//!    then (when asked) the wall friction, implicitly;
 //! 5. **pressure** — the solver corrects `v` (constant density / state equation);
 //! 6. **forces** — XSPH when asked;
 //! 7. **integrate** — `x ← x + dt v`;
