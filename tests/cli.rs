@@ -424,3 +424,35 @@ fn run_names_the_control_raster() {
     );
     let _ = std::fs::remove_file(&path);
 }
+
+/// An SPH scene asking for wall pressures without walls on the particle lattice is cautioned that the
+/// option changes nothing; with its tank walls it is not.
+#[test]
+fn run_cautions_wall_pressure_without_lattice_walls() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/dam_break_sph.toml");
+    let base = std::fs::read_to_string(scene)
+        .unwrap()
+        .replacen("[sph]", "[sph]\nwall_pressure = true", 1);
+    for (walls, cautioned) in [(false, true), (true, false)] {
+        let text = if walls {
+            base.clone()
+        } else {
+            base.replacen("walls = \"closed\"", "walls = \"none\"", 1)
+        };
+        assert!(
+            walls || text.contains("walls = \"none\""),
+            "the scene's walls line moved"
+        );
+        let path = std::env::temp_dir().join(format!("detailflow-cli-wallp-{walls}-{}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let out = detailflow(&["run", path.to_str().unwrap(), "--until", "0.004", "--threads", "1"]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            stdout.contains("caution        sph.wall_pressure = true, but the scene has no walls"),
+            cautioned,
+            "{stdout}"
+        );
+        let _ = std::fs::remove_file(&path);
+    }
+}

@@ -137,6 +137,14 @@ fn drive<P: PressureSolver>(
         describe
     };
     println!("{describe}, {duration} s, {} thread(s)", par.thread_count());
+    if let Pressure::Dfsph(c) = scene.pressure() {
+        if c.wall_pressure && world.sph.boundary().lattice_samples() == 0 {
+            println!(
+                "caution        sph.wall_pressure = true, but the scene has no walls on the particle lattice (tank walls \
+                 or [[obstacle]] boxes): mesh walls keep Akinci's term, so the option changes nothing here"
+            );
+        }
+    }
     let mut frames = match &out {
         Some(dir) if fps > 0.0 => {
             let path = dir.join("run.dfd");

@@ -194,6 +194,13 @@ impl Boundary {
         );
     }
 
+    /// Samples on the fluid's lattice ([`Boundary::add_lattice_points`] and
+    /// [`Boundary::add_tank`]'s walls): the ones that can carry a pressure of
+    /// their own (`DfsphConfig::wall_pressure`).
+    pub fn lattice_samples(&self) -> usize {
+        self.lattice.iter().filter(|&&l| l).count()
+    }
+
     /// Per sample, the share of the wall viscosity it exerts; `None`: all of it.
     pub fn friction(&self) -> Option<&[f32]> {
         (!self.friction.is_empty()).then_some(&self.friction[..])
