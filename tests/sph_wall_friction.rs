@@ -45,27 +45,8 @@ fn slide(wall_viscosity: f32) -> Vec<f64> {
 /// columns whose start position (x at t = 0) lies in `columns`.
 fn slide_over(wall_viscosity: f32, share: Option<fn([f32; 3]) -> f32>, columns: std::ops::Range<f32>) -> Vec<f64> {
     let par = Par::threads(2).unwrap();
-    let (nx, nz) = (40.0 * D, 24.0 * D);
-    let mut walls = Boundary::new();
-    walls.add_lattice_points(&box_lattice(
-        [-10.0 * D, -2.0 * D, -6.0 * D],
-        [nx + 10.0 * D, 0.0, nz + 6.0 * D],
-        D,
-    ));
-    if let Some(share) = share {
-        walls.set_friction(share);
-    }
-    let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [nx + 0.1, 0.2, nz + 0.1]));
-    cfg.gravity = [0.0; 3];
-    cfg.viscosity = NU;
-    cfg.wall_viscosity = wall_viscosity;
     // explicit viscosity: dt well below d²/(8ν) = 1.6 ms
-    cfg.dt_max = 1e-3;
-    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), walls, &par).unwrap();
-    sph.add_fluid(&box_lattice([0.0; 3], [nx, LAYERS as f32 * D, nz], D), |_| {
-        [U, 0.0, 0.0]
-    })
-    .unwrap();
+    let mut sph = slab(NU, wall_viscosity, share, 1e-3, &par);
     while sph.time() < T_END {
         sph.step(&par).unwrap();
     }
@@ -85,6 +66,38 @@ fn slide_over(wall_viscosity: f32, share: Option<fn([f32; 3]) -> f32>, columns: 
         }
     }
     (0..LAYERS).map(|l| sum[l] / n[l].max(1) as f64).collect()
+}
+
+/// The slab of `LAYERS` × 40 × 24 particles at rest density sliding at `U` over a floor of lattice samples
+/// (friction shares `share`), no gravity, fluid viscosity `nu`, wall viscosity `wall_viscosity`.
+fn slab(
+    nu: f32,
+    wall_viscosity: f32,
+    share: Option<fn([f32; 3]) -> f32>,
+    dt_max: f32,
+    par: &Par,
+) -> SphSolver<CubicSpline, Dfsph> {
+    let (nx, nz) = (40.0 * D, 24.0 * D);
+    let mut walls = Boundary::new();
+    walls.add_lattice_points(&box_lattice(
+        [-10.0 * D, -2.0 * D, -6.0 * D],
+        [nx + 10.0 * D, 0.0, nz + 6.0 * D],
+        D,
+    ));
+    if let Some(share) = share {
+        walls.set_friction(share);
+    }
+    let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [nx + 0.1, 0.2, nz + 0.1]));
+    cfg.gravity = [0.0; 3];
+    cfg.viscosity = nu;
+    cfg.wall_viscosity = wall_viscosity;
+    cfg.dt_max = dt_max;
+    let mut sph = SphSolver::new(cfg, Dfsph::new(DfsphConfig::default()), walls, par).unwrap();
+    sph.add_fluid(&box_lattice([0.0; 3], [nx, LAYERS as f32 * D, nz], D), |_| {
+        [U, 0.0, 0.0]
+    })
+    .unwrap();
+    sph
 }
 
 /// `erf` to 1.5e-7 (Abramowitz & Stegun 7.1.26).
@@ -186,20 +199,7 @@ fn sph_volume(k: &CubicSpline) -> f32 {
 #[test]
 fn stiff_wall_viscosity_slows_and_never_reverses() {
     let par = Par::threads(2).unwrap();
-    let mut walls = Boundary::new();
-    walls.add_lattice_points(&box_lattice(
-        [-10.0 * D, -2.0 * D, -6.0 * D],
-        [50.0 * D, 0.0, 30.0 * D],
-        D,
-    ));
-    let mut cfg = SphConfig::water(D, ([-0.1, -0.05, -0.1], [0.3, 0.2, 0.3]));
-    cfg.gravity = [0.0; 3];
-    cfg.wall_viscosity = 1.0;
-    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), walls, &par).unwrap();
-    sph.add_fluid(&box_lattice([0.0; 3], [40.0 * D, 12.0 * D, 24.0 * D], D), |_| {
-        [U, 0.0, 0.0]
-    })
-    .unwrap();
+    let mut sph = slab(0.0, 1.0, None, 5e-3, &par);
     while sph.time() < 0.02 {
         sph.step(&par).expect("a stiff wall viscosity must not stop the run");
     }
