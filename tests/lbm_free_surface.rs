@@ -36,10 +36,11 @@ fn martin_moyce(a_inch: &str) -> Vec<(f32, f32)> {
 
 /// Dam break: column a × 2a released in a tank 6a × 3a (walls all round),
 /// a = 20 cells, g chosen so that √(2g·2a) = 0.1 (lattice), BGK τ = 0.51 with
-/// Smagorinsky LES. The surge front (furthest column holding at least half a
-/// cell of liquid) is compared with Martin & Moyce's a = 2.25 in series for
-/// T = t·√(2g/a) in [0.5, 3.0]: within ±10 % (measured: +6.8 % and +8.5 % at
-/// T = 0.83 and 1.22, +2.5 % and +0.2 % at T = 2.0 and 2.55; the early lead is
+/// Smagorinsky LES. The surge front (where the column thickness, linear between
+/// column centres, falls to half a cell: `metrics::column_front`) is compared
+/// with Martin & Moyce's a = 2.25 in series for T = t·√(2g/a) in [0.5, 3.0]:
+/// within ±10 % (measured: +7.1 % and +7.0 % at T = 0.83 and 1.22, +3.1 % and
+/// +0.5 % at T = 2.0 and 2.55; the early lead is
 /// the usual one of an instantaneous release without wall friction). The liquid mass changes by less than 0.1 %.
 #[test]
 fn dam_break_front_follows_martin_and_moyce() {
@@ -61,10 +62,7 @@ fn dam_break_front_follows_martin_and_moyce() {
     let mut worst_mass = 0.0f64;
     for t in 1..=(3.05 * t_scale) as usize {
         s.step(&par);
-        let front = (0..nx)
-            .filter(|&x| column(&s, x, ny) >= 0.5)
-            .max()
-            .map_or(0.0, |x| x as f32 + 1.0);
+        let front = detailflow::metrics::column_front(nx, 0.0, 1.0, 0.5, |x| column(&s, x, ny) as f64) as f32;
         record.push((t as f32 / t_scale, front / a as f32));
         if t % 50 == 0 {
             assert!(s.first_non_finite().is_none(), "non-finite state at step {t}");

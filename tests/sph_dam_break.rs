@@ -8,13 +8,15 @@
 //!   term of second order in dt: at dt ≤ 2 ms the same run reaches 0.11 % actual for 0.05 % predicted);
 //!   at dt ≤ 2 ms the predicted error stays within the 0.05 % tolerance at every step (no solve runs out of
 //!   iterations).
-//! * `front_follows_martin_moyce` (ignored: a known miss, see its note): front position Z = x/a within ±10 % of
-//!   Martin & Moyce 1952 (`data/martin_moyce_1952.csv`, the a = 2.25 in series) at every tabulated T in
-//!   [0.5, 3.0], the simulated front interpolated linearly between steps. The front is measured as the LBM
-//!   dam break measures it (`sph::surge_front`): the far edge of the furthest column one spacing wide holding at
-//!   least half a spacing of liquid, so a lone particle ahead of the surge does not count.
-//! * `front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number` (ignored: a known miss by
-//!   0.2 %, see its note): the same at the LBM dam break's Reynolds number with its no-slip floor and end walls.
+//! * `front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number`: front position Z = x/a
+//!   within ±10 % of Martin & Moyce 1952 (`data/martin_moyce_1952.csv`, the a = 2.25 in series) at every
+//!   tabulated T in [0.5, 3.0], the simulated front interpolated linearly between steps, at the LBM dam
+//!   break's Reynolds number with its no-slip floor and end walls. The front is measured as the LBM dam break
+//!   measures it (`sph::surge_front`, `metrics::column_front`): where the thickness of columns one spacing
+//!   wide, linear between column centres, falls to half a spacing, so a lone particle ahead of the surge does
+//!   not count.
+//! * `front_follows_martin_moyce` (ignored: a known miss, see its note): the same, inviscid with free-slip
+//!   walls.
 
 use detailflow::par::Par;
 use detailflow::sph::{
@@ -116,22 +118,23 @@ fn density_holds() {
 }
 
 #[test]
-#[ignore = "known miss: the front leads Martin & Moyce (a = 2.25 in series) by 13-18 % at d = a/16 and by \
-            13-17 % at d = a/28 (column-fill front; the rightmost particle gives the same within 1 %, so the surge \
-            carries no spray that the definition could exclude), converged in resolution; the run is inviscid with \
-            free-slip walls and no gate, the experiment had a lifted gate, floor friction and Re ~ 9e4"]
+#[ignore = "known miss: inviscid with free-slip walls the front leads Martin & Moyce (a = 2.25 in series) by \
+            +14.0, +16.1, +13.2, +11.6 % at T = 0.83, 1.22, 2.00, 2.55 (d = a/16; the rightmost particle gives the \
+            same within 1 %, so the surge carries no spray that the definition could exclude); the experiment had a \
+            lifted gate, floor friction and Re ~ 9e4"]
 fn front_follows_martin_moyce() {
     front_within(&dam_break(2e-3, 5e-4, None), 0.10);
 }
 
 /// The same slab at the LBM dam break's Reynolds number, `√(g a) a / ν` = 300 (`tests/lbm_free_surface.rs`:
 /// τ = 0.51, a = 20 cells, before its Smagorinsky viscosity), with the LBM's no-slip floor and end walls
-/// (`SphConfig::wall_viscosity`; the side walls stay free-slip, as the LBM's periodic z): the floor's
-/// friction takes the worst point from +17 % to +10 %, and the LBM test reads +6.8, +8.5, +2.5, +0.2 %.
+/// (`SphConfig::wall_viscosity`; the side walls stay free-slip, as the LBM's periodic z). Measured at d = a/16:
+/// +7.8, +8.1, +4.4, +0.9 % at T = 0.83, 1.22, 2.00, 2.55 (the LBM test: +7.1, +7.0, +3.1, +0.5 %). The margin is
+/// thin and the comparison is not converged: at d = a/28 (a local edit) +8.9, +10.4, +5.8, +2.2 %; and it holds
+/// at this Reynolds number only, not at the experiment's (~9e4): at Re 1000 +14.5 % and at Re 3000 +14.8 % at
+/// T = 1.22 (d = a/16). The fluid's ν is the one asked for (the solver corrects the viscosity term's lattice
+/// factor, `SphSolver::viscosity_factor`).
 #[test]
-#[ignore = "known miss by a hair: +7.8, +10.2, +6.3, +4.3 % at T = 0.83, 1.22, 2.00, 2.55 (d = a/16), +8.6, +11.5, \
-            +6.4, +4.9 % at d = a/28; at ν = 1e-3 (Re 100) +6.3, +6.0, +1.7, -0.7 %: the viscosity is not tuned to \
-            pass. The fluid's viscosity term diffuses at about 0.73 ν on this lattice (tests/sph_wall_friction.rs)"]
 fn front_follows_martin_moyce_with_a_no_slip_floor_at_the_lbm_reynolds_number() {
     let nu = (G * A).sqrt() * A / 300.0;
     front_within(&dam_break(2e-3, 5e-4, Some(nu)), 0.10);

@@ -6,15 +6,14 @@
 //!
 //! * `no_slip_floor_grows_the_stokes_boundary_layer`: with ν_b = ν, at t = 0.1 s (δ = 2 √(ν t) ≈ 5.7
 //!   spacings), the layer-mean velocity of the slab's middle (16 × 12 of its 40 × 24 columns) is within
-//!   0.10 U of the profile in every layer (measured: +0.018 U in the first layer, +0.080 U at worst, in the
-//!   fifth), and the floor does not slip: the ν that the first layer's velocity fits is within 15 % of the
-//!   median fit of the six layers above it (measured 0.714 ν against a median of 0.721 ν, fits 0.70–0.77 ν;
-//!   with the walls' term at `v_ib = v_i` instead of the mirrored `2 v_i`, 0.22 ν against 0.46–0.62 ν). The
-//!   0.078 U is the fluid's own viscosity term: Monaghan's form with the factor 2(d + 2), exact for the
-//!   continuous kernel, gives `α ν ∇²v` on the rest lattice, `α` = `viscosity_lattice_factor` ≈ 0.70 for
-//!   the cubic spline at h = 2 spacings; each of the seven lowest layers fits within 15 % of `α ν`
-//!   (measured 1.00–1.10 α). Dividing ν by `α` brought every layer within 0.016 U of Stokes' profile (fits
-//!   1.01–1.10 ν); it is not done yet (see `viscosity_lattice_factor`).
+//!   0.03 U of the profile in every layer (measured: −0.0003 U in the first layer, −0.014 U at worst, in the
+//!   third), every one of the seven lowest layers fits a viscosity within 10 % of ν (measured 1.00–1.09 ν),
+//!   and the floor does not slip: the ν that the first layer's velocity fits is within 15 % of the median fit
+//!   of the six layers above it (measured 1.007 ν against 1.04 ν; with the walls' term at `v_ib = v_i`
+//!   instead of the mirrored `2 v_i`, before the correction below, 0.22 ν against 0.46–0.62 ν). Monaghan's term
+//!   with the factor 2(d + 2), exact for the continuous kernel, gives `α ν ∇²v` on the rest lattice, `α` =
+//!   `viscosity_lattice_factor` ≈ 0.70 for the cubic spline at h = 2 spacings; the solver divides ν and ν_b
+//!   by `α` (without it the layers fitted 0.70–0.77 ν and the worst was 0.080 U off).
 //! * `free_slip_floor_leaves_the_slab_sliding`: with ν_b = 0 (the default) every layer keeps at least
 //!   0.98 U: the fluid's own viscosity does not act against the floor.
 //! * `stiff_wall_viscosity_slows_and_never_reverses`: ν_b = 1 m²/s, the largest a scene accepts (ν_b dt/d² =
@@ -139,16 +138,13 @@ fn no_slip_floor_grows_the_stokes_boundary_layer() {
             fits.push(fit);
         }
     }
-    assert!(worst <= 0.10, "boundary layer off Stokes' profile by {worst} U");
-    // the lattice factor of the viscosity term: the layers diffuse at about α ν
+    assert!(worst <= 0.03, "boundary layer off Stokes' profile by {worst} U");
+    // the solver divides ν by the lattice factor α, so each layer diffuses at ν
     let k = CubicSpline::with_radius(2.0 * D);
     let alpha = viscosity_lattice_factor(&k, D, sph_volume(&k)) as f64;
     println!("lattice factor α = {alpha:.3}");
     for (l, f) in fits.iter().enumerate() {
-        assert!(
-            (f / alpha - 1.0).abs() <= 0.15,
-            "layer {l} diffuses at {f} ν, α = {alpha}"
-        );
+        assert!((f - 1.0).abs() <= 0.10, "layer {l} diffuses at {f} ν (α = {alpha})");
     }
     // no slip: the layer next to the floor fits the same ν as the layers above it
     let mut outer = fits[1..].to_vec();
@@ -175,8 +171,8 @@ fn free_slip_floor_leaves_the_slab_sliding() {
 
 /// Friction shares follow the samples through the solver's reordering: a floor free-slip where x < 20
 /// spacings and no-slip beyond leaves the first layer, 8–16 spacings either side of the change, sliding
-/// over the first half (≥ 0.85 U; measured 0.92 U: the slowed fluid ahead holds it back through the
-/// pressure and the fluid's viscosity) and nearly stopped over the second (≤ 0.2 U; measured 0.12 U, as in
+/// over the first half (≥ 0.85 U; measured 0.90 U: the slowed fluid ahead holds it back through the
+/// pressure and the fluid's viscosity) and nearly stopped over the second (≤ 0.2 U; measured 0.10 U, as in
 /// the middle of a floor no-slip everywhere). Shares left in the samples' first order would mix both halves.
 #[test]
 fn friction_shares_make_part_of_a_floor_free_slip() {

@@ -3,12 +3,11 @@
 //! T = t √(2g/a) in [0.5, 3.0], the simulated front interpolated linearly between steps.
 //!
 //! * LBM (the set-up of `tests/lbm_free_surface.rs`): 2D slab 6a × 3a × 1 cells, walls all round, g = 0.0025/a
-//!   (lattice, so √(2g·2a) = 0.1), τ = 0.51 with Smagorinsky C_s = 0.1; front: the furthest column holding at
-//!   least half a cell of liquid, plus one cell.
+//!   (lattice, so √(2g·2a) = 0.1), τ = 0.51 with Smagorinsky C_s = 0.1; front: where the liquid column
+//!   thickness, linear between column centres, falls to half a cell (`metrics::column_front`).
 //! * SPH (the set-up of `tests/sph_dam_break.rs`): a = 0.1 m, quasi-2D slab four particles deep between
-//!   frictionless walls, tank 5a × 2.5a, DFSPH (tolerance 0.05 %), cubic spline; front: the far edge of the
-//!   furthest column d wide holding at least d/2 of liquid (`sph::surge_front`, the LBM criterion with the spacing
-//!   for the cell). `dt_max = 0.32 s/m · d` (2 ms at d = a/16) and CFL 0.4, both times the dt factor.
+//!   frictionless walls, tank 5a × 2.5a, DFSPH (tolerance 0.05 %), cubic spline; front: where the thickness of
+//!   columns d wide falls to d/2 (`sph::surge_front`, the LBM criterion with the spacing for the cell). `dt_max = 0.32 s/m · d` (2 ms at d = a/16) and CFL 0.4, both times the dt factor.
 
 use super::{Case, Measured, Spec};
 use crate::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
@@ -21,10 +20,10 @@ pub const METRIC: &str = "max |Z / Z_Martin&Moyce − 1| over the tabulated T in
 
 /// For `accuracy.md`.
 pub const DESCRIPTION: &str = "Column a × 2a released at rest. LBM: 2D slab 6a × 3a × 1 cells, walls all round, \
-g = 0.0025/a (lattice), τ = 0.51 with Smagorinsky C_s = 0.1, front = furthest column holding at least half a cell \
-of liquid, plus one cell. SPH: a = 0.1 m, slab four particles deep between frictionless walls, tank 5a × 2.5a, \
-DFSPH (tolerance 0.05 %), cubic spline, front = far edge of the furthest column d wide holding at least d/2 of \
-liquid (the LBM criterion with the spacing for the cell), dt_max = 0.32 s/m · d and CFL 0.4, both times the dt \
+g = 0.0025/a (lattice), τ = 0.51 with Smagorinsky C_s = 0.1, front = where the liquid column thickness, linear \
+between column centres, falls to half a cell. SPH: a = 0.1 m, slab four particles deep between frictionless walls, tank 5a × 2.5a, \
+DFSPH (tolerance 0.05 %), cubic spline, front = where the thickness of columns d wide falls to \
+d/2 (the LBM criterion with the spacing for the cell), dt_max = 0.32 s/m · d and CFL 0.4, both times the dt \
 factor. Error: the largest relative difference of Z from Martin & Moyce 1952 (a = 2.25 in series) at \
 their tabulated T in [0.5, 3.0]; `rms_err`: the RMS of the same differences. Neither model has a gate or floor \
 friction, so the error against the experiment does not vanish with resolution: read the order column as a trend, \
@@ -151,10 +150,8 @@ fn lbm(a: usize, par: &Par) -> anyhow::Result<Record> {
     let steps = (3.05 * t_scale).ceil() as u64;
     for t in 1..=steps {
         s.step(par);
-        let front = (0..nx)
-            .filter(|&x| (0..ny).map(|y| s.fill(x, y, 0)).sum::<f32>() >= 0.5)
-            .max()
-            .map_or(0.0, |x| x as f64 + 1.0);
+        let thick = |x: usize| (0..ny).map(|y| s.fill(x, y, 0)).sum::<f32>() as f64;
+        let front = crate::metrics::column_front(nx, 0.0, 1.0, 0.5, thick);
         record.push((t as f64 / t_scale, front / a as f64));
         if (t % 200 == 0 || t == steps) && s.first_non_finite().is_some() {
             return Ok(Record {

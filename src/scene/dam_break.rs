@@ -106,15 +106,14 @@ impl DamBreak {
         Ok(self.units()?.steps_for(self.duration))
     }
 
-    /// Surge front Z = x/a: the furthest column (mid-depth) holding at least
-    /// half a cell of liquid.
+    /// Surge front Z = x/a: where the liquid column thickness (in cells, at
+    /// mid-depth), linear between column centres, falls to half a cell
+    /// ([`crate::metrics::column_front`]).
     pub fn front(&self, s: &LbmSolver) -> f64 {
         let [nx, ny, nz] = s.dims().size();
         let z = nz / 2;
-        let front = (0..nx)
-            .filter(|&x| (0..ny).map(|y| s.fill(x, y, z)).sum::<f32>() >= 0.5)
-            .max();
-        front.map_or(0.0, |x| (x + 1) as f64 / self.resolution as f64)
+        let thick = |x: usize| (0..ny).map(|y| s.fill(x, y, z)).sum::<f32>() as f64;
+        crate::metrics::column_front(nx, 0.0, 1.0, 0.5, thick) / self.resolution as f64
     }
 
     /// Dimensionless time T = t √(2g/a).

@@ -4,11 +4,14 @@
 //!   in the form SPlisHSPlasH calls "standard" (Müller 2003 §4.2 uses the
 //!   Laplacian of its viscosity kernel instead; this form conserves linear
 //!   and angular momentum with the kernel gradient we already store):
-//!   `a_i = 2(d + 2) ν Σ_j V (v_ij · x_ij)/(|x_ij|² + 0.01 h²) ∇W_ij`.
+//!   `a_i = 2(d + 2) (ν/α) Σ_j V (v_ij · x_ij)/(|x_ij|² + 0.01 h²) ∇W_ij`,
+//!   where `α` ([`viscosity_lattice_factor`], ≈ 0.70 for the cubic spline at
+//!   h = 2d) corrects the factor 2(d + 2), exact only for the continuous
+//!   kernel, to the particles' rest lattice.
 //!   Walls are free-slip unless `ν_b > 0` (below).
 //! * No-slip walls, when `ν_b > 0` ([`wall_friction`], taken implicitly after
 //!   the kick): the same term against the static boundary samples,
-//!   `a_i += 2(d + 2) ν_b Σ_b V_b (v_ib · x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib`
+//!   `a_i += 2(d + 2) (ν_b/α) Σ_b V_b (v_ib · x_ib)/(|x_ib|² + 0.01 h²) ∇W_ib`
 //!   with the samples moving at the mirrored velocity `2 v_w − v_i` of Adami
 //!   et al. 2012's no-slip condition, so `v_ib = 2 v_i` for walls at rest.
 //!   It removes momentum along a wall and slows the flow next to it in a
@@ -33,11 +36,10 @@ use crate::par::Par;
 /// `g = ∇W/r` (the odd part of `v_i − v_j` cancels on the lattice). The
 /// factor 2(d + 2) makes `α = 1` for the continuous kernel; the sum over
 /// the lattice falls short: `α` ≈ 0.70 for the cubic spline at h = 2d, and
-/// the fluid diffuses momentum at about `α ν` (`tests/sph_wall_friction.rs`,
-/// Stokes' first problem). Not corrected: dividing ν by `α` matched Stokes'
-/// layer within 0.016 U but moved the settled tank of
-/// `tests/sph_hydrostatic.rs` (whose 2 % checks sit close to their bounds)
-/// past them, so the correction waits for that test to be made robust.
+/// the fluid would diffuse momentum at about `α ν` (`tests/sph_wall_friction.rs`,
+/// Stokes' first problem). The solver therefore divides `ν` and `ν_b` by `α`
+/// ([`super::SphSolver::viscosity_factor`]), so the fluid diffuses at the `ν`
+/// the scene asks for.
 pub fn viscosity_lattice_factor<K: Kernel>(k: &K, spacing: f32, volume: f32) -> f32 {
     let h = k.radius();
     let eps = (0.01 * h * h) as f64;

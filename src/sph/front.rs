@@ -1,17 +1,15 @@
 //! The surge front of a liquid spreading along +x, measured the way the
-//! lattice solver's dam break measures it (`scene::dam_break::DamBreak::front`):
-//! the far edge of the furthest column that holds at least half a resolution
-//! length of liquid.
+//! lattice solver's dam break measures it ([`crate::metrics::column_front`]:
+//! where the liquid's thickness along the floor, linear between column
+//! centres, falls to half a resolution length).
 //!
 //! Columns are `width` wide along x, counted from `x0`, and span the whole
 //! height and the slab's `depth` (z). A column's liquid thickness is the
-//! volume of the particles in it, `n V`, over its floor area `width · depth`;
-//! the front is `x0 + (k + 1) width` for the furthest column `k` whose
-//! thickness is at least `width / 2`. With `width` the particle spacing this
-//! is the lattice criterion (a column one cell wide holding half a cell of
-//! liquid) with the spacing for the cell: a lone particle ahead of the front
-//! (`V / (width · depth)` thick) does not count, a film half a spacing thick
-//! does.
+//! volume of the particles in it, `n V`, over its floor area `width · depth`.
+//! With `width` the particle spacing this is the lattice criterion (a column
+//! one cell wide holding half a cell of liquid) with the spacing for the
+//! cell: a lone particle ahead of the front (`V / (width · depth)` thick)
+//! does not count, a film half a spacing thick does.
 
 /// Surge front (m) of the particles at x positions `xs`, each of volume
 /// `volume`; `bins` is scratch space, reused between calls (no allocation
@@ -28,11 +26,10 @@ pub fn surge_front(xs: &[f32], volume: f32, x0: f32, width: f32, depth: f32, bin
             bins[(k as usize).min(n - 1)] += 1;
         }
     }
-    // n V / (width · depth) ≥ width / 2
-    let need = 0.5 * width * width * depth / volume;
-    bins.iter()
-        .rposition(|&c| c as f32 >= need)
-        .map_or(x0, |k| x0 + (k + 1) as f32 * width)
+    // thickness n V / (width · depth), against width / 2
+    let per = (volume / (width * depth)) as f64;
+    let f = crate::metrics::column_front(n, x0 as f64, width as f64, 0.5 * width as f64, |k| bins[k] as f64 * per);
+    f as f32
 }
 
 #[cfg(test)]
@@ -62,11 +59,12 @@ mod tests {
         xs.push(20.5 * d);
         let mut bins = Vec::new();
         let f = surge_front(&xs, v, 0.0, d, depth, &mut bins);
-        assert!((f - 13.0 * d).abs() < 1e-6, "front {f}");
-        // two particles in column 13 make it half a spacing thick
+        // column 12 is d thick, column 13 d/4: d/2 is crossed two thirds of the way from centre 12 to 13
+        assert!((f - (12.5 + 2.0 / 3.0) * d).abs() < 1e-6, "front {f}");
+        // two particles in column 13 make it half a spacing thick, column 14 holds none: the front is at its centre
         xs.push(13.2 * d);
         let f = surge_front(&xs, v, 0.0, d, depth, &mut bins);
-        assert!((f - 14.0 * d).abs() < 1e-6, "front {f}");
+        assert!((f - 13.5 * d).abs() < 1e-6, "front {f}");
         assert_eq!(surge_front(&[], v, 0.0, d, depth, &mut bins), 0.0);
     }
 }

@@ -225,6 +225,10 @@ pub struct SphSolver<K: Kernel, P: PressureSolver> {
     /// Fluid–wall pairs both ways (built only when the solver asks).
     walls: WallPairs,
     volume: f32,
+    /// `α` of [`forces::viscosity_lattice_factor`] (1 when no viscosity
+    /// acts): the viscosity terms take `ν / α` so that the fluid diffuses
+    /// momentum at the `ν` the scene asks for.
+    viscosity_factor: f32,
     steps: u64,
     time: f64,
     dt: f32,
@@ -242,6 +246,19 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         config.validate()?;
         let kernel = K::with_radius(config.radius());
         let volume = lattice_volume(&kernel, config.spacing);
+        let viscosity_factor = if config.viscosity > 0.0 || config.wall_viscosity > 0.0 {
+            let a = forces::viscosity_lattice_factor(&kernel, config.spacing, volume);
+            if !(a.is_finite() && a > 0.0) {
+                return Err(SphError::Config(format!(
+                    "the viscosity term has no diffusion on the rest lattice of this kernel at radius factor {} \
+                     (lattice factor {a}); choose a larger sph.radius_factor",
+                    config.radius_factor
+                )));
+            }
+            a
+        } else {
+            1.0
+        };
         let (lo, hi) = config.domain;
         // the fluid grid's edge keeps its margin over the boundary's box too,
         // so the boundary grid can share its cells
@@ -270,6 +287,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         }
         Ok(Self {
             volume,
+            viscosity_factor,
             grid,
             particles: Particles::new(1024, &attrs),
             lists: NeighbourLists::default(),
@@ -336,6 +354,14 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
     pub fn lists(&self) -> &NeighbourLists {
         &self.lists
     }
+    /// The lattice factor `α` the viscosity terms are divided by
+    /// ([`forces::viscosity_lattice_factor`]; 1 when the scene has no
+    /// viscosity): Monaghan's term gives `α ν ∇²v` on the particles' rest
+    /// lattice, so `ν / α` makes the fluid diffuse at `ν`.
+    pub fn viscosity_factor(&self) -> f32 {
+        self.viscosity_factor
+    }
+
     /// Fluid particle volume V (m³); mass = ρ0 V.
     pub fn volume(&self) -> f32 {
         self.volume
@@ -463,7 +489,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                 particles,
                 ctx.lists,
                 c.gravity,
-                c.viscosity,
+                c.viscosity / self.viscosity_factor,
                 self.volume,
                 c.radius(),
                 par,
@@ -476,7 +502,8 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
             forces::kick(particles, dt, par);
             if c.wall_viscosity > 0.0 && !self.boundary.is_empty() {
                 let k = self.kernel;
-                forces::wall_friction(particles, ctx.lists, &self.boundary, &k, c.wall_viscosity, dt, par);
+                let nu_b = c.wall_viscosity / self.viscosity_factor;
+                forces::wall_friction(particles, ctx.lists, &self.boundary, &k, nu_b, dt, par);
             }
             dt
         });
