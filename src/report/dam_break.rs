@@ -27,11 +27,13 @@ d/2 (the LBM criterion with the spacing for the cell), dt_max = 0.32 s/m · d an
 factor. Error: the largest relative difference of Z from Martin & Moyce 1952 (a = 2.25 in series) at \
 their tabulated T in [0.5, 3.0]; `rms_err`: the RMS of the same differences. Neither model has a gate or floor \
 friction, so the error against the experiment does not vanish with resolution: read the order column as a trend, \
-not as an asymptotic order. Only the LBM BGK+LES and SPH DFSPH variants are run (the LBM TRT+LES and the \
-state-equation SPH solvers are left out to keep the report short).";
+not as an asymptotic order. `SPH DFSPH no-slip Re 300`: the same slab at the LBM's Reynolds number \
+√(g a) a / ν = 300 (ν for the fluid and, through `wall_viscosity`, a no-slip floor and end walls; the side walls stay \
+free-slip as the LBM's periodic z), as `tests/sph_dam_break.rs` asserts at a/d = 16. Only these variants are run \
+(the LBM TRT+LES and the state-equation SPH solvers are left out to keep the report short).";
 
 /// Solver variants.
-pub const VARIANTS: [&str; 2] = ["LBM BGK+LES", "SPH DFSPH"];
+pub const VARIANTS: [&str; 3] = ["LBM BGK+LES", "SPH DFSPH", "SPH DFSPH no-slip Re 300"];
 
 /// Martin & Moyce's column, in inches.
 const A_INCH: f64 = 2.25;
@@ -42,16 +44,18 @@ pub fn ladder(quick: bool) -> Vec<Spec> {
     let mut out;
     if quick {
         out = Spec::grid(Case::DamBreak, &VARIANTS[..1], &[10, 20, 40]);
-        out.extend(Spec::grid_with_dt(Case::DamBreak, &VARIANTS[1..], &[8, 16], 8, &[0.5]));
+        out.extend(Spec::grid_with_dt(Case::DamBreak, &VARIANTS[1..2], &[8, 16], 8, &[0.5]));
+        out.extend(Spec::grid(Case::DamBreak, &VARIANTS[2..], &[8, 16]));
     } else {
         out = Spec::grid(Case::DamBreak, &VARIANTS[..1], &[10, 20, 40, 80]);
         out.extend(Spec::grid_with_dt(
             Case::DamBreak,
-            &VARIANTS[1..],
+            &VARIANTS[1..2],
             &[8, 16, 32],
             16,
             &[0.5, 0.25],
         ));
+        out.extend(Spec::grid(Case::DamBreak, &VARIANTS[2..], &[8, 16, 32]));
     }
     out
 }
@@ -67,12 +71,12 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
     }
     let run = match spec.variant {
         "LBM BGK+LES" => lbm(spec.resolution, par)?,
-        "SPH DFSPH" => {
+        "SPH DFSPH" | "SPH DFSPH no-slip Re 300" => {
             let f = spec.dt_factor as f32;
             if !(f > 0.0 && f <= 1.0) {
                 anyhow::bail!("dam_break: time-step factor {f} must lie in (0, 1]");
             }
-            sph(spec.resolution, f, par)?
+            sph(spec.resolution, f, spec.variant != "SPH DFSPH", par)?
         }
         v => anyhow::bail!("dam_break: unknown variant `{v}`; known: {}", VARIANTS.join(", ")),
     };
@@ -170,8 +174,8 @@ fn lbm(a: usize, par: &Par) -> anyhow::Result<Record> {
     })
 }
 
-/// The DFSPH slab.
-fn sph(res: usize, f: f32, par: &Par) -> anyhow::Result<Record> {
+/// The DFSPH slab; `no_slip`: at `√(g a) a / ν` = 300 with a no-slip floor and end walls (side walls free-slip).
+fn sph(res: usize, f: f32, no_slip: bool, par: &Par) -> anyhow::Result<Record> {
     const A: f32 = 0.1;
     const G: f32 = 9.81;
     let d = A / res as f32;
@@ -180,6 +184,12 @@ fn sph(res: usize, f: f32, par: &Par) -> anyhow::Result<Record> {
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], tank, d, 2, false);
     let mut cfg = SphConfig::water(d, ([-0.1; 3], [tank[0] + 0.1, tank[1] + 0.1, depth + 0.1]));
+    if no_slip {
+        walls.set_friction(|p| if p[2] < 0.0 || p[2] > depth { 0.0 } else { 1.0 });
+        let nu = (G * A).sqrt() * A / 300.0;
+        cfg.viscosity = nu;
+        cfg.wall_viscosity = nu;
+    }
     cfg.dt_max = f * 0.32 * d;
     cfg.dt_min = cfg.dt_min.min(cfg.dt_max);
     cfg.cfl *= f;
