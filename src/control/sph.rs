@@ -490,16 +490,19 @@ impl SphControl {
         self.keys.clear();
         self.tile_start.clear();
         self.tile_start.resize(4 * ntiles * per_tile + 1, 0);
+        // The bucket of a coordinate `f` (in cells) is `⌊f⌋` clamped to `[0, n − 1]`: for `f ≥ 0` the
+        // cast truncates to `⌊f⌋`, and `f < 0` (NaN too) gives 0, so no `floor` is needed (outside the
+        // SIMD kernels it is a library call).
         let clamp = |f: f32, n: usize| if f >= 0.0 { f.min((n - 1) as f32) as usize } else { 0 };
         for i in 0..set.len() {
             let c = [set.x[i], set.y[i], set.z[i]];
-            let t = [1, 2].map(|a| clamp(((c[a] - lo[a]) / tile).floor(), nt[a - 1]));
+            let t = [1, 2].map(|a| clamp((c[a] - lo[a]) / tile, nt[a - 1]));
             let colour = (t[0] & 1) + 2 * (t[1] & 1);
             let tile_key = colour * ntiles + t[0] + nt[0] * t[1];
-            let bx = clamp(((c[0] - lo[0]) / brick).floor(), nb[0]);
+            let bx = clamp((c[0] - lo[0]) / brick, nb[0]);
             let b = [1, 2].map(|a| {
                 let origin = lo[a] + t[a - 1] as f32 * tile;
-                clamp(((c[a] - origin) / brick).floor(), nb[a])
+                clamp((c[a] - origin) / brick, nb[a])
             });
             let key = tile_key * per_tile + bx + nb[0] * (b[0] + nb[1] * b[1]);
             self.keys.push(key as u32);
