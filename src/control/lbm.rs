@@ -77,22 +77,8 @@ pub use checkpoint::HeldState;
 
 const NONE: u32 = u32::MAX;
 
-/// Run `f` compiled for AVX2 + FMA when the machine has them (pulp's V3
-/// level), else as it is; `f` gets the V3 token when there is one. The
-/// 8-lane loops of the row kernels inlined into it then become single
-/// 256-bit operations instead of pairs of SSE2 ones, and the explicit vector
-/// bodies ([`super::raster::gather_block_v3`]) can run. (AVX-512 brings
-/// nothing to 8-lane rows.)
-#[inline(always)]
-fn avx2<R>(f: impl FnOnce(Option<pulp::x86::V3>) -> R) -> R {
-    match pulp::x86::V3::try_new() {
-        Some(v3) => v3.vectorize(
-            #[inline(always)]
-            move || f(Some(v3)),
-        ),
-        None => f(None),
-    }
-}
+use super::raster::avx2;
+
 /// Samples per reached block ([`super::raster::sample_at`]).
 const SLOT: usize = SAMPLE_PLANES * BLOCK_CELLS;
 

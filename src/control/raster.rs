@@ -25,6 +25,23 @@ mod avx2;
 pub mod nodes;
 pub use avx2::{attraction_row_v3, exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
 
+/// Run `f` compiled for AVX2 + FMA when the machine has them (pulp's V3
+/// level), else as it is; `f` gets the V3 token when there is one. The
+/// 8-lane loops of the row kernels inlined into it then become single
+/// 256-bit operations instead of pairs of SSE2 ones, and the explicit vector
+/// bodies ([`gather_block_v3`]) can run. (AVX-512 brings nothing to 8-lane
+/// rows.) Used by the lattice raster and the particles' combine pass.
+#[inline(always)]
+pub fn avx2<R>(f: impl FnOnce(Option<pulp::x86::V3>) -> R) -> R {
+    match pulp::x86::V3::try_new() {
+        Some(v3) => v3.vectorize(
+            #[inline(always)]
+            move || f(Some(v3)),
+        ),
+        None => f(None),
+    }
+}
+
 /// Block edge in cells.
 pub const BLOCK: usize = 8;
 /// Cells per block.

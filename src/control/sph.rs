@@ -24,8 +24,10 @@
 //!    velocity, attraction direction) added over those vectors into
 //!    per-particle planes in row order (the others would add exact zeros);
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
-//!    over `span = interval · dt` ([`super::forces::element_change`], sets
-//!    combined as a convex blend), added to the particle's velocity
+//!    over `span = interval · dt` (sets combined as a convex blend; eight
+//!    slots at a time with the lattice raster's row kernels, `combine.rs`,
+//!    whose scalar twin is [`super::forces::element_change`] through
+//!    `Finish::element`), added to the particle's velocity
 //!    ("integrating f(e) gives the new velocity v'(e) that is then used for
 //!    the next SPH step", §3.2). With gravity fading, `−g min(1, χ) span` is
 //!    added inside attraction zones.
@@ -71,13 +73,15 @@
 use super::bins::{self, block_index, FluidBins, Planes, SumPlanes, SyncPtr, NONE, PLANES};
 use super::config::{ControlConfig, ControlStats};
 use super::error::ControlError;
-use super::forces::{SetForce, Sums};
+use super::forces::SetForce;
+use super::raster::ScatterAcc;
 use super::set::ControlSet;
 use crate::metrics::Stage;
 use crate::par::Par;
 use crate::sph::{core, Attr, Grid, Kernel, PressureSolver, SphError, SphSolver, StepReport};
 use std::time::Instant;
 
+mod combine;
 mod finish;
 mod pairwise;
 
@@ -396,39 +400,64 @@ impl SphControl {
             let (bins, acc, forces, active) = (&self.bins, &self.acc, &self.forces[..], &self.active[..]);
             let (data, sums, nplanes) = (bins.data.all(), acc.all(), acc.count());
             par.for_each_chunk_mut(&mut partials, 1, |c, part| {
-                let (mut energy, mut count) = (0.0f64, 0usize);
-                for slot in c * FINISH_CHUNK..((c + 1) * FINISH_CHUNK).min(slots) {
-                    let e = bins.idx[slot];
-                    if e == NONE {
-                        continue;
-                    }
-                    let v_e = [0, 1, 2].map(|a| data[block_index(6, bins::VX + a, slot)]);
-                    let at_slot = block_index(nplanes, 0, slot);
-                    let r = fin.element(forces, active, v_e, |s| {
-                        let at = |c: usize| sums[at_slot + (s * PLANES + c) * bins::ALIGN];
-                        Sums {
-                            chi: at(0),
-                            v: [at(1), at(2), at(3)],
-                            t: [at(4), at(5), at(6)],
-                            a: if forces[s].w_a != 0.0 {
-                                [at(7), at(8), at(9)]
-                            } else {
-                                [0.0; 3]
-                            },
+                part[0] = super::raster::avx2(
+                    #[inline(always)]
+                    |simd| {
+                        let (mut energy, mut count) = (0.0f64, 0usize);
+                        let end = ((c + 1) * FINISH_CHUNK).min(slots);
+                        // groups of `LANES` slots (FINISH_CHUNK and `slots` are multiples of ALIGN)
+                        for g in (c * FINISH_CHUNK..end).step_by(combine::LANES) {
+                            let ids: &[u32; combine::LANES] = bins.idx[g..g + combine::LANES].try_into().unwrap();
+                            if ids.iter().all(|&e| e == NONE) {
+                                continue;
+                            }
+                            let lanes = |k: usize| -> &[f32; combine::LANES] {
+                                let at = block_index(6, k, g);
+                                data[at..at + combine::LANES].try_into().unwrap()
+                            };
+                            let v_e = [lanes(bins::VX), lanes(bins::VX + 1), lanes(bins::VX + 2)];
+                            let fill = ids.map(|e| if e == NONE { 0.0 } else { 1.0 });
+                            let at_group = block_index(nplanes, 0, g);
+                            let set_sums = |s: usize, acc: &mut ScatterAcc| {
+                                // the attraction sums only for sets that attract or repel
+                                let planes = if forces[s].w_a != 0.0 { PLANES } else { 7 };
+                                for (p, lanes) in acc.iter_mut().enumerate() {
+                                    if p < planes {
+                                        let at = at_group + (s * PLANES + p) * bins::ALIGN;
+                                        lanes.copy_from_slice(&sums[at..at + combine::LANES]);
+                                    } else {
+                                        *lanes = [0.0; combine::LANES];
+                                    }
+                                }
+                                acc[0].iter().any(|&chi| chi > 0.0)
+                            };
+                            let Some(ch) = combine::combine_group(simd, &fin, forces, active, v_e, &fill, set_sums)
+                            else {
+                                continue;
+                            };
+                            let mut hp = 0.0f32;
+                            for l in 0..combine::LANES {
+                                if !ch.on[l] || ids[l] == NONE {
+                                    continue;
+                                }
+                                for a in 0..3 {
+                                    let x = if held {
+                                        ch.d[a][l] * share
+                                    } else {
+                                        v_e[a][l] + ch.d[a][l]
+                                    };
+                                    // SAFETY: every particle has at most one slot, so
+                                    // each index is written by one work item only.
+                                    unsafe { *out[a].get().add(ids[l] as usize) = x };
+                                }
+                                hp += ch.hp[l];
+                                count += 1;
+                            }
+                            energy += (0.5 * volume * hp) as f64;
                         }
-                    });
-                    if let Some((d, hp)) = r {
-                        for a in 0..3 {
-                            let x = if held { d[a] * share } else { v_e[a] + d[a] };
-                            // SAFETY: every particle has at most one slot, so
-                            // each index e is written by one work item only.
-                            unsafe { *out[a].get().add(e as usize) = x };
-                        }
-                        energy += (0.5 * volume * hp) as f64;
-                        count += 1;
-                    }
-                }
-                part[0] = (energy, count);
+                        (energy, count)
+                    },
+                );
             });
         }
         let (energy, controlled) = partials.iter().fold((0.0, 0), |a, p| (a.0 + p.0, a.1 + p.1));
