@@ -40,7 +40,8 @@ fn martin_moyce(a_inch: &str) -> Vec<(f32, f32)> {
 /// column centres, falls to half a cell: `metrics::column_front`) is compared
 /// with Martin & Moyce's a = 2.25 in series for T = t·√(2g/a) in [0.5, 3.0]:
 /// within ±10 % (measured: +7.1 % and +7.0 % at T = 0.83 and 1.22, +3.1 % and
-/// +0.5 % at T = 2.0 and 2.55; the early lead is
+/// +0.5 % at T = 2.0 and 2.55; at the far edge of the last column holding half
+/// a cell, the earlier definition: +6.8, +8.5, +2.5, +0.2 %; the early lead is
 /// the usual one of an instantaneous release without wall friction). The liquid mass changes by less than 0.1 %.
 #[test]
 fn dam_break_front_follows_martin_and_moyce() {

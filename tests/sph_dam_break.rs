@@ -130,7 +130,10 @@ fn front_follows_martin_moyce() {
 /// τ = 0.51, a = 20 cells, before its Smagorinsky viscosity), with the LBM's no-slip floor and end walls
 /// (`SphConfig::wall_viscosity`; the side walls stay free-slip, as the LBM's periodic z). Measured at d = a/16:
 /// +7.8, +8.1, +4.4, +0.9 % at T = 0.83, 1.22, 2.00, 2.55 (the LBM test: +7.1, +7.0, +3.1, +0.5 %). The margin is
-/// thin and the comparison is not converged: at d = a/28 (a local edit) +8.9, +10.4, +5.8, +2.2 %; and it holds
+/// thin, within what the front's definition leaves open: read at the far edge of the last column holding d/2 (the
+/// earlier definition, exact for an abrupt front where this one reads up to half a column ahead, see
+/// `metrics::column_front`) the same run gives +7.8, +10.2, +3.6, +1.1 %, a miss by 0.2 points. Nor is the comparison
+/// converged: at d = a/28 (a local edit) +8.9, +10.4, +5.8, +2.2 %; and it holds
 /// at this Reynolds number only, not at the experiment's (~9e4): at Re 1000 +14.5 % and at Re 3000 +14.8 % at
 /// T = 1.22 (d = a/16). The fluid's ν is the one asked for (the solver corrects the viscosity term's lattice
 /// factor, `SphSolver::viscosity_factor`).

@@ -223,3 +223,31 @@ fn stiff_wall_viscosity_slows_and_never_reverses() {
         sum / n as f64
     );
 }
+
+/// A support too small for the viscosity term to diffuse (lattice factor α below
+/// `sph::solver::MIN_VISCOSITY_FACTOR`, 3.7e-4 … 0.06 for the cubic spline at radius factors 1.42–1.5) is
+/// refused with viscosity, naming the radius factor, rather than divided by a tiny α; without viscosity it is
+/// accepted, and radius factor 2 with viscosity is.
+#[test]
+fn viscosity_on_a_support_too_small_is_refused() {
+    let par = Par::threads(1).unwrap();
+    let build = |radius_factor: f32, nu: f32| {
+        let mut cfg = SphConfig::water(D, ([-0.1; 3], [0.1; 3]));
+        cfg.radius_factor = radius_factor;
+        cfg.viscosity = nu;
+        SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), Boundary::new(), &par)
+    };
+    let err = match build(1.5, NU) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("radius factor 1.5 with viscosity was accepted"),
+    };
+    println!("{err}");
+    assert!(err.contains("radius_factor = 1.5"), "{err}");
+    assert!(build(1.5, 0.0).is_ok());
+    let sph = build(2.0, NU).unwrap();
+    assert!(
+        (sph.viscosity_factor() - 0.698).abs() < 0.01,
+        "α = {}",
+        sph.viscosity_factor()
+    );
+}

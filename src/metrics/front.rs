@@ -8,9 +8,15 @@
 //! whose thickness reaches `t*` (half a resolution length), the front is
 //! where the thickness, linear between the column centres `c_k` and
 //! `c_{k+1}`, falls to `t*`: `c_k + w (t_k − t*) / (t_k − t_{k+1})`, in
-//! `[c_k, c_{k+1})`. Taking the far edge `c_k + w/2` of column `k` instead,
-//! as an earlier version did, quantises the front to a column width: 4 % of
-//! Z at Z = 1.5 with 16 columns per column width.
+//! `[c_k, c_{k+1})`. This is exact where the thickness thins linearly over
+//! the two columns (their means lie on the line) and reads up to half a
+//! column ahead of a front that ends abruptly: a block of full columns ending
+//! at a column face reads `w (1/2 − t*/t_k)` beyond it (test below; an
+//! undisturbed dam-break column of 16 columns reads Z = 1.03). The far edge
+//! `c_k + w/2` of column `k`, which an earlier version took, is exact for
+//! that abrupt front and reads up to half a column ahead of a thinning one.
+//! Either way the front is known to about half a column (2 % of Z = 1.5 at
+//! 16 columns per column width a); the dam-break tests quote both readings.
 
 /// Front (in the units of `x0` and `width`) over columns `0..n` of `width`
 /// from `x0`, column `k` holding `thickness(k)`; `need` is the thickness
@@ -42,5 +48,15 @@ mod tests {
         let f = column_front(4, 0.0, 1.0, 1.0, |k| t[k]);
         assert!((f - 2.5).abs() < 1e-12, "front {f}");
         assert_eq!(column_front(4, 7.0, 1.0, 5.0, |k| t[k]), 7.0);
+    }
+
+    #[test]
+    fn an_abrupt_front_reads_up_to_half_a_column_ahead() {
+        // 16 full columns 32 thick, then nothing: the threshold 0.5 is crossed 31.5/32 of the way to the next centre
+        let f = column_front(20, 0.0, 1.0, 0.5, |k| if k < 16 { 32.0 } else { 0.0 });
+        assert!((f - (15.5 + 31.5 / 32.0)).abs() < 1e-12, "front {f}");
+        // a linear thinning is read exactly: thickness 10 − 2 (x − 0.5) at the centres crosses 0.5 at x = 5.25
+        let f = column_front(20, 0.0, 1.0, 0.5, |k| (10.0 - 2.0 * k as f64).max(0.0));
+        assert!((f - 5.25).abs() < 1e-12, "front {f}");
     }
 }

@@ -38,6 +38,11 @@ pub enum OnViolation {
     Remove,
 }
 
+/// The smallest lattice factor `α` ([`forces::viscosity_lattice_factor`])
+/// a solver with viscosity accepts (0.26–0.70 for the kernels at radius
+/// factor 1.75, 0.53–0.95 at 2, 0.01–0.16 at 1.5).
+pub const MIN_VISCOSITY_FACTOR: f32 = 0.25;
+
 /// SPH settings (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SphConfig {
@@ -248,10 +253,14 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         let volume = lattice_volume(&kernel, config.spacing);
         let viscosity_factor = if config.viscosity > 0.0 || config.wall_viscosity > 0.0 {
             let a = forces::viscosity_lattice_factor(&kernel, config.spacing, volume);
-            if !(a.is_finite() && a > 0.0) {
+            // Below MIN_VISCOSITY_FACTOR the support holds too few neighbours for the term to
+            // diffuse: dividing by α would stiffen it many times over (α = 3.7e-4 for the cubic
+            // spline at radius factor 1.42), past what the time step allows.
+            if !(a.is_finite() && a >= MIN_VISCOSITY_FACTOR) {
                 return Err(SphError::Config(format!(
-                    "the viscosity term has no diffusion on the rest lattice of this kernel at radius factor {} \
-                     (lattice factor {a}); choose a larger sph.radius_factor",
+                    "viscosity needs more neighbours: at SphConfig::radius_factor = {} the viscosity term keeps \
+                     only {a:.3} of ν ∇²v on the particle lattice (at least {MIN_VISCOSITY_FACTOR} needed); use a \
+                     radius factor of 2 (the default) or more, or set the viscosity and wall viscosity to 0",
                     config.radius_factor
                 )));
             }

@@ -128,7 +128,7 @@ mod tests {
             let mode = [ControlMode::DetailPreserving, ControlMode::Direct, ControlMode::Off][case % 3];
             let fin = Finish {
                 mode,
-                span: [1.0, 8.0, 32.0][case % 3],
+                span: [1.0, 8.0, 32.0][(case / 3) % 3],
                 attraction_speed: 0.5,
                 fade: case % 2 == 0,
                 gravity: [0.0, -9.81, 0.0],
@@ -145,7 +145,9 @@ mod tests {
             ];
             let active = [true, case % 7 != 0];
             let v_e: [[f32; LANES]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| r.f() - 0.5));
-            let fill: [f32; LANES] = std::array::from_fn(|l| if l == 3 && case % 2 == 1 { 0.0 } else { 1.0 });
+            // padding in two of five cases, independent of the fade (even cases) and of repelling (case % 4 == 0)
+            let padded = matches!(case % 5, 2 | 3);
+            let fill: [f32; LANES] = std::array::from_fn(|l| if l == 3 && padded { 0.0 } else { 1.0 });
             let sums: [[Sums; LANES]; 2] = std::array::from_fn(|s| {
                 std::array::from_fn(|l| {
                     let chi = if (l + s + case) % 5 == 0 { 0.0 } else { 2.0 * r.f() };
