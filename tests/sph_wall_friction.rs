@@ -251,3 +251,36 @@ fn viscosity_on_a_support_too_small_is_refused() {
         sph.viscosity_factor()
     );
 }
+
+/// The explicit viscosity's time-step bound `d² α / (8 ν)`: a viscosity whose bound lies below `dt_min` is refused
+/// with the bound in the message; one whose bound lies between `dt_min` and `dt_max` caps the step there.
+#[test]
+fn explicit_viscosity_caps_the_time_step() {
+    let par = Par::threads(1).unwrap();
+    let build = |nu: f32| {
+        let mut cfg = SphConfig::water(D, ([-0.1; 3], [0.1; 3]));
+        cfg.viscosity = nu;
+        cfg.dt_min = 1e-5;
+        cfg.dt_max = 5e-3;
+        SphSolver::<CubicSpline, _>::new(cfg, Dfsph::new(DfsphConfig::default()), Boundary::new(), &par)
+    };
+    // bound at ν = 0.5: 25e-6 · 0.698 / 4 = 4.4e-6 s < dt_min
+    let err = match build(0.5) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("ν = 0.5 m²/s at d = 5 mm was accepted"),
+    };
+    println!("{err}");
+    assert!(err.contains("dt_min"), "{err}");
+    // bound at ν = 0.01: 2.2e-4 s, between dt_min and dt_max
+    let mut sph = build(0.01).unwrap();
+    sph.add_fluid(&box_lattice([0.0; 3], [8.0 * D; 3], D), |_| [0.0; 3])
+        .unwrap();
+    sph.step(&par).unwrap();
+    let bound = 0.125 * D * D * sph.viscosity_factor() / 0.01;
+    let dt = sph.dt();
+    println!("dt {dt:e} s, bound {bound:e} s");
+    assert!(
+        dt <= bound * (1.0 + 1e-6) && dt > 0.5 * bound,
+        "dt {dt} against the bound {bound}"
+    );
+}

@@ -19,7 +19,9 @@
 //!   with `v_ib = v_i` instead, as SPlisHSPlasH's boundary viscosity, the
 //!   first layer slid at 0.21 U against Stokes' 0.10 U).
 //! * Time step (CFL): `dt = min(λ d / |v|_max, λ √(d / |a|_max))` with the
-//!   particle spacing `d`, clamped to `[dt_min, dt_max]`.
+//!   particle spacing `d`, clamped to `[dt_min, dt_max]`; with viscosity
+//!   `dt_max` is lowered to the explicit term's bound `d² α / (8 ν)`
+//!   (`SphSolver::new` refuses a scene whose bound lies below `dt_min`).
 //! * XSPH (Monaghan 1989), when `c > 0`: `v_i ← v_i + c Σ_j V (v_j − v_i) W_ij`.
 //! * Symplectic Euler: `x ← x + dt v` after the pressure solve has corrected `v`.
 

@@ -234,6 +234,8 @@ pub struct SphSolver<K: Kernel, P: PressureSolver> {
     /// acts): the viscosity terms take `ν / α` so that the fluid diffuses
     /// momentum at the `ν` the scene asks for.
     viscosity_factor: f32,
+    /// The explicit viscosity's time-step bound `d² α / (8 ν)` (∞ without viscosity).
+    viscous_dt: f32,
     steps: u64,
     time: f64,
     dt: f32,
@@ -268,6 +270,20 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         } else {
             1.0
         };
+        // explicit viscosity is stable for dt ≤ d² / (8 ν_eff), ν_eff = ν/α the coefficient it acts with
+        let viscous_dt = if config.viscosity > 0.0 {
+            0.125 * config.spacing * config.spacing * viscosity_factor / config.viscosity
+        } else {
+            f32::INFINITY
+        };
+        if viscous_dt < config.dt_min {
+            return Err(SphError::Config(format!(
+                "viscosity = {} m²/s is too large for spacing {} m: the explicit viscosity term needs dt ≤ {viscous_dt:.3e} s \
+                 (d² α / 8ν, α = {viscosity_factor:.3}), below dt_min = {:.3e} s; lower the viscosity or dt_min, or use a \
+                 coarser spacing",
+                config.viscosity, config.spacing, config.dt_min
+            )));
+        }
         let (lo, hi) = config.domain;
         // the fluid grid's edge keeps its margin over the boundary's box too,
         // so the boundary grid can share its cells
@@ -297,11 +313,12 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
         Ok(Self {
             volume,
             viscosity_factor,
+            viscous_dt,
             grid,
             particles: Particles::new(1024, &attrs),
             lists: NeighbourLists::default(),
             walls: WallPairs::default(),
-            dt: config.dt_max,
+            dt: config.dt_max.min(viscous_dt),
             kernel,
             solver,
             boundary,
@@ -507,7 +524,7 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
                 let h = c.radius();
                 a2 = surface_tension::add(particles, ctx.lists, gamma, c.rest_density, self.volume, h, par);
             }
-            let dt = forces::cfl_dt(c.cfl, c.spacing, v2, a2, c.dt_min, c.dt_max);
+            let dt = forces::cfl_dt(c.cfl, c.spacing, v2, a2, c.dt_min, c.dt_max.min(self.viscous_dt));
             forces::kick(particles, dt, par);
             if c.wall_viscosity > 0.0 && !self.boundary.is_empty() {
                 let k = self.kernel;
