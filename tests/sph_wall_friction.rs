@@ -225,7 +225,7 @@ fn stiff_wall_viscosity_slows_and_never_reverses() {
 }
 
 /// A support too small for the viscosity term to diffuse (lattice factor α below
-/// `sph::solver::MIN_VISCOSITY_FACTOR`, 3.7e-4 … 0.06 for the cubic spline at radius factors 1.42–1.5) is
+/// `sph::MIN_VISCOSITY_FACTOR`, 3.7e-4 … 0.06 for the cubic spline at radius factors 1.42–1.5) is
 /// refused with viscosity, naming the radius factor, rather than divided by a tiny α; without viscosity it is
 /// accepted, and radius factor 2 with viscosity is.
 #[test]

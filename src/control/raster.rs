@@ -22,6 +22,7 @@
 use super::kernel::ControlKernel;
 
 mod avx2;
+pub(crate) mod cells;
 pub mod nodes;
 pub use avx2::{attraction_row_v3, exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
 

@@ -65,7 +65,7 @@ pub use grid::{Grid, OutsideGrid};
 pub use kernels::{CubicSpline, Kernel, MullerKernels, Poly6, Spiky, ViscosityKernel, WendlandC2};
 pub use neighbours::{select_scalar, select_simd, select_v4, Candidates, Chunk, NeighbourLists, MAX_CHUNKS};
 pub use particles::{core, Attr, Particles};
-pub use solver::{OnViolation, SphConfig, SphError, SphSolver, StepReport};
+pub use solver::{OnViolation, SphConfig, SphError, SphSolver, StepReport, MIN_VISCOSITY_FACTOR};
 pub use solvers::{Dfsph, DfsphConfig, Muller, PressureSolver, SolveStats, StateEquation, Tait};
 pub use surface_tension::Cohesion;
 pub use wall_pairs::WallPairs;

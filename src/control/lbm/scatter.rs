@@ -21,6 +21,7 @@
 
 use super::{avx2, LbmControl, SyncPtr, SLOT};
 use crate::control::forces::{ControlMode, SetForce};
+use crate::control::raster::cells::{add_change, RowCells, EMPTY_ROW};
 use crate::control::raster::nodes::{scatter_node_sums, scatter_node_sums_v3, NodeSums, NODE_LANES};
 use crate::control::raster::{
     attraction_row, attraction_row_v3, sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row,
@@ -30,19 +31,6 @@ use crate::lbm::LbmSolver;
 use crate::par::Par;
 use pulp::x86::V3;
 use pulp::{cast, f32x8};
-
-/// What one block row's cells collect over the sets, one lane per cell:
-/// the [`Combined`](crate::control::forces::Combined) change (Δv, Δa, k), χ summed over the sets and over the
-/// attracting sets, and Σ ω ṽ over the sets (for the high-pass measure).
-#[derive(Clone, Copy)]
-struct RowCells {
-    dv: [[f32; BLOCK]; 3],
-    da: [[f32; BLOCK]; 3],
-    k: [f32; BLOCK],
-    chi_all: [f32; BLOCK],
-    chi_att: [f32; BLOCK],
-    t_all: [[f32; BLOCK]; 3],
-}
 
 /// Per-thread scratch of the scatter: the rows' collected changes and the
 /// element sums of one set. Only the liquid rows of a block are cleared and
@@ -62,15 +50,6 @@ thread_local! {
         nodes: [[0.0; NODE_LANES]; 10],
     }));
 }
-
-const EMPTY_ROW: RowCells = RowCells {
-    dv: [[0.0; BLOCK]; 3],
-    da: [[0.0; BLOCK]; 3],
-    k: [0.0; BLOCK],
-    chi_all: [0.0; BLOCK],
-    chi_att: [0.0; BLOCK],
-    t_all: [[0.0; BLOCK]; 3],
-};
 
 impl LbmControl {
     pub(super) fn scatter(&mut self, lbm: &mut LbmSolver, par: &Par) {
@@ -294,56 +273,6 @@ impl LbmControl {
         self.stats.high_pass_energy = e;
         self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * n + e) / (n + 1.0);
         self.stats.controlled_elements = c as usize;
-    }
-}
-
-/// Add one set's change to a row's cells on the lanes the kernel controls
-/// (χ > 0, fill > 0): the velocity change `ch` (`[Δv_x, Δv_y, Δv_z, k]`,
-/// from [`velocity_change_row`]), the attraction change `da` (from
-/// [`attraction_row`]), the set's sums `a` (χ, and χ again for an attracting
-/// set when `attracts`, for the gravity fade), as the per-cell form did with
-/// [`element_change`](crate::control::forces::element_change).
-#[inline(always)]
-fn add_change(
-    simd: Option<V3>,
-    cell: &mut RowCells,
-    a: &ScatterAcc,
-    ch: &[[f32; BLOCK]; 4],
-    da: &[[f32; BLOCK]; 3],
-    fill: &[f32; BLOCK],
-    attracts: bool,
-) {
-    if let Some(simd) = simd {
-        let v = |x: &[f32; BLOCK]| -> f32x8 { cast(*x) };
-        let zero = simd.splat_f32x8(0.0);
-        let on = simd.and_m32x8(simd.cmp_gt_f32x8(v(&a[0]), zero), simd.cmp_gt_f32x8(v(fill), zero));
-        let add = |x: &mut [f32; BLOCK], y: f32x8| *x = cast(simd.add_f32x8(v(x), y));
-        for q in 0..3 {
-            add(&mut cell.dv[q], v(&ch[q]));
-            add(&mut cell.da[q], v(&da[q]));
-            add(&mut cell.t_all[q], simd.select_f32x8(on, v(&a[4 + q]), zero));
-        }
-        add(&mut cell.k, v(&ch[3]));
-        let chi = simd.select_f32x8(on, v(&a[0]), zero);
-        add(&mut cell.chi_all, chi);
-        if attracts {
-            add(&mut cell.chi_att, chi);
-        }
-        return;
-    }
-    for l in 0..BLOCK {
-        let on = a[0][l] > 0.0 && fill[l] > 0.0;
-        for q in 0..3 {
-            cell.dv[q][l] += ch[q][l];
-            cell.da[q][l] += da[q][l];
-            cell.t_all[q][l] += if on { a[4 + q][l] } else { 0.0 };
-        }
-        cell.k[l] += ch[3][l];
-        let chi = if on { a[0][l] } else { 0.0 };
-        cell.chi_all[l] += chi;
-        if attracts {
-            cell.chi_att[l] += chi;
-        }
     }
 }
 

@@ -2,8 +2,9 @@
 //! change from the sets' element sums (eqs. 6–9, combined over the sets as
 //! [`Finish::element`] does), eight binned slots at a time with the lattice
 //! raster's row kernels ([`velocity_change_row`], [`attraction_row`] and
-//! their AVX2 bodies), so both solvers share one vector form of the
-//! equations. [`Finish::element`] is the scalar twin (test below); the two
+//! their AVX2 bodies), summed over the sets in the lattice's row cells
+//! ([`crate::control::raster::cells`]), so both solvers share one vector form
+//! of the equations. [`Finish::element`] is the scalar twin (test below); the two
 //! differ by the row kernels' `exp` (2e-7 relative) and nothing else.
 
 // Negated comparisons (`!(chi > 0.0)`) reject NaN on purpose.
@@ -11,6 +12,7 @@
 
 use super::finish::Finish;
 use crate::control::forces::{ControlMode, SetForce};
+use crate::control::raster::cells::{add_change, EMPTY_ROW};
 use crate::control::raster::{
     attraction_row, attraction_row_v3, velocity_change_row, velocity_change_row_v3, ScatterAcc, BLOCK,
 };
@@ -44,8 +46,7 @@ pub(super) fn combine_group(
     mut sums: impl FnMut(usize, &mut ScatterAcc) -> bool,
 ) -> Option<GroupChange> {
     let detail = fin.mode == ControlMode::DetailPreserving;
-    let (mut dv, mut da, mut t_all) = ([[0.0f32; LANES]; 3], [[0.0f32; LANES]; 3], [[0.0f32; LANES]; 3]);
-    let (mut k, mut chi_all, mut chi_att) = ([0.0f32; LANES], [0.0f32; LANES], [0.0f32; LANES]);
+    let mut cell = EMPTY_ROW;
     let mut acc: ScatterAcc = [[0.0; LANES]; 10];
     let mut any = false;
     for (s, &force) in forces.iter().enumerate() {
@@ -65,20 +66,7 @@ pub(super) fn combine_group(
             (true, Some(v3)) => attraction_row_v3(v3, &acc, v_e, fill, force.w_a, fin.span, fin.attraction_speed),
             (true, None) => attraction_row(&acc, v_e, fill, force.w_a, fin.span, fin.attraction_speed),
         };
-        for l in 0..LANES {
-            let on = acc[0][l] > 0.0 && fill[l] > 0.0;
-            for q in 0..3 {
-                dv[q][l] += ch[q][l];
-                da[q][l] += pull[q][l];
-                t_all[q][l] += if on { acc[4 + q][l] } else { 0.0 };
-            }
-            k[l] += ch[3][l];
-            let chi = if on { acc[0][l] } else { 0.0 };
-            chi_all[l] += chi;
-            if force.w_a > 0.0 {
-                chi_att[l] += chi;
-            }
-        }
+        add_change(simd, &mut cell, &acc, &ch, &pull, fill, force.w_a > 0.0);
     }
     if !any {
         return None;
@@ -92,19 +80,19 @@ pub(super) fn combine_group(
     // the gravity fade, and the high-pass energy density
     let fade = if fin.fade { fin.span } else { 0.0 };
     for l in 0..LANES {
-        let scale = if k[l] > 1.0 { 1.0 / k[l] } else { 1.0 };
-        let chi = if chi_all[l] > 0.0 { chi_all[l] } else { 1.0 };
-        let keep = chi_att[l].min(1.0) * fade;
+        let scale = if cell.k[l] > 1.0 { 1.0 / cell.k[l] } else { 1.0 };
+        let chi = if cell.chi_all[l] > 0.0 { cell.chi_all[l] } else { 1.0 };
+        let keep = cell.chi_att[l].min(1.0) * fade;
         let mut hp = 0.0f32;
         for q in 0..3 {
-            out.d[q][l] = dv[q][l] * scale + da[q][l] - fin.gravity[q] * keep;
-            let h = v_e[q][l] - t_all[q][l] / chi;
+            out.d[q][l] = cell.dv[q][l] * scale + cell.da[q][l] - fin.gravity[q] * keep;
+            let h = v_e[q][l] - cell.t_all[q][l] / chi;
             hp += h * h;
         }
         out.hp[l] = hp;
     }
     for l in 0..LANES {
-        out.on[l] = chi_all[l] > 0.0;
+        out.on[l] = cell.chi_all[l] > 0.0;
     }
     Some(out)
 }
