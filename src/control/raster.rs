@@ -26,6 +26,21 @@ pub(crate) mod cells;
 pub mod nodes;
 pub use avx2::{attraction_row_v3, exp_v3, gather_block_v3, scatter_row_sums_v3, velocity_change_row_v3};
 
+/// `[f(a[0]), f(a[1]), f(a[2])]`, always inlined. Inside the vector bodies
+/// this replaces `array::map`, whose out-of-line `try_map` left the closure's
+/// intrinsics as calls compiled without AVX2 (one call per lane operation in
+/// the pair loops).
+#[inline(always)]
+pub(crate) fn each3<T: Copy, U>(a: [T; 3], mut f: impl FnMut(T) -> U) -> [U; 3] {
+    [f(a[0]), f(a[1]), f(a[2])]
+}
+
+/// [`each3`] for four elements.
+#[inline(always)]
+pub(crate) fn each4<T: Copy, U>(a: [T; 4], mut f: impl FnMut(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+}
+
 /// Run `f` compiled for AVX2 + FMA when the machine has them (pulp's V3
 /// level), else as it is; `f` gets the V3 token when there is one. The
 /// 8-lane loops of the row kernels inlined into it then become single

@@ -5,6 +5,7 @@
 //! with [`inv_sqrt`] for the attraction direction.
 
 use super::{block_index, FluidBins, SumPlanes, ALIGN};
+use crate::control::raster::{each3, each4};
 use pulp::Simd;
 
 /// A control particle's gather state: its position and `h²` splatted, and
@@ -21,7 +22,7 @@ impl<S: Simd> Gathering<S> {
     pub fn new(simd: S, p: [f32; 3], h2: f32) -> Self {
         let zero = simd.splat_f32s(0.0);
         Self {
-            p: p.map(|c| simd.splat_f32s(c)),
+            p: each3(p, |c| simd.splat_f32s(c)),
             h2: simd.splat_f32s(h2),
             zero,
             acc: [zero; 4],
@@ -93,7 +94,7 @@ impl<S: Simd> Gathering<S> {
     /// The sums so far.
     #[inline(always)]
     pub fn sums(&self, simd: S) -> [f32; 4] {
-        self.acc.map(|a| simd.reduce_sum_f32s(a))
+        each4(self.acc, |a| simd.reduce_sum_f32s(a))
     }
 }
 
@@ -140,12 +141,12 @@ impl<S: Simd> Emitting<S> {
     #[inline(always)]
     pub fn new(simd: S, e: &Emitter, h2: f32, attract: bool) -> Self {
         Self {
-            p: e.p.map(|c| simd.splat_f32s(c)),
+            p: each3(e.p, |c| simd.splat_f32s(c)),
             h2: simd.splat_f32s(h2),
             zero: simd.splat_f32s(0.0),
             weight: simd.splat_f32s(e.weight),
-            v: e.v.map(|c| simd.splat_f32s(c)),
-            t: e.t.map(|c| simd.splat_f32s(c)),
+            v: each3(e.v, |c| simd.splat_f32s(c)),
+            t: each3(e.t, |c| simd.splat_f32s(c)),
             alpha: simd.splat_f32s(e.alpha),
             attract: attract && e.alpha > 0.0,
         }

@@ -13,7 +13,7 @@
 //! therefore equal bit for bit, which a test checks, and a run gives the same
 //! frames with or without AVX2.
 
-use super::{block_row, sample_at, ScatterAcc, Source, BLOCK};
+use super::{block_row, each3, sample_at, ScatterAcc, Source, BLOCK};
 use crate::control::kernel::ControlKernel;
 use pulp::x86::V3;
 use pulp::{cast, f32x8};
@@ -140,7 +140,7 @@ pub fn velocity_change_row_v3(
 ) -> [[f32; BLOCK]; 4] {
     let s = |c: f32| simd.splat_f32x8(c);
     let a: &[f32x8; 10] = bytemuck::cast_ref(acc);
-    let v_e = v_e.map(|v| cast::<[f32; BLOCK], f32x8>(*v));
+    let v_e = each3(v_e, |v| cast::<[f32; BLOCK], f32x8>(*v));
     let fill: f32x8 = cast(*fill);
     let zero = s(0.0);
     let chi = a[0];
@@ -186,12 +186,12 @@ pub fn attraction_row_v3(
 ) -> [[f32; BLOCK]; 3] {
     let s = |c: f32| simd.splat_f32x8(c);
     let a: &[f32x8; 10] = bytemuck::cast_ref(acc);
-    let v = v_e.map(|x| cast::<[f32; BLOCK], f32x8>(*x));
+    let v = each3(v_e, |x| cast::<[f32; BLOCK], f32x8>(*x));
     let (zero, one) = (s(0.0), s(1.0));
     let chi = a[0];
     let on = simd.and_m32x8(simd.cmp_gt_f32x8(chi, zero), simd.cmp_gt_f32x8(cast(*fill), zero));
     let norm = simd.div_f32x8(s(w_a * span), simd.max_f32x8(chi, one));
-    let da = [7, 8, 9].map(|c| simd.mul_f32x8(a[c], norm));
+    let da = each3([7, 8, 9], |c| simd.mul_f32x8(a[c], norm));
     let m2 = simd.add_f32x8(
         simd.add_f32x8(simd.mul_f32x8(da[0], da[0]), simd.mul_f32x8(da[1], da[1])),
         simd.mul_f32x8(da[2], da[2]),
@@ -205,7 +205,7 @@ pub fn attraction_row_v3(
     let allowed = simd.max_f32x8(simd.sub_f32x8(s(speed), along), zero);
     let shorten = simd.and_m32x8(simd.cmp_gt_f32x8(m2, zero), simd.cmp_gt_f32x8(m, allowed));
     let r = simd.select_f32x8(shorten, simd.div_f32x8(allowed, m), one);
-    da.map(|x| cast(simd.select_f32x8(on, simd.mul_f32x8(x, r), zero)))
+    each3(da, |x| cast(simd.select_f32x8(on, simd.mul_f32x8(x, r), zero)))
 }
 
 #[cfg(test)]

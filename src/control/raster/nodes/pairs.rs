@@ -7,7 +7,7 @@
 
 use super::{NodeFluid, Nodes, NODE_LANES};
 use crate::control::kernel::ControlKernel;
-use crate::control::raster::{ScatterAcc, Source, BLOCK};
+use crate::control::raster::{each3, ScatterAcc, Source, BLOCK};
 use pulp::x86::V3;
 use pulp::{cast, f32x8};
 
@@ -60,7 +60,7 @@ pub fn gather_nodes_v3(
         simd.splat_f32x8(k.norm()),
         simd.splat_f32x8(0.0),
     );
-    let r = rel.map(|c| simd.splat_f32x8(c));
+    let r = each3(rel, |c| simd.splat_f32x8(c));
     let lanes = |a: &[f32; NODE_LANES], v: usize| -> f32x8 {
         cast::<[f32; BLOCK], f32x8>(a[v * BLOCK..][..BLOCK].try_into().unwrap())
     };
@@ -69,7 +69,7 @@ pub fn gather_nodes_v3(
     while left != 0 {
         let v = left.trailing_zeros() as usize;
         left &= left - 1;
-        let d = [0, 1, 2].map(|a| simd.sub_f32x8(r[a], lanes(&nodes.at[a], v)));
+        let d = each3([0, 1, 2], |a| simd.sub_f32x8(r[a], lanes(&nodes.at[a], v)));
         let d2 = simd.add_f32x8(
             simd.add_f32x8(simd.mul_f32x8(d[0], d[0]), simd.mul_f32x8(d[1], d[1])),
             simd.mul_f32x8(d[2], d[2]),
@@ -151,7 +151,9 @@ pub fn scatter_node_sums_v3(
         simd.splat_f32x8(1.0),
     );
     let norm = k.norm();
-    let at = [0, 1, 2].map(|a| cast::<[f32; BLOCK], f32x8>(nodes.at[a][v * BLOCK..][..BLOCK].try_into().unwrap()));
+    let at = each3([0, 1, 2], |a| {
+        cast::<[f32; BLOCK], f32x8>(nodes.at[a][v * BLOCK..][..BLOCK].try_into().unwrap())
+    });
     let mut acc = [zero; 10];
     for (&i, &m) in list.iter().zip(reach) {
         if m >> v & 1 == 0 {
@@ -159,7 +161,7 @@ pub fn scatter_node_sums_v3(
         }
         let s = &sources[i as usize];
         let e = &s.e;
-        let d = [0, 1, 2].map(|a| simd.sub_f32x8(simd.splat_f32x8(s.p[a] - base[a]), at[a]));
+        let d = each3([0, 1, 2], |a| simd.sub_f32x8(simd.splat_f32x8(s.p[a] - base[a]), at[a]));
         let d2 = simd.add_f32x8(
             simd.add_f32x8(simd.mul_f32x8(d[0], d[0]), simd.mul_f32x8(d[1], d[1])),
             simd.mul_f32x8(d[2], d[2]),
