@@ -171,6 +171,12 @@ impl LbmControl {
                             w_v: set.params.w_v * set.strength(),
                         };
                         let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
+                        let mode = this.config.mode;
+                        let detail = mode == ControlMode::DetailPreserving;
+                        let (velocity, attraction) = (
+                            force.w_v > 0.0 && mode != ControlMode::Off,
+                            force.w_a != 0.0 && mode != ControlMode::Off,
+                        );
                         if let Some(nodes) = nodes {
                             // the sums at the nodes, interpolated to the liquid rows
                             for v in 0..nodes.vectors() {
@@ -185,7 +191,7 @@ impl LbmControl {
                                     plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
                                 }
                             }
-                            nodes.interpolate(node_sums, mask, acc);
+                            nodes.interpolate(node_sums, mask, if attraction { 10 } else { 7 }, acc);
                         } else {
                             for r in liquid_rows() {
                                 acc[r] = match simd {
@@ -195,12 +201,6 @@ impl LbmControl {
                             }
                         }
                         // eqs. 6, 7, 9 a row at a time
-                        let mode = this.config.mode;
-                        let detail = mode == ControlMode::DetailPreserving;
-                        let (velocity, attraction) = (
-                            force.w_v > 0.0 && mode != ControlMode::Off,
-                            force.w_a != 0.0 && mode != ControlMode::Off,
-                        );
                         let speed = this.config.attraction_speed;
                         for r in liquid_rows() {
                             let (a, fill) = (&acc[r], lane(3, r));

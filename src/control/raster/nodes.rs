@@ -66,16 +66,21 @@ pub struct Nodes {
     vectors: usize,
     /// Local position of each node lane per axis (cell `l`'s centre at `l`).
     at: [[f32; NODE_LANES]; 3],
-    /// `weight[l][j]`: hat weight of node `j` for cell `l` along one axis.
-    weight: [[f32; MAX_AXIS]; BLOCK],
     /// `column[j][l]` = `weight[l][j]` (one vector of cells per node).
     column: [[f32; BLOCK]; MAX_AXIS],
-    /// The nodes with a weight for cell `l`: `first[l] ..= first[l] + 1`.
-    first: [usize; BLOCK],
-    /// The cells node `j` weighs along an axis: `cells[j][0]..cells[j][1]`.
-    cells: [[usize; 2]; MAX_AXIS],
+    /// `across[l][j]` = `column[j][l]` (one vector of nodes per cell; lanes
+    /// past the block's nodes 0).
+    across: [[f32; BLOCK]; BLOCK],
     /// Per node vector: the block rows (`ly + 8 lz`) its nodes weigh.
     rows_of: [u64; NODE_VECTORS],
+    /// Per block row: the node rows (`j_y + n j_z`) around it with their
+    /// weights `λ_y λ_z`, in the order (j_y, j_z), (j_y + 1, j_z),
+    /// (j_y, j_z + 1), (j_y + 1, j_z + 1), those of weight zero left out.
+    corners: [[(u8, f32); 4]; BLOCK * BLOCK],
+    /// Per block row: how many of `corners` it has (1, 2 or 4).
+    corner_count: [u8; BLOCK * BLOCK],
+    /// Per block row: its node rows as bits.
+    node_rows: [u32; BLOCK * BLOCK],
     /// Per axis and node vector: its nodes' bounding box, local (padding
     /// vectors far away).
     lo: [[f32; NODE_VECTORS]; 3],
@@ -111,12 +116,10 @@ impl Nodes {
             column[j][l] = 1.0 - f;
             column[j + 1][l] = f;
         }
-        let mut cells = [[BLOCK, 0]; MAX_AXIS];
-        for (j, c) in column.iter().enumerate() {
+        let mut across = [[0.0f32; BLOCK]; BLOCK];
+        for (j, c) in column.iter().enumerate().take(axis.min(BLOCK)) {
             for (l, &w) in c.iter().enumerate() {
-                if w > 0.0 {
-                    cells[j] = [cells[j][0].min(l), l + 1];
-                }
+                across[l][j] = w;
             }
         }
         let mut rows_of = [0u64; NODE_VECTORS];
@@ -142,16 +145,37 @@ impl Nodes {
                 }
             }
         }
+        let mut corners = [[(0u8, 0.0f32); 4]; BLOCK * BLOCK];
+        let mut corner_count = [0u8; BLOCK * BLOCK];
+        let mut node_rows = [0u32; BLOCK * BLOCK];
+        let pair = |l: usize| {
+            let j = first[l];
+            let w = [weight[l][j], weight[l][j + 1]];
+            [(j, w[0]), (j + 1, w[1])]
+                .into_iter()
+                .take(1 + usize::from(w[1] != 0.0))
+        };
+        for r in 0..BLOCK * BLOCK {
+            for (jz, wz) in pair(r / BLOCK) {
+                for (jy, wy) in pair(r % BLOCK) {
+                    let row = jy + axis * jz;
+                    corners[r][corner_count[r] as usize] = (row as u8, wy * wz);
+                    corner_count[r] += 1;
+                    node_rows[r] |= 1 << row;
+                }
+            }
+        }
         Self {
             spacing,
             axis,
             vectors,
             at,
-            weight,
             column,
-            first,
-            cells,
+            across,
             rows_of,
+            corners,
+            corner_count,
+            node_rows,
             lo,
             hi,
         }
@@ -210,7 +234,6 @@ impl Nodes {
         while left != 0 {
             let r = left.trailing_zeros() as usize;
             left &= left - 1;
-            let (ly, lz) = (r % BLOCK, r / BLOCK);
             let lane = |pl: usize| -> &[f32; BLOCK] { s[sample_at(pl, r)..][..BLOCK].try_into().unwrap() };
             let fill = lane(3);
             let vals: [[f32; BLOCK]; 4] = [
@@ -219,15 +242,11 @@ impl Nodes {
                 std::array::from_fn(|l| fill[l] * lane(1)[l]),
                 std::array::from_fn(|l| fill[l] * lane(2)[l]),
             ];
-            for (jz, wz) in self.pair(lz) {
-                for (jy, wy) in self.pair(ly) {
-                    let w = wy * wz;
-                    let row = jy + n * jz;
-                    touched |= 1 << row;
-                    for (acc, val) in lanes[row].iter_mut().zip(&vals) {
-                        for l in 0..BLOCK {
-                            acc[l] += w * val[l];
-                        }
+            touched |= self.node_rows[r];
+            for &(row, w) in self.row_corners(r) {
+                for (acc, val) in lanes[row as usize].iter_mut().zip(&vals) {
+                    for l in 0..BLOCK {
+                        acc[l] += w * val[l];
                     }
                 }
             }
@@ -236,50 +255,51 @@ impl Nodes {
             let row = touched.trailing_zeros() as usize;
             touched &= touched - 1;
             for (qc, acc) in q.iter_mut().zip(&lanes[row]) {
-                for jx in 0..n {
-                    let mut sum = 0.0f32;
-                    for l in self.cells[jx][0]..self.cells[jx][1] {
-                        sum += self.column[jx][l] * acc[l];
+                // node j's sum over the cells, in lanes j: the cells in
+                // ascending order as the scalar sum Σ_l column[j][l] acc[l]
+                // (the zero weights add exact zeros, so the bits are the same)
+                let mut sum = [0.0f32; BLOCK];
+                for (w, &a) in self.across.iter().zip(acc) {
+                    for j in 0..BLOCK {
+                        sum[j] += w[j] * a;
                     }
-                    qc[jx + n * row] = sum;
                 }
+                qc[n * row..][..n].copy_from_slice(&sum[..n]);
             }
         }
     }
 
-    /// The nodes with a weight for cell `l` along one axis and their weights
-    /// (the second left out where the cell sits on a node).
+    /// The node rows around block row `r` and their weights (`corners`).
     #[inline(always)]
-    fn pair(&self, l: usize) -> impl Iterator<Item = (usize, f32)> {
-        let j = self.first[l];
-        let w = (self.weight[l][j], self.weight[l][j + 1]);
-        std::iter::once((j, w.0)).chain((w.1 != 0.0).then_some((j + 1, w.1)))
+    fn row_corners(&self, r: usize) -> &[(u8, f32)] {
+        &self.corners[r][..self.corner_count[r] as usize]
     }
 
     /// The element sums of the rows `rows` interpolated from the node sums
-    /// `s` into `out[r]` (only the rows in `rows` are written): each node row
+    /// `s` into `out[r]` (only the rows in `rows` are written, and of each
+    /// only the first `planes` sums: 7 leave out the attraction direction,
+    /// which a set that does not attract never reads): each node row
     /// `(j_y, j_z)` the rows weigh is expanded along x to the cells, once,
-    /// then each row is the weighted sum of its (up to 4) node rows.
+    /// then each row is the weighted sum of its node rows: one where it
+    /// sits on a node row, two on a node line, four in between (corners
+    /// of weight zero are left out, which changes no bit of the sums).
     #[inline(always)]
-    pub fn interpolate(&self, s: &NodeSums, rows: u64, out: &mut [ScatterAcc; BLOCK * BLOCK]) {
+    pub fn interpolate(&self, s: &NodeSums, rows: u64, planes: usize, out: &mut [ScatterAcc; BLOCK * BLOCK]) {
         let n = self.axis;
+        let planes = planes.min(10);
         let mut need = 0u32;
         let mut left = rows;
         while left != 0 {
             let r = left.trailing_zeros() as usize;
             left &= left - 1;
-            for (jz, _) in self.pair(r / BLOCK) {
-                for (jy, _) in self.pair(r % BLOCK) {
-                    need |= 1 << (jy + n * jz);
-                }
-            }
+            need |= self.node_rows[r];
         }
         let mut lanes = [[[0.0f32; BLOCK]; 10]; MAX_AXIS * MAX_AXIS];
         let mut left = need;
         while left != 0 {
             let row = left.trailing_zeros() as usize;
             left &= left - 1;
-            for (e, sc) in lanes[row].iter_mut().zip(s) {
+            for (e, sc) in lanes[row][..planes].iter_mut().zip(s) {
                 let nodes = &sc[n * row..][..n];
                 let mut a = [0.0f32; BLOCK];
                 for (col, &node) in self.column.iter().zip(nodes) {
@@ -294,26 +314,17 @@ impl Nodes {
         while left != 0 {
             let r = left.trailing_zeros() as usize;
             left &= left - 1;
-            let (ly, lz) = (r % BLOCK, r / BLOCK);
-            let (jy, jz) = (self.first[ly], self.first[lz]);
-            let (wy, wz) = (self.weight[ly], self.weight[lz]);
-            // the four node rows around the row (weight 0 where it sits on a node)
-            let corner = [
-                (jy + n * jz, wy[jy] * wz[jz]),
-                (jy + 1 + n * jz, wy[jy + 1] * wz[jz]),
-                (jy + n * (jz + 1), wy[jy] * wz[jz + 1]),
-                (jy + 1 + n * (jz + 1), wy[jy + 1] * wz[jz + 1]),
-            ];
+            let corner = self.row_corners(r);
             let acc = &mut out[r];
-            for c in 0..10 {
+            for (c, a_out) in acc[..planes].iter_mut().enumerate() {
                 let mut a = [0.0f32; BLOCK];
-                for &(row, w) in &corner {
-                    let e = &lanes[row][c];
+                for &(row, w) in corner {
+                    let e = &lanes[row as usize][c];
                     for l in 0..BLOCK {
                         a[l] += w * e[l];
                     }
                 }
-                acc[c] = a;
+                *a_out = a;
             }
         }
     }
@@ -406,7 +417,7 @@ mod tests {
                 s[0][i] = 1.0 + 2.0 * x - y + 3.0 * z;
             }
             let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
-            nodes.interpolate(&s, u64::MAX, &mut out);
+            nodes.interpolate(&s, u64::MAX, 10, &mut out);
             for (row, acc) in out.iter().enumerate() {
                 let (y, z) = ((row % BLOCK) as f32, (row / BLOCK) as f32);
                 for l in 0..BLOCK {
@@ -437,7 +448,7 @@ mod tests {
                 s[0][i] = if nodes.at[0][i] < FAR { r.f() } else { 0.0 };
             }
             let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
-            nodes.interpolate(&s, rows, &mut out);
+            nodes.interpolate(&s, rows, 10, &mut out);
             for c in 0..4 {
                 let mut fine = 0.0f64;
                 for row in (0..BLOCK * BLOCK).filter(|row| rows >> row & 1 == 1) {
@@ -517,7 +528,7 @@ mod tests {
                 }
             }
             let mut out = [[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK];
-            nodes.interpolate(&s, u64::MAX, &mut out);
+            nodes.interpolate(&s, u64::MAX, 10, &mut out);
             let mut worst = 0.0f32;
             let mut peak = 0.0f32;
             let mut worst_ratio = 0.0f32;
