@@ -66,7 +66,8 @@ pub struct Nodes {
     vectors: usize,
     /// Local position of each node lane per axis (cell `l`'s centre at `l`).
     at: [[f32; NODE_LANES]; 3],
-    /// `column[j][l]` = `weight[l][j]` (one vector of cells per node).
+    /// `column[j][l]`: the hat weight of node `j` for cell `l` along one
+    /// axis (one vector of cells per node).
     column: [[f32; BLOCK]; MAX_AXIS],
     /// `across[l][j]` = `column[j][l]` (one vector of nodes per cell; lanes
     /// past the block's nodes 0).
