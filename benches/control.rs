@@ -1,9 +1,14 @@
-//! Control benchmarks: the raster's row kernels (vector body vs scalar twin)
-//! and one full raster update on a liquid lattice with and without the
+//! Control benchmarks: the raster's row kernels (vector body vs scalar twin),
+//! the block bodies of the cell raster and of the raster on nodes, and one
+//! full raster update on a liquid lattice with and without the
 //! early reject. The headline shares (`control_lbm`, `control_sph`) come
 //! from `detailflow bench`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use detailflow::control::raster::nodes::{
+    gather_nodes, gather_nodes_v3, relative, scatter_node_sums, scatter_node_sums_v3, NodeFluid, NodeSums, Nodes,
+    NODE_LANES,
+};
 use detailflow::control::raster::{
     gather_block, gather_block_v3, gather_row, gather_row_scalar, reach_mask, scatter_row, scatter_row_scalar,
     scatter_row_sums, scatter_row_sums_v3, Emitter, RowParticle, RowSample, Source, BLOCK, BLOCK_CELLS, SAMPLE_PLANES,
@@ -51,11 +56,16 @@ fn rows(c: &mut Criterion) {
 }
 
 /// One block as on the paper's T-junction: h = 19.2 cells, 22 particles
-/// around it, every row liquid. Per iteration: each particle's gather over
-/// the block (`gather_*`, rows its kernel reaches), or every row's scatter
-/// sums (`scatter_*`); divide by `pairs` (printed) for the cost per
-/// particle × row pair.
-fn blocks(c: &mut Criterion) {
+/// around it, every row liquid (samples `s`, particles `sources`).
+struct TBlock {
+    k: ControlKernel,
+    o: [usize; 3],
+    s: Vec<f32>,
+    sources: Vec<Source>,
+    list: Vec<u32>,
+}
+
+fn t_junction_block() -> TBlock {
     let k = ControlKernel::new(19.2);
     let o = [64usize, 16, 40];
     let mut seed = 7u64;
@@ -86,7 +96,16 @@ fn blocks(c: &mut Criterion) {
             attract: false,
         })
         .collect();
-    let list: Vec<u32> = (0..sources.len() as u32).collect();
+    let list = (0..sources.len() as u32).collect();
+    TBlock { k, o, s, sources, list }
+}
+
+/// The cell raster on [`t_junction_block`]. Per iteration: each particle's
+/// gather over the block (`gather_*`, rows its kernel reaches), or every
+/// row's scatter sums (`scatter_*`); divide by `pairs` (printed) for the cost
+/// per particle × row pair.
+fn blocks(c: &mut Criterion) {
+    let TBlock { k, o, s, sources, list } = t_junction_block();
     let reach: Vec<u64> = sources.iter().map(|q| reach_mask(&k, q.p, o)).collect();
     let pairs: u32 = reach.iter().map(|m| m.count_ones()).sum();
     eprintln!(
@@ -125,6 +144,79 @@ fn blocks(c: &mut Criterion) {
                     for r in 0..BLOCK * BLOCK {
                         black_box(scatter_row_sums_v3(simd, &k, o, r, &list, &reach, black_box(&sources)));
                     }
+                })
+            })
+        });
+    }
+    g.finish();
+}
+
+/// The raster on nodes (`node_spacing` 2, the default at this h) on
+/// [`t_junction_block`]. Per iteration, `gather_*`: the block's fluid
+/// restricted to its nodes, then each particle over the node vectors it
+/// reaches; `scatter_*`: the ten sums at every node vector, interpolated to
+/// the 64 rows. Divide by `pairs` (printed) for the cost per particle ×
+/// node-vector pair. A vector body that is much slower than about half its
+/// portable twin has lost its AVX2 somewhere (ARCHITECTURE.md, "Control").
+fn nodes(c: &mut Criterion) {
+    let TBlock { k, o, s, sources, list } = t_junction_block();
+    let nodes = Nodes::new(2);
+    let rows = u64::MAX;
+    let need = nodes.needed(rows);
+    let rel: Vec<[f32; 3]> = sources.iter().map(|q| relative(q.p, o)).collect();
+    let reach: Vec<u64> = rel.iter().map(|&r| need & nodes.reach(&k, r)).collect();
+    let pairs: u32 = reach.iter().map(|m| m.count_ones()).sum();
+    eprintln!(
+        "control_nodes: {} particles, {pairs} particle × node-vector pairs per iteration",
+        sources.len()
+    );
+    let base = o.map(|c| c as f32 + 0.5);
+    let mut g = c.benchmark_group("control_nodes");
+    let mut q: NodeFluid = [[0.0; NODE_LANES]; 4];
+    let mut sums: NodeSums = [[0.0; NODE_LANES]; 10];
+    let mut out = Box::new([[[0.0f32; BLOCK]; 10]; BLOCK * BLOCK]);
+    g.bench_function("gather_portable", |b| {
+        b.iter(|| {
+            nodes.restrict(black_box(&s), rows, &mut q);
+            for (&r, &m) in rel.iter().zip(&reach) {
+                black_box(gather_nodes(&nodes, &k, black_box(r), m, &q));
+            }
+        })
+    });
+    g.bench_function("scatter_portable", |b| {
+        b.iter(|| {
+            for v in 0..nodes.vectors() {
+                let acc = scatter_node_sums(&nodes, &k, base, v, &list, &reach, black_box(&sources));
+                for (plane, lanes) in sums.iter_mut().zip(&acc) {
+                    plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                }
+            }
+            nodes.interpolate(&sums, rows, 7, &mut out);
+            black_box(&out);
+        })
+    });
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        g.bench_function("gather_avx2", |b| {
+            b.iter(|| {
+                simd.vectorize(|| {
+                    nodes.restrict(black_box(&s), rows, &mut q);
+                    for (&r, &m) in rel.iter().zip(&reach) {
+                        black_box(gather_nodes_v3(simd, &nodes, &k, black_box(r), m, &q));
+                    }
+                })
+            })
+        });
+        g.bench_function("scatter_avx2", |b| {
+            b.iter(|| {
+                simd.vectorize(|| {
+                    for v in 0..nodes.vectors() {
+                        let acc = scatter_node_sums_v3(simd, &nodes, &k, base, v, &list, &reach, black_box(&sources));
+                        for (plane, lanes) in sums.iter_mut().zip(&acc) {
+                            plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                        }
+                    }
+                    nodes.interpolate(&sums, rows, 7, &mut out);
+                    black_box(&out);
                 })
             })
         });
@@ -172,5 +264,5 @@ fn update(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rows, blocks, update);
+criterion_group!(benches, rows, blocks, nodes, update);
 criterion_main!(benches);
