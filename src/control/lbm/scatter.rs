@@ -20,13 +20,10 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::{avx2, LbmControl, SyncPtr, SLOT};
-use crate::control::forces::{ControlMode, SetForce};
-use crate::control::raster::cells::{add_change, RowCells, EMPTY_ROW};
+use crate::control::forces::SetForce;
+use crate::control::raster::cells::{add_set_change, exerts, RowCells, EMPTY_ROW};
 use crate::control::raster::nodes::{scatter_node_sums, scatter_node_sums_v3, NodeSums, NODE_LANES};
-use crate::control::raster::{
-    attraction_row, attraction_row_v3, sample_at, scatter_row_sums, scatter_row_sums_v3, velocity_change_row,
-    velocity_change_row_v3, Emitter, ScatterAcc, Source, BLOCK,
-};
+use crate::control::raster::{sample_at, scatter_row_sums, scatter_row_sums_v3, Emitter, ScatterAcc, Source, BLOCK};
 use crate::lbm::LbmSolver;
 use crate::par::Par;
 use pulp::x86::V3;
@@ -172,11 +169,7 @@ impl LbmControl {
                         };
                         let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
                         let mode = this.config.mode;
-                        let detail = mode == ControlMode::DetailPreserving;
-                        let (velocity, attraction) = (
-                            force.w_v > 0.0 && mode != ControlMode::Off,
-                            force.w_a != 0.0 && mode != ControlMode::Off,
-                        );
+                        let attraction = exerts(force, mode).1;
                         if let Some(nodes) = nodes {
                             // the sums at the nodes, interpolated to the liquid rows
                             for v in 0..nodes.vectors() {
@@ -212,17 +205,7 @@ impl LbmControl {
                                 cells[r] = EMPTY_ROW;
                             }
                             let v_e = [lane(0, r), lane(1, r), lane(2, r)];
-                            let ch = match (velocity, simd) {
-                                (false, _) => [[0.0; BLOCK]; 4],
-                                (true, Some(v3)) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
-                                (true, None) => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
-                            };
-                            let da = match (attraction, simd) {
-                                (false, _) => [[0.0; BLOCK]; 3],
-                                (true, Some(v3)) => attraction_row_v3(v3, a, v_e, fill, force.w_a, span, speed),
-                                (true, None) => attraction_row(a, v_e, fill, force.w_a, span, speed),
-                            };
-                            add_change(simd, &mut cells[r], a, &ch, &da, fill, force.w_a > 0.0);
+                            add_set_change(simd, &mut cells[r], a, v_e, fill, mode, force, span, speed);
                         }
                     }
                     let mut energy = [0.0f64; BLOCK];
@@ -339,6 +322,7 @@ fn row_force(
 mod tests {
     use super::*;
 
+    use crate::control::raster::cells::add_change;
     use crate::test_rng::Rng;
 
     fn bits(x: &[[f32; BLOCK]]) -> Vec<u32> {

@@ -1,15 +1,17 @@
 //! What a row of eight elements collects over the control sets before its
 //! change is read out: the lattice raster's block rows
 //! (`control/lbm/scatter.rs`) and the particles' slot groups
-//! (`control/sph/combine.rs`) both sum the sets' row changes here, so eqs. 6,
-//! 7, 9 are combined over the sets by one piece of code. [`add_change`]'s
+//! (`control/sph/combine.rs`) both run a set's row kernels and sum the
+//! sets' row changes here ([`add_set_change`]), so eqs. 6, 7, 9 are
+//! evaluated and combined over the sets by one piece of code. [`add_change`]'s
 //! vector body performs the portable loop's operations in its order (tested
 //! bit for bit in `control/lbm/scatter.rs`).
 
 // Negated comparisons (`!(chi > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::{ScatterAcc, BLOCK};
+use super::{attraction_row, attraction_row_v3, velocity_change_row, velocity_change_row_v3, ScatterAcc, BLOCK};
+use crate::control::forces::{ControlMode, SetForce};
 use pulp::x86::V3;
 use pulp::{cast, f32x8};
 
@@ -34,6 +36,49 @@ pub(crate) const EMPTY_ROW: RowCells = RowCells {
     chi_att: [0.0; BLOCK],
     t_all: [[0.0; BLOCK]; 3],
 };
+
+/// The parts of a row's change a set with `force` asks for in `mode`:
+/// `(velocity, attraction)`, eq. 7 when `w_v > 0` and eq. 6 when `w_a ≠ 0`,
+/// neither with control off.
+#[inline(always)]
+pub(crate) fn exerts(force: SetForce, mode: ControlMode) -> (bool, bool) {
+    (
+        force.w_v > 0.0 && mode != ControlMode::Off,
+        force.w_a != 0.0 && mode != ControlMode::Off,
+    )
+}
+
+/// One set's change of a row from its sums `a` (eqs. 6, 7, 9 through the
+/// row kernels, vector bodies when `simd` is given) added to the row's
+/// `cell` ([`add_change`]); `v_e` the elements' velocities, `span` the
+/// interval the change is spread over.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn add_set_change(
+    simd: Option<V3>,
+    cell: &mut RowCells,
+    a: &ScatterAcc,
+    v_e: [&[f32; BLOCK]; 3],
+    fill: &[f32; BLOCK],
+    mode: ControlMode,
+    force: SetForce,
+    span: f32,
+    speed: f32,
+) {
+    let detail = mode == ControlMode::DetailPreserving;
+    let (velocity, attraction) = exerts(force, mode);
+    let ch = match (velocity, simd) {
+        (false, _) => [[0.0; BLOCK]; 4],
+        (true, Some(v3)) => velocity_change_row_v3(v3, a, v_e, fill, detail, force.w_v, span),
+        (true, None) => velocity_change_row(a, v_e, fill, detail, force.w_v, span),
+    };
+    let da = match (attraction, simd) {
+        (false, _) => [[0.0; BLOCK]; 3],
+        (true, Some(v3)) => attraction_row_v3(v3, a, v_e, fill, force.w_a, span, speed),
+        (true, None) => attraction_row(a, v_e, fill, force.w_a, span, speed),
+    };
+    add_change(simd, cell, a, &ch, &da, fill, force.w_a > 0.0);
+}
 
 /// Add one set's change to a row's cells on the lanes the kernel controls
 /// (χ > 0, fill > 0): the velocity change `ch` (`[Δv_x, Δv_y, Δv_z, k]`,

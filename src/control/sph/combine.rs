@@ -11,11 +11,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::finish::Finish;
-use crate::control::forces::{ControlMode, SetForce};
-use crate::control::raster::cells::{add_change, EMPTY_ROW};
-use crate::control::raster::{
-    attraction_row, attraction_row_v3, velocity_change_row, velocity_change_row_v3, ScatterAcc, BLOCK,
-};
+use crate::control::forces::SetForce;
+use crate::control::raster::cells::{add_set_change, EMPTY_ROW};
+use crate::control::raster::{ScatterAcc, BLOCK};
 use pulp::x86::V3;
 
 /// Slots per group (the row kernels' lanes).
@@ -45,7 +43,6 @@ pub(super) fn combine_group(
     fill: &[f32; LANES],
     mut sums: impl FnMut(usize, &mut ScatterAcc) -> bool,
 ) -> Option<GroupChange> {
-    let detail = fin.mode == ControlMode::DetailPreserving;
     let mut cell = EMPTY_ROW;
     let mut acc: ScatterAcc = [[0.0; LANES]; 10];
     let mut any = false;
@@ -54,19 +51,8 @@ pub(super) fn combine_group(
             continue;
         }
         any = true;
-        let velocity = force.w_v > 0.0 && fin.mode != ControlMode::Off;
-        let attraction = force.w_a != 0.0 && fin.mode != ControlMode::Off;
-        let ch = match (velocity, simd) {
-            (false, _) => [[0.0; LANES]; 4],
-            (true, Some(v3)) => velocity_change_row_v3(v3, &acc, v_e, fill, detail, force.w_v, fin.span),
-            (true, None) => velocity_change_row(&acc, v_e, fill, detail, force.w_v, fin.span),
-        };
-        let pull = match (attraction, simd) {
-            (false, _) => [[0.0; LANES]; 3],
-            (true, Some(v3)) => attraction_row_v3(v3, &acc, v_e, fill, force.w_a, fin.span, fin.attraction_speed),
-            (true, None) => attraction_row(&acc, v_e, fill, force.w_a, fin.span, fin.attraction_speed),
-        };
-        add_change(simd, &mut cell, &acc, &ch, &pull, fill, force.w_a > 0.0);
+        let (mode, span, speed) = (fin.mode, fin.span, fin.attraction_speed);
+        add_set_change(simd, &mut cell, &acc, v_e, fill, mode, force, span, speed);
     }
     if !any {
         return None;
@@ -100,7 +86,7 @@ pub(super) fn combine_group(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::forces::Sums;
+    use crate::control::forces::{ControlMode, Sums};
     use crate::control::raster::avx2;
     use crate::test_rng::Rng;
 
