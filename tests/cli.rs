@@ -456,3 +456,48 @@ fn run_cautions_wall_pressure_without_lattice_walls() {
         let _ = std::fs::remove_file(&path);
     }
 }
+
+/// A run whose flow outgrows the time step stops with the scene key to change: a dam break
+/// whose `fluid.max_speed` (0.01 m/s) sets a time step far too long for its surge front.
+#[test]
+fn a_run_faster_than_its_max_speed_names_the_key_to_raise() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-speed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/dam_break.toml")).unwrap();
+    let text = base.replace("max_speed = 4.0 ", "max_speed = 0.01");
+    assert_ne!(text, base, "the scene's max_speed line changed");
+    let scene = dir.join("slow.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let o = detailflow(&["run", scene.to_str().unwrap(), "--fps", "0"]);
+    assert!(!o.status.success(), "a stopped run fails");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = 1 + text[..text.find("max_speed").unwrap()].matches('\n').count();
+    let outcome = stdout.lines().find(|l| l.starts_with("outcome")).unwrap_or_default();
+    assert!(
+        outcome.contains("exceeds 0.35")
+            && outcome.contains(&format!("slow.toml, line {line}"))
+            && outcome.contains("raise `fluid.max_speed` to at least"),
+        "{stdout}"
+    );
+    // the advised value is above the speed the flow reached
+    let reached: f64 = outcome
+        .split("reached ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let advised: f64 = outcome
+        .split("at least ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(reached > 1.0 && advised >= reached, "{outcome}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,13 +7,26 @@ use super::summary;
 use anyhow::{bail, Context, Result};
 use detailflow::io::checkpoint::RunMeta;
 use detailflow::io::json::Json;
+use detailflow::lbm::LatticeUnits;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
 use detailflow::scene::builtin::Prepared;
 use detailflow::scene::{AnyScene, BuiltinScene};
-use detailflow::world::World;
+use detailflow::world::{Unstable, World};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// The outcome line of a run the stability check stopped: the check's message and, when
+/// the flow outran the time step, the scene key to change ([`Prepared::speed_advice`]).
+fn stopped(e: &Unstable, prepared: &Prepared, units: &LatticeUnits) -> String {
+    match e {
+        Unstable::TooFast { step, speed, limit } => format!(
+            "stopped: lattice speed {speed:.3} at step {step} exceeds {limit}: results are no longer meaningful; {}",
+            prepared.speed_advice(units, *speed)
+        ),
+        _ => format!("stopped: {e}"),
+    }
+}
 
 #[allow(clippy::too_many_arguments)]
 pub fn run(
@@ -134,7 +147,7 @@ pub fn run(
         for s in first_step..=steps {
             cell_updates += world.lbm.fluid_cells() as u64;
             if let Err(e) = world.step() {
-                return format!("stopped: {e}");
+                return stopped(&e, &prepared, &units);
             }
             if let Some(t) = tracers.as_mut() {
                 world.timers.time(Stage::Tracers, || t.advect_with(&world.lbm, &par));
@@ -144,7 +157,7 @@ pub fn run(
                 // counts as frame cost)
                 let tf = Instant::now();
                 if let Err(e) = detailflow::world::check_with(&world.lbm, world.par()) {
-                    return format!("stopped: {e}");
+                    return stopped(&e, &prepared, &units);
                 }
                 let time = s as f64 * units.dt;
                 let written = match checkpoint_every {
@@ -173,7 +186,7 @@ pub fn run(
     // Final state is checked before anything is reported as a result.
     if outcome == "completed" {
         if let Err(e) = detailflow::world::check(&world.lbm) {
-            outcome = format!("stopped: {e}");
+            outcome = stopped(&e, &prepared, &units);
         }
     }
     let done = world.lbm.time();

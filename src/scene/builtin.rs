@@ -355,6 +355,44 @@ impl Prepared {
         .map_err(|e| format!("scene `{}`: {e}", self.name()))
     }
 
+    /// What to change after a run stopped because the flow reached `lattice_speed`
+    /// (see [`crate::world::Unstable::TooFast`]): the speed in m/s and the scene key that
+    /// set the time step, with a value that keeps the lattice speed at the target 0.1
+    /// ([`Limits`]). A scene file is named with the key's line.
+    pub fn speed_advice(&self, units: &LatticeUnits, lattice_speed: f32) -> String {
+        let reached = f64::from(lattice_speed) * units.dx / units.dt;
+        let target = Limits::default().target_lattice_speed;
+        match self {
+            Prepared::File(f) => {
+                let path = f.path.display();
+                match &f.file.fluid.dt {
+                    Some(dt) => format!(
+                        "the flow reached {reached:.3} m/s, which `fluid.dt` = {:.3e} s ({path}, line {}) turns into \
+                         lattice speed {lattice_speed:.3} at dx {:.3e} m: set `fluid.dt` to at most {:.3e} s",
+                        dt.get_ref(),
+                        f.line(dt.span().start),
+                        units.dx,
+                        target * units.dx / reached
+                    ),
+                    None => {
+                        let m = &f.file.fluid.max_speed;
+                        format!(
+                            "the flow reached {reached:.3} m/s, above `fluid.max_speed` = {} m/s ({path}, line {}) that \
+                             the time step was chosen for: raise `fluid.max_speed` to at least {:.2} m/s",
+                            m.get_ref(),
+                            f.line(m.span().start),
+                            (reached * 1.25 * 100.0).ceil() / 100.0
+                        )
+                    }
+                }
+            }
+            _ => format!(
+                "the flow reached {reached:.3} m/s, above the {:.3} m/s this built-in scene chose its time step for",
+                units.max_speed * units.dx / units.dt
+            ),
+        }
+    }
+
     /// One line describing the set-up.
     pub fn describe(&self, units: &LatticeUnits) -> String {
         match self {
