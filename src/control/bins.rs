@@ -365,14 +365,25 @@ impl FluidBins {
     /// multiple of `lanes` (a power of two ≤ [`ALIGN`]) of the vectors they
     /// touch; rows whose nearest point is farther than `r` are skipped.
     #[inline(always)]
-    pub fn for_each_run(&self, p: [f32; 3], r: f32, lanes: usize, mut f: impl FnMut(usize, usize)) {
+    pub fn for_each_run(&self, p: [f32; 3], r: f32, lanes: usize, f: impl FnMut(usize, usize)) {
+        self.for_each_run_around(p, p, r, lanes, f);
+    }
+
+    /// [`FluidBins::for_each_run`] for every point of the box `[a, b]` at
+    /// once: per row of cells within `r` of the box, one run from the
+    /// chord's start at `a_x` to its end at `b_x` (the chord taken at the
+    /// row's point nearest to the box). It holds the run of each point of
+    /// the box (f32 rounding is monotone, so a point's chord is never wider
+    /// than the box's), and with `a = b = p` it is `p`'s.
+    #[inline(always)]
+    pub fn for_each_run_around(&self, a: [f32; 3], b: [f32; 3], r: f32, lanes: usize, mut f: impl FnMut(usize, usize)) {
         let [nx, ny, nz] = self.dims;
         if nx == 0 || !(r > 0.0) {
             return;
         }
-        let range = |a: usize, n: usize| -> Option<(usize, usize)> {
-            let l = ((p[a] - r - self.lo[a]) * self.inv[a]).floor();
-            let h = ((p[a] + r - self.lo[a]) * self.inv[a]).floor();
+        let range = |k: usize, n: usize| -> Option<(usize, usize)> {
+            let l = ((a[k] - r - self.lo[k]) * self.inv[k]).floor();
+            let h = ((b[k] + r - self.lo[k]) * self.inv[k]).floor();
             // also false for NaN
             if !(l <= h && h >= 0.0 && l < n as f32) {
                 return None;
@@ -389,25 +400,25 @@ impl FluidBins {
         let mask = !(lanes - 1);
         for iz in z0..=z1 {
             let zl = lz + iz as f32 * cz;
-            let dz = (zl - p[2]).max(p[2] - (zl + cz)).max(0.0);
+            let dz = (zl - b[2]).max(a[2] - (zl + cz)).max(0.0);
             let rz = r2 - dz * dz;
             let row = iz * ny;
             for iy in y0..=y1 {
                 let yl = ly + iy as f32 * cy;
-                let dy = (yl - p[1]).max(p[1] - (yl + cy)).max(0.0);
+                let dy = (yl - b[1]).max(a[1] - (yl + cy)).max(0.0);
                 let rem = rz - dy * dy;
                 if rem < 0.0 {
                     continue;
                 }
                 // the ball's chord at the row's nearest point
                 let hx = rem.sqrt();
-                let a = ((p[0] - hx - self.lo[0]) * self.inv[0]).floor().max(x0 as f32) as usize;
-                let b = ((p[0] + hx - self.lo[0]) * self.inv[0]).floor().min(x1 as f32) as usize;
-                if a > b {
+                let ca = ((a[0] - hx - self.lo[0]) * self.inv[0]).floor().max(x0 as f32) as usize;
+                let cb = ((b[0] + hx - self.lo[0]) * self.inv[0]).floor().min(x1 as f32) as usize;
+                if ca > cb {
                     continue;
                 }
                 let base = (row + iy) * stride;
-                let (s, e) = (self.start[base + a] as usize, self.start[base + b + 1] as usize);
+                let (s, e) = (self.start[base + ca] as usize, self.start[base + cb + 1] as usize);
                 if e > s {
                     f(s & mask, (e - 1) & mask);
                 }
@@ -424,9 +435,17 @@ impl FluidBins {
     /// control particle's vectors become one list with one loop exit per pass.
     #[inline(always)]
     pub fn vectors(&self, p: [f32; 3], r: f32, lanes: usize, out: &mut [u32]) -> Option<usize> {
+        self.vectors_around(p, p, r, lanes, out)
+    }
+
+    /// [`FluidBins::vectors`] of the runs [`FluidBins::for_each_run_around`]
+    /// gives for the box `[a, b]`: every vector of each of its points' runs,
+    /// once, in increasing order.
+    #[inline(always)]
+    pub fn vectors_around(&self, a: [f32; 3], b: [f32; 3], r: f32, lanes: usize, out: &mut [u32]) -> Option<usize> {
         let cap = out.len().checked_sub(4)?;
         let (mut n, mut fits) = (0usize, true);
-        self.for_each_run(p, r, lanes, |first, last| {
+        self.for_each_run_around(a, b, r, lanes, |first, last| {
             if n > cap {
                 fits = false;
                 return;
@@ -450,7 +469,9 @@ impl FluidBins {
 }
 
 mod kernels;
-pub use kernels::{gather, inv_sqrt, scatter, Emitter, Emitting, Gathering, PLANES};
+pub use kernels::{
+    gather, inv_sqrt, scatter, Emitter, Emitting, Gathering, GroupEmitting, GroupGathering, Live, LIVE_CAP, PLANES,
+};
 
 #[cfg(test)]
 mod tests {
@@ -494,6 +515,150 @@ mod tests {
         for x in [0.0, 1e-40, 1e-31] {
             let y = inv_sqrt(pulp::Scalar::new(), x);
             assert!((y as f64 * 1e-15 - 1.0).abs() < 1e-6, "1/sqrt({x}) = {y}");
+        }
+    }
+
+    /// Groups of 1–4 nearby control particles through
+    /// [`FluidBins::vectors_around`], [`GroupGathering`] and [`GroupEmitting`]
+    /// against brute force, on the machine's SIMD level and on scalar lanes;
+    /// the box's vectors hold every point's, once each, in order.
+    #[test]
+    fn groups_visit_exactly_the_pairs_within_h() {
+        let mut r = Rng(17);
+        let n = 3000;
+        let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
+        let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
+        let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
+        let mut bins = FluidBins::default();
+        let (lo, hi) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
+        assert!(bins.build(lo, hi, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
+        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= lo[a] && pos[a][i] < hi[a]);
+        let slots = bins.slots();
+
+        /// Gather then scatter one group; returns its sums and the kept count.
+        struct Run<'a, const G: usize>(&'a FluidBins, [Emitter; G], f32, f32, SumPlanes);
+        impl<const G: usize> pulp::WithSimd for Run<'_, G> {
+            type Output = [[f32; 4]; G];
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) -> [[f32; 4]; G] {
+                let Run(bins, e, h2, reach, acc) = self;
+                let (mut a, mut b) = (e[0].p, e[0].p);
+                for e in &e {
+                    for k in 0..3 {
+                        a[k] = a[k].min(e.p[k]);
+                        b[k] = b[k].max(e.p[k]);
+                    }
+                }
+                let mut out = [0u32; 4096];
+                let n = bins.vectors_around(a, b, reach, S::F32_LANES, &mut out).expect("fits");
+                // every point's vectors are among the box's, which increase
+                assert!(out[..n].windows(2).all(|w| w[0] < w[1]));
+                for e in &e {
+                    let mut own = [0u32; 4096];
+                    let m = bins.vectors(e.p, reach, S::F32_LANES, &mut own).expect("fits");
+                    assert!(own[..m].iter().all(|o| out[..n].binary_search(o).is_ok()));
+                }
+                let n = n.min(LIVE_CAP);
+                let mut t3 = vec![simd.splat_f32s(0.0); G * n];
+                let mut live = Live::<G>::new();
+                let p = std::array::from_fn(|g| e[g].p);
+                let mut g = GroupGathering::<S, G>::new(simd, p, h2);
+                let kept = g.vectors_keeping_weights(simd, bins, &mut out[..n], &mut t3, &mut live);
+                let em = GroupEmitting::<S, G>::new(simd, &e, true);
+                // SAFETY: the planes hold PLANES + 2 planes of slots; one thread.
+                unsafe { em.vectors(simd, bins, &out[..kept], &t3[..G * kept], &live, &acc) };
+                g.sums(simd)
+            }
+        }
+
+        fn case<const G: usize>(
+            r: &mut Rng,
+            bins: &FluidBins,
+            pos: &[Vec<f32>; 3],
+            vel: &[Vec<f32>; 3],
+            inside: &dyn Fn(usize) -> bool,
+            slots: usize,
+            case: usize,
+        ) {
+            let n = pos[0].len();
+            let h = 0.03 + 0.15 * r.f();
+            let (h2, reach) = (h * h, h * (1.0 + 1e-5));
+            let c = [r.f() * 1.2 - 0.1, r.f(), r.f() * 1.2 - 0.1];
+            let e: [Emitter; G] = std::array::from_fn(|g| Emitter {
+                // a lattice-like cluster about 0.4 h across
+                p: std::array::from_fn(|a| c[a] + 0.4 * h * (r.f() - 0.5)),
+                weight: 1.0 + g as f32,
+                v: [0.3, -0.2, 0.1 * g as f32],
+                t: [0.05, 0.4 - 0.1 * g as f32, -0.3],
+                alpha: if (case + g) % 3 == 0 { 0.0 } else { r.f() },
+            });
+            let mut want = [[0.0f64; 4]; G];
+            let mut want_acc = vec![[0.0f64; PLANES]; n];
+            for (g, e) in e.iter().enumerate() {
+                let p = e.p;
+                for i in (0..n).filter(|&i| inside(i)) {
+                    let rr = [p[0] - pos[0][i], p[1] - pos[1][i], p[2] - pos[2][i]];
+                    let d2 = rr[0] * rr[0] + rr[1] * rr[1] + rr[2] * rr[2];
+                    if d2 < h2 {
+                        let w = ((h2 - d2) as f64).powi(3);
+                        want[g][0] += w;
+                        for a in 0..3 {
+                            want[g][1 + a] += w * vel[a][i] as f64;
+                        }
+                        let w = w * e.weight as f64;
+                        let o = &mut want_acc[i];
+                        o[0] += w;
+                        for a in 0..3 {
+                            o[1 + a] += w * e.v[a] as f64;
+                            o[4 + a] += w * e.t[a] as f64;
+                            if d2 > 0.0 && e.alpha > 0.0 {
+                                o[7 + a] += w * e.alpha as f64 * rr[a] as f64 / (d2 as f64).sqrt();
+                            }
+                        }
+                    }
+                }
+            }
+            let scale = h2.powi(3) as f64;
+            for simd in [true, false] {
+                let what = if simd { "simd" } else { "scalar" };
+                let mut planes = Planes::default();
+                planes.resize(PLANES + 2, slots);
+                planes.all_mut().fill(0.0);
+                let acc = SumPlanes::of(&mut planes, 2);
+                let run = Run(bins, e, h2, reach, acc);
+                let got = if simd {
+                    pulp::Arch::new().dispatch(run)
+                } else {
+                    pulp::Arch::new().dispatch(|| pulp::WithSimd::with_simd(run, pulp::Scalar::new()))
+                };
+                for g in 0..G {
+                    for c in 0..4 {
+                        assert!(
+                            (got[g][c] as f64 - want[g][c]).abs() <= 1e-4 * scale * (1.0 + want[g][0] / scale),
+                            "{what} G {G} case {case} particle {g} c {c}: {} vs {}",
+                            got[g][c],
+                            want[g][c]
+                        );
+                    }
+                }
+                for s in 0..slots {
+                    let i = bins.idx[s];
+                    for c in 0..PLANES {
+                        let want = if i == NONE { 0.0 } else { want_acc[i as usize][c] };
+                        let got = planes.get(2 + c, s) as f64;
+                        assert!(
+                            (got - want).abs() <= 1e-5 * scale * 10.0,
+                            "{what} scatter G {G} case {case} slot {s} c {c}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+        for k in 0..15 {
+            case::<1>(&mut r, &bins, &pos, &vel, &inside, slots, k);
+            case::<2>(&mut r, &bins, &pos, &vel, &inside, slots, k);
+            case::<3>(&mut r, &bins, &pos, &vel, &inside, slots, k);
+            case::<4>(&mut r, &bins, &pos, &vel, &inside, slots, k);
         }
     }
 

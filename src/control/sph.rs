@@ -84,8 +84,9 @@ use std::time::Instant;
 mod combine;
 mod finish;
 mod pairwise;
+mod tile;
 
-use finish::{take_gathered, Finish, TileOp};
+use finish::{take_gathered, Finish};
 
 /// How [`SphControl`] finds the pairs of fluid and control particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -563,7 +564,7 @@ impl SphControl {
                 let key = (colour * ntiles + t) * per_tile;
                 let ids = &order[starts[key] as usize..starts[key + per_tile] as usize];
                 if !ids.is_empty() {
-                    pulp::Arch::new().dispatch(TileOp {
+                    pulp::Arch::new().dispatch(tile::GroupTileOp::<{ tile::GROUP }> {
                         bins,
                         set,
                         ids,

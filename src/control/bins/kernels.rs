@@ -230,6 +230,251 @@ impl<S: Simd> Emitting<S> {
     }
 }
 
+/// `G` control particles gathered together (register blocking): each
+/// vector of the union of their lists ([`FluidBins::vectors_around`] of their
+/// bounding box) is loaded once for all of them. A particle's lanes outside
+/// `h` weigh exactly 0, so the union adds the same pairs as each particle's
+/// own list; only the f32 summation order differs.
+pub struct GroupGathering<S: Simd, const G: usize> {
+    p: [[S::f32s; 3]; G],
+    h2: S::f32s,
+    zero: S::f32s,
+    acc: [[S::f32s; 4]; G],
+}
+
+/// Per particle of a group, the kept vectors (indices into the kept list
+/// of [`GroupGathering::vectors_keeping_weights`]) with a lane within `h`
+/// of it, in order.
+pub struct Live<const G: usize> {
+    pub list: [[u16; LIVE_CAP]; G],
+    pub len: [usize; G],
+}
+
+/// Capacity of a [`Live`] list.
+pub const LIVE_CAP: usize = 1024;
+
+impl<const G: usize> Live<G> {
+    pub fn new() -> Self {
+        Self {
+            list: [[0; LIVE_CAP]; G],
+            len: [0; G],
+        }
+    }
+}
+
+impl<const G: usize> Default for Live<G> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<S: Simd, const G: usize> GroupGathering<S, G> {
+    #[inline(always)]
+    pub fn new(simd: S, p: [[f32; 3]; G], h2: f32) -> Self {
+        // loops rather than `array::map`, whose closures lose the SIMD target features
+        let zero = simd.splat_f32s(0.0);
+        let mut ps = [[zero; 3]; G];
+        for g in 0..G {
+            ps[g] = each3(p[g], |c| simd.splat_f32s(c));
+        }
+        Self {
+            p: ps,
+            h2: simd.splat_f32s(h2),
+            zero,
+            acc: [[zero; 4]; G],
+        }
+    }
+
+    /// Add the aligned vectors at `offsets` and keep, in order at its front,
+    /// those with a lane within `h` of one of the particles; the kept vector
+    /// `j`'s weights `t³` (`t = max(h² − d², 0)`) of particle `g` go to
+    /// `t3[j G + g]` (`t3` holds at least `G · offsets.len()`), so the
+    /// scatter need not compute distances again, and `live` lists per
+    /// particle the kept vectors with a lane within `h` of it. Returns the
+    /// number kept.
+    #[inline(always)]
+    pub fn vectors_keeping_weights(
+        &mut self,
+        simd: S,
+        bins: &FluidBins,
+        offsets: &mut [u32],
+        t3: &mut [S::f32s],
+        live: &mut Live<G>,
+    ) -> usize {
+        let all = bins.data.all();
+        let lanes = S::F32_LANES;
+        assert!(t3.len() >= G * offsets.len() && offsets.len() <= LIVE_CAP);
+        live.len = [0; G];
+        let mut kept = 0usize;
+        for j in 0..offsets.len() {
+            let k = offsets[j];
+            let load = |p: usize| {
+                let i = block_index(6, p, k as usize);
+                S::as_simd_f32s(&all[i..i + lanes]).0[0]
+            };
+            let x = [load(0), load(1), load(2)];
+            let v = [load(3), load(4), load(5)];
+            let mut any = self.zero;
+            for g in 0..G {
+                let dx = simd.sub_f32s(x[0], self.p[g][0]);
+                let dy = simd.sub_f32s(x[1], self.p[g][1]);
+                let dz = simd.sub_f32s(x[2], self.p[g][2]);
+                let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
+                let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+                let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+                let acc = &mut self.acc[g];
+                acc[0] = simd.add_f32s(acc[0], w);
+                for a in 0..3 {
+                    acc[1 + a] = simd.mul_add_f32s(w, v[a], acc[1 + a]);
+                }
+                // written always, kept when a lane is live (kept ≤ j: in place)
+                t3[kept * G + g] = w;
+                any = simd.max_f32s(any, t);
+                let n = live.len[g];
+                live.list[g][n] = kept as u16;
+                live.len[g] = n + usize::from(simd.first_true_m32s(simd.greater_than_f32s(t, self.zero)) < lanes);
+            }
+            offsets[kept] = k;
+            kept += usize::from(simd.first_true_m32s(simd.greater_than_f32s(any, self.zero)) < lanes);
+        }
+        kept
+    }
+
+    /// Each particle's sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]` so far.
+    #[inline(always)]
+    pub fn sums(&self, simd: S) -> [[f32; 4]; G] {
+        let mut out = [[0.0; 4]; G];
+        for g in 0..G {
+            out[g] = each4(self.acc[g], |a| simd.reduce_sum_f32s(a));
+        }
+        out
+    }
+}
+
+/// `G` [`Emitter`]s scattered together over the vectors and weights kept by
+/// [`GroupGathering::vectors_keeping_weights`]: the χ, velocity and
+/// filtered-velocity sums of a vector are read and written once for all of
+/// them; the attraction direction sums (which need the distance again),
+/// per particle over the vectors with a lane within its `h` only.
+pub struct GroupEmitting<S: Simd, const G: usize> {
+    p: [[S::f32s; 3]; G],
+    zero: S::f32s,
+    weight: [S::f32s; G],
+    v: [[S::f32s; 3]; G],
+    t: [[S::f32s; 3]; G],
+    alpha: [S::f32s; G],
+    attract: [bool; G],
+}
+
+impl<S: Simd, const G: usize> GroupEmitting<S, G> {
+    /// `attract` adds the attraction direction sums `Σ w α_i (p_i − x)/|p_i − x|`
+    /// (skipped for a particle with `α_i = 0`).
+    #[inline(always)]
+    pub fn new(simd: S, e: &[Emitter; G], attract: bool) -> Self {
+        // loops rather than `array::map` (see `GroupGathering::new`)
+        let zero = simd.splat_f32s(0.0);
+        let mut s = Self {
+            p: [[zero; 3]; G],
+            zero,
+            weight: [zero; G],
+            v: [[zero; 3]; G],
+            t: [[zero; 3]; G],
+            alpha: [zero; G],
+            attract: [false; G],
+        };
+        for g in 0..G {
+            s.p[g] = each3(e[g].p, |c| simd.splat_f32s(c));
+            s.weight[g] = simd.splat_f32s(e[g].weight);
+            s.v[g] = each3(e[g].v, |c| simd.splat_f32s(c));
+            s.t[g] = each3(e[g].t, |c| simd.splat_f32s(c));
+            s.alpha[g] = simd.splat_f32s(e[g].alpha);
+            s.attract[g] = attract && e[g].alpha > 0.0;
+        }
+        s
+    }
+
+    /// Add the particles' shares over the kept vectors `offsets` with the
+    /// gather's weights `t3` and lists `live` (see
+    /// [`GroupGathering::vectors_keeping_weights`]) to the planes at `acc`.
+    ///
+    /// # Safety
+    /// As for [`scatter`] for each particle; `offsets` are from
+    /// [`FluidBins::vectors_around`] of `bins` for `lanes = S::F32_LANES`.
+    #[inline(always)]
+    pub unsafe fn vectors(
+        &self,
+        simd: S,
+        bins: &FluidBins,
+        offsets: &[u32],
+        t3: &[S::f32s],
+        live: &Live<G>,
+        acc: &SumPlanes,
+    ) {
+        assert!(t3.len() >= G * offsets.len());
+        // The vector at `off` lies inside one block of the planes (`off` is
+        // a multiple of `lanes`, which divides ALIGN, below the row's end
+        // rounded up to ALIGN), and the caller owns its slots.
+        let planes = |off: usize| {
+            let block = acc.base.get().wrapping_add(block_index(acc.count, acc.first, off));
+            move |c: usize| block.wrapping_add(c * ALIGN).cast::<S::f32s>()
+        };
+        for (j, &off) in offsets.iter().enumerate() {
+            let plane = planes(off as usize);
+            let mut w = [self.zero; G];
+            for g in 0..G {
+                w[g] = simd.mul_f32s(t3[j * G + g], self.weight[g]);
+            }
+            // SAFETY (each read and write below): see above.
+            let mut x = unsafe { plane(0).read_unaligned() };
+            for wg in w {
+                x = simd.add_f32s(x, wg);
+            }
+            unsafe { plane(0).write_unaligned(x) };
+            for a in 0..3 {
+                let (mut xv, mut xt) = unsafe { (plane(1 + a).read_unaligned(), plane(4 + a).read_unaligned()) };
+                for g in 0..G {
+                    xv = simd.mul_add_f32s(w[g], self.v[g][a], xv);
+                    xt = simd.mul_add_f32s(w[g], self.t[g][a], xt);
+                }
+                unsafe {
+                    plane(1 + a).write_unaligned(xv);
+                    plane(4 + a).write_unaligned(xt);
+                }
+            }
+        }
+        let all = bins.data.all();
+        let lanes = S::F32_LANES;
+        for g in 0..G {
+            if !self.attract[g] {
+                continue;
+            }
+            for &j in &live.list[g][..live.len[g]] {
+                let j = j as usize;
+                let off = offsets[j] as usize;
+                let load = |p: usize| {
+                    let i = block_index(6, p, off);
+                    S::as_simd_f32s(&all[i..i + lanes]).0[0]
+                };
+                let plane = planes(off);
+                // n̂ = (p − x)/|p − x|, zero at the particle itself
+                let r = [
+                    simd.sub_f32s(self.p[g][0], load(0)),
+                    simd.sub_f32s(self.p[g][1], load(1)),
+                    simd.sub_f32s(self.p[g][2], load(2)),
+                ];
+                let d2 = simd.mul_add_f32s(r[2], r[2], simd.mul_add_f32s(r[1], r[1], simd.mul_f32s(r[0], r[0])));
+                let pos = simd.greater_than_f32s(d2, self.zero);
+                let inv = simd.select_f32s(pos, simd.mul_f32s(self.alpha[g], inv_sqrt(simd, d2)), self.zero);
+                let sw = simd.mul_f32s(simd.mul_f32s(t3[j * G + g], self.weight[g]), inv);
+                for a in 0..3 {
+                    // SAFETY: as above.
+                    unsafe { plane(7 + a).write_unaligned(simd.mul_add_f32s(sw, r[a], plane(7 + a).read_unaligned())) };
+                }
+            }
+        }
+    }
+}
+
 /// `1/√x` for finite `x > 0` to ~2e-7 relative: the integer estimate of the
 /// bits' halved exponent, then three Newton steps `y ← y (3/2 − x y²/2)`
 /// (the divide-and-square-root unit takes longer than the few multiplies).
