@@ -27,7 +27,10 @@
 //! than one short loop per run; [`Gathering::vectors_keeping_live`] keeps
 //! the vectors with a lane within `h` for [`Emitting::vectors`] (the others
 //! would add exact zeros: the scatter's weight is the gather's `t³` times a
-//! constant).
+//! constant). [`GroupGathering`] and [`GroupEmitting`] do the same for a
+//! few nearby control particles at once over the vectors of their bounding
+//! box ([`FluidBins::vectors_around`]), keeping the gather's `t³` for the
+//! scatter.
 //!
 //! Both visit exactly the pairs with `d² < h²` (to f32 rounding of `d²` at
 //! the border, where the weight is ~0), the same pairs as the pairwise

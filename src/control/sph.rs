@@ -22,7 +22,10 @@
 //!    within `h`; then — needing only its own `α_i`, `ṽ_i` — its share of
 //!    the element sums of [`super::forces`] (χ, control velocity, filtered
 //!    velocity, attraction direction) added over those vectors into
-//!    per-particle planes in row order (the others would add exact zeros);
+//!    per-particle planes in row order (the others would add exact zeros).
+//!    Three consecutive particles of the tile order go together over the
+//!    union of their vectors (`tile.rs`: each vector loaded, and each
+//!    vector's element sums read and written, once for the three);
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
 //!    over `span = interval · dt` (sets combined as a convex blend; eight
 //!    slots at a time with the lattice raster's row kernels, `combine.rs`,
