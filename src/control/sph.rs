@@ -22,7 +22,10 @@
 //!    within `h`; then — needing only its own `α_i`, `ṽ_i` — its share of
 //!    the element sums of [`super::forces`] (χ, control velocity, filtered
 //!    velocity, attraction direction) added over those vectors into
-//!    per-particle planes in row order (the others would add exact zeros);
+//!    per-particle planes in row order (the others would add exact zeros).
+//!    Three consecutive particles of the tile order go together over the
+//!    union of their vectors (`tile.rs`: each vector loaded, and each
+//!    vector's element sums read and written, once for the three);
 //! 5. **combine** per fluid particle: the bounded change of eqs. 6, 7, 9
 //!    over `span = interval · dt` (sets combined as a convex blend; eight
 //!    slots at a time with the lattice raster's row kernels, `combine.rs`,
@@ -84,8 +87,9 @@ use std::time::Instant;
 mod combine;
 mod finish;
 mod pairwise;
+mod tile;
 
-use finish::{take_gathered, Finish, TileOp};
+use finish::{take_gathered, Finish};
 
 /// How [`SphControl`] finds the pairs of fluid and control particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -563,7 +567,7 @@ impl SphControl {
                 let key = (colour * ntiles + t) * per_tile;
                 let ids = &order[starts[key] as usize..starts[key + per_tile] as usize];
                 if !ids.is_empty() {
-                    pulp::Arch::new().dispatch(TileOp {
+                    pulp::Arch::new().dispatch(tile::GroupTileOp::<{ tile::GROUP }> {
                         bins,
                         set,
                         ids,
