@@ -22,15 +22,16 @@
 //! * [`scatter`] — one control particle's share of the element sums of
 //!   [`super::forces::Sums`] added into per-slot planes.
 //!
-//! The control pass lists a particle's runs as one array of vector offsets
-//! ([`FluidBins::vectors`]), so each pass is one loop with one exit rather
-//! than one short loop per run; [`Gathering::vectors_keeping_live`] keeps
-//! the vectors with a lane within `h` for [`Emitting::vectors`] (the others
-//! would add exact zeros: the scatter's weight is the gather's `t³` times a
-//! constant). [`GroupGathering`] and [`GroupEmitting`] do the same for a
-//! few nearby control particles at once over the vectors of their bounding
-//! box ([`FluidBins::vectors_around`]), keeping the gather's `t³` for the
-//! scatter.
+//! The control pass lists the runs of a few nearby control particles as one
+//! array of vector offsets, those of their bounding box
+//! ([`FluidBins::vectors_around`]; one particle's: [`FluidBins::vectors`]),
+//! so each pass is one loop with one exit rather than one short loop per
+//! run. [`GroupGathering::vectors_keeping_weights`] loads each vector once
+//! for all of them and keeps the vectors with a lane within `h` of one of
+//! them, with each particle's `t³` there, for [`GroupEmitting::vectors`]
+//! (the other vectors would add exact zeros: the scatter's weight is the
+//! gather's `t³` times a constant). [`Gathering`] and [`Emitting`] are the
+//! one-particle forms, run by run, for lists that do not fit.
 //!
 //! Both visit exactly the pairs with `d² < h²` (to f32 rounding of `d²` at
 //! the border, where the weight is ~0), the same pairs as the pairwise

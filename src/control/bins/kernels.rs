@@ -52,23 +52,6 @@ impl<S: Simd> Gathering<S> {
         }
     }
 
-    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`])
-    /// and keep, in order at its front, those with a lane within `h` (the
-    /// others add exact zeros in a scatter too); returns their number.
-    #[inline(always)]
-    pub fn vectors_keeping_live(&mut self, simd: S, bins: &FluidBins, offsets: &mut [u32]) -> usize {
-        let all = bins.data.all();
-        let mut live = 0usize;
-        for j in 0..offsets.len() {
-            let k = offsets[j];
-            let t = self.vector(simd, all, k as usize);
-            // written always, kept when a lane has t > 0 (live ≤ j: in place)
-            offsets[live] = k;
-            live += usize::from(simd.first_true_m32s(simd.greater_than_f32s(t, self.zero)) < S::F32_LANES);
-        }
-        live
-    }
-
     /// Add the vector of slots `k..k + lanes` of the slot planes `all`;
     /// returns its `t = max(h² − d², 0)`.
     #[inline(always)]

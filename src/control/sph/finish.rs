@@ -1,12 +1,11 @@
 //! The per-element passes of an SPH control update ([`super::SphControl`]):
 //! combining the sets' element sums into each fluid particle's velocity change
-//! (eqs. 6–9, [`Finish`]), the SIMD pass over a tile of binned fluid particles
-//! ([`TileOp`]), and the α_i and ṽ_i of each control particle from its
-//! gathered sums (eq. 4, §3.3).
+//! (eqs. 6–9, [`Finish`]) and the α_i and ṽ_i of each control particle from
+//! its gathered sums (eq. 4, §3.3); the SIMD pass over a tile of binned fluid
+//! particles is `tile.rs`.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::control::bins::{self, Emitter, FluidBins, SumPlanes, SyncPtr};
 use crate::control::forces::{element_change, Combined, ControlMode, SetForce, Sums};
 use crate::control::set::ControlSet;
 
@@ -85,79 +84,6 @@ pub(super) fn take_gathered(set: &mut ControlSet, gathered: &[[f32; 4]]) -> (usi
         coverage += 1.0 - set.alpha[i] as f64;
     }
     (covered, coverage)
-}
-
-/// Vector offsets listed per control particle (more are enumerated run by run).
-const MAX_VECTORS: usize = 1024;
-
-/// Gather and scatter of one tile's control particles, in one SIMD
-/// dispatch: each particle's gather gives its `α_i`, `ṽ_i` (also written to
-/// `gathered`), then its scatter goes over the same runs.
-pub(super) struct TileOp<'a> {
-    pub(super) bins: &'a FluidBins,
-    pub(super) set: &'a ControlSet,
-    pub(super) ids: &'a [u32],
-    pub(super) acc: SumPlanes,
-    /// `[Σ V_e W, Σ V_e W v_e]` per control particle.
-    pub(super) gathered: SyncPtr,
-    /// `V_e` times the kernel normalisation.
-    pub(super) scale: f32,
-    pub(super) h2: f32,
-    pub(super) reach: f32,
-    pub(super) attract: bool,
-}
-
-impl pulp::WithSimd for TileOp<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let (set, bins) = (self.set, self.bins);
-        let weight = set.volume() * set.kernel().norm();
-        let lanes = S::F32_LANES;
-        let mut offsets = [0u32; MAX_VECTORS];
-        for &i in self.ids {
-            let i = i as usize;
-            let p = [set.x[i], set.y[i], set.z[i]];
-            let listed = bins.vectors(p, self.reach, lanes, &mut offsets);
-            let mut g = bins::Gathering::new(simd, p, self.h2);
-            // the vectors with a pair: a third of those listed have none
-            let live = match listed {
-                Some(n) => Some(g.vectors_keeping_live(simd, bins, &mut offsets[..n])),
-                None => {
-                    bins.for_each_run(p, self.reach, lanes, |first, last| g.run(simd, bins, first, last));
-                    None
-                }
-            };
-            let sums = g.sums(simd).map(|x| x * self.scale);
-            // SAFETY: control particle i belongs to this tile only, so entry i
-            // is written once; `gathered` holds 4 floats per particle.
-            unsafe {
-                for (c, x) in sums.into_iter().enumerate() {
-                    *self.gathered.get().add(4 * i + c) = x;
-                }
-            }
-            let (alpha, t) = alpha_and_filtered(set, i, &sums);
-            let e = Emitter {
-                p,
-                weight: weight * set.influence[i],
-                v: [set.vx[i], set.vy[i], set.vz[i]],
-                t,
-                alpha,
-            };
-            let em = bins::Emitting::new(simd, &e, self.h2, self.attract);
-            // SAFETY: see `SphControl::tiles`: tiles of one colour run
-            // together and reach disjoint rows of cells; the offsets are this
-            // particle's vectors.
-            unsafe {
-                match live {
-                    Some(n) => em.vectors(simd, bins, &offsets[..n], &self.acc),
-                    None => bins.for_each_run(p, self.reach, lanes, |first, last| {
-                        em.run(simd, bins, first, last, &self.acc)
-                    }),
-                }
-            }
-        }
-    }
 }
 
 /// Coverage `α_i` (eq. 4) and filtered velocity `ṽ_i` (§3.3) of control
