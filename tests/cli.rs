@@ -480,24 +480,11 @@ fn a_run_faster_than_its_max_speed_names_the_key_to_raise() {
         "{stdout}"
     );
     // the advised value is above the speed the flow reached
-    let reached: f64 = outcome
-        .split("reached ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    let advised: f64 = outcome
-        .split("at least ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let number_after = |key: &str| -> f64 {
+        let rest = outcome.split(key).nth(1).unwrap_or_default();
+        rest.split(' ').next().unwrap_or_default().parse().unwrap_or(f64::NAN)
+    };
+    let (reached, advised) = (number_after("reached "), number_after("at least "));
     assert!(reached > 1.0 && advised >= reached, "{outcome}");
     let _ = std::fs::remove_dir_all(&dir);
 }

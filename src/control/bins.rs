@@ -522,6 +522,55 @@ mod tests {
         }
     }
 
+    /// One control particle `e` and fluid particle `i`, in f64: the gather's
+    /// sums into `want`, the particle's share of the element sums into `acc`.
+    #[allow(clippy::type_complexity)]
+    fn brute_force_pair(
+        e: &Emitter,
+        h2: f32,
+        (pos, vel): (&[Vec<f32>; 3], &[Vec<f32>; 3]),
+        i: usize,
+        want: &mut [f64; 4],
+        acc: &mut [f64; PLANES],
+    ) {
+        let p = e.p;
+        let rr = [p[0] - pos[0][i], p[1] - pos[1][i], p[2] - pos[2][i]];
+        let d2 = rr[0] * rr[0] + rr[1] * rr[1] + rr[2] * rr[2];
+        if d2 >= h2 {
+            return;
+        }
+        let w = ((h2 - d2) as f64).powi(3);
+        want[0] += w;
+        for a in 0..3 {
+            want[1 + a] += w * vel[a][i] as f64;
+        }
+        let w = w * e.weight as f64;
+        acc[0] += w;
+        for a in 0..3 {
+            acc[1 + a] += w * e.v[a] as f64;
+            acc[4 + a] += w * e.t[a] as f64;
+            if d2 > 0.0 && e.alpha > 0.0 {
+                acc[7 + a] += w * e.alpha as f64 * rr[a] as f64 / (d2 as f64).sqrt();
+            }
+        }
+    }
+
+    /// The binned box of [`random_bins`]: it cuts through the particles, so
+    /// those outside are left out.
+    const BOX: ([f32; 3], [f32; 3]) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
+
+    /// 3000 random fluid particles in the unit cube, binned within [`BOX`].
+    #[allow(clippy::type_complexity)]
+    fn random_bins(r: &mut Rng) -> ([Vec<f32>; 3], [Vec<f32>; 3], FluidBins) {
+        let n = 3000;
+        let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
+        let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
+        let mut bins = FluidBins::default();
+        let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
+        assert!(bins.build(BOX.0, BOX.1, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
+        (pos, vel, bins)
+    }
+
     /// Groups of 1–4 nearby control particles through
     /// [`FluidBins::vectors_around`], [`GroupGathering`] and [`GroupEmitting`]
     /// against brute force, on the machine's SIMD level and on scalar lanes;
@@ -529,14 +578,8 @@ mod tests {
     #[test]
     fn groups_visit_exactly_the_pairs_within_h() {
         let mut r = Rng(17);
-        let n = 3000;
-        let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
-        let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
-        let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
-        let mut bins = FluidBins::default();
-        let (lo, hi) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
-        assert!(bins.build(lo, hi, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
-        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= lo[a] && pos[a][i] < hi[a]);
+        let (pos, vel, bins) = random_bins(&mut r);
+        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= BOX.0[a] && pos[a][i] < BOX.1[a]);
         let slots = bins.slots();
 
         /// Gather then scatter one group; returns its sums and the kept count.
@@ -599,27 +642,8 @@ mod tests {
             let mut want = [[0.0f64; 4]; G];
             let mut want_acc = vec![[0.0f64; PLANES]; n];
             for (g, e) in e.iter().enumerate() {
-                let p = e.p;
                 for i in (0..n).filter(|&i| inside(i)) {
-                    let rr = [p[0] - pos[0][i], p[1] - pos[1][i], p[2] - pos[2][i]];
-                    let d2 = rr[0] * rr[0] + rr[1] * rr[1] + rr[2] * rr[2];
-                    if d2 < h2 {
-                        let w = ((h2 - d2) as f64).powi(3);
-                        want[g][0] += w;
-                        for a in 0..3 {
-                            want[g][1 + a] += w * vel[a][i] as f64;
-                        }
-                        let w = w * e.weight as f64;
-                        let o = &mut want_acc[i];
-                        o[0] += w;
-                        for a in 0..3 {
-                            o[1 + a] += w * e.v[a] as f64;
-                            o[4 + a] += w * e.t[a] as f64;
-                            if d2 > 0.0 && e.alpha > 0.0 {
-                                o[7 + a] += w * e.alpha as f64 * rr[a] as f64 / (d2 as f64).sqrt();
-                            }
-                        }
-                    }
+                    brute_force_pair(e, h2, (pos, vel), i, &mut want[g], &mut want_acc[i]);
                 }
             }
             let scale = h2.powi(3) as f64;
@@ -671,15 +695,9 @@ mod tests {
     #[test]
     fn runs_visit_exactly_the_pairs_within_h() {
         let mut r = Rng(11);
-        let n = 3000;
-        let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
-        let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
-        let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
-        let mut bins = FluidBins::default();
-        // a box cutting through the particles: those outside are left out
-        let (lo, hi) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
-        assert!(bins.build(lo, hi, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
-        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= lo[a] && pos[a][i] < hi[a]);
+        let (pos, vel, bins) = random_bins(&mut r);
+        let n = pos[0].len();
+        let inside = |i: usize| (0..3).all(|a| pos[a][i] >= BOX.0[a] && pos[a][i] < BOX.1[a]);
         assert_eq!(bins.binned(), (0..n).filter(|&i| inside(i)).count());
         let slots = bins.slots();
         for case in 0..60 {
@@ -697,25 +715,7 @@ mod tests {
             };
             let mut want_acc = vec![[0.0f64; PLANES]; n];
             for i in (0..n).filter(|&i| inside(i)) {
-                let rr = [p[0] - pos[0][i], p[1] - pos[1][i], p[2] - pos[2][i]];
-                let d2 = rr[0] * rr[0] + rr[1] * rr[1] + rr[2] * rr[2];
-                if d2 < h2 {
-                    let w = ((h2 - d2) as f64).powi(3);
-                    want[0] += w;
-                    for a in 0..3 {
-                        want[1 + a] += w * vel[a][i] as f64;
-                    }
-                    let w = w * e.weight as f64;
-                    let o = &mut want_acc[i];
-                    o[0] += w;
-                    for a in 0..3 {
-                        o[1 + a] += w * e.v[a] as f64;
-                        o[4 + a] += w * e.t[a] as f64;
-                        if d2 > 0.0 {
-                            o[7 + a] += w * e.alpha as f64 * rr[a] as f64 / (d2 as f64).sqrt();
-                        }
-                    }
-                }
+                brute_force_pair(&e, h2, (&pos, &vel), i, &mut want, &mut want_acc[i]);
             }
             let scale = h2.powi(3) as f64;
             let check = |got: &[f32; 4], what: &str| {
