@@ -363,13 +363,13 @@ impl FluidBins {
         ((c[2] * self.dims[1] + c[1]) * (self.dims[0] + 1) + c[0]) as u32
     }
 
-    /// Call `f(first, last)` for the run of each row of cells that may hold
+    /// Call `f.visit(first, last)` for the run of each row of cells that may hold
     /// particles within `r` of `p` (see the module docs): the slots of the
     /// row's cells within the ball's chord, as the first and last
     /// multiple of `lanes` (a power of two ≤ [`ALIGN`]) of the vectors they
     /// touch; rows whose nearest point is farther than `r` are skipped.
     #[inline(always)]
-    pub fn for_each_run(&self, p: [f32; 3], r: f32, lanes: usize, f: impl FnMut(usize, usize)) {
+    pub fn for_each_run(&self, p: [f32; 3], r: f32, lanes: usize, f: &mut impl RunVisitor) {
         self.for_each_run_around(p, p, r, lanes, f);
     }
 
@@ -380,7 +380,7 @@ impl FluidBins {
     /// the box (f32 rounding is monotone, so a point's chord is never wider
     /// than the box's), and with `a = b = p` it is `p`'s.
     #[inline(always)]
-    pub fn for_each_run_around(&self, a: [f32; 3], b: [f32; 3], r: f32, lanes: usize, mut f: impl FnMut(usize, usize)) {
+    pub fn for_each_run_around(&self, a: [f32; 3], b: [f32; 3], r: f32, lanes: usize, f: &mut impl RunVisitor) {
         let [nx, ny, nz] = self.dims;
         if nx == 0 || !(r > 0.0) {
             return;
@@ -424,7 +424,7 @@ impl FluidBins {
                 let base = (row + iy) * stride;
                 let (s, e) = (self.start[base + ca] as usize, self.start[base + cb + 1] as usize);
                 if e > s {
-                    f(s & mask, (e - 1) & mask);
+                    f.visit(s & mask, (e - 1) & mask);
                 }
             }
         }
@@ -449,7 +449,7 @@ impl FluidBins {
     pub fn vectors_around(&self, a: [f32; 3], b: [f32; 3], r: f32, lanes: usize, out: &mut [u32]) -> Option<usize> {
         let cap = out.len().checked_sub(4)?;
         let (mut n, mut fits) = (0usize, true);
-        self.for_each_run_around(a, b, r, lanes, |first, last| {
+        self.for_each_run_around(a, b, r, lanes, &mut |first: usize, last: usize| {
             if n > cap {
                 fits = false;
                 return;
@@ -476,6 +476,23 @@ mod kernels;
 pub use kernels::{
     gather, inv_sqrt, scatter, Emitter, Emitting, Gathering, GroupEmitting, GroupGathering, Live, LIVE_CAP, PLANES,
 };
+
+/// What [`FluidBins::for_each_run_around`] hands each run `(first, last)` to:
+/// any `FnMut(usize, usize)`, or a struct whose always-inlined `visit` runs a
+/// SIMD body (`kernels.rs`). A closure is a function of its own that the
+/// compiler may leave out of line, compiled without the SIMD level's target
+/// features, and every vector operation in it then becomes a call
+/// (ARCHITECTURE.md, "Control"); the run-by-run passes therefore use structs.
+pub trait RunVisitor {
+    fn visit(&mut self, first: usize, last: usize);
+}
+
+impl<F: FnMut(usize, usize)> RunVisitor for F {
+    #[inline(always)]
+    fn visit(&mut self, first: usize, last: usize) {
+        self(first, last)
+    }
+}
 
 #[cfg(test)]
 mod tests {

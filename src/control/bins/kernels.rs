@@ -4,7 +4,7 @@
 //! each over one run at a time or over a listed set of aligned vectors,
 //! with [`inv_sqrt`] for the attraction direction.
 
-use super::{block_index, FluidBins, SumPlanes, ALIGN};
+use super::{block_index, FluidBins, RunVisitor, SumPlanes, ALIGN};
 use crate::control::raster::{each3, each4};
 use pulp::Simd;
 
@@ -85,9 +85,17 @@ impl<S: Simd> Gathering<S> {
 /// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
 #[inline(always)]
 pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
-    let mut g = Gathering::new(simd, p, h2);
-    bins.for_each_run(p, reach, S::F32_LANES, |first, last| g.run(simd, bins, first, last));
-    g.sums(simd)
+    /// The gather per run (a struct, not a closure: see [`RunVisitor`]).
+    struct Runs<'a, S: Simd>(S, &'a FluidBins, Gathering<S>);
+    impl<S: Simd> RunVisitor for Runs<'_, S> {
+        #[inline(always)]
+        fn visit(&mut self, first: usize, last: usize) {
+            self.2.run(self.0, self.1, first, last);
+        }
+    }
+    let mut runs = Runs(simd, bins, Gathering::new(simd, p, h2));
+    bins.for_each_run(p, reach, S::F32_LANES, &mut runs);
+    runs.2.sums(simd)
 }
 
 /// What one control particle adds to the element sums.
@@ -463,9 +471,25 @@ impl<S: Simd, const G: usize> GroupEmitting<S, G> {
 /// (the divide-and-square-root unit takes longer than the few multiplies).
 /// `x` below 1e-30 is taken as 1e-30 (finite for 0 and subnormals; the
 /// caller masks `x = 0`).
+///
+/// With 16 lanes (AVX-512, pulp's only 16-lane level) the estimate is the
+/// hardware's 14-bit `vrsqrt14ps` and one Newton step brings it to f32
+/// rounding.
 #[inline(always)]
 pub fn inv_sqrt<S: Simd>(simd: S, x: S::f32s) -> S::f32s {
     let x = simd.max_f32s(x, simd.splat_f32s(1e-30));
+    #[cfg(target_arch = "x86_64")]
+    if S::F32_LANES == 16 && core::mem::size_of::<S::f32s>() == 64 {
+        use core::arch::x86_64::{__m512, _mm512_rsqrt14_ps};
+        // SAFETY: pulp dispatches 16 f32 lanes only where AVX-512F runs, and
+        // `S::f32s` is then 64 bytes of 16 f32 lanes, as `__m512` is.
+        let y: S::f32s = unsafe {
+            let e: __m512 = core::mem::transmute_copy(&x);
+            core::mem::transmute_copy(&_mm512_rsqrt14_ps(e))
+        };
+        let t = simd.mul_f32s(simd.mul_f32s(x, simd.splat_f32s(0.5)), simd.mul_f32s(y, y));
+        return simd.mul_f32s(y, simd.sub_f32s(simd.splat_f32s(1.5), t));
+    }
     let bits = simd.transmute_u32s_f32s(x);
     let est = simd.sub_u32s(
         simd.splat_u32s(0x5f37_5a86),
@@ -499,9 +523,19 @@ pub unsafe fn scatter<S: Simd>(
     attract: bool,
     acc: &SumPlanes,
 ) {
-    let em = Emitting::new(simd, e, h2, attract);
-    // SAFETY: passed on from the caller.
-    bins.for_each_run(e.p, reach, S::F32_LANES, |first, last| unsafe {
-        em.run(simd, bins, first, last, acc)
-    });
+    /// The scatter per run (a struct, not a closure: see [`RunVisitor`]).
+    struct Runs<'a, S: Simd>(S, &'a FluidBins, Emitting<S>, &'a SumPlanes);
+    impl<S: Simd> RunVisitor for Runs<'_, S> {
+        #[inline(always)]
+        fn visit(&mut self, first: usize, last: usize) {
+            // SAFETY: passed on from `scatter`'s caller.
+            unsafe { self.2.run(self.0, self.1, first, last, self.3) }
+        }
+    }
+    bins.for_each_run(
+        e.p,
+        reach,
+        S::F32_LANES,
+        &mut Runs(simd, bins, Emitting::new(simd, e, h2, attract), acc),
+    );
 }

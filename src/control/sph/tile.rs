@@ -148,12 +148,10 @@ impl<const G: usize> GroupTileOp<'_, G> {
         if self.group(simd, [i], offsets, t3, live1) {
             return;
         }
-        let (set, bins, lanes) = (self.set, self.bins, S::F32_LANES);
+        let (set, bins) = (self.set, self.bins);
         let i = i as usize;
         let p = [set.x[i], set.y[i], set.z[i]];
-        let mut g = bins::Gathering::new(simd, p, self.h2);
-        bins.for_each_run(p, self.reach, lanes, |first, last| g.run(simd, bins, first, last));
-        let sums = g.sums(simd).map(|x| x * self.scale);
+        let sums = bins::gather(simd, bins, p, self.h2, self.reach).map(|x| x * self.scale);
         // SAFETY: as in `group`.
         unsafe {
             for (c, x) in sums.into_iter().enumerate() {
@@ -168,12 +166,7 @@ impl<const G: usize> GroupTileOp<'_, G> {
             t,
             alpha,
         };
-        let em = bins::Emitting::new(simd, &e, self.h2, self.attract);
         // SAFETY: as in `group`.
-        unsafe {
-            bins.for_each_run(p, self.reach, lanes, |first, last| {
-                em.run(simd, bins, first, last, &self.acc)
-            })
-        };
+        unsafe { bins::scatter(simd, bins, &e, self.h2, self.reach, self.attract, &self.acc) };
     }
 }
