@@ -43,15 +43,6 @@ impl<S: Simd> Gathering<S> {
         }
     }
 
-    /// Add the aligned vectors at `offsets` (as from [`FluidBins::vectors`]).
-    #[inline(always)]
-    pub fn vectors(&mut self, simd: S, bins: &FluidBins, offsets: &[u32]) {
-        let all = bins.data.all();
-        for &k in offsets {
-            let _ = self.vector(simd, all, k as usize);
-        }
-    }
-
     /// Add the vector of slots `k..k + lanes` of the slot planes `all`;
     /// returns its `t = max(h² − d², 0)`.
     #[inline(always)]
@@ -159,21 +150,6 @@ impl<S: Simd> Emitting<S> {
                 break;
             }
             off += S::F32_LANES;
-        }
-    }
-
-    /// Add this particle's share over the aligned vectors at `offsets` (as
-    /// from [`FluidBins::vectors`]) to the planes at `acc`.
-    ///
-    /// # Safety
-    /// As for [`scatter`]; `offsets` are from [`FluidBins::vectors`] of `bins` for
-    /// `lanes = S::F32_LANES`.
-    #[inline(always)]
-    pub unsafe fn vectors(&self, simd: S, bins: &FluidBins, offsets: &[u32], acc: &SumPlanes) {
-        let all = bins.data.all();
-        for &off in offsets {
-            // SAFETY: passed on from the caller.
-            unsafe { self.vector(simd, all, off as usize, acc) };
         }
     }
 

@@ -263,7 +263,8 @@ fn runs_visit_exactly_the_pairs_within_h() {
             }
         }
         check(&pulp::Arch::new().dispatch(G(&bins, p, h2, reach)), "simd");
-        // the same through the listed vectors, and refused when they do not fit
+        // the same through the listed vectors (refused when they do not fit) and the
+        // one-member group a lone tile particle takes
         struct L<'a>(&'a FluidBins, [f32; 3], f32, f32);
         impl pulp::WithSimd for L<'_> {
             type Output = [f32; 4];
@@ -276,9 +277,10 @@ fn runs_visit_exactly_the_pairs_within_h() {
                     assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n - 1]), None);
                 }
                 assert_eq!(self.0.vectors(self.1, self.3, lanes, &mut out[..n + 4]), Some(n));
-                let mut g = Gathering::new(simd, self.1, self.2);
-                g.vectors(simd, self.0, &out[..n]);
-                g.sums(simd)
+                let mut g = GroupGathering::<S, 1>::new(simd, [self.1], self.2);
+                let mut t3 = vec![simd.splat_f32s(0.0); n];
+                g.vectors_keeping_weights(simd, self.0, &mut out[..n], &mut t3, &mut Live::new());
+                g.sums(simd)[0]
             }
         }
         check(&pulp::Arch::new().dispatch(L(&bins, p, h2, reach)), "listed");
@@ -308,9 +310,12 @@ fn runs_visit_exactly_the_pairs_within_h() {
             fn with_simd<S: Simd>(self, simd: S) {
                 let mut out = [0u32; 4096];
                 let n = self.0.vectors(self.1.p, self.3, S::F32_LANES, &mut out).expect("fits");
-                let em = Emitting::new(simd, &self.1, self.2, true);
+                let (mut t3, mut live) = (vec![simd.splat_f32s(0.0); n], Live::new());
+                let mut g = GroupGathering::<S, 1>::new(simd, [self.1.p], self.2);
+                let kept = g.vectors_keeping_weights(simd, self.0, &mut out[..n], &mut t3, &mut live);
+                let em = GroupEmitting::<S, 1>::new(simd, &[self.1], true);
                 // SAFETY: the planes hold 2 PLANES + 2 planes of slots; one thread.
-                unsafe { em.vectors(simd, self.0, &out[..n], &self.4) }
+                unsafe { em.vectors(simd, self.0, &out[..kept], &t3[..kept], &live, &self.4) }
             }
         }
         pulp::Arch::new().dispatch(Sl(&bins, e, h2, reach, listed));
