@@ -6,8 +6,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use detailflow::control::raster::nodes::{
-    gather_nodes, gather_nodes_v3, relative, scatter_node_sums, scatter_node_sums_v3, NodeFluid, NodeSums, Nodes,
-    NODE_LANES,
+    gather_nodes, gather_nodes_v3, relative, scatter_node_sums, scatter_node_sums_v3, scatter_node_sums_v4, NodeFluid,
+    NodeSums, Nodes, NODE_LANES,
 };
 use detailflow::control::raster::{
     gather_block, gather_block_v3, gather_row, gather_row_scalar, reach_mask, scatter_row, scatter_row_scalar,
@@ -213,6 +213,22 @@ fn nodes(c: &mut Criterion) {
                         let acc = scatter_node_sums_v3(simd, &nodes, &k, base, v, &list, &reach, black_box(&sources));
                         for (plane, lanes) in sums.iter_mut().zip(&acc) {
                             plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                        }
+                    }
+                    nodes.interpolate(&sums, rows, 7, &mut out);
+                    black_box(&out);
+                })
+            })
+        });
+    }
+    if let Some(v4) = pulp::x86::V4::try_new() {
+        g.bench_function("scatter_avx512", |b| {
+            b.iter(|| {
+                v4.vectorize(|| {
+                    for pair in 0..nodes.vectors().div_ceil(2) {
+                        let acc = scatter_node_sums_v4(v4, &nodes, &k, base, pair, &list, &reach, black_box(&sources));
+                        for (plane, lanes) in sums.iter_mut().zip(&acc) {
+                            plane[2 * pair * BLOCK..][..2 * BLOCK].copy_from_slice(lanes);
                         }
                     }
                     nodes.interpolate(&sums, rows, 7, &mut out);

@@ -22,7 +22,9 @@
 use super::{avx2, LbmControl, SyncPtr, SLOT};
 use crate::control::forces::SetForce;
 use crate::control::raster::cells::{add_set_change, exerts, RowCells, EMPTY_ROW};
-use crate::control::raster::nodes::{scatter_node_sums, scatter_node_sums_v3, NodeSums, NODE_LANES};
+use crate::control::raster::nodes::{
+    scatter_node_sums, scatter_node_sums_v3, scatter_node_sums_v4, NodeSums, NODE_LANES,
+};
 use crate::control::raster::{sample_at, scatter_row_sums, scatter_row_sums_v3, Emitter, ScatterAcc, Source, BLOCK};
 use crate::lbm::LbmSolver;
 use crate::par::Par;
@@ -117,6 +119,8 @@ impl LbmControl {
                 }
             }));
         }
+        // AVX-512 node sums where the machine has them (the same bits as the 8-lane bodies)
+        let wide = pulp::x86::V4::try_new();
         let this = &*self;
         let span = this.config.interval as f32;
         let per_step = 1.0 / span;
@@ -170,7 +174,22 @@ impl LbmControl {
                         let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
                         let mode = this.config.mode;
                         let attraction = exerts(force, mode).1;
-                        if let Some(nodes) = nodes {
+                        if let (Some(nodes), Some(v4)) = (nodes, wide) {
+                            // the sums at the nodes, sixteen at a time, interpolated to the liquid rows
+                            for pair in 0..nodes.vectors().div_ceil(2) {
+                                let sums = match need >> (2 * pair) & 3 {
+                                    0 => [[0.0; 2 * BLOCK]; 10],
+                                    _ => v4.vectorize(
+                                        #[inline(always)]
+                                        || scatter_node_sums_v4(v4, nodes, &k, base, pair, list, reach, sources),
+                                    ),
+                                };
+                                for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
+                                    plane[2 * pair * BLOCK..][..2 * BLOCK].copy_from_slice(lanes);
+                                }
+                            }
+                            nodes.interpolate(node_sums, mask, if attraction { 10 } else { 7 }, acc);
+                        } else if let Some(nodes) = nodes {
                             // the sums at the nodes, interpolated to the liquid rows
                             for v in 0..nodes.vectors() {
                                 let sums = match (need >> v & 1 == 1, simd) {

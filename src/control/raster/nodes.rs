@@ -37,10 +37,13 @@
 //!
 //! Per particle and block the cell raster evaluates up to 64 rows, the nodes
 //! 16 vectors (`s = 2`) or 4 (`s = 4`). Vector bodies ([`gather_nodes_v3`],
-//! [`scatter_node_sums_v3`]) equal the portable ones bit for bit.
+//! [`scatter_node_sums_v3`], and [`scatter_node_sums_v4`], two node vectors
+//! in the sixteen lanes of AVX-512) equal the portable ones bit for bit.
 
 mod pairs;
-pub use pairs::{gather_nodes, gather_nodes_v3, relative, scatter_node_sums, scatter_node_sums_v3};
+pub use pairs::{
+    gather_nodes, gather_nodes_v3, relative, scatter_node_sums, scatter_node_sums_v3, scatter_node_sums_v4,
+};
 
 use super::{sample_at, ScatterAcc, BLOCK};
 use crate::control::kernel::ControlKernel;
@@ -388,6 +391,22 @@ mod tests {
                     bits(b.as_flattened()),
                     "scatter case {case} vector {v}"
                 );
+            }
+            // sixteen lanes: the two vectors of each pair, halves of one AVX-512 vector
+            let Some(v4) = pulp::x86::V4::try_new() else {
+                continue;
+            };
+            for pair in 0..nodes.vectors().div_ceil(2) {
+                let wide = v4.vectorize(|| scatter_node_sums_v4(v4, &nodes, &k, base, pair, &list, &reach, &sources));
+                for half in 0..2 {
+                    let a = scatter_node_sums(&nodes, &k, base, 2 * pair + half, &list, &reach, &sources);
+                    let b: Vec<f32> = wide.iter().flat_map(|p| p[half * BLOCK..][..BLOCK].to_vec()).collect();
+                    assert_eq!(
+                        bits(a.as_flattened()),
+                        bits(&b),
+                        "wide scatter case {case} pair {pair} half {half}"
+                    );
+                }
             }
         }
     }

@@ -8,7 +8,8 @@
 use super::{NodeFluid, Nodes, NODE_LANES};
 use crate::control::kernel::ControlKernel;
 use crate::control::raster::{each3, ScatterAcc, Source, BLOCK};
-use pulp::x86::V3;
+use core::arch::x86_64::_CMP_GT_OQ;
+use pulp::x86::{V3, V4};
 use pulp::{cast, f32x8};
 
 /// The position of the particle at `p` relative to the centre of the first
@@ -186,4 +187,76 @@ pub fn scatter_node_sums_v3(
         }
     }
     acc.map(cast::<f32x8, [f32; BLOCK]>)
+}
+
+/// [`scatter_node_sums`] for the node vectors `2p` and `2p + 1` at once in
+/// sixteen AVX-512 lanes (equal bit for bit to the portable body of each):
+/// a particle whose `reach` holds either vector is evaluated in both
+/// halves, with `W` set to 0 in a half its `reach` leaves out, so that it
+/// adds exact zeros there.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn scatter_node_sums_v4(
+    simd: V4,
+    nodes: &Nodes,
+    k: &ControlKernel,
+    base: [f32; 3],
+    p: usize,
+    list: &[u32],
+    reach: &[u64],
+    sources: &[Source],
+) -> [[f32; 2 * BLOCK]; 10] {
+    let a = simd.avx512f;
+    let (h2, zero, one) = (
+        a._mm512_set1_ps(k.radius2()),
+        a._mm512_setzero_ps(),
+        a._mm512_set1_ps(1.0),
+    );
+    let norm = k.norm();
+    // SAFETY: lanes 16p..16p + 16 lie in the node arrays (NODE_LANES = 8 · 16).
+    let at = each3([0, 1, 2], |c| unsafe {
+        a._mm512_loadu_ps(nodes.at[c][2 * p * BLOCK..][..2 * BLOCK].as_ptr())
+    });
+    let mut acc = [zero; 10];
+    for (&i, &m) in list.iter().zip(reach) {
+        if m >> (2 * p) & 3 == 0 {
+            continue;
+        }
+        let s = &sources[i as usize];
+        let e = &s.e;
+        let d = each3([0, 1, 2], |c| {
+            a._mm512_sub_ps(a._mm512_set1_ps(s.p[c] - base[c]), at[c])
+        });
+        let d2 = a._mm512_add_ps(
+            a._mm512_add_ps(a._mm512_mul_ps(d[0], d[0]), a._mm512_mul_ps(d[1], d[1])),
+            a._mm512_mul_ps(d[2], d[2]),
+        );
+        let t = a._mm512_max_ps(a._mm512_sub_ps(h2, d2), zero);
+        // W = 0 in a half the particle's reach leaves out (as the portable body skips it)
+        let halves = (m >> (2 * p) & 1) as u16 * 0x00ff | (m >> (2 * p + 1) & 1) as u16 * 0xff00;
+        let w = a._mm512_maskz_mul_ps(
+            halves,
+            a._mm512_mul_ps(a._mm512_mul_ps(a._mm512_set1_ps(e.weight * norm), t), t),
+            t,
+        );
+        acc[0] = a._mm512_add_ps(acc[0], w);
+        for c in 0..3 {
+            acc[1 + c] = a._mm512_add_ps(acc[1 + c], a._mm512_mul_ps(w, a._mm512_set1_ps(e.v[c])));
+            acc[4 + c] = a._mm512_add_ps(acc[4 + c], a._mm512_mul_ps(w, a._mm512_set1_ps(e.t[c])));
+        }
+        if s.attract {
+            let positive = a._mm512_cmp_ps_mask::<_CMP_GT_OQ>(d2, zero);
+            let inv = a._mm512_maskz_div_ps(positive, one, a._mm512_sqrt_ps(d2));
+            let sc = a._mm512_mul_ps(a._mm512_mul_ps(w, a._mm512_set1_ps(e.alpha)), inv);
+            for c in 0..3 {
+                acc[7 + c] = a._mm512_add_ps(acc[7 + c], a._mm512_mul_ps(sc, d[c]));
+            }
+        }
+    }
+    acc.map(|v| {
+        let mut out = [0.0f32; 2 * BLOCK];
+        // SAFETY: 16 floats.
+        unsafe { a._mm512_storeu_ps(out.as_mut_ptr(), v) };
+        out
+    })
 }
