@@ -259,6 +259,18 @@ impl Nodes {
             let row = touched.trailing_zeros() as usize;
             touched &= touched - 1;
             for (qc, acc) in q.iter_mut().zip(&lanes[row]) {
+                if self.spacing == 2 {
+                    // node j at cell 2j weighs cells 2j − 1, 2j, 2j + 1 by ½, 1, ½: the
+                    // sum below without its zero terms, in the same order
+                    let a = acc;
+                    let out = &mut qc[n * row..][..n];
+                    out[0] = a[0] + 0.5 * a[1];
+                    for j in 1..BLOCK / 2 {
+                        out[j] = (0.5 * a[2 * j - 1] + a[2 * j]) + 0.5 * a[2 * j + 1];
+                    }
+                    out[BLOCK / 2] = 0.5 * a[BLOCK - 1];
+                    continue;
+                }
                 // node j's sum over the cells, in lanes j: the cells in
                 // ascending order as the scalar sum Σ_l column[j][l] acc[l]
                 // (the zero weights add exact zeros, so the bits are the same)
@@ -305,6 +317,15 @@ impl Nodes {
             left &= left - 1;
             for (e, sc) in lanes[row][..planes].iter_mut().zip(s) {
                 let nodes = &sc[n * row..][..n];
+                if self.spacing == 2 {
+                    // cell 2j sits on node j, cell 2j + 1 halfway to node j + 1: the sum
+                    // below without its zero terms, in the same order
+                    *e = std::array::from_fn(|l| match l % 2 {
+                        0 => nodes[l / 2],
+                        _ => 0.5 * nodes[l / 2] + 0.5 * nodes[l / 2 + 1],
+                    });
+                    continue;
+                }
                 let mut a = [0.0f32; BLOCK];
                 for (col, &node) in self.column.iter().zip(nodes) {
                     for l in 0..BLOCK {
