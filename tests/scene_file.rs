@@ -124,6 +124,44 @@ fn shapes_and_sets_need_exactly_one_source() {
 }
 
 #[test]
+fn shapes_that_would_do_nothing_are_refused() {
+    // a liquid box beyond the domain's far x face: no cell, so no liquid at all
+    let outside = BASE
+        .replace("max = [0.1, 0.15, 0.2]", "max = [0.9, 0.15, 0.2]")
+        .replace("min = [0.0, 0.0, 0.0]", "min = [0.5, 0.0, 0.0]");
+    let e = parse(&outside).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("[[liquid]] entry 1") && e.contains("no cell centre") && e.contains("32×16×16"),
+        "{e}"
+    );
+    // an obstacle thinner than a cell between two cell centres
+    let thin = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.2, 0.0, 0.0], max = [0.201, 0.2, 0.2] }}\n");
+    let e = parse(&thin).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("[[obstacle]] entry 1") && e.contains("one cell thick"),
+        "{e}"
+    );
+    // liquid entirely inside an obstacle: no liquid cell is left
+    let buried = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] }}\n");
+    let e = parse(&buried).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("no liquid cell"), "{e}");
+}
+
+#[test]
+fn a_gravity_that_leaves_no_time_step_is_refused() {
+    // finite components whose magnitude overflows
+    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, -1e300, 1e300]")).unwrap_err();
+    assert!(e.contains("fluid.gravity") && e.contains("magnitude"), "{e}");
+    // a gravity so large that the step it asks for leaves τ at ½ in single precision
+    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, -1e39, 0.0]"))
+        .unwrap()
+        .units()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gravity") && e.contains("tau"), "{e}");
+}
+
+#[test]
 fn a_missing_mesh_names_the_file() {
     let s = parse(&format!("{BASE}\n[[obstacle]]\nmesh = \"no_such_mesh.obj\"\n")).unwrap();
     let e = s.solver(&Par::Seq).err().unwrap().to_string();

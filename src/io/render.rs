@@ -64,6 +64,14 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
         png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
         written.push(path);
     }
+    if let Some(d) = reader.damage() {
+        // the intact frames' images are written; the damage is still an error
+        return Err(format!(
+            "{d}; wrote {} image(s) of the intact frames to {}",
+            written.len(),
+            out.display()
+        ));
+    }
     Ok(written)
 }
 
@@ -261,5 +269,11 @@ pub fn contact_sheet(
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create the output folder: {e}", out.display()))?;
     let path = out.join(format!("{}_sheet.png", slice.field));
     png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
+    if let Some(d) = reader.damage() {
+        return Err(format!(
+            "{d}; wrote the sheet of the intact frames to {}",
+            path.display()
+        ));
+    }
     Ok(path)
 }

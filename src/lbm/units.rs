@@ -110,6 +110,16 @@ pub enum UnitsError {
         "gravity of {force:.3e} per cell in lattice units exceeds the limit {limit:.1e}: set `dt` to at most {dt_ok:.3e} s"
     )]
     ForceTooLarge { force: f64, limit: f64, dt_ok: f64 },
+    #[error(
+        "the time step {dt:.3e} s ({cause}) leaves the relaxation time tau − 0.5 = {margin:.1e}, which single \
+         precision cannot hold (tau rounds to 0.5): {advice}"
+    )]
+    StepTooSmall {
+        dt: f64,
+        margin: f64,
+        cause: &'static str,
+        advice: &'static str,
+    },
 }
 
 fn positive(name: &'static str, value: f64) -> Result<f64, UnitsError> {
@@ -211,6 +221,23 @@ impl LatticeUnits {
                 dt,
                 dt_ok,
                 resolution_ok: hi,
+            });
+        }
+        // With LES the margin check above is off; the f32 collision still needs τ > ½.
+        if tau as f32 <= 0.5 {
+            let (cause, advice) = match p.dt {
+                Some(_) => ("`dt` as given", "raise `dt` or leave it unset"),
+                None if dt < dt_speed => (
+                    "chosen for the gravity",
+                    "check `gravity` (its size in m/s² sets the step when none is given)",
+                ),
+                None => ("chosen for `max_speed`", "check `max_speed` (m/s)"),
+            };
+            return Err(UnitsError::StepTooSmall {
+                dt,
+                margin: 3.0 * nu_l,
+                cause,
+                advice,
             });
         }
         let s = dt * dt / dx;

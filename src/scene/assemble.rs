@@ -76,7 +76,23 @@ impl Scene {
     fn mask(&self, s: &LbmSolver, e: &ShapeEntry, table: &str, i: usize, par: &Par) -> Result<Vec<bool>, SceneError> {
         let shape = self.shape(e, table, i)?;
         // cell units: origin 0, cell size 1
-        shape_mask(s, &shape, Vec3::ZERO, 1.0, par).map_err(|e| self.build_error(e.to_string()))
+        let m = shape_mask(s, &shape, Vec3::ZERO, 1.0, par).map_err(|e| self.build_error(e.to_string()))?;
+        if !m.iter().any(|&c| c) {
+            // an entry that would silently do nothing
+            let [nx, ny, nz] = self.cells();
+            let size = self.file.domain.size.get_ref();
+            return Err(self.build_error(format!(
+                "[[{table}]] entry {}: the shape holds no cell centre of the {nx}×{ny}×{nz} lattice (domain \
+                 [0, {}] × [0, {}] × [0, {}] m, dx = {:.4e} m); move it inside the domain or make it at least one \
+                 cell thick",
+                i + 1,
+                size[0],
+                size[1],
+                size[2],
+                self.dx()
+            )));
+        }
+        Ok(m)
     }
 
     /// The lattice at its initial state.
@@ -135,6 +151,12 @@ impl Scene {
                     Phase::Gas
                 }
             });
+            if s.fluid_cells() == 0 {
+                return Err(self.build_error(
+                    "the [[liquid]] shapes leave no liquid cell: every cell they cover is an obstacle, inflow or \
+                     outflow cell; move them out of the [[obstacle]], [[inflow]] and [[outflow]] shapes",
+                ));
+            }
         }
         Ok(s)
     }

@@ -551,10 +551,15 @@ impl Scene {
         if let Some(dt) = &f.fluid.dt {
             pos(dt, "fluid.dt")?;
         }
-        if f.fluid.gravity.iter().any(|g| !g.is_finite()) {
+        if f.fluid.gravity.iter().any(|g| !g.is_finite())
+            || !f.fluid.gravity.iter().map(|g| g * g).sum::<f64>().is_finite()
+        {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
-                what: "fluid.gravity must be finite".into(),
+                what: format!(
+                    "`fluid.gravity` = {:?}: every component and the magnitude must be finite (m/s²)",
+                    f.fluid.gravity
+                ),
             });
         }
         for (table, list) in [
