@@ -148,17 +148,19 @@ fn shapes_that_would_do_nothing_are_refused() {
 }
 
 #[test]
-fn a_gravity_that_leaves_no_time_step_is_refused() {
-    // finite components whose magnitude overflows
-    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, -1e300, 1e300]")).unwrap_err();
-    assert!(e.contains("fluid.gravity") && e.contains("magnitude"), "{e}");
-    // a gravity so large that the step it asks for leaves τ at ½ in single precision
-    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, -1e39, 0.0]"))
+fn a_gravity_or_step_that_leaves_no_usable_time_step_is_refused() {
+    // as for SPH scenes: finite components within ±1000 m/s²
+    for g in ["[0.0, -1e300, 1e300]", "[0.0, -1e39, 0.0]", "[0.0, -2e3, 0.0]"] {
+        let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", g)).unwrap_err();
+        assert!(e.contains("fluid.gravity") && e.contains("±1000"), "{g}: {e}");
+    }
+    // a step so small that τ rounds to ½ in single precision (LES is on, so the margin check is off)
+    let e = parse(&BASE.replace("max_speed = 2.0", "max_speed = 2.0\ndt = 1e-30"))
         .unwrap()
         .units()
         .unwrap_err()
         .to_string();
-    assert!(e.contains("gravity") && e.contains("tau"), "{e}");
+    assert!(e.contains("`dt` as given") && e.contains("tau"), "{e}");
 }
 
 #[test]

@@ -551,13 +551,11 @@ impl Scene {
         if let Some(dt) = &f.fluid.dt {
             pos(dt, "fluid.dt")?;
         }
-        if f.fluid.gravity.iter().any(|g| !g.is_finite())
-            || !f.fluid.gravity.iter().map(|g| g * g).sum::<f64>().is_finite()
-        {
+        if f.fluid.gravity.iter().any(|g| !(g.is_finite() && g.abs() <= 1e3)) {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
                 what: format!(
-                    "`fluid.gravity` = {:?}: every component and the magnitude must be finite (m/s²)",
+                    "fluid.gravity = {:?}: every component must be finite and within ±1000 m/s² (as for SPH scenes)",
                     f.fluid.gravity
                 ),
             });
