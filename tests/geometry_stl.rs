@@ -153,6 +153,12 @@ fn ascii_errors_name_the_line() {
         5,
         "not a finite number",
     );
+    // a vertex line one coordinate short: named at the vertex, not at the next keyword
+    ascii_err(
+        &format!("solid t\n{}", FACET.replace("vertex 0 1 0", "vertex 0 1")),
+        6,
+        "`vertex` has 2 coordinate(s)",
+    );
     ascii_err(
         &format!("solid t\n{}", FACET.replace("vertex 0 1 0\n", "")),
         5,

@@ -226,10 +226,19 @@ fn parse_ascii(bytes: &[u8], file: &str) -> Result<Vec<[Vec3; 3]>, MeshError> {
             }
             expect(t, "vertex")?;
             line = t.0;
-            let x = number(cur.next("x")?)?;
-            let y = number(cur.next("y")?)?;
-            let z = number(cur.next("z")?)?;
-            corners.push(Vec3::new(x, y, z));
+            let mut xyz = [0.0f32; 3];
+            for (k, c) in xyz.iter_mut().enumerate() {
+                let got = cur.next(["x", "y", "z"][k])?;
+                // a short vertex line runs into the next keyword: say so at the vertex
+                if got.0 != line && got.1.parse::<f32>().is_err() {
+                    return Err(syntax(
+                        line,
+                        format!("`vertex` has {k} coordinate(s); a vertex needs three (x y z)"),
+                    ));
+                }
+                *c = number(got)?;
+            }
+            corners.push(Vec3::from_array(xyz));
         }
         if corners.len() < 3 {
             return Err(syntax(
