@@ -79,6 +79,12 @@ fn bad_input_is_refused_with_a_message_naming_it() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(msg), "{args:?}: expected `{msg}` in: {err}");
     }
+    // a missing scene file: named once with its reason, the reason not repeated
+    let out = detailflow(&["run", "no/such/scene.toml"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no/such/scene.toml: cannot read:"), "{err}");
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
 }
 
 #[test]

@@ -76,6 +76,31 @@ fn differences_are_measured_and_written() {
     );
 }
 
+/// A dump cut inside its last frame: the frames both hold intact are compared
+/// and written, and the comparison still fails, naming the damaged dump.
+#[test]
+fn a_damaged_dump_is_compared_up_to_its_damage_and_fails() {
+    let (a, b) = (temp("da.dfd"), temp("db.dfd"));
+    dump(&a, [12, 10, 4], 0.02);
+    dump(&b, [12, 10, 4], 0.02);
+    let bytes = std::fs::read(&b).unwrap();
+    std::fs::write(&b, &bytes[..bytes.len() - 10]).unwrap();
+    let slice = Slice {
+        field: "density".into(),
+        axis: 2,
+        index: None,
+        scale: 1,
+    };
+    let out = temp("damaged");
+    let e = compare(&a, &b, &out, &slice).unwrap_err();
+    assert!(
+        e.contains("db.dfd") && e.contains("truncated") && e.contains("2 frame(s)"),
+        "{e}"
+    );
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "header and the two intact frames: {csv}");
+}
+
 /// The contact sheet tiles every frame's slice: 3 frames of a 12 × 10
 /// slice at 2 pixels per cell in 2 columns give a 2 × 2 grid with 2-pixel
 /// gaps (50 × 42 pixels, read from the PNG header).

@@ -124,5 +124,16 @@ pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<Fram
     }
     f.write_all(text.as_bytes())
         .map_err(|e| format!("{}: {e}", csv.display()))?;
+    // the intact frames are compared and written; a damaged dump is still an error
+    for (path, r) in [(a, ra), (b, rb)] {
+        if let Some(d) = r.damage() {
+            return Err(format!(
+                "{}: {d}; compared the {} frame(s) both dumps hold intact into {}",
+                path.display(),
+                rows.len(),
+                csv.display()
+            ));
+        }
+    }
     Ok(rows)
 }

@@ -134,8 +134,9 @@ use toml::Spanned;
 /// and the key, and what to change.
 #[derive(Debug, Error)]
 pub enum SceneError {
-    #[error("{file}: cannot read: {source}")]
-    Read { file: String, source: std::io::Error },
+    // not `source`: the message holds the reason, and an error chain would repeat it
+    #[error("{file}: cannot read: {reason}")]
+    Read { file: String, reason: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
     #[error("{file}:{line}: `{key}` = {value}: {what}")]

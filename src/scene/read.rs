@@ -100,9 +100,9 @@ pub(crate) fn read_shape(
 
 /// The text of a scene file, or [`SceneError::Read`] naming it.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+    std::fs::read_to_string(path).map_err(|reason| SceneError::Read {
         file: path.display().to_string(),
-        source,
+        reason,
     })
 }
 

@@ -37,8 +37,9 @@ use toml::Spanned;
 /// A sweep file that cannot be expanded.
 #[derive(Debug, Error)]
 pub enum SweepError {
-    #[error("{file}: cannot read: {source}")]
-    Read { file: String, source: std::io::Error },
+    // not `source`: the message holds the reason, and an error chain would repeat it
+    #[error("{file}: cannot read: {reason}")]
+    Read { file: String, reason: std::io::Error },
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
     #[error("{file}:{line}: `{key}`: {what}")]
@@ -106,9 +107,9 @@ impl Sweep {
     /// # Errors
     /// [`SweepError`] naming the file, line and key.
     pub fn read(path: &Path) -> Result<Self, SweepError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+        let text = std::fs::read_to_string(path).map_err(|reason| SweepError::Read {
             file: path.display().to_string(),
-            source,
+            reason,
         })?;
         Self::parse(&text, path)
     }
