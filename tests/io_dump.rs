@@ -689,31 +689,3 @@ fn version_1_dumps_are_read_as_covering_the_whole_lattice() {
         "{msg}"
     );
 }
-
-#[test]
-fn render_of_a_damaged_dump_writes_the_intact_frames_and_fails() {
-    let path = temp("render-cut.dfd");
-    let bytes = demo(&path, 3, 8);
-    std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
-    let out = temp("render-cut");
-    let _ = std::fs::remove_dir_all(&out);
-    let run = detailflow(&["render", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(!run.status.success(), "a damaged dump must not render as a success");
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(
-        err.contains("frame 2 is truncated") && err.contains("wrote 2 image(s)"),
-        "{err}"
-    );
-    let pngs = std::fs::read_dir(&out).unwrap().count();
-    assert_eq!(pngs, 2, "the intact frames' images are kept");
-    // the contact sheet of the intact frames is written as well, and the run fails
-    let run = detailflow(&[
-        "render",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--sheet",
-    ]);
-    assert!(!run.status.success());
-    assert!(out.join("density_sheet.png").exists());
-}

@@ -240,6 +240,23 @@ fn bad_dumps_are_refused_with_the_reason() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("frames 0–1 are intact"), "{err}");
+    // so does the slice view, one image per intact frame, and its contact sheet of them
+    for sheet in [false, true] {
+        let slices = temp(if sheet { "cut-sheet" } else { "cut-slices" });
+        let mut args = vec!["render", dump.to_str().unwrap(), "--out", slices.to_str().unwrap()];
+        args.extend(["--field", "fill"]);
+        if sheet {
+            args.push("--sheet");
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_detailflow"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("frames 0–1 are intact"), "{err}");
+        let images = std::fs::read_dir(&slices).unwrap().count();
+        assert_eq!(images, if sheet { 1 } else { 2 }, "the intact frames' images are kept");
+    }
     // a foreign file
     let foreign = temp("foreign.dfd");
     std::fs::write(&foreign, vec![7u8; 4096]).unwrap();
