@@ -227,7 +227,8 @@ impl LatticeUnits {
         if tau as f32 <= 0.5 {
             let (cause, advice) = match p.dt {
                 Some(_) => ("`dt` as given", "raise `dt` or leave it unset"),
-                None if dt < dt_speed => (
+                // `auto_dt`'s two terms: the gravity's is the smaller one
+                None if dt < limits.target_lattice_speed * dx / umax => (
                     "chosen for the gravity",
                     "check `gravity` (its size in m/s² sets the step when none is given)",
                 ),
@@ -290,6 +291,31 @@ mod tests {
         assert!(u.gravity[1].abs() <= 0.5e-3 + 1e-12);
         assert!(u.tau > 0.501);
         assert!((u.speed_to_physical(u.speed_to_lattice(1.5)) - 1.5).abs() < 1e-12);
+    }
+
+    /// With LES the τ margin is not checked, but a step whose τ rounds to ½
+    /// in f32 is refused, naming what set it.
+    #[test]
+    fn a_step_too_small_for_single_precision_names_its_cause() {
+        let lim = Limits::default();
+        let mut p = water_box();
+        p.les = true;
+        p.gravity = [0.0, -1e39, 0.0];
+        let e = LatticeUnits::from_physical(&p, &lim).unwrap_err();
+        assert!(
+            matches!(e, UnitsError::StepTooSmall { cause, .. } if cause.contains("gravity")),
+            "{e}"
+        );
+        p.gravity = [0.0, -9.81, 0.0];
+        p.dt = Some(1e-30);
+        let e = LatticeUnits::from_physical(&p, &lim).unwrap_err();
+        assert!(
+            matches!(e, UnitsError::StepTooSmall { cause, .. } if cause.contains("`dt`")),
+            "{e}"
+        );
+        // a usable step passes
+        p.dt = None;
+        assert!(LatticeUnits::from_physical(&p, &lim).is_ok());
     }
 
     #[test]
