@@ -385,7 +385,7 @@ fn dispatch(command: Command) -> Result<()> {
                 index,
                 scale,
             };
-            let rows = detailflow::io::compare::compare(&a, &b, &out, &slice).map_err(anyhow::Error::msg)?;
+            let (rows, damage) = detailflow::io::compare::compare(&a, &b, &out, &slice).map_err(anyhow::Error::msg)?;
             println!("frame     time a     time b     rms diff     max diff        rms a");
             for r in &rows {
                 println!(
@@ -394,6 +394,9 @@ fn dispatch(command: Command) -> Result<()> {
                 );
             }
             println!("wrote {} and {} images", out.join("compare.csv").display(), rows.len());
+            if let Some(d) = damage {
+                anyhow::bail!("{d}");
+            }
             Ok(())
         }
         Command::Render {
@@ -432,15 +435,20 @@ fn dispatch(command: Command) -> Result<()> {
                 scale,
             };
             let frames = frame.map(|f| vec![f]);
-            if sheet {
-                let p = detailflow::io::render::contact_sheet(&dump, &out, &slice, frames.as_deref(), columns)
-                    .map_err(anyhow::Error::msg)?;
-                println!("wrote {}", p.display());
-                return Ok(());
+            let done = if sheet {
+                detailflow::io::render::contact_sheet(&dump, &out, &slice, frames.as_deref(), columns)
+            } else {
+                detailflow::io::render::render(&dump, &out, &slice, frames.as_deref())
             }
-            let written =
-                detailflow::io::render::render(&dump, &out, &slice, frames.as_deref()).map_err(anyhow::Error::msg)?;
-            println!("wrote {} image(s) to {}", written.len(), out.display());
+            .map_err(anyhow::Error::msg)?;
+            match done.files.as_slice() {
+                [one] if sheet => println!("wrote {}", one.display()),
+                files => println!("wrote {} image(s) to {}", files.len(), out.display()),
+            }
+            // what the intact frames give is written; a damaged dump still fails the command
+            if let Some(d) = done.damage {
+                anyhow::bail!("{d}");
+            }
             Ok(())
         }
         Command::Debug {

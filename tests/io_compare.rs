@@ -43,11 +43,12 @@ fn differences_are_measured_and_written() {
         index: None,
         scale: 2,
     };
-    let same = compare(&a, &c, &temp("same"), &slice).unwrap();
+    let (same, damage) = compare(&a, &c, &temp("same"), &slice).unwrap();
+    assert!(damage.is_none());
     assert_eq!(same.len(), 3);
     assert!(same.iter().all(|r| r.rms_diff == 0.0 && r.max_diff == 0.0));
     let out = temp("diff");
-    let rows = compare(&a, &b, &out, &slice).unwrap();
+    let (rows, _) = compare(&a, &b, &out, &slice).unwrap();
     let (ra, rb) = (FrameReader::open(&a).unwrap(), FrameReader::open(&b).unwrap());
     for r in &rows {
         let (mut s, mut m, mut n) = (0.0f64, 0.0f64, 0usize);
@@ -77,7 +78,8 @@ fn differences_are_measured_and_written() {
 }
 
 /// A dump cut inside its last frame: the frames both hold intact are compared
-/// and written, and the comparison still fails, naming the damaged dump.
+/// and written, and the damage is reported beside them, naming the damaged
+/// dump (`detailflow compare` then fails with it).
 #[test]
 fn a_damaged_dump_is_compared_up_to_its_damage_and_fails() {
     let (a, b) = (temp("da.dfd"), temp("db.dfd"));
@@ -92,9 +94,11 @@ fn a_damaged_dump_is_compared_up_to_its_damage_and_fails() {
         scale: 1,
     };
     let out = temp("damaged");
-    let e = compare(&a, &b, &out, &slice).unwrap_err();
+    let (rows, damage) = compare(&a, &b, &out, &slice).unwrap();
+    assert_eq!(rows.len(), 2, "the frames both hold intact");
+    let e = damage.expect("the damage is reported");
     assert!(
-        e.contains("db.dfd") && e.contains("truncated") && e.contains("2 frame(s)"),
+        e.contains("db.dfd") && e.contains("truncated") && e.contains("frames 0–1 are intact"),
         "{e}"
     );
     let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
@@ -114,7 +118,9 @@ fn contact_sheet_tiles_the_frames() {
         index: None,
         scale: 2,
     };
-    let p = detailflow::io::render::contact_sheet(&a, &temp("sheet"), &slice, None, 2).unwrap();
+    let done = detailflow::io::render::contact_sheet(&a, &temp("sheet"), &slice, None, 2).unwrap();
+    assert!(done.damage.is_none());
+    let p = &done.files[0];
     let png = std::fs::read(&p).unwrap();
     let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(png[20..24].try_into().unwrap());

@@ -21,12 +21,13 @@ pub struct FrameDiff {
     pub rms_a: f64,
 }
 
-/// Compare `a` and `b` frame by frame (as many frames as both hold) on
+/// Compare `a` and `b` frame by frame (as many frames as both hold intact) on
 /// `slice.field`; write `out/compare.csv` and `out/compare_{field}_{frame:04}.png`.
+/// Returns the rows and the damage of a damaged dump (`a`'s first), if any.
 ///
 /// # Errors
 /// A message naming the dump and what differs (lattice size, missing field).
-pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<FrameDiff>, String> {
+pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<(Vec<FrameDiff>, Option<String>), String> {
     let (sa, sb) = (SliceOf::open(a, slice)?, SliceOf::open(b, slice)?);
     if sa.dims != sb.dims || sa.reader.spec().origin != sb.reader.spec().origin {
         return Err(format!(
@@ -124,16 +125,7 @@ pub fn compare(a: &Path, b: &Path, out: &Path, slice: &Slice) -> Result<Vec<Fram
     }
     f.write_all(text.as_bytes())
         .map_err(|e| format!("{}: {e}", csv.display()))?;
-    // the intact frames are compared and written; a damaged dump is still an error
-    for (path, r) in [(a, ra), (b, rb)] {
-        if let Some(d) = r.damage() {
-            return Err(format!(
-                "{}: {d}; compared the {} frame(s) both dumps hold intact into {}",
-                path.display(),
-                rows.len(),
-                csv.display()
-            ));
-        }
-    }
-    Ok(rows)
+    // the frames both hold intact are compared; the damage goes beside them
+    let damage = [ra, rb].iter().find_map(|r| r.damage()).map(|d| d.to_string());
+    Ok((rows, damage))
 }

@@ -4,7 +4,8 @@
 
 use super::dump::{DumpError, FrameReader, Plane, SolverKind};
 use super::png;
-use std::path::{Path, PathBuf};
+pub use super::shaded::Rendered;
+use std::path::Path;
 
 /// What to render.
 #[derive(Clone, Debug)]
@@ -22,7 +23,7 @@ pub struct Slice {
 ///
 /// # Errors
 /// A message naming the dump and what is wrong (field, axis, index, frame).
-pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) -> Result<Vec<PathBuf>, String> {
+pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) -> Result<Rendered, String> {
     let SliceOf {
         reader,
         dims,
@@ -64,15 +65,10 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
         png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
         written.push(path);
     }
-    if let Some(d) = reader.damage() {
-        // the intact frames' images are written; the damage is still an error
-        return Err(format!(
-            "{d}; wrote {} image(s) of the intact frames to {}",
-            written.len(),
-            out.display()
-        ));
-    }
-    Ok(written)
+    Ok(Rendered {
+        files: written,
+        damage: reader.damage().map(|d| d.to_string()),
+    })
 }
 
 /// A dump opened for slices: the lattice, the slice index and the field,
@@ -217,7 +213,7 @@ pub fn contact_sheet(
     slice: &Slice,
     frames: Option<&[u64]>,
     columns: usize,
-) -> Result<PathBuf, String> {
+) -> Result<Rendered, String> {
     let SliceOf {
         reader,
         dims,
@@ -269,11 +265,8 @@ pub fn contact_sheet(
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create the output folder: {e}", out.display()))?;
     let path = out.join(format!("{}_sheet.png", slice.field));
     png::write_rgb(&path, iw as u32, ih as u32, &rgb).map_err(|e| format!("{}: {e}", path.display()))?;
-    if let Some(d) = reader.damage() {
-        return Err(format!(
-            "{d}; wrote the sheet of the intact frames to {}",
-            path.display()
-        ));
-    }
-    Ok(path)
+    Ok(Rendered {
+        files: vec![path],
+        damage: reader.damage().map(|d| d.to_string()),
+    })
 }
