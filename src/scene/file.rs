@@ -552,13 +552,10 @@ impl Scene {
         if let Some(dt) = &f.fluid.dt {
             pos(dt, "fluid.dt")?;
         }
-        if f.fluid.gravity.iter().any(|g| !(g.is_finite() && g.abs() <= 1e3)) {
+        if let Some(what) = super::read::gravity_problem(&f.fluid.gravity) {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
-                what: format!(
-                    "fluid.gravity = {:?}: every component must be finite and within ±1000 m/s² (as for SPH scenes)",
-                    f.fluid.gravity
-                ),
+                what,
             });
         }
         for (table, list) in [

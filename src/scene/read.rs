@@ -98,6 +98,14 @@ pub(crate) fn read_shape(
     Ok(Shape::Mesh(std::sync::Arc::new(closed)))
 }
 
+/// The gravity check both solvers' scenes share: what is wrong with `g`, if
+/// anything (each component finite and within ±1000 m/s²).
+pub(crate) fn gravity_problem(g: &[f64; 3]) -> Option<String> {
+    g.iter()
+        .any(|c| !(c.is_finite() && c.abs() <= 1e3))
+        .then(|| format!("fluid.gravity = {g:?}: every component must be finite and within ±1000 m/s²"))
+}
+
 /// The text of a scene file, or [`SceneError::Read`] naming it.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
     std::fs::read_to_string(path).map_err(|reason| SceneError::Read {

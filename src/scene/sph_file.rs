@@ -362,11 +362,8 @@ impl SphScene {
                 "accepted range 0 ..= 1 m²/s",
             ));
         }
-        if f.fluid.gravity.iter().any(|g| !(g.is_finite() && g.abs() <= 1e3)) {
-            return Err(self.build(format!(
-                "fluid.gravity = {:?}: every component must be finite and within ±1000 m/s²",
-                f.fluid.gravity
-            )));
+        if let Some(what) = super::read::gravity_problem(&f.fluid.gravity) {
+            return Err(self.build(what));
         }
         let rho = *f.fluid.density.get_ref();
         if !(1.0..=1e5).contains(&rho) {
