@@ -174,33 +174,34 @@ impl LbmControl {
                         let (sources, reach) = (&this.sources[set_index], &bins.reach[entries]);
                         let mode = this.config.mode;
                         let attraction = exerts(force, mode).1;
-                        if let (Some(nodes), Some(v4)) = (nodes, wide) {
-                            // the sums at the nodes, sixteen at a time, interpolated to the liquid rows
-                            for pair in 0..nodes.vectors().div_ceil(2) {
-                                let sums = match need >> (2 * pair) & 3 {
-                                    0 => [[0.0; 2 * BLOCK]; 10],
-                                    _ => v4.vectorize(
-                                        #[inline(always)]
-                                        || scatter_node_sums_v4(v4, nodes, &k, base, pair, list, reach, sources),
-                                    ),
-                                };
-                                for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
-                                    plane[2 * pair * BLOCK..][..2 * BLOCK].copy_from_slice(lanes);
-                                }
-                            }
-                            nodes.interpolate(node_sums, mask, if attraction { 10 } else { 7 }, acc);
-                        } else if let Some(nodes) = nodes {
-                            // the sums at the nodes, interpolated to the liquid rows
-                            for v in 0..nodes.vectors() {
-                                let sums = match (need >> v & 1 == 1, simd) {
-                                    (false, _) => [[0.0; BLOCK]; 10],
-                                    (true, Some(v3)) => {
-                                        scatter_node_sums_v3(v3, nodes, &k, base, v, list, reach, sources)
+                        if let Some(nodes) = nodes {
+                            // the sums at the nodes (sixteen at a time on AVX-512), interpolated
+                            // to the liquid rows
+                            if let Some(v4) = wide {
+                                for pair in 0..nodes.vectors().div_ceil(2) {
+                                    let sums = match need >> (2 * pair) & 3 {
+                                        0 => [[0.0; 2 * BLOCK]; 10],
+                                        _ => v4.vectorize(
+                                            #[inline(always)]
+                                            || scatter_node_sums_v4(v4, nodes, &k, base, pair, list, reach, sources),
+                                        ),
+                                    };
+                                    for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
+                                        plane[2 * pair * BLOCK..][..2 * BLOCK].copy_from_slice(lanes);
                                     }
-                                    (true, None) => scatter_node_sums(nodes, &k, base, v, list, reach, sources),
-                                };
-                                for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
-                                    plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                                }
+                            } else {
+                                for v in 0..nodes.vectors() {
+                                    let sums = match (need >> v & 1 == 1, simd) {
+                                        (false, _) => [[0.0; BLOCK]; 10],
+                                        (true, Some(v3)) => {
+                                            scatter_node_sums_v3(v3, nodes, &k, base, v, list, reach, sources)
+                                        }
+                                        (true, None) => scatter_node_sums(nodes, &k, base, v, list, reach, sources),
+                                    };
+                                    for (plane, lanes) in node_sums.iter_mut().zip(&sums) {
+                                        plane[v * BLOCK..][..BLOCK].copy_from_slice(lanes);
+                                    }
                                 }
                             }
                             nodes.interpolate(node_sums, mask, if attraction { 10 } else { 7 }, acc);

@@ -70,10 +70,11 @@ pub struct Nodes {
     /// Local position of each node lane per axis (cell `l`'s centre at `l`).
     at: [[f32; NODE_LANES]; 3],
     /// `column[j][l]`: the hat weight of node `j` for cell `l` along one
-    /// axis (one vector of cells per node).
+    /// axis (one vector of cells per node; the interpolation's spacing-4
+    /// path, spacing 2 takes the stencil ½, 1, ½).
     column: [[f32; BLOCK]; MAX_AXIS],
     /// `across[l][j]` = `column[j][l]` (one vector of nodes per cell; lanes
-    /// past the block's nodes 0).
+    /// past the block's nodes 0; the restriction's spacing-4 path).
     across: [[f32; BLOCK]; BLOCK],
     /// Per node vector: the block rows (`ly + 8 lz`) its nodes weigh.
     rows_of: [u64; NODE_VECTORS],
@@ -262,13 +263,12 @@ impl Nodes {
                 if self.spacing == 2 {
                     // node j at cell 2j weighs cells 2j − 1, 2j, 2j + 1 by ½, 1, ½: the
                     // sum below without its zero terms, in the same order
-                    let a = acc;
                     let out = &mut qc[n * row..][..n];
-                    out[0] = a[0] + 0.5 * a[1];
+                    out[0] = acc[0] + 0.5 * acc[1];
                     for j in 1..BLOCK / 2 {
-                        out[j] = (0.5 * a[2 * j - 1] + a[2 * j]) + 0.5 * a[2 * j + 1];
+                        out[j] = (0.5 * acc[2 * j - 1] + acc[2 * j]) + 0.5 * acc[2 * j + 1];
                     }
-                    out[BLOCK / 2] = 0.5 * a[BLOCK - 1];
+                    out[BLOCK / 2] = 0.5 * acc[BLOCK - 1];
                     continue;
                 }
                 // node j's sum over the cells, in lanes j: the cells in
