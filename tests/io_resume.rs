@@ -4,9 +4,12 @@
 //! for a free surface with tracers, with control forces held between updates, and across thread
 //! counts. Resume refuses dumps it cannot continue, saying why and which frames are intact.
 
-use detailflow::io::dump::{FrameReader, Plane};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod resume_common;
+use common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
+use detailflow::io::dump::FrameReader;
+use resume_common as common;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A free-surface dam break with tracers, 40 × 25 × 10 cells, a frame every 60 steps.
@@ -58,85 +61,7 @@ fps = 25
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("detailflow-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn scene(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn detailflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_detailflow"))
-        .args(args)
-        .output()
-        .expect("detailflow runs")
-}
-
-fn run_ok(args: &[&str]) -> String {
-    let o = detailflow(args);
-    let text = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "detailflow {args:?} failed:\n{text}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    text
-}
-
-fn run_err(args: &[&str]) -> String {
-    let o = detailflow(args);
-    assert!(!o.status.success(), "detailflow {args:?} should fail");
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn bytes(p: Plane<'_>) -> Vec<u8> {
-    match p {
-        Plane::F32(s) => bytemuck::cast_slice(s).to_vec(),
-        Plane::U8(s) => s.to_vec(),
-        Plane::U32(s) => bytemuck::cast_slice(s).to_vec(),
-    }
-}
-
-/// Every frame's time, step, flags and every field's every component, byte for byte.
-fn assert_same_frames(a: &Path, b: &Path) -> usize {
-    let (ra, rb) = (FrameReader::open(a).unwrap(), FrameReader::open(b).unwrap());
-    assert_eq!(ra.spec(), rb.spec());
-    assert_eq!(ra.frames().len(), rb.frames().len(), "frame counts");
-    for (fa, fb) in ra.frames().iter().zip(rb.frames()) {
-        assert_eq!(
-            (fa.time, fa.step, fa.flags),
-            (fb.time, fb.step, fb.flags),
-            "frame {}",
-            fa.index
-        );
-        assert_eq!(fa.counts, fb.counts, "frame {}", fa.index);
-        for (k, f) in ra.spec().fields.iter().enumerate() {
-            for c in 0..f.components as usize {
-                let (pa, pb) = (ra.plane(fa.index, k, c).unwrap(), rb.plane(fb.index, k, c).unwrap());
-                assert!(
-                    bytes(pa) == bytes(pb),
-                    "frame {} field {} component {c} differs",
-                    fa.index,
-                    f.name
-                );
-            }
-        }
-    }
-    ra.frames().len()
-}
-
-fn checkpoints(p: &Path) -> Vec<u64> {
-    let r = FrameReader::open(p).unwrap();
-    r.frames()
-        .iter()
-        .filter(|e| e.is_checkpoint())
-        .map(|e| e.index)
-        .collect()
+    common::scratch("resume", name)
 }
 
 #[test]

@@ -11,8 +11,8 @@
 //! * an empty fluid, and fluid out of the walls' reach: no row, wall pressures 0, the same run as without;
 //! * walls of a mesh container only (no lattice sample): the same run as without, bit for bit;
 //! * control forces on top (a scene with a sphere control set): 1 and 2 threads agree bit for bit;
-//! * `sph.wall_pressure` with `pressure = "mueller"`, and `output.checkpoint` in an SPH scene (it was read and
-//!   ignored), are refused naming file and line.
+//! * `sph.wall_pressure` with `pressure = "mueller"`, and an `output.checkpoint` that is not a positive time, are
+//!   refused naming file and line.
 
 use detailflow::geometry::TriMesh;
 use detailflow::par::Par;
@@ -289,11 +289,19 @@ fn wall_pressure_with_mueller_is_refused() {
     );
 }
 
-/// `output.checkpoint` in an SPH scene is refused naming file and line (SPH runs cannot checkpoint or resume; it
-/// was read and ignored).
+/// `output.checkpoint` in an SPH scene is read (checkpoint frames for `run --resume`); a value that is not a
+/// positive time is refused naming file and line.
 #[test]
-fn checkpoint_key_is_refused_in_sph_scenes() {
+fn checkpoint_key_must_be_a_positive_time() {
     let text = format!("{CONTROL_SCENE}[output]\ncheckpoint = 0.1\n");
-    let e = SphScene::parse(&text, Path::new("k.toml")).unwrap_err().to_string();
-    assert!(e.contains("k.toml:22: `output.checkpoint`") && e.contains("LBM"), "{e}");
+    let s = SphScene::parse(&text, Path::new("k.toml")).unwrap();
+    assert_eq!(s.file.output.checkpoint.as_ref().map(|c| *c.get_ref()), Some(0.1));
+    for bad in ["0.0", "-0.1", "nan", "inf"] {
+        let text = format!("{CONTROL_SCENE}[output]\ncheckpoint = {bad}\n");
+        let e = SphScene::parse(&text, Path::new("k.toml")).unwrap_err().to_string();
+        assert!(
+            e.contains("k.toml:22: `output.checkpoint") && e.contains("positive"),
+            "{bad}: {e}"
+        );
+    }
 }

@@ -5,6 +5,7 @@ pub mod progress;
 pub mod render;
 pub mod replay;
 pub mod resume;
+pub mod resume_sph;
 pub mod run;
 pub mod run_sph;
 pub mod summary;

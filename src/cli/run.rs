@@ -46,12 +46,7 @@ pub fn run(
         }
         let path = std::path::Path::new(scene);
         if let AnyScene::Sph(s) = AnyScene::read(path)? {
-            if checkpointing.resume || checkpointing.every.is_some() {
-                bail!(
-                    "{scene}: --checkpoint and --resume apply to lattice Boltzmann runs; SPH runs start from the scene"
-                );
-            }
-            return run_sph(*s, out, fps, threads, until);
+            return run_sph(*s, out, fps, threads, until, checkpointing);
         }
         Prepared::from_file(std::path::Path::new(scene), until).map_err(anyhow::Error::msg)?
     } else {

@@ -26,11 +26,13 @@
 //! high-pass energies, `controlled_particles`, bytes).
 
 use super::progress::Progress;
+use super::resume::Checkpointing;
+use super::resume_sph;
 use super::run::RunRow;
 use super::summary;
 use anyhow::{bail, Context, Result};
 use detailflow::io::json::Json;
-use detailflow::io::sph_frames::SphFrames;
+use detailflow::io::sph_checkpoint::RunState;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
 use detailflow::scene::{Pressure, SphScene, SphWorld};
@@ -38,13 +40,15 @@ use detailflow::sph::{core, CubicSpline, Dfsph, PressureSolver, SphSolver, State
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Run an SPH scene; `until` overrides its duration, `fps` its frame rate.
+/// Run an SPH scene; `until` overrides its duration, `fps` its frame rate; `ck` asks for
+/// checkpoint frames or a resume ([`super::resume_sph`]).
 pub fn run_sph(
     mut scene: SphScene,
     out: Option<PathBuf>,
     fps: Option<f64>,
     threads: usize,
     until: Option<f64>,
+    ck: Checkpointing,
 ) -> Result<RunRow> {
     if let Some(t) = until {
         if !(t.is_finite() && t > 0.0) {
@@ -54,14 +58,14 @@ pub fn run_sph(
     }
     let par = Par::threads(threads).context("cannot start worker threads")?;
     match scene.pressure() {
-        Pressure::Dfsph(c) => drive(&scene, Dfsph::new(c), out, fps, par),
-        Pressure::Wcsph(t) => drive(&scene, StateEquation::new(t), out, fps, par),
-        Pressure::Mueller(m) => drive(&scene, StateEquation::new(m), out, fps, par),
+        Pressure::Dfsph(c) => drive(&scene, Dfsph::new(c), out, fps, par, ck),
+        Pressure::Wcsph(t) => drive(&scene, StateEquation::new(t), out, fps, par, ck),
+        Pressure::Mueller(m) => drive(&scene, StateEquation::new(m), out, fps, par, ck),
     }
 }
 
 /// The first non-finite position, velocity or density, named.
-fn check_finite<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>) -> Result<(), String> {
+pub(super) fn check_finite<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>) -> Result<(), String> {
     let p = sph.particles();
     for (plane, what) in [
         (core::X, "position"),
@@ -83,21 +87,12 @@ fn check_finite<P: PressureSolver>(sph: &SphSolver<CubicSpline, P>) -> Result<()
     Ok(())
 }
 
-/// Coverage of the control particles over the run ([`SphWorld::coverage`]).
-#[derive(Default)]
-struct Coverage {
-    start: Option<f64>,
-    last: f64,
-    max: f64,
-}
-
-impl Coverage {
-    fn sample<P: PressureSolver>(&mut self, world: &SphWorld<P>) {
-        if let Some(f) = world.coverage() {
-            self.start.get_or_insert(f);
-            self.last = f;
-            self.max = self.max.max(f);
-        }
+/// Sample the coverage of the control particles ([`SphWorld::coverage`]) into `run`.
+fn sample_coverage<P: PressureSolver>(run: &mut RunState, world: &SphWorld<P>) {
+    if let Some(f) = world.coverage() {
+        run.coverage_start.get_or_insert(f);
+        run.coverage_last = f;
+        run.coverage_max = run.coverage_max.max(f);
     }
 }
 
@@ -107,11 +102,20 @@ fn drive<P: PressureSolver>(
     out: Option<PathBuf>,
     fps: Option<f64>,
     par: Par,
+    ck: Checkpointing,
 ) -> Result<RunRow> {
     let duration = *scene.file.duration.get_ref();
+    let ck = Checkpointing {
+        default_frames: fps.is_none(),
+        ..ck
+    };
     let fps = fps.unwrap_or(*scene.file.output.fps.get_ref());
     if !(fps.is_finite() && fps >= 0.0) {
         bail!("--fps must be a non-negative number, got {fps}");
+    }
+    let ck_every = ck.every.or(scene.file.output.checkpoint.as_ref().map(|c| *c.get_ref()));
+    if (ck.resume || ck.every.is_some()) && (out.is_none() || fps == 0.0) {
+        bail!("--checkpoint and --resume need frames: give --out DIR and a frame rate above 0");
     }
     // the scene is built before its folder is made: a refused scene leaves nothing behind
     let mut world: SphWorld<P> = scene.world(solver, &par)?;
@@ -145,76 +149,104 @@ fn drive<P: PressureSolver>(
             );
         }
     }
-    let mut frames = match &out {
-        Some(dir) if fps > 0.0 => {
-            let path = dir.join("run.dfd");
-            let hash = detailflow::io::dump::xxh64(describe.as_bytes());
-            let mut f = if world.control.is_some() {
-                SphFrames::create_with_control(&path, &world.sph, hash, 1)
-            } else {
-                SphFrames::create(&path, &world.sph, hash, 1)
-            }
-            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
-            // frame 0 with the initial densities
-            world
-                .sph
-                .update_neighbours(&par)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", scene.path.display()))?;
-            world.sph.update_densities(&par);
-            check_finite(&world.sph).map_err(anyhow::Error::msg)?;
-            f.write(&world.sph)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            Some(f)
-        }
-        _ => None,
-    };
     let frame_dt = if fps > 0.0 { 1.0 / fps } else { f64::INFINITY };
-    let mut next_frame = frame_dt;
     // coverage is sampled at every frame time (25 times per run without frames)
     let sample_dt = if fps > 0.0 { frame_dt } else { duration / 25.0 };
-    let mut next_sample = sample_dt;
+    let fresh = RunState {
+        particles0: n0 as u64,
+        next_frame: frame_dt,
+        next_sample: sample_dt,
+        checkpoint_frames: ck_every
+            .map(|s| resume_sph::checkpoint_frames(s, fps))
+            .transpose()?
+            .unwrap_or(0),
+        frame_dt,
+        ..RunState::default()
+    };
+    let (mut frames, mut run, frame_dt) = match &out {
+        Some(dir) if fps > 0.0 => {
+            // the description and the scene file's bytes: a resume refuses another scene's dump
+            let mut bytes = describe.clone().into_bytes();
+            bytes.extend(std::fs::read(&scene.path).with_context(|| format!("cannot read {}", scene.path.display()))?);
+            let hash = detailflow::io::dump::xxh64(&bytes);
+            let o = resume_sph::open(dir, hash, &mut world, ck, fps, fresh, &par, &scene.path)?;
+            (Some(o.frames), o.run, o.frame_dt)
+        }
+        _ => (None, fresh, frame_dt),
+    };
+    if ck.resume {
+        // the checkpoint's interval unless --checkpoint gives another
+        if let Some(s) = ck.every {
+            run.checkpoint_frames = resume_sph::checkpoint_frames(s, 1.0 / frame_dt)?;
+        }
+    }
+    let sample_dt = if fps > 0.0 { frame_dt } else { sample_dt };
+    let n0 = run.particles0 as usize;
     let mut progress = Progress::timed(duration, "M particle-steps/s");
-    let (mut particle_steps, mut de_sum, mut de_max) = (0u64, 0.0f64, 0.0f64);
-    let mut coverage = Coverage::default();
     let t0 = Instant::now();
     let pool = par.clone();
     // Frame writing: the state check before each frame and the frame itself.
     let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
+        let mut framed = true;
         while world.sph.time() < duration {
             let n = world.sph.particles().len() as u64;
             match world.step(&par) {
                 Ok(r) => {
-                    de_sum += r.density_error;
-                    de_max = de_max.max(r.density_error);
+                    run.density_error_sum += r.density_error;
+                    run.density_error_max = run.density_error_max.max(r.density_error);
                 }
                 Err(e) => return format!("stopped: {e}"),
             }
-            particle_steps += n;
+            run.particle_steps += n;
             let t = world.sph.time();
-            if coverage.start.is_none() || t >= next_sample {
-                coverage.sample(&world);
-                while next_sample <= t {
-                    next_sample += sample_dt;
+            if run.coverage_start.is_none() || t >= run.next_sample {
+                sample_coverage(&mut run, &world);
+                while run.next_sample <= t {
+                    run.next_sample += sample_dt;
                 }
             }
-            if let Some(f) = frames.as_mut().filter(|_| t >= next_frame) {
+            framed = false;
+            if let Some(f) = frames.as_mut().filter(|_| t >= run.next_frame) {
                 // never a bad frame: the state is checked before it is written
                 let tf = Instant::now();
                 if let Err(e) = check_finite(&world.sph) {
                     return format!("stopped: {e}");
                 }
-                let sets = world.control.as_ref().map_or(&[][..], |c| c.sets());
-                let written = f.write_with_control(&world.sph, sets);
+                while run.next_frame <= t {
+                    run.next_frame += frame_dt;
+                }
+                // a checkpoint every `checkpoint_frames` frames and at the run's last step
+                let k = run.checkpoint_frames;
+                let written = if k > 0 && (f.frames() % k == 0 || t >= duration) {
+                    f.write_checkpoint(&world.sph, world.control.as_ref(), &run)
+                } else {
+                    let sets = world.control.as_ref().map_or(&[][..], |c| c.sets());
+                    f.write_with_control(&world.sph, sets)
+                };
                 frame_seconds += tf.elapsed().as_secs_f64();
                 if let Err(e) = written {
                     return format!("stopped: frame dump: {e}");
                 }
-                while next_frame <= t {
-                    next_frame += frame_dt;
-                }
+                framed = true;
             }
-            progress.update(world.sph.steps(), t, particle_steps);
+            progress.update(world.sph.steps(), t, run.particle_steps);
+        }
+        // a run that ends between two frame times ends on a checkpoint all the same
+        if let Some(f) = frames.as_mut().filter(|f| !framed && f.has_checkpoints()) {
+            let tf = Instant::now();
+            if let Err(e) = check_finite(&world.sph) {
+                return format!("stopped: {e}");
+            }
+            let end = RunState {
+                between_frames: true,
+                ..run
+            };
+            let written = f.write_checkpoint(&world.sph, world.control.as_ref(), &end);
+            frame_seconds += tf.elapsed().as_secs_f64();
+            if let Err(e) = written {
+                return format!("stopped: frame dump: {e}");
+            }
         }
         "completed".to_string()
     });
@@ -225,14 +257,17 @@ fn drive<P: PressureSolver>(
             outcome = format!("stopped: {e}");
         }
     }
-    coverage.sample(&world);
+    sample_coverage(&mut run, &world);
     let sph = &world.sph;
     let steps = sph.steps();
     let n1 = sph.particles().len();
+    let particle_steps = run.particle_steps;
+    let (de_sum, de_max) = (run.density_error_sum, run.density_error_max);
     let rate = particle_steps as f64 / wall.max(1e-9);
     let bytes = world.bytes();
     let per_particle = bytes as f64 / n1.max(1) as f64;
     let de_mean = de_sum / steps.max(1) as f64;
+    let coverage = (run.coverage_start, run.coverage_last, run.coverage_max);
     let mass_drift = (n1 as f64 - n0 as f64) / n0.max(1) as f64;
     let share = sph.timers.share(Stage::Control);
     println!("outcome        {outcome}");
@@ -255,9 +290,9 @@ fn drive<P: PressureSolver>(
             st.particles,
             100.0 * share,
             st.updates,
-            100.0 * coverage.last,
-            100.0 * coverage.start.unwrap_or(0.0),
-            100.0 * coverage.max,
+            100.0 * coverage.1,
+            100.0 * coverage.0.unwrap_or(0.0),
+            100.0 * coverage.2,
             100.0 * st.covered_share,
             st.mean_coverage
         );
@@ -312,11 +347,11 @@ fn drive<P: PressureSolver>(
             .with("outcome", outcome.as_str());
         if let Some(c) = &world.control {
             let st = c.stats;
-            summary.set("coverage", coverage.last);
+            summary.set("coverage", coverage.1);
             let mut record = summary::control_record(&c.config, &st, c.bytes(), "controlled_particles");
-            record.set("coverage", coverage.last);
-            record.set("coverage_start", coverage.start.unwrap_or(0.0));
-            record.set("coverage_max", coverage.max);
+            record.set("coverage", coverage.1);
+            record.set("coverage_start", coverage.0.unwrap_or(0.0));
+            record.set("coverage_max", coverage.2);
             summary.set("control", record);
         }
         summary::write_summary(&dir, &summary)?;

@@ -45,5 +45,5 @@ pub use forces::ControlMode;
 pub use kernel::ControlKernel;
 pub use lbm::{HeldState, LbmControl};
 pub use set::{ControlFunction, ControlSet, Motion, SetParams};
-pub use sph::{SphControl, SphMethod};
+pub use sph::{SphControl, SphControlSnapshot, SphMethod};
 pub use track::{Keys, Timing};

@@ -134,9 +134,29 @@ pub struct SphControl {
     inside: Vec<Vec<u32>>,
     scratch: [Vec<f32>; 3],
     dv: Vec<[f32; 4]>,
-    /// The solver's step count at the last update.
+    /// The solver's step count and time at the last update.
     last_update: Option<u64>,
+    last_time: f64,
     pub stats: ControlStats,
+}
+
+/// What the SPH control layer carries between updates besides the particle
+/// planes (the held change is one), for checkpoints: when the last update
+/// was, and the run's statistics. The sets are functions of time, evaluated
+/// again at the last update's time on restore; phase timings are not kept.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SphControlSnapshot {
+    /// Step of the last update (`None` before the first).
+    pub last_update: Option<u64>,
+    /// Simulated time of the last update (s).
+    pub last_time: f64,
+    pub updates: u64,
+    pub particles: u64,
+    pub covered_share: f64,
+    pub mean_coverage: f64,
+    pub high_pass_energy: f64,
+    pub high_pass_energy_mean: f64,
+    pub controlled_elements: u64,
 }
 
 impl SphControl {
@@ -166,6 +186,7 @@ impl SphControl {
             scratch: Default::default(),
             dv: Vec::new(),
             last_update: None,
+            last_time: 0.0,
             stats: ControlStats::default(),
         })
     }
@@ -273,13 +294,8 @@ impl SphControl {
             }
         }
         let t = sph.time();
-        for (s, set) in self.sets.iter_mut().enumerate() {
-            self.active[s] = set.evaluate(t);
-            self.forces[s] = SetForce {
-                w_a: set.params.w_a * set.strength(),
-                w_v: set.params.w_v * set.strength(),
-            };
-        }
+        self.last_time = t;
+        self.evaluate(t);
         let fin = Finish {
             mode: self.config.mode,
             span: sph.dt() * self.config.interval as f32,
@@ -301,6 +317,52 @@ impl SphControl {
         self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * u + energy) / (u + 1.0);
         self.stats.controlled_elements = controlled;
         self.stats.updates += 1;
+    }
+
+    /// Each set's track at time `t`: positions, velocities, strength, forces.
+    fn evaluate(&mut self, t: f64) {
+        for (s, set) in self.sets.iter_mut().enumerate() {
+            self.active[s] = set.evaluate(t);
+            self.forces[s] = SetForce {
+                w_a: set.params.w_a * set.strength(),
+                w_v: set.params.w_v * set.strength(),
+            };
+        }
+    }
+
+    /// When the last update was and the statistics, for a checkpoint.
+    pub fn snapshot(&self) -> SphControlSnapshot {
+        let st = &self.stats;
+        SphControlSnapshot {
+            last_update: self.last_update,
+            last_time: self.last_time,
+            updates: st.updates,
+            particles: st.particles as u64,
+            covered_share: st.covered_share,
+            mean_coverage: st.mean_coverage,
+            high_pass_energy: st.high_pass_energy,
+            high_pass_energy_mean: st.high_pass_energy_mean,
+            controlled_elements: st.controlled_elements as u64,
+        }
+    }
+
+    /// Continue from `s` (taken from a control layer built from the same
+    /// scene): the sets are evaluated at the last update's time again, so they
+    /// stand where that update left them until the next one.
+    pub fn restore(&mut self, s: &SphControlSnapshot) {
+        self.last_update = s.last_update;
+        self.last_time = s.last_time;
+        if s.last_update.is_some() {
+            self.evaluate(s.last_time);
+        }
+        let st = &mut self.stats;
+        st.updates = s.updates;
+        st.particles = s.particles as usize;
+        st.covered_share = s.covered_share;
+        st.mean_coverage = s.mean_coverage;
+        st.high_pass_energy = s.high_pass_energy;
+        st.high_pass_energy_mean = s.high_pass_energy_mean;
+        st.controlled_elements = s.controlled_elements as usize;
     }
 
     fn record_coverage(&mut self, covered: usize, coverage: f64) {

@@ -16,4 +16,5 @@ pub mod png;
 pub mod render;
 pub mod shade;
 pub mod shaded;
+pub mod sph_checkpoint;
 pub mod sph_frames;

@@ -12,7 +12,7 @@
 //! LBM-only keys, refused here: `domain.resolution`, `domain.faces`,
 //! `fluid.max_speed`, `fluid.dt` (SPH steps adapt: `sph.dt_min`, `sph.dt_max`,
 //! `sph.cfl`), `fluid.free_surface`, `fluid.les`, `[[inflow]]`,
-//! `[[outflow]]`, `output.tracers`, `output.checkpoint`. The assembly is
+//! `[[outflow]]`, `output.tracers`. The assembly is
 //! [`super::assemble_sph`].
 
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
@@ -308,13 +308,6 @@ impl SphScene {
                 "SPH frames hold the particles themselves (positions, velocities, densities)",
             ));
         }
-        if let Some(c) = &f.output.checkpoint {
-            return Err(self.lbm_only(
-                "output.checkpoint",
-                c.span(),
-                "SPH runs start from the scene (no checkpoint frames, no `run --resume`)",
-            ));
-        }
         let pos = |s: &Spanned<f64>, key: &str, unit: &str| -> Result<(), SceneError> {
             let v = *s.get_ref();
             if v > 0.0 && v.is_finite() {
@@ -324,6 +317,9 @@ impl SphScene {
             }
         };
         pos(&f.duration, "duration", "s")?;
+        if let Some(c) = &f.output.checkpoint {
+            pos(c, "output.checkpoint", "s")?;
+        }
         let size = f.domain.size.get_ref();
         if size.iter().any(|&c| !(c > 0.0 && c.is_finite())) {
             return Err(self.range_error(

@@ -73,6 +73,14 @@ impl Attr {
     fn slot(self) -> usize {
         self as usize
     }
+    /// The attribute's number in [`Attr::ALL`] (stable: checkpoints store it).
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+    /// The attribute numbered `i` in [`Attr::ALL`].
+    pub fn from_index(i: u32) -> Option<Attr> {
+        Attr::ALL.get(i as usize).copied()
+    }
 }
 
 /// Number of always-present planes: x, y, z, vx, vy, vz, ax, ay, az, ρ.
@@ -163,6 +171,71 @@ impl Particles {
     /// The stable id of particle `i`, when [`Attr::Id`] is allocated and `i < len()`.
     pub fn id(&self, i: usize) -> Option<u32> {
         self.ids().and_then(|ids| ids.get(i).copied())
+    }
+
+    /// The id the next pushed particle gets.
+    pub fn next_id(&self) -> u32 {
+        self.next_id
+    }
+
+    /// The allocated attributes, in [`Attr::ALL`] order.
+    pub fn allocated(&self) -> Vec<Attr> {
+        Attr::ALL.into_iter().filter(|&a| self.has(a)).collect()
+    }
+
+    /// Every plane of every particle, core planes first, then the allocated attributes in
+    /// [`Attr::ALL`] order, `len()` values each: what [`restore`](Self::restore) takes back.
+    pub fn planes(&self) -> impl Iterator<Item = &[f32]> {
+        let n = self.n;
+        self.planes
+            .iter()
+            .chain(self.extra.iter().flatten())
+            .map(move |b| &b.as_slice()[..n])
+    }
+
+    /// Replace every particle by the `n` of a snapshot: `planes` holds the core planes and then
+    /// the attributes `attrs` (in [`Attr::ALL`] order), `n` values each, as
+    /// [`planes`](Self::planes) gives them. Attributes of `attrs` not yet allocated are
+    /// allocated; `next_id` is the id the next pushed particle gets.
+    ///
+    /// # Errors
+    /// A message when an allocated attribute is missing from `attrs` (the snapshot is of
+    /// another configuration) or `planes` does not hold `n` values per plane; nothing changes
+    /// then.
+    pub fn restore(&mut self, n: usize, attrs: &[Attr], planes: &[f32], next_id: u32) -> Result<(), String> {
+        if let Some(a) = Attr::ALL.into_iter().find(|&a| self.has(a) && !attrs.contains(&a)) {
+            return Err(format!(
+                "the snapshot has no particle attribute {a:?}, which this configuration keeps"
+            ));
+        }
+        let count = CORE_PLANES + attrs.len();
+        if planes.len() != n.saturating_mul(count) {
+            return Err(format!(
+                "the snapshot holds {} values, not {count} planes of {n} particles",
+                planes.len()
+            ));
+        }
+        if n > self.capacity() {
+            self.grow(n);
+        }
+        for &a in attrs {
+            self.ensure(a);
+        }
+        let mut chunks = planes.chunks_exact(n.max(1));
+        let mut copy = |b: &mut AlignedBuf| {
+            if n > 0 {
+                b.as_mut_slice()[..n].copy_from_slice(chunks.next().expect("one chunk per plane"));
+            }
+        };
+        for b in self.planes.iter_mut() {
+            copy(b);
+        }
+        for &a in Attr::ALL.iter().filter(|a| attrs.contains(a)) {
+            copy(self.extra[a.slot()].as_mut().expect("allocated above"));
+        }
+        self.n = n;
+        self.next_id = next_id;
+        Ok(())
     }
 
     /// Bytes allocated by all planes.
@@ -310,6 +383,31 @@ impl Particles {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn restore_takes_back_what_planes_gives() {
+        let mut a = Particles::new(4, &[Attr::Kappa, Attr::Id]);
+        for i in 0..9 {
+            let f = i as f32;
+            a.push([f, -f, 0.5 * f], [1.0, f, 2.0]);
+            a.attr_mut(Attr::Kappa)[i] = f * f;
+        }
+        a.swap_remove(3);
+        let flat: Vec<f32> = a.planes().flatten().copied().collect();
+        let mut b = Particles::new(2, &[Attr::Kappa, Attr::Id]);
+        b.push([9.0; 3], [9.0; 3]);
+        b.restore(a.len(), &a.allocated(), &flat, a.next_id()).unwrap();
+        assert_eq!(b.len(), 8);
+        assert_eq!(b.planes().flatten().copied().collect::<Vec<_>>(), flat);
+        assert_eq!(b.ids(), a.ids());
+        b.push([0.0; 3], [0.0; 3]);
+        assert_eq!(b.id(8), Some(9));
+        // an attribute the snapshot lacks, or a short snapshot, changes nothing
+        let mut c = Particles::new(2, &[Attr::Pressure]);
+        assert!(c.restore(a.len(), &a.allocated(), &flat, 0).is_err());
+        assert!(b.restore(a.len(), &a.allocated(), &flat[1..], 0).is_err());
+        assert_eq!(b.len(), 9);
+    }
 
     #[test]
     fn push_permute_remove_keep_rows_together() {

@@ -373,6 +373,16 @@ impl<K: Kernel, P: PressureSolver> SphSolver<K, P> {
     pub fn pressure_solver(&self) -> &P {
         &self.solver
     }
+    pub(super) fn pressure_solver_mut(&mut self) -> &mut P {
+        &mut self.solver
+    }
+    /// Set the step counters (restoring a snapshot, [`super::snapshot`]).
+    pub(super) fn set_counters(&mut self, steps: u64, time: f64, dt: f32, removed: u64) {
+        self.steps = steps;
+        self.time = time;
+        self.dt = dt;
+        self.removed = removed;
+    }
     /// The fluid grid as of the last step (for radius queries, e.g. by the control layer).
     pub fn grid(&self) -> &Grid {
         &self.grid

@@ -240,6 +240,32 @@ impl PressureSolver for Dfsph {
         let inv_dt = if self.dt > 0.0 { 1.0 / self.dt } else { 0.0 };
         self.walls.pressure_field(n, rho0, inv_dt, out);
     }
+
+    /// The last constant-density step and, with wall rows, their accumulated
+    /// stiffnesses (the warm start of the next solves): `[dt, κ_b…, κ_V,b·dt…]`.
+    fn carried(&self, out: &mut Vec<f32>) {
+        out.clear();
+        out.push(self.dt);
+        out.extend_from_slice(&self.walls.kappa);
+        out.extend_from_slice(&self.walls.kappa_v);
+    }
+
+    fn restore_carried(&mut self, values: &[f32]) -> Result<(), String> {
+        let Some((&dt, rows)) = values.split_first().filter(|(_, r)| r.len() % 2 == 0) else {
+            return Err(format!(
+                "the checkpoint carries {} values of DFSPH state: expected the time step and two \
+                 stiffnesses per wall row",
+                values.len()
+            ));
+        };
+        let (k, kv) = rows.split_at(rows.len() / 2);
+        self.dt = dt;
+        self.walls.kappa.clear();
+        self.walls.kappa.extend_from_slice(k);
+        self.walls.kappa_v.clear();
+        self.walls.kappa_v.extend_from_slice(kv);
+        Ok(())
+    }
 }
 
 /// What the first prediction of a solve does besides predicting.

@@ -84,4 +84,25 @@ pub trait PressureSolver: Send {
         out.clear();
         out.resize(n, 0.0);
     }
+    /// What the solver carries from one step to the next outside the particle
+    /// planes (warm starts, the last time step), into `out` for a checkpoint.
+    /// Default: nothing.
+    fn carried(&self, out: &mut Vec<f32>) {
+        out.clear();
+    }
+    /// Take back what [`carried`](Self::carried) gave.
+    ///
+    /// # Errors
+    /// A message when `values` is not what this solver gives (nothing changes then).
+    fn restore_carried(&mut self, values: &[f32]) -> Result<(), String> {
+        if values.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "the checkpoint carries {} values of pressure-solver state; the {} solver keeps none",
+                values.len(),
+                self.name()
+            ))
+        }
+    }
 }

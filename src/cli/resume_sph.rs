@@ -1,0 +1,144 @@
+//! `run SCENE.toml --checkpoint SECONDS` and `run --resume` for SPH scenes: opening the frame
+//! dump of an SPH run, fresh (frame 0) or continued after its last checkpoint frame
+//! ([`detailflow::io::sph_checkpoint`]).
+//!
+//! SPH frames fall on simulated times (the time step adapts), so checkpoints are counted in
+//! frames: every `round(SECONDS · fps)`-th frame, and the last step of the run (a frame written
+//! there, or else an extra checkpoint frame that a resume drops again, so a resumed run writes
+//! the frames of an uninterrupted one).
+
+use super::resume::Checkpointing;
+use anyhow::{bail, Context, Result};
+use detailflow::io::checkpoint::{self, CheckpointError};
+use detailflow::io::dump::FrameReader;
+use detailflow::io::sph_checkpoint::{self, RunState};
+use detailflow::io::sph_frames::{SphFrames, SphLayout};
+use detailflow::par::Par;
+use detailflow::scene::SphWorld;
+use detailflow::sph::PressureSolver;
+use std::path::Path;
+
+/// The frame dump of an SPH run, ready for the step loop.
+pub struct Opened {
+    pub frames: SphFrames,
+    /// The run loop's state: fresh, or as the checkpoint left it.
+    pub run: RunState,
+    /// Simulated seconds between frames.
+    pub frame_dt: f64,
+}
+
+/// Frames per checkpoint for `seconds` at `fps` frames per second.
+pub fn checkpoint_frames(seconds: f64, fps: f64) -> Result<u64> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--checkpoint must be a positive time in s, got {seconds}");
+    }
+    Ok((seconds * fps).round().max(1.0) as u64)
+}
+
+/// Create DIR/run.dfd and write frame 0, or with `ck.resume` restore the world from the dump's
+/// last checkpoint and cut the frames after it. `fresh` is the run state of a new run.
+#[allow(clippy::too_many_arguments)]
+pub fn open<P: PressureSolver>(
+    dir: &Path,
+    hash: u64,
+    world: &mut SphWorld<P>,
+    ck: Checkpointing,
+    fps: f64,
+    fresh: RunState,
+    par: &Par,
+    scene: &Path,
+) -> Result<Opened> {
+    let path = dir.join("run.dfd");
+    let mut layout = SphLayout {
+        control: world.control.is_some(),
+        checkpoints: fresh.checkpoint_frames > 0,
+    };
+    if !ck.resume {
+        let mut frames = SphFrames::create_with(&path, &world.sph, hash, 1, layout)
+            .with_context(|| format!("cannot create the frame dump {}", path.display()))?;
+        // frame 0 with the initial densities
+        world
+            .sph
+            .update_neighbours(par)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+        world.sph.update_densities(par);
+        super::run_sph::check_finite(&world.sph).map_err(anyhow::Error::msg)?;
+        frames
+            .write(&world.sph)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        return Ok(Opened {
+            frames,
+            run: fresh,
+            frame_dt: 1.0 / fps,
+        });
+    }
+    let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
+    if !path.is_file() {
+        return Err(refuse(format!(
+            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let reader = FrameReader::open(&path).map_err(|e| {
+        refuse(format!(
+            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
+        ))
+    })?;
+    let found = reader.spec().scene_hash;
+    if found != hash {
+        return Err(refuse(format!(
+            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
+             this scene {hash:016x}); run without --resume or choose another --out folder"
+        )));
+    }
+    layout.checkpoints = true;
+    let expected = SphFrames::spec(&world.sph, hash, layout);
+    if reader.spec().fields != expected.fields {
+        let names = |f: &[detailflow::io::dump::FieldSpec]| f.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
+        return Err(refuse(format!(
+            "its fields [{}] are not those this run writes [{}] (written without --checkpoint); run the scene \
+             again with --checkpoint SECONDS",
+            names(&reader.spec().fields).join(", "),
+            names(&expected.fields).join(", ")
+        )));
+    }
+    let total = reader.frames().len() as u64;
+    let Some(k) = checkpoint::last_checkpoint(&reader) else {
+        return Err(CheckpointError::None {
+            path: path.clone(),
+            frames: total,
+        }
+        .into());
+    };
+    let mut run = sph_checkpoint::restore(&reader, k, &mut world.sph, world.control.as_mut())?;
+    let frame_dt = run.frame_dt;
+    let asked = 1.0 / fps;
+    if !ck.default_frames && (asked - frame_dt).abs() > 1e-9 * frame_dt {
+        bail!(
+            "cannot resume from {}: the dump has a frame every {frame_dt} s, this run asks for one every {asked} s; \
+             pass the --fps the dump was written with ({})",
+            path.display(),
+            1.0 / frame_dt
+        );
+    }
+    let entry = reader.frame(k)?;
+    let time = entry.time;
+    // a checkpoint between two frame times is not a frame of the uninterrupted run: drop it
+    let (keep, end) = if run.between_frames {
+        (k, entry.offset)
+    } else {
+        (k + 1, entry.offset + entry.len)
+    };
+    run.between_frames = false;
+    drop(reader);
+    let frames = SphFrames::reopen(&path, &world.sph, hash, layout, keep, end)
+        .with_context(|| format!("cannot reopen {} for appending", path.display()))?;
+    let dropped = total - keep;
+    println!(
+        "resuming       {} from checkpoint frame {k} (step {}, t = {time:.4} s); {dropped} later frame(s) dropped",
+        path.display(),
+        world.sph.steps()
+    );
+    Ok(Opened { frames, run, frame_dt })
+}

@@ -1,0 +1,153 @@
+//! `run SCENE.toml --checkpoint` / `--resume` for SPH scenes: a run stopped after a checkpoint
+//! (by `--until`, between two frame times or on one) and resumed writes, frame for frame and
+//! byte for byte, the dump an uninterrupted run writes: every field of every frame, the
+//! checkpoint state included. The scenes carry what a step takes over from the one before:
+//! DFSPH warm starts with wall rows (`sph.wall_pressure`), a control change held over several
+//! steps, removed particles' counts, and the WCSPH state equation. Resume refuses dumps it cannot
+//! continue, saying why.
+
+mod resume_common;
+use resume_common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
+use std::path::PathBuf;
+
+fn scratch(name: &str) -> PathBuf {
+    resume_common::scratch("resume-sph", name)
+}
+
+/// 250 particles in a 0.2 m box, DFSPH with wall rows, a sphere of control particles updated
+/// every 3 steps (so checkpoints fall while a change is held); frames every 0.04 s.
+const CONTROL: &str = r#"
+solver = "sph"
+duration = 0.3
+[domain]
+size = [0.2, 0.2, 0.2]
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+[sph]
+spacing = 0.02
+wall_pressure = true
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }
+[control]
+mode = "detail_preserving"
+interval = 3
+[[control.set]]
+name = "ball"
+sphere = { centre = [0.1, 0.12, 0.1], radius = 0.05 }
+w_a = 300.0
+w_v = 10.0
+[output]
+fps = 25
+checkpoint = 0.08
+"#;
+
+/// A WCSPH column collapsing in a tank, no control.
+const WCSPH: &str = r#"
+solver = "sph"
+duration = 0.25
+[domain]
+size = [0.3, 0.2, 0.1]
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+[sph]
+spacing = 0.02
+pressure = "wcsph"
+[[liquid]]
+box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.16, 0.1] }
+[output]
+fps = 25
+"#;
+
+fn path(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Stopped between two frame times (0.14 s: the end checkpoint is dropped on resume) and on
+/// a frame time (0.16 s), resumed at another thread count: the uninterrupted run's frames.
+#[test]
+fn resumed_sph_runs_write_the_frames_of_an_uninterrupted_run() {
+    let dir = scratch("control");
+    let s = scene(&dir, "c", CONTROL);
+    let whole = dir.join("whole");
+    run_ok(&["run", path(&s), "--out", path(&whole), "--threads", "2"]);
+    let marks = checkpoints(&whole.join("run.dfd"));
+    // every second frame (0.08 s at 25 fps) and the last step
+    assert!(
+        marks.len() >= 4 && marks.contains(&2) && marks.contains(&4),
+        "{marks:?}"
+    );
+    for stop in ["0.14", "0.16"] {
+        let part = dir.join(format!("part-{stop}"));
+        run_ok(&["run", path(&s), "--out", path(&part), "--until", stop, "--threads", "1"]);
+        let cut = checkpoints(&part.join("run.dfd"));
+        assert!(cut.last().is_some(), "the stopped run ends on a checkpoint");
+        let text = run_ok(&["run", path(&s), "--out", path(&part), "--resume", "--threads", "2"]);
+        assert!(text.contains("resuming") && text.contains("completed"), "{text}");
+        let n = assert_same_frames(&whole.join("run.dfd"), &part.join("run.dfd"));
+        assert!(n >= 8, "{n} frames");
+    }
+}
+
+/// A state-equation solver (nothing carried outside the planes), checkpoints from the command line.
+#[test]
+fn resume_of_a_wcsph_run() {
+    let dir = scratch("wcsph");
+    let s = scene(&dir, "w", WCSPH);
+    let (whole, part) = (dir.join("whole"), dir.join("part"));
+    run_ok(&["run", path(&s), "--out", path(&whole), "--checkpoint", "0.04"]);
+    run_ok(&[
+        "run",
+        path(&s),
+        "--out",
+        path(&part),
+        "--checkpoint",
+        "0.04",
+        "--until",
+        "0.1",
+    ]);
+    run_ok(&["run", path(&s), "--out", path(&part), "--resume"]);
+    assert_same_frames(&whole.join("run.dfd"), &part.join("run.dfd"));
+}
+
+#[test]
+fn sph_resume_refuses_what_it_cannot_continue() {
+    let dir = scratch("refuse");
+    let s = scene(&dir, "w", WCSPH);
+    let out = dir.join("out");
+    // nothing to resume
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--resume"]);
+    assert!(e.contains("there is no dump") && e.contains("--checkpoint"), "{e}");
+    // a dump without checkpoint fields
+    run_ok(&["run", path(&s), "--out", path(&out), "--until", "0.05"]);
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--resume"]);
+    assert!(e.contains("fields") && e.contains("--checkpoint SECONDS"), "{e}");
+    // another scene file
+    run_ok(&[
+        "run",
+        path(&s),
+        "--out",
+        path(&out),
+        "--until",
+        "0.05",
+        "--checkpoint",
+        "0.04",
+    ]);
+    let other = scene(&dir, "w", &WCSPH.replace("duration = 0.25", "duration = 0.3"));
+    let e = run_err(&["run", path(&other), "--out", path(&out), "--resume"]);
+    assert!(e.contains("another scene"), "{e}");
+    let s = scene(&dir, "w", WCSPH);
+    // another frame rate
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--resume", "--fps", "50"]);
+    assert!(e.contains("--fps the dump was written with"), "{e}");
+    // frames are needed
+    let e = run_err(&["run", path(&s), "--checkpoint", "0.04"]);
+    assert!(e.contains("need frames"), "{e}");
+    // and a checkpoint interval must be a positive time
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--checkpoint=-1"]);
+    assert!(e.contains("positive"), "{e}");
+    // after the refusals the dump still resumes
+    let text = run_ok(&["run", path(&s), "--out", path(&out), "--resume", "--until", "0.1"]);
+    assert!(text.contains("resuming"), "{text}");
+}
