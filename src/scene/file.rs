@@ -114,13 +114,14 @@
 //!
 //! [output]
 //! fps = 25                      # frames per simulated second in DIR/run.dfd
+//! checkpoint = 0.2              # optional: every round(0.2 × fps)-th frame a checkpoint (`run --resume`)
 //! ```
 //!
 //! Keys that apply only to LBM scenes are refused in SPH scenes, naming the
 //! line and what to use instead: `domain.resolution` (→ `sph.spacing`),
 //! `domain.faces` (→ `domain.walls`), `fluid.max_speed`, `fluid.dt` (→
 //! `sph.cfl`, `sph.dt_min`, `sph.dt_max`), `fluid.free_surface`, `fluid.les`,
-//! `[[inflow]]`, `[[outflow]]`, `output.tracers`, `output.checkpoint`; a pressure solver's key
+//! `[[inflow]]`, `[[outflow]]`, `output.tracers`; a pressure solver's key
 //! (`density_error`, `wall_pressure`, `sound_speed`, `stiffness`) is refused for another
 //! solver.
 
