@@ -80,3 +80,48 @@ fn lattice_dumps_without_tracers_refuse_point_export() {
         Err(ExportError::NotParticles(_))
     ));
 }
+
+/// A frame whose velocities or densities hold fewer particles than its positions (a foreign or
+/// damaged writer; the plane lengths are valid) is refused naming the frame and the fields.
+#[test]
+fn point_fields_of_other_lengths_are_refused() {
+    use detailflow::io::dump::{DumpSpec, ElemType, FieldData, FieldSpec, FrameWriter};
+    let pf = FieldSpec::per_frame;
+    for (name, short_v, short_rho) in [("short_v.dfd", 5, 10), ("short_rho.dfd", 10, 3)] {
+        let path = temp(name);
+        let spec = DumpSpec::sph(1, 10)
+            .with(pf("positions", ElemType::F32, 3))
+            .with(pf("velocities", ElemType::F32, 3))
+            .with(pf("densities", ElemType::F32, 1));
+        let mut w = FrameWriter::create(&path, spec).unwrap();
+        let p = vec![0.5f32; 10];
+        let v = vec![0.0f32; short_v];
+        let rho = vec![1000.0f32; short_rho];
+        let fields = [
+            FieldData::F32x3([&p, &p, &p]),
+            FieldData::F32x3([&v, &v, &v]),
+            FieldData::F32(&rho),
+        ];
+        w.append(0.0, 0, &fields).unwrap();
+        w.finish().unwrap();
+        for format in [Format::Ply, Format::Vtu] {
+            let e = export(&path, &temp("short_out"), format, None).unwrap_err();
+            assert!(matches!(e, ExportError::Counts { .. }), "{e}");
+            let text = e.to_string();
+            assert!(text.contains("frame 0") && text.contains("`positions` 10"), "{text}");
+        }
+    }
+}
+
+/// An LBM dump header whose field window has an empty axis is refused by the writer and by the
+/// reader (it once reached the surface export and the slice render as a panic).
+#[test]
+fn an_lbm_window_with_an_empty_axis_is_refused() {
+    use detailflow::io::dump::{DumpSpec, ElemType, FieldSpec, FrameWriter};
+    let spec = DumpSpec::lbm(1, [0, 10, 4]).with(FieldSpec::per_frame("fill", ElemType::F32, 1));
+    let e = FrameWriter::create(temp("empty_axis.dfd"), spec)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("empty axis"), "{e}");
+}

@@ -8,7 +8,7 @@ mod resume_common;
 use common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
 use detailflow::io::dump::FrameReader;
 use resume_common as common;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -212,4 +212,55 @@ fn resume_refuses_what_it_cannot_continue() {
     let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
     assert!(e.contains("not a detailflow frame dump"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Overwrite `value` at the first float of field `field` (component 0) of checkpoint frame `k`,
+/// with the frame's checksum recomputed, as a foreign or faulty writer would leave it.
+fn poison(dump: &Path, k: u64, field: &str, value: f32) {
+    use detailflow::io::dump::format::FrameHeader;
+    use detailflow::io::dump::format::{plane_offset, FRAME_HEADER_LEN};
+    use detailflow::io::dump::Xxh64;
+    let (at, off, len) = {
+        let r = FrameReader::open(dump).unwrap();
+        let e = r.frame(k).unwrap().clone();
+        let f = r.field_index(field).unwrap();
+        let (rel, _) = plane_offset(&r.spec().fields, &e.counts, f, 0).unwrap();
+        let at = (e.offset + FRAME_HEADER_LEN as u64 + rel) as usize;
+        (at, e.offset as usize, e.len as usize)
+    };
+    let mut b = std::fs::read(dump).unwrap();
+    b[at..at + 4].copy_from_slice(&value.to_le_bytes());
+    let mut h: FrameHeader = bytemuck::pod_read_unaligned(&b[off..off + 64]);
+    h.checksum = 0;
+    let mut x = Xxh64::new();
+    x.update(bytemuck::bytes_of(&h));
+    x.update(&b[off + 64..off + len]);
+    h.checksum = x.finish();
+    b[off..off + 64].copy_from_slice(bytemuck::bytes_of(&h));
+    std::fs::write(dump, b).unwrap();
+}
+
+/// A checkpoint whose values are not a state (its checksums hold): refused naming the field,
+/// the dump left as it was, instead of a run that completes with a NaN mass drift.
+#[test]
+fn resume_refuses_checkpoint_values_that_are_not_a_state() {
+    let dir = scratch("values");
+    let s = scene(&dir, "fs", FREE_SURFACE);
+    let s = s.to_str().unwrap();
+    for (field, value, says) in [
+        ("state.df", f32::NAN, "not a finite number"),
+        ("state.fill", 2.0, "outside the fill range"),
+        ("tracers", f32::INFINITY, "outside the lattice"),
+    ] {
+        let out = dir.join(field.replace('.', "_"));
+        let o = out.to_str().unwrap();
+        run_ok(&["run", s, "--out", o, "--until", "0.1", "--checkpoint", "0.04"]);
+        let dump = out.join("run.dfd");
+        let k = *checkpoints(&dump).last().unwrap();
+        poison(&dump, k, field, value);
+        let before = std::fs::read(&dump).unwrap();
+        let e = run_err(&["run", s, "--out", o, "--resume"]);
+        assert!(e.contains(&format!("frame {k}")) && e.contains(says), "{field}: {e}");
+        assert_eq!(std::fs::read(&dump).unwrap(), before, "the dump is left as it was");
+    }
 }

@@ -192,3 +192,29 @@ fn control_strengths_convert_to_lattice_units() {
     assert!((set.x[0] as f64 - 0.1 / u.dx).abs() < 1e-4);
     assert!((set.vx[0] as f64 - u.dt / u.dx).abs() < 1e-7);
 }
+
+#[test]
+fn arrays_of_another_length_are_refused_not_cut() {
+    for (from, to) in [
+        ("size = [0.4, 0.2, 0.2]", "size = [0.4, 0.2, 0.2, 9.0]"),
+        ("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.81]"),
+        ("max = [0.1, 0.15, 0.2] }", "max = [0.1, 0.15, 0.2, 1.0] }"),
+    ] {
+        let e = parse(&BASE.replace(from, to)).unwrap_err();
+        assert!(e.contains("test.toml") && e.contains("exactly 3"), "{to}: {e}");
+    }
+    let set = |source: &str| format!("{BASE}\n[control]\n[[control.set]]\nname = \"s\"\n{source}\nradius = 0.05\n");
+    for source in [
+        "points = [[0.1, 0.1, 0.1], [0.1, 0.1, 0.1, 5.0]]",
+        "grid = { min = [0.1, 0.1, 0.1], max = [0.2, 0.2, 0.2], count = [2, 2, 2, 1000000] }",
+    ] {
+        let e = parse(&set(source)).unwrap_err();
+        assert!(e.contains("test.toml") && e.contains("exactly 3"), "{source}: {e}");
+    }
+    // each axis within 1..=1000, but 10⁹ points in all
+    let huge = set("grid = { min = [0.1, 0.1, 0.1], max = [0.2, 0.2, 0.2], count = [1000, 1000, 1000] }");
+    let s = parse(&huge).unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    let e = s.control(&lbm, &Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("`grid.count`") && e.contains("at most"), "{e}");
+}

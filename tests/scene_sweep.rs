@@ -225,3 +225,19 @@ fn a_tiny_sweep_runs_through_the_binary_and_reports_a_failing_combination() {
     assert!(out.join("04_base").join("summary.json").is_file());
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn a_sweep_of_too_many_combinations_is_refused_before_it_expands() {
+    let d = dir("explosion");
+    let list = |k: &str| format!("\"{k}\" = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n");
+    let text = format!(
+        "scene = \"base.toml\"\n[vary]\n{}{}{}{}{}",
+        list("control.set.0.w_v"),
+        list("fluid.viscosity"),
+        list("duration"),
+        list("fluid.max_speed"),
+        list("control.interval")
+    );
+    let e = sweep(&d, &text).err().unwrap().to_string();
+    assert!(e.contains("100000 combinations") && e.contains("at most 10000"), "{e}");
+}

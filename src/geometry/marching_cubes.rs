@@ -50,6 +50,8 @@ pub enum IsoError {
     NonFinite { index: usize, value: f32 },
     #[error("iso level {0} must be finite")]
     Level(f32),
+    #[error(transparent)]
+    Grid(#[from] super::grid::GridError),
 }
 
 /// Options of [`marching_cubes`].

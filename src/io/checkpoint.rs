@@ -208,6 +208,16 @@ pub fn restore(
             meta.step, e.step
         )));
     }
+    // frames fall on whole frame intervals (the distributions' meaning follows the step's parity)
+    if meta.frame_every == 0 || meta.step % meta.frame_every != 0 || meta.step > u64::MAX / 2 {
+        return Err(bad(format!(
+            "step {} is not a frame step of a run with a frame every {} steps",
+            meta.step, meta.frame_every
+        )));
+    }
+    if !(meta.mass0.is_finite() && meta.mass0 > 0.0) {
+        return Err(bad(format!("the initial liquid mass {} is not a mass", meta.mass0)));
+    }
     let Plane::U8(flags) = plane(FLAGS, 0)?.ok_or_else(|| missing(FLAGS))? else {
         return Err(bad(format!("field `{FLAGS}` is not u8")));
     };
@@ -229,7 +239,32 @@ pub fn restore(
         },
         force,
     };
-    // Check what can fail before the solver changes.
+    // Check what can fail before the solver changes: values first (a foreign or damaged writer
+    // whose checksums hold), then what must fit the scene.
+    let finite = |name: &str, v: &[f32]| match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(bad(format!("`{name}` value {i} is {}, not a finite number", v[i]))),
+        None => Ok(()),
+    };
+    finite(DF, df)?;
+    for (name, plane) in [(MASS, state.mass), (FILL, state.fill)] {
+        if let Some(p) = plane {
+            finite(name, p)?;
+        }
+    }
+    if let Some(i) = state.fill.and_then(|f| f.iter().position(|v| !(0.0..=1.0).contains(v))) {
+        return Err(bad(format!(
+            "`{FILL}` value {i} is {}, outside the fill range 0 to 1",
+            state.fill.unwrap_or_default()[i]
+        )));
+    }
+    for p in state.force.into_iter().flatten() {
+        finite(FORCE, p)?;
+    }
+    if !(state.surface.lost.is_finite() && state.surface.redistributed.is_finite()) {
+        return Err(bad(format!(
+            "`{META}`: the free surface's mass counters are not finite"
+        )));
+    }
     let tracer_planes = match &tracers {
         Some(t) => {
             let p = (0..3)
@@ -242,6 +277,19 @@ pub fn restore(
                     p[0].len(),
                     t.len()
                 )));
+            }
+            // tracers live inside the lattice (cell units)
+            let n = solver.dims().size();
+            for (a, plane) in p.iter().enumerate() {
+                if let Some(i) = plane
+                    .iter()
+                    .position(|v| !(v.is_finite() && *v >= -1.0 && *v <= n[a] as f32 + 1.0))
+                {
+                    return Err(bad(format!(
+                        "tracer {i} has coordinate {} along axis {a}, outside the lattice (0 to {} cells)",
+                        plane[i], n[a]
+                    )));
+                }
             }
             Some(p)
         }

@@ -47,6 +47,8 @@ pub enum ExportError {
     NoFill(PathBuf),
     #[error("{path}: frame {frame} does not exist (the dump has {frames} frames)")]
     NoFrame { path: PathBuf, frame: u64, frames: u64 },
+    #[error("{path}: frame {frame}: {reason}")]
+    Counts { path: PathBuf, frame: u64, reason: String },
 }
 
 /// Export `frames` (all when `None`) of the dump at `dump` into `out`.
@@ -98,6 +100,20 @@ pub fn export(
                 let fill = reader
                     .f32(k, "fill", 0)
                     .map_err(|_| ExportError::NoFill(dump.to_path_buf()))?;
+                let cells = dims.iter().try_fold(1usize, |p, &d| p.checked_mul(d));
+                if Some(fill.len()) != cells || cells == Some(0) {
+                    return Err(ExportError::Counts {
+                        path: dump.to_path_buf(),
+                        frame: k,
+                        reason: format!(
+                            "`fill` has {} values, not one per cell of the {}×{}×{} field window",
+                            fill.len(),
+                            dims[0],
+                            dims[1],
+                            dims[2]
+                        ),
+                    });
+                }
                 let mesh = surface_of_fill_at(fill, dims, spec.origin, 2).map_err(|e| ExportError::Io {
                     path: dump.to_path_buf(),
                     what: e.to_string(),
@@ -124,6 +140,23 @@ pub fn export(
                     })?;
                 let vel: Option<Vec<&[f32]>> = (0..3).map(|c| reader.f32(k, "velocities", c).ok()).collect();
                 let rho = reader.f32(k, "densities", 0).ok();
+                // one entry per point in every field written
+                let n = pos[0].len();
+                let lens = pos.iter().map(|p| (field, p.len())).chain(
+                    vel.iter()
+                        .flatten()
+                        .map(|v| ("velocities", v.len()))
+                        .chain(rho.map(|r| ("densities", r.len()))),
+                );
+                for (name, len) in lens {
+                    if len != n {
+                        return Err(ExportError::Counts {
+                            path: dump.to_path_buf(),
+                            frame: k,
+                            reason: format!("`{name}` has {len} entries, `{field}` {n}; one per point"),
+                        });
+                    }
+                }
                 let ext = if format == Format::Ply { "ply" } else { "vtu" };
                 let p = out.join(format!("{stem}_{k:04}.{ext}"));
                 let bytes = if format == Format::Ply {

@@ -38,6 +38,7 @@ pub fn render(dump: &Path, out: &Path, slice: &Slice, frames: Option<&[u64]>) ->
     let (a, b) = plane_axes(slice.axis);
     let (w, h) = (dims[a], dims[b]);
     let scale = slice.scale.max(1);
+    image_size(w, h, scale)?;
     let mut written = Vec::new();
     for &k in &list {
         if k >= available {
@@ -127,13 +128,18 @@ impl SliceOf {
             )
         })?;
         let comps = spec.fields[field].components as usize;
-        Ok(Self {
+        let opened = Self {
             reader,
             dims,
             index,
             field,
             comps,
-        })
+        };
+        // the first frame tells whether the field is one value per cell of the window
+        if !opened.reader.frames().is_empty() {
+            slice_values(&opened.reader, 0, field, comps, dims, a, index)?;
+        }
+        Ok(opened)
     }
 }
 
@@ -168,6 +174,25 @@ pub fn slice_values(
         .map(|c| reader.plane(k, field, c))
         .collect::<Result<_, DumpError>>()
         .map_err(|e| e.to_string())?;
+    // a slice needs one value per cell of the window (not e.g. tracer positions or state)
+    let cells = dims.iter().try_fold(1usize, |p, &d| p.checked_mul(d));
+    if let Some(p) = planes.iter().find(|p| Some(p.len()) != cells) {
+        let spec = &reader.spec().fields[field];
+        return Err(format!(
+            "{}: frame {k}: field `{}` holds {} values, not one per cell of the {}×{}×{} window; slices show \
+             fields with one value per cell ({})",
+            reader.path().display(),
+            spec.name,
+            p.len(),
+            dims[0],
+            dims[1],
+            dims[2],
+            match per_cell_fields(reader, cells) {
+                f if f.is_empty() => "none here: the header's window does not match the frames".to_string(),
+                f => f.join(", "),
+            }
+        ));
+    }
     let value = |p: [usize; 3]| -> f32 {
         let idx = p[0] + dims[0] * (p[1] + dims[1] * p[2]);
         let mut sq = 0.0f32;
@@ -198,6 +223,31 @@ pub fn slice_values(
         }
     }
     Ok(vals)
+}
+
+/// The fields of `reader` whose first frame holds `cells` values per component.
+fn per_cell_fields(reader: &FrameReader, cells: Option<usize>) -> Vec<String> {
+    let spec = reader.spec();
+    spec.fields
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !reader.frames().is_empty() && reader.plane(0, *i, 0).is_ok_and(|p| Some(p.len()) == cells))
+        .map(|(_, f)| f.name.clone())
+        .collect()
+}
+
+/// Largest image `render` writes, in pixels.
+pub const MAX_PIXELS: usize = 1 << 28;
+
+/// The size of an image of `w × h` cells at `scale` pixels per cell, or a
+/// message when it would exceed [`MAX_PIXELS`].
+fn image_size(w: usize, h: usize, scale: usize) -> Result<(usize, usize), String> {
+    match (w.checked_mul(scale), h.checked_mul(scale)) {
+        (Some(iw), Some(ih)) if iw.checked_mul(ih).is_some_and(|p| p <= MAX_PIXELS) => Ok((iw, ih)),
+        _ => Err(format!(
+            "--scale {scale}: a {w}×{h} slice would make an image of more than {MAX_PIXELS} pixels; lower --scale"
+        )),
+    }
 }
 
 /// All frames (or `frames`) of `dump` as one contact sheet,
@@ -248,8 +298,10 @@ pub fn contact_sheet(
     let cols = columns.clamp(1, list.len());
     let rows = list.len().div_ceil(cols);
     let gap = 2;
-    let (tw, th) = (w * scale + gap, h * scale + gap);
-    let (iw, ih) = (cols * tw - gap, rows * th - gap);
+    let (sw, sh) = image_size(w, h, scale)?;
+    let (tw, th) = (sw + gap, sh + gap);
+    let (iw, ih) = image_size(cols * tw, rows * th, 1)?;
+    let (iw, ih) = (iw - gap, ih - gap);
     let mut rgb = vec![255u8; iw * ih * 3];
     for (t, vals) in slices.iter().enumerate() {
         let (x0, y0) = ((t % cols) * tw, (t / cols) * th);

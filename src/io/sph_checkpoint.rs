@@ -26,7 +26,7 @@
 use super::checkpoint::CheckpointError;
 use super::dump::{ElemType, FieldData, FieldSpec, FrameReader, Plane};
 use crate::control::{SphControl, SphControlSnapshot};
-use crate::sph::{Kernel, PressureSolver, SphSnapshot, SphSolver};
+use crate::sph::{Attr, Kernel, PressureSolver, SphSnapshot, SphSolver};
 
 pub const META: &str = "state.sph.meta";
 pub const ATTRS: &str = "state.sph.attrs";
@@ -243,6 +243,27 @@ pub fn restore<K: Kernel, P: PressureSolver>(
     };
     if !(run.frame_dt.is_finite() && run.frame_dt > 0.0) {
         return Err(bad(format!("`{META}` gives {} s between frames", run.frame_dt)));
+    }
+    // every plane but the ids (u32 bit patterns) holds finite numbers
+    let id = snapshot
+        .attrs
+        .iter()
+        .position(|&a| a == Attr::Id.index())
+        .map(|k| 10 + k);
+    let per = snapshot.count.max(1);
+    let not_finite = snapshot
+        .planes
+        .iter()
+        .enumerate()
+        .position(|(i, v)| Some(i / per) != id && !v.is_finite());
+    if let Some(i) = not_finite {
+        return Err(bad(format!(
+            "`{PLANES}` value {i} is {}, not a finite number",
+            snapshot.planes[i]
+        )));
+    }
+    if snapshot.steps > u64::MAX / 2 || !run.next_frame.is_finite() || !run.next_sample.is_finite() {
+        return Err(bad(format!("`{META}` holds values out of range")));
     }
     if control.is_none() && held.updates > 0 {
         return Err(bad(

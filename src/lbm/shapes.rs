@@ -60,7 +60,7 @@ pub fn surface_of_fill(fill: &[f32], dims: [usize; 3], smoothing: u32) -> Result
 /// lattice (a dump's field window): vertices in lattice cell units.
 ///
 /// # Errors
-/// As [`surface_of_fill`].
+/// As [`surface_of_fill`], and [`IsoError::Grid`] for `dims` with a zero or too large extent.
 pub fn surface_of_fill_at(
     fill: &[f32],
     dims: [usize; 3],
@@ -68,6 +68,7 @@ pub fn surface_of_fill_at(
     smoothing: u32,
 ) -> Result<TriMesh, IsoError> {
     let o = Vec3::new(origin[0] as f32, origin[1] as f32, origin[2] as f32);
-    let grid = Grid::new(o + Vec3::splat(0.5), 1.0, dims).expect("unit spacing is valid");
+    // a field window of no cells, or of more than a grid can index (a damaged dump), is an error
+    let grid = Grid::new(o + Vec3::splat(0.5), 1.0, dims)?;
     marching_cubes(fill, &grid, &IsoOptions { level: 0.5, smoothing })
 }

@@ -77,6 +77,9 @@ pub(crate) fn build_sets(
     Ok((sets, mode))
 }
 
+/// Most points a `grid` control set may hold.
+pub const MAX_GRID_POINTS: usize = 1 << 24;
+
 /// One control set of a scene file.
 pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par) -> Result<ControlSet, SceneError> {
     let (len, time) = (u.len, u.time);
@@ -97,6 +100,14 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         )
     } else if let Some(g) = &e.grid {
         let c = g.count.get_ref().map(|k| k as usize);
+        if c[0] * c[1] * c[2] > MAX_GRID_POINTS {
+            return Err(bad(format!(
+                "`grid.count` {:?} gives {} control particles; a grid holds at most {MAX_GRID_POINTS} \
+                 (the paper's largest set has 69k): use fewer points per axis",
+                c,
+                c[0] * c[1] * c[2]
+            )));
+        }
         let mut p = Vec::with_capacity(c[0] * c[1] * c[2]);
         let coord = |a: usize, i: usize| {
             if c[a] == 1 {

@@ -196,6 +196,7 @@ impl Default for Faces {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Domain {
+    #[serde(deserialize_with = "super::exact::spanned_xyz")]
     pub size: Spanned<[f64; 3]>,
     pub resolution: Spanned<i64>,
     #[serde(default)]
@@ -208,7 +209,7 @@ pub struct Domain {
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
     pub viscosity: Spanned<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::xyz")]
     pub gravity: [f64; 3],
     pub max_speed: Spanned<f64>,
     #[serde(default)]
@@ -222,13 +223,16 @@ pub struct Fluid {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxShape {
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub min: [f64; 3],
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub max: [f64; 3],
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereShape {
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub centre: [f64; 3],
     pub radius: Spanned<f64>,
 }
@@ -242,12 +246,14 @@ pub struct ShapeEntry {
     pub sphere: Option<Spanned<SphereShape>>,
     pub mesh: Option<Spanned<String>>,
     /// Inflow velocity in m/s (`[[inflow]]` only).
+    #[serde(default, deserialize_with = "super::exact::opt_xyz")]
     pub velocity: Option<[f64; 3]>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereSource {
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub centre: [f64; 3],
     pub radius: Spanned<f64>,
 }
@@ -256,8 +262,11 @@ pub struct SphereSource {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSource {
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub min: [f64; 3],
+    #[serde(deserialize_with = "super::exact::xyz")]
     pub max: [f64; 3],
+    #[serde(deserialize_with = "super::exact::spanned_count")]
     pub count: Spanned<[i64; 3]>,
 }
 
@@ -276,7 +285,7 @@ pub struct RecordingSource {
     #[serde(default = "unit")]
     pub scale: f64,
     /// Added after scaling, metres.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::xyz")]
     pub offset: [f64; 3],
 }
 
@@ -294,6 +303,7 @@ fn unit() -> f64 {
 #[serde(deny_unknown_fields)]
 pub struct SetEntry {
     pub name: String,
+    #[serde(default, deserialize_with = "super::exact::opt_points")]
     pub points: Option<Vec<[f64; 3]>>,
     pub grid: Option<GridSource>,
     pub sphere: Option<SphereSource>,
@@ -301,7 +311,7 @@ pub struct SetEntry {
     /// Animated meshes for a `mesh` set (same connectivity as `mesh`).
     pub sequence: Option<Spanned<MeshSequence>>,
     pub recording: Option<RecordingSource>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::xyz")]
     pub velocity: [f64; 3],
     pub spacing: Option<Spanned<f64>>,
     pub radius: Option<Spanned<f64>>,

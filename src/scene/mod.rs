@@ -8,6 +8,7 @@ pub mod assemble_sph;
 pub mod builtin;
 mod control_sets;
 pub mod dam_break;
+mod exact;
 pub mod file;
 mod read;
 pub mod sph_file;

@@ -44,6 +44,7 @@ pub enum Walls {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphDomain {
+    #[serde(deserialize_with = "super::exact::spanned_xyz")]
     pub size: Spanned<[f64; 3]>,
     #[serde(default)]
     pub walls: Walls,
@@ -56,7 +57,7 @@ pub struct SphDomain {
 pub struct SphFluid {
     #[serde(default = "zero")]
     pub viscosity: Spanned<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "super::exact::xyz")]
     pub gravity: [f64; 3],
     #[serde(default = "water")]
     pub density: Spanned<f64>,

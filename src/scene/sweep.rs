@@ -73,6 +73,9 @@ impl fmt::Display for SweepValue {
     }
 }
 
+/// Most runs one sweep expands to.
+pub const MAX_RUNS: usize = 10_000;
+
 /// One combination: the value of every varied key and the resolved scene text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepRun {
@@ -291,6 +294,24 @@ impl Sweep {
             }
             (0..n).map(|i| vec![i; varied.len()]).collect::<Vec<_>>()
         } else {
+            let count = varied.iter().try_fold(1usize, |p, v| p.checked_mul(v.values.len()));
+            if count.is_none_or(|c| c > MAX_RUNS) {
+                return Err(SweepError::At {
+                    file,
+                    line: varied[0].line,
+                    key: varied[0].key.clone(),
+                    what: format!(
+                        "the lists of [vary] ({}) give {} combinations; a sweep runs at most {MAX_RUNS}: \
+                         vary fewer keys or give shorter lists (or `zip = true` to pair them)",
+                        varied
+                            .iter()
+                            .map(|v| v.values.len().to_string())
+                            .collect::<Vec<_>>()
+                            .join(" × "),
+                        count.map_or("more than 2^64".to_string(), |c| c.to_string())
+                    ),
+                });
+            }
             let mut all: Vec<Vec<usize>> = vec![Vec::new()];
             for v in &varied {
                 all = all

@@ -361,6 +361,12 @@ impl DumpSpec {
 
     /// Check every field and the table as a whole.
     pub fn check(&self) -> Result<(), String> {
+        if self.solver == SolverKind::Lbm && self.dims.contains(&0) {
+            return Err(format!(
+                "the field window {:?} has an empty axis: an LBM dump covers at least one cell per axis",
+                self.dims
+            ));
+        }
         if self.solver == SolverKind::Lbm
             && (0..3).any(|a| self.origin[a] as u64 + self.dims[a] as u64 > self.lattice[a] as u64)
         {
