@@ -135,6 +135,16 @@ fn ply_errors_name_line_or_offset() {
     assert!(w.contains("file ends before"), "{w}");
     let (_, w) = line(ply_err(format!("{HEAD}0 0 0\n1 0 1e39\n0 1 0\n3 0 1 2\n").as_bytes()));
     assert!(w.contains("overflows"), "{w}");
+    // rows beyond the declared counts: the counts or the file are wrong (blank lines are fine)
+    assert!(parse_ply(
+        format!("{HEAD}0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n\n  \n").as_bytes(),
+        "e.ply"
+    )
+    .is_ok());
+    let (l, w) = line(ply_err(
+        format!("{HEAD}0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n\n3 9 9 9\n").as_bytes(),
+    ));
+    assert!(l == 15 && w.contains("data after the elements"), "{l} {w}");
     // Binary: truncated body, named by byte offset.
     let mut b = Vec::new();
     write_ply_to(
@@ -149,6 +159,16 @@ fn ply_errors_name_line_or_offset() {
             // The last face is 13 bytes (count, three i32); its second index is cut.
             assert_eq!(offset as usize, b.len() - 8, "{e}");
             assert!(e.to_string().contains("truncated"), "{e}");
+        }
+        e => panic!("{e:?}"),
+    }
+    // and bytes after the last face
+    let mut long = b.clone();
+    long.extend_from_slice(&[0; 7]);
+    match ply_err(&long) {
+        e @ MeshError::Binary { offset, .. } => {
+            assert_eq!(offset as usize, b.len(), "{e}");
+            assert!(e.to_string().contains("7 more bytes"), "{e}");
         }
         e => panic!("{e:?}"),
     }

@@ -413,6 +413,7 @@ pub fn parse_ply(bytes: &[u8], file: &str) -> Result<TriMesh, MeshError> {
             }
         }
     }
+    body.finish()?;
     if triangles.is_empty() {
         return Err(MeshError::Empty {
             file: file.to_owned(),
@@ -462,6 +463,31 @@ impl Body<'_> {
                 }
                 self.pos = (end + 1).min(self.bytes.len());
             }
+        }
+        Ok(())
+    }
+
+    /// After the last element: nothing but blank lines (ASCII) or nothing at all (binary) may
+    /// follow, else the header's counts and the data disagree.
+    fn finish(&mut self) -> Result<(), MeshError> {
+        let rest = &self.bytes[self.pos.min(self.bytes.len())..];
+        let extra = match self.format {
+            None => rest.iter().any(|b| !b.is_ascii_whitespace()),
+            Some(_) => !rest.is_empty(),
+        };
+        if extra {
+            if self.format.is_none() {
+                self.line += 1 + rest
+                    .iter()
+                    .take_while(|b| b.is_ascii_whitespace())
+                    .filter(|&&b| b == b'\n')
+                    .count();
+            }
+            return Err(self.error(format!(
+                "data after the elements the header declares ({} more bytes); the element counts or the file \
+                 are wrong",
+                rest.len()
+            )));
         }
         Ok(())
     }

@@ -217,6 +217,9 @@ impl FrameReader {
         if h.index != i {
             return Err(corrupt(format!("header says frame {}", h.index)));
         }
+        if !h.time.is_finite() {
+            return Err(corrupt(format!("frame time {} s is not a finite number", h.time)));
+        }
         let n = self.spec.fields.len();
         if h.field_count as usize != n {
             return Err(corrupt(format!("{} fields where the dump has {n}", h.field_count)));

@@ -441,6 +441,11 @@ impl FrameWriter {
         if self.closed {
             return Err(DumpError::BadSpec("append after finish".into()));
         }
+        if !time.is_finite() {
+            return Err(DumpError::BadSpec(format!(
+                "frame time {time} s is not a finite number"
+            )));
+        }
         if counts.len() != n {
             return Err(DumpError::FieldMismatch {
                 field: "*".into(),
