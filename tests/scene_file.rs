@@ -218,3 +218,21 @@ fn arrays_of_another_length_are_refused_not_cut() {
     let e = s.control(&lbm, &Par::Seq).err().unwrap().to_string();
     assert!(e.contains("`grid.count`") && e.contains("at most"), "{e}");
 }
+
+#[test]
+fn inflows_faster_than_the_time_step_and_empty_point_sets_are_refused() {
+    let inflow = |v: &str| {
+        format!("{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.05, 0.2, 0.2] }}\nvelocity = {v}\n")
+    };
+    assert!(parse(&inflow("[0.5, 0.0, 0.0]")).is_ok());
+    for v in ["[3.0, 0.0, 0.0]", "[nan, 0.0, 0.0]", "[1e30, 0.0, 0.0]"] {
+        let e = parse(&inflow(v)).unwrap_err();
+        assert!(
+            e.contains("[[inflow]] entry 1") && e.contains("fluid.max_speed"),
+            "{v}: {e}"
+        );
+    }
+    let empty = format!("{BASE}\n[control]\n[[control.set]]\nname = \"none\"\npoints = []\nradius = 0.05\n");
+    let e = parse(&empty).unwrap_err();
+    assert!(e.contains("`none`") && e.contains("no control particle"), "{e}");
+}

@@ -264,6 +264,13 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
                         s.name
                     )));
         }
+        if s.points.as_ref().is_some_and(Vec::is_empty) {
+            return Err(build(format!(
+                "[[control.set]] `{}`: `points = []` holds no control particle; give at least one point or \
+                 remove the set",
+                s.name
+            )));
+        }
         if let Some(q) = &s.sequence {
             let q = q.get_ref();
             if s.mesh.is_none() {

@@ -599,6 +599,22 @@ impl Scene {
                         ),
                     });
                 }
+                // the time step is chosen for `fluid.max_speed`: an inflow must not outrun it
+                if let Some(v) = e.velocity {
+                    let max = *f.fluid.max_speed.get_ref();
+                    let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+                    if !(speed <= max) {
+                        return Err(SceneError::Build {
+                            file: self.path.display().to_string(),
+                            what: format!(
+                                "[[inflow]] entry {}: `velocity` = {v:?} ({speed} m/s) is not a speed within \
+                                 `fluid.max_speed` = {max} m/s, the speed the time step is chosen for; lower the \
+                                 inflow or raise `fluid.max_speed`",
+                                i + 1
+                            ),
+                        });
+                    }
+                }
             }
         }
         if !f.fluid.free_surface && !f.liquid.is_empty() {
