@@ -494,3 +494,18 @@ fn a_run_faster_than_its_max_speed_names_the_key_to_raise() {
     assert!(reached > 1.0 && advised >= reached, "{outcome}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A frame rate above the step rate and a duration of more than 10¹² steps are refused with the
+/// limit, instead of a frame per step or a step count saturated at 2⁶⁴.
+#[test]
+fn frame_rates_and_durations_past_the_step_count_are_refused() {
+    let o = detailflow(&["run", "cavity", "--resolution", "16", "--fps", "1e9"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("more frames than the run has steps") && e.contains("at most"),
+        "{e}"
+    );
+    let o = detailflow(&["run", "cavity", "--resolution", "16", "--until", "1e300"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("a run takes at most"), "{e}");
+}

@@ -264,3 +264,25 @@ fn resume_refuses_checkpoint_values_that_are_not_a_state() {
         assert_eq!(std::fs::read(&dump).unwrap(), before, "the dump is left as it was");
     }
 }
+
+/// The scene path as written is not part of the scene's identity: a run started as `fs.toml`
+/// resumes as `./fs.toml`.
+#[test]
+fn resume_takes_the_scene_file_under_another_spelling() {
+    let dir = scratch("spelling");
+    scene(&dir, "fs", FREE_SURFACE);
+    let run = |s: &str, extra: &[&str]| {
+        let mut args = vec!["run", s, "--out", "out", "--checkpoint", "0.04"];
+        args.extend_from_slice(extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_detailflow"))
+            .args(&args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    run("fs.toml", &["--until", "0.08"]);
+    let text = run("./fs.toml", &["--resume", "--until", "0.12"]);
+    assert!(text.contains("resuming"), "{text}");
+}

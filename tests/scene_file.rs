@@ -236,3 +236,16 @@ fn inflows_faster_than_the_time_step_and_empty_point_sets_are_refused() {
     let e = parse(&empty).unwrap_err();
     assert!(e.contains("`none`") && e.contains("no control particle"), "{e}");
 }
+
+#[test]
+fn a_recording_scale_must_be_a_positive_length() {
+    for scale in ["-1.0", "0.0", "nan"] {
+        let text = format!(
+            "{BASE}\n[control]\n[[control.set]]\nname = \"rec\"\nrecording = {{ file = \"r.dfd\", scale = {scale} }}\n"
+        );
+        let s = parse(&text).unwrap();
+        let lbm = s.solver(&Par::Seq).unwrap();
+        let e = s.control(&lbm, &Par::Seq).err().unwrap().to_string();
+        assert!(e.contains("`rec`") && e.contains("`recording.scale`"), "{scale}: {e}");
+    }
+}

@@ -39,10 +39,21 @@ pub struct Opened {
 /// The scene's identity in the dump header: its description and, for a scene file, its bytes,
 /// so a dump of another scene (or of an edited scene file) is refused on resume.
 pub fn scene_hash(prepared: &Prepared, units: &LatticeUnits) -> Result<u64> {
-    let mut bytes = prepared.describe(units).into_bytes();
-    if let Some(path) = prepared.file() {
-        bytes.extend(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?);
-    }
+    let describe = prepared.describe(units);
+    Ok(match prepared.file() {
+        Some(path) => file_hash(&describe, path)?,
+        None => detailflow::io::dump::xxh64(describe.as_bytes()),
+    })
+}
+
+/// The hash of a scene file's run: its description, with the path as written replaced by the
+/// canonical one (so `./s.toml` and `s.toml` are one scene), and the file's bytes.
+pub fn file_hash(describe: &str, path: &Path) -> Result<u64> {
+    let canonical = std::fs::canonicalize(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut bytes = describe
+        .replacen(&path.display().to_string(), &canonical.display().to_string(), 1)
+        .into_bytes();
+    bytes.extend(std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?);
     Ok(detailflow::io::dump::xxh64(&bytes))
 }
 

@@ -28,6 +28,10 @@ fn stopped(e: &Unstable, prepared: &Prepared, units: &LatticeUnits) -> String {
     }
 }
 
+/// Most steps one lattice run takes (beyond, the duration is surely a slip: 10¹² steps of the
+/// smallest lattice take weeks).
+pub const MAX_STEPS: u64 = 1_000_000_000_000;
+
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     scene: &str,
@@ -78,9 +82,29 @@ pub fn run(
         par.thread_count()
     );
     let mass0 = solver.total_mass();
+    if steps >= MAX_STEPS {
+        bail!(
+            "the run's duration needs {} steps of dt = {:.3e} s: a run takes at most {MAX_STEPS}; shorten the \
+             duration (--until or `duration`)",
+            if steps == u64::MAX {
+                "more than 2^64".to_string()
+            } else {
+                steps.to_string()
+            },
+            units.dt
+        );
+    }
     let frames_every = match fps {
         Some(f) if !(f.is_finite() && f >= 0.0) => bail!("--fps must be a non-negative number, got {f}"),
         Some(f) if f == 0.0 => None,
+        // a frame rate above the step rate would silently give a frame per step
+        Some(f) if f * units.dt > 1.5 => bail!(
+            "a frame rate of {} per second asks for more frames than the run has steps (dt = {:.3e} s): \
+             give at most {:.0} (--fps or `output.fps`)",
+            if f < 1e6 { f.to_string() } else { format!("{f:.3e}") },
+            units.dt,
+            1.0 / units.dt
+        ),
         Some(f) => Some(((1.0 / f) / units.dt).round().max(1.0) as u64),
         None => Some((steps / 25).max(1)),
     };

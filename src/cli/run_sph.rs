@@ -166,9 +166,7 @@ fn drive<P: PressureSolver>(
     let (mut frames, mut run, frame_dt) = match &out {
         Some(dir) if fps > 0.0 => {
             // the description and the scene file's bytes: a resume refuses another scene's dump
-            let mut bytes = describe.clone().into_bytes();
-            bytes.extend(std::fs::read(&scene.path).with_context(|| format!("cannot read {}", scene.path.display()))?);
-            let hash = detailflow::io::dump::xxh64(&bytes);
+            let hash = super::resume::file_hash(&describe, &scene.path)?;
             let o = resume_sph::open(dir, hash, &mut world, ck, fps, fresh, &par, &scene.path)?;
             (Some(o.frames), o.run, o.frame_dt)
         }

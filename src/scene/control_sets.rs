@@ -167,6 +167,13 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
     } else {
         let r = e.recording.as_ref().expect("checked: exactly one source");
         let path = at.relative(&r.file);
+        if !(r.scale > 0.0 && r.scale.is_finite()) {
+            return Err(bad(format!(
+                "`recording.scale` = {} must be a positive length: metres per unit of the recorded positions \
+                 (that run's cell size for tracers)",
+                r.scale
+            )));
+        }
         let every = *r.every.get_ref() as usize;
         let rec = read_recording(&path, &r.field, &Selection::Every(every)).map_err(|err| {
             let hint = if path.exists() {
