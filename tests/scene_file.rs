@@ -249,3 +249,15 @@ fn a_recording_scale_must_be_a_positive_length() {
         assert!(e.contains("`rec`") && e.contains("`recording.scale`"), "{scale}: {e}");
     }
 }
+
+#[test]
+fn a_control_velocity_beyond_the_time_step_is_refused() {
+    let set = |v: &str| {
+        format!("{BASE}\n[control]\n[[control.set]]\nname = \"fast\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\nvelocity = {v}\n")
+    };
+    assert!(parse(&set("[1.0, 0.0, 0.0]")).is_ok());
+    for v in ["[1e18, 0.0, 0.0]", "[0.0, nan, 0.0]"] {
+        let e = parse(&set(v)).unwrap_err();
+        assert!(e.contains("`fast`") && e.contains("fluid.max_speed"), "{v}: {e}");
+    }
+}

@@ -76,8 +76,16 @@ pub enum DumpError {
     },
     #[error("{}: frame is {len} bytes, larger than this machine can map", path.display())]
     TooLarge { path: PathBuf, len: u64 },
+    /// Writing a report (e.g. `inspect` to a closed pipe). The cause is part of the message, not
+    /// a source, so a report of the error chain states it once.
     #[error("cannot write output: {0}")]
-    Output(#[from] std::io::Error),
+    Output(std::io::Error),
+}
+
+impl From<std::io::Error> for DumpError {
+    fn from(e: std::io::Error) -> Self {
+        DumpError::Output(e)
+    }
 }
 
 impl DumpError {
