@@ -9,8 +9,7 @@ use common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
 use detailflow::io::dump::FrameReader;
 use resume_common as common;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
 /// A free-surface dam break with tracers, 40 × 25 × 10 cells, a frame every 60 steps.
 const FREE_SURFACE: &str = r#"
@@ -141,40 +140,15 @@ fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_run() {
     let s = scene(&dir, "kill", &text);
     let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
     let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_detailflow"))
-        .args(["run", s, "--out", b_s, "--checkpoint", "0.1"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    // wait for the second checkpoint (frame 10), then kill the run
+    // kill the run after its second checkpoint (frame 10)
     let dump = b.join("run.dfd");
-    let t0 = Instant::now();
-    loop {
-        let n = FrameReader::recover(&dump).map_or(0, |r| checkpoints_in(&r));
-        if n >= 2 {
-            break;
-        }
-        if let Ok(Some(status)) = child.try_wait() {
-            panic!("the run ended ({status}) before it could be killed");
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60), "no checkpoint within 60 s");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().expect("SIGKILL");
-    assert!(!child.wait().unwrap().success(), "the run was killed, not finished");
-    let killed = FrameReader::open(&dump).expect("a killed run's dump opens strictly");
-    let (frames, total) = (killed.frames().len(), 41);
-    drop(killed);
+    let frames = common::killed_after_checkpoints(&["run", s, "--out", b_s, "--checkpoint", "0.1"], &dump, 2);
+    let total = 41;
     assert!(frames < total, "killed after {frames} of {total} frames");
     run_ok(&["run", s, "--out", b_s, "--resume"]);
     run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.1"]);
     assert_eq!(assert_same_frames(&a.join("run.dfd"), &dump), total);
     std::fs::remove_dir_all(&dir).ok();
-}
-
-fn checkpoints_in(r: &FrameReader) -> usize {
-    r.frames().iter().filter(|e| e.is_checkpoint()).count()
 }
 
 #[test]

@@ -156,36 +156,12 @@ fn sph_resume_refuses_what_it_cannot_continue() {
 /// `--resume`: the frames of an uninterrupted run.
 #[test]
 fn a_killed_sph_run_resumes_to_the_frames_of_an_uninterrupted_run() {
-    use detailflow::io::dump::FrameReader;
-    use std::process::{Command, Stdio};
-    use std::time::{Duration, Instant};
     let dir = scratch("kill");
     let s = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/dam_break_sph.toml");
     let (a, b) = (dir.join("a"), dir.join("b"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_detailflow"))
-        .args(["run", s, "--out", path(&b), "--checkpoint", "0.08", "--until", "0.4"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("detailflow starts");
     let dump = b.join("run.dfd");
-    let t0 = Instant::now();
-    loop {
-        let n = FrameReader::recover(&dump).map_or(0, |r| r.frames().iter().filter(|e| e.is_checkpoint()).count());
-        if n >= 2 {
-            break;
-        }
-        if let Ok(Some(status)) = child.try_wait() {
-            panic!("the run ended ({status}) before it could be killed");
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60), "no checkpoint within 60 s");
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.kill().expect("SIGKILL");
-    assert!(!child.wait().unwrap().success(), "the run was killed, not finished");
-    let killed = FrameReader::open(&dump).expect("a killed run's dump opens strictly");
-    let (frames, total) = (killed.frames().len(), 11);
-    drop(killed);
+    let args = ["run", s, "--out", path(&b), "--checkpoint", "0.08", "--until", "0.4"];
+    let (frames, total) = (resume_common::killed_after_checkpoints(&args, &dump, 2), 11);
     assert!(frames < total, "killed after {frames} of {total} frames");
     run_ok(&["run", s, "--out", path(&b), "--resume", "--until", "0.4"]);
     run_ok(&["run", s, "--out", path(&a), "--checkpoint", "0.08", "--until", "0.4"]);

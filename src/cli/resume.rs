@@ -57,6 +57,36 @@ pub fn file_hash(describe: &str, path: &Path) -> Result<u64> {
     Ok(detailflow::io::dump::xxh64(&bytes))
 }
 
+/// DIR/run.dfd opened strictly for a resume, when it exists, is intact and was written by the
+/// scene of `hash`.
+///
+/// # Errors
+/// A message saying which of these fails and what to do instead.
+pub fn open_dump(dir: &Path, hash: u64) -> Result<FrameReader> {
+    let path = dir.join("run.dfd");
+    let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
+    if !path.is_file() {
+        return Err(refuse(format!(
+            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let reader = FrameReader::open(&path).map_err(|e| {
+        refuse(format!(
+            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
+        ))
+    })?;
+    let found = reader.spec().scene_hash;
+    if found != hash {
+        return Err(refuse(format!(
+            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
+             this scene {hash:016x}); run without --resume or choose another --out folder"
+        )));
+    }
+    Ok(reader)
+}
+
 /// Steps between checkpoints for `seconds`, rounded to whole frames of `every` steps.
 fn checkpoint_steps(seconds: f64, every: u64, dt: f64) -> Result<u64> {
     if !(seconds.is_finite() && seconds > 0.0) {
@@ -102,25 +132,7 @@ pub fn open(
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
-    if !path.is_file() {
-        return Err(refuse(format!(
-            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    let reader = FrameReader::open(&path).map_err(|e| {
-        refuse(format!(
-            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
-        ))
-    })?;
-    let found = reader.spec().scene_hash;
-    if found != hash {
-        return Err(refuse(format!(
-            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
-             this scene {hash:016x}); run without --resume or choose another --out folder"
-        )));
-    }
+    let reader = open_dump(dir, hash)?;
     layout.checkpoints = true;
     let expected = LbmFrames::spec(solver, hash, layout);
     if reader.spec().fields != expected.fields {

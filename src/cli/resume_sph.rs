@@ -10,7 +10,6 @@
 use super::resume::Checkpointing;
 use anyhow::{bail, Context, Result};
 use detailflow::io::checkpoint::{self, CheckpointError};
-use detailflow::io::dump::FrameReader;
 use detailflow::io::sph_checkpoint::{self, RunState};
 use detailflow::io::sph_frames::{SphFrames, SphLayout};
 use detailflow::par::Par;
@@ -73,25 +72,7 @@ pub fn open<P: PressureSolver>(
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
-    if !path.is_file() {
-        return Err(refuse(format!(
-            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    let reader = FrameReader::open(&path).map_err(|e| {
-        refuse(format!(
-            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
-        ))
-    })?;
-    let found = reader.spec().scene_hash;
-    if found != hash {
-        return Err(refuse(format!(
-            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
-             this scene {hash:016x}); run without --resume or choose another --out folder"
-        )));
-    }
+    let reader = super::resume::open_dump(dir, hash)?;
     layout.checkpoints = true;
     let expected = SphFrames::spec(&world.sph, hash, layout);
     if reader.spec().fields != expected.fields {

@@ -148,6 +148,54 @@ pub fn last_checkpoint(r: &FrameReader) -> Option<u64> {
     r.frames().iter().rev().find(|e| e.is_checkpoint()).map(|e| e.index)
 }
 
+/// The 64-bit values of the state-meta field `name` (u32 words: `layout`, then (low, high)
+/// pairs, `words` in all) of checkpoint frame `frame`, whose value 0 is the frame's step.
+///
+/// # Errors
+/// [`CheckpointError::Bad`] when the frame is not a checkpoint, the field is missing, not u32,
+/// of another length or layout, or its step is not the frame header's.
+pub(crate) fn meta_values(
+    r: &FrameReader,
+    frame: u64,
+    name: &str,
+    layout: u32,
+    words: usize,
+) -> Result<Vec<u64>, CheckpointError> {
+    let bad = |reason: String| CheckpointError::Bad {
+        path: r.path().to_path_buf(),
+        frame,
+        reason,
+    };
+    let e = r.frame(frame)?;
+    if !e.is_checkpoint() {
+        return Err(bad("not a checkpoint frame".into()));
+    }
+    let k = r
+        .field_index(name)
+        .map_err(|_| bad(format!("the dump has no field `{name}`")))?;
+    let Plane::U32(w) = r.plane(frame, k, 0)? else {
+        return Err(bad(format!("field `{name}` is not u32")));
+    };
+    if w.len() != words || w[0] != layout {
+        return Err(bad(format!(
+            "`{name}` has {} words of layout {}; this build reads {words} words of layout {layout}",
+            w.len(),
+            w.first().copied().unwrap_or(0)
+        )));
+    }
+    let values: Vec<u64> = w[1..]
+        .chunks_exact(2)
+        .map(|p| p[0] as u64 | (p[1] as u64) << 32)
+        .collect();
+    if values[0] != e.step {
+        return Err(bad(format!(
+            "`{name}` says step {}, the frame header {}",
+            values[0], e.step
+        )));
+    }
+    Ok(values)
+}
+
 /// Restore `solver` (built from the same scene), the tracers and the control layer from
 /// checkpoint frame `frame` of `r`. Returns the run's [`RunMeta`].
 ///
@@ -166,10 +214,7 @@ pub fn restore(
         frame,
         reason,
     };
-    let e = r.frame(frame)?;
-    if !e.is_checkpoint() {
-        return Err(bad("not a checkpoint frame".into()));
-    }
+    let values = meta_values(r, frame, META, LAYOUT, META_WORDS)?;
     let has = |name: &str| r.spec().fields.iter().any(|f| f.name == name);
     let plane = |name: &str, c: usize| -> Result<Option<Plane<'_>>, CheckpointError> {
         if !has(name) {
@@ -185,29 +230,13 @@ pub fn restore(
         }
     };
     let missing = |name: &str| bad(format!("the dump has no field `{name}`"));
-    let Plane::U32(words) = plane(META, 0)?.ok_or_else(|| missing(META))? else {
-        return Err(bad(format!("field `{META}` is not u32")));
-    };
-    if words.len() != META_WORDS || words[0] != LAYOUT {
-        return Err(bad(format!(
-            "`{META}` has {} words of layout {}; this build reads {META_WORDS} words of layout {LAYOUT}",
-            words.len(),
-            words.first().copied().unwrap_or(0)
-        )));
-    }
-    let v = |k: usize| words[1 + 2 * k] as u64 | (words[2 + 2 * k] as u64) << 32;
+    let v = |k: usize| values[k];
     let meta = RunMeta {
         step: v(0),
         frame_every: v(1),
         mass0: f64::from_bits(v(2)),
         checkpoint_every: v(9),
     };
-    if meta.step != e.step {
-        return Err(bad(format!(
-            "`{META}` says step {}, the frame header {}",
-            meta.step, e.step
-        )));
-    }
     // frames fall on whole frame intervals (the distributions' meaning follows the step's parity)
     if meta.frame_every == 0 || meta.step % meta.frame_every != 0 || meta.step > u64::MAX / 2 {
         return Err(bad(format!(

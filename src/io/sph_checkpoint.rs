@@ -23,7 +23,7 @@
 //! at the end of a run between two frame times (resume drops it, see [`RunState::between_frames`]),
 //! 26 simulated seconds between frames (f64).
 
-use super::checkpoint::CheckpointError;
+use super::checkpoint::{self, CheckpointError};
 use super::dump::{ElemType, FieldData, FieldSpec, FrameReader, Plane};
 use crate::control::{SphControl, SphControlSnapshot};
 use crate::sph::{Attr, Kernel, PressureSolver, SphSnapshot, SphSolver};
@@ -170,10 +170,7 @@ pub fn restore<K: Kernel, P: PressureSolver>(
         frame,
         reason,
     };
-    let e = r.frame(frame)?;
-    if !e.is_checkpoint() {
-        return Err(bad("not a checkpoint frame".into()));
-    }
+    let values = checkpoint::meta_values(r, frame, META, LAYOUT, META_WORDS)?;
     let plane = |name: &str| -> Result<Plane<'_>, CheckpointError> {
         let i = r
             .field_index(name)
@@ -188,19 +185,8 @@ pub fn restore<K: Kernel, P: PressureSolver>(
         Plane::F32(s) => Ok(s),
         _ => Err(bad(format!("field `{name}` is not f32"))),
     };
-    let words = u32s(META)?;
-    if words.len() != META_WORDS || words[0] != LAYOUT {
-        return Err(bad(format!(
-            "`{META}` has {} words of layout {}; this build reads {META_WORDS} words of layout {LAYOUT}",
-            words.len(),
-            words.first().copied().unwrap_or(0)
-        )));
-    }
-    let v = |k: usize| words[1 + 2 * k] as u64 | (words[2 + 2 * k] as u64) << 32;
+    let v = |k: usize| values[k];
     let f = |k: usize| f64::from_bits(v(k));
-    if v(0) != e.step {
-        return Err(bad(format!("`{META}` says step {}, the frame header {}", v(0), e.step)));
-    }
     let (Ok(dt_bits), Ok(next_id), Ok(count)) = (u32::try_from(v(2)), u32::try_from(v(4)), usize::try_from(v(5)))
     else {
         return Err(bad(format!("`{META}` holds values out of range")));

@@ -88,3 +88,32 @@ pub fn checkpoints(p: &Path) -> Vec<u64> {
         .map(|e| e.index)
         .collect()
 }
+
+/// Start `detailflow args`, SIGKILL it once its dump `dump` holds `checkpoints` checkpoint frames,
+/// and return how many frames the killed run's dump holds (it must open strictly).
+pub fn killed_after_checkpoints(args: &[&str], dump: &Path, checkpoints: usize) -> usize {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("detailflow starts");
+    let t0 = Instant::now();
+    loop {
+        let n = FrameReader::recover(dump).map_or(0, |r| r.frames().iter().filter(|e| e.is_checkpoint()).count());
+        if n >= checkpoints {
+            break;
+        }
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("the run ended ({status}) before it could be killed");
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no checkpoint within 60 s");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().expect("SIGKILL");
+    assert!(!child.wait().unwrap().success(), "the run was killed, not finished");
+    let killed = FrameReader::open(dump).expect("a killed run's dump opens strictly");
+    killed.frames().len()
+}
