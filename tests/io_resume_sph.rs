@@ -88,6 +88,15 @@ fn resumed_sph_runs_write_the_frames_of_an_uninterrupted_run() {
         let n = assert_same_frames(&whole.join("run.dfd"), &part.join("run.dfd"));
         assert!(n >= 8, "{n} frames");
     }
+    // resuming a finished run that ended between two frame times takes no step and keeps its
+    // end checkpoint (dropped on reopening, written again)
+    let again = dir.join("again");
+    std::fs::create_dir_all(&again).unwrap();
+    std::fs::copy(whole.join("run.dfd"), again.join("run.dfd")).unwrap();
+    let text = run_ok(&["run", path(&s), "--out", path(&again), "--resume"]);
+    assert!(text.contains("resuming"), "{text}");
+    assert_same_frames(&whole.join("run.dfd"), &again.join("run.dfd"));
+    assert_eq!(checkpoints(&again.join("run.dfd")), marks);
 }
 
 /// A state-equation solver (nothing carried outside the planes), checkpoints from the command line.

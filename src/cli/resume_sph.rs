@@ -24,6 +24,9 @@ pub struct Opened {
     pub run: RunState,
     /// Simulated seconds between frames.
     pub frame_dt: f64,
+    /// The checkpoint resumed from lay between two frame times and was dropped: the run must
+    /// end on a checkpoint again even if it takes no step.
+    pub dropped_end: bool,
 }
 
 /// Frames per checkpoint for `seconds` at `fps` frames per second.
@@ -69,6 +72,7 @@ pub fn open<P: PressureSolver>(
             frames,
             run: fresh,
             frame_dt: 1.0 / fps,
+            dropped_end: false,
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
@@ -106,6 +110,7 @@ pub fn open<P: PressureSolver>(
     let entry = reader.frame(k)?;
     let time = entry.time;
     // a checkpoint between two frame times is not a frame of the uninterrupted run: drop it
+    let dropped_end = run.between_frames;
     let (keep, end) = if run.between_frames {
         (k, entry.offset)
     } else {
@@ -121,5 +126,10 @@ pub fn open<P: PressureSolver>(
         path.display(),
         world.sph.steps()
     );
-    Ok(Opened { frames, run, frame_dt })
+    Ok(Opened {
+        frames,
+        run,
+        frame_dt,
+        dropped_end,
+    })
 }

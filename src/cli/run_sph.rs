@@ -163,14 +163,14 @@ fn drive<P: PressureSolver>(
         frame_dt,
         ..RunState::default()
     };
-    let (mut frames, mut run, frame_dt) = match &out {
+    let (mut frames, mut run, frame_dt, dropped_end) = match &out {
         Some(dir) if fps > 0.0 => {
             // the description and the scene file's bytes: a resume refuses another scene's dump
             let hash = super::resume::file_hash(&describe, &scene.path)?;
             let o = resume_sph::open(dir, hash, &mut world, ck, fps, fresh, &par, &scene.path)?;
-            (Some(o.frames), o.run, o.frame_dt)
+            (Some(o.frames), o.run, o.frame_dt, o.dropped_end)
         }
-        _ => (None, fresh, frame_dt),
+        _ => (None, fresh, frame_dt, false),
     };
     if ck.resume {
         // the checkpoint's interval unless --checkpoint gives another
@@ -186,7 +186,8 @@ fn drive<P: PressureSolver>(
     // Frame writing: the state check before each frame and the frame itself.
     let mut frame_seconds = 0.0f64;
     let mut outcome = pool.install(|| {
-        let mut framed = true;
+        // whether the run's last step wrote a frame (a dropped end checkpoint must be written again)
+        let mut framed = !dropped_end;
         while world.sph.time() < duration {
             let n = world.sph.particles().len() as u64;
             match world.step(&par) {
