@@ -118,7 +118,7 @@ pub fn open<P: PressureSolver>(
     };
     run.between_frames = false;
     drop(reader);
-    let frames = SphFrames::reopen(&path, &world.sph, hash, layout, keep, end)
+    let frames = SphFrames::reopen(&path, expected, &world.sph, layout, keep, end)
         .with_context(|| format!("cannot reopen {} for appending", path.display()))?;
     let dropped = total - keep;
     println!(

@@ -102,20 +102,20 @@ impl SphFrames {
         Ok(Self::around(FrameWriter::create(path, spec)?, solver, every, layout))
     }
 
-    /// Continue the dump at `path` after its first `keep` frames, which end at byte `end`
-    /// (see [`FrameWriter::reopen`]); later frames are cut off.
+    /// Continue the dump at `path`, whose header is `spec` (the [`spec`](Self::spec) of the run's
+    /// fresh solver: a restored one may hold fewer particles), after its first `keep` frames,
+    /// which end at byte `end` (see [`FrameWriter::reopen`]); later frames are cut off.
     ///
     /// # Errors
-    /// [`DumpError`] when the dump's header is not this layout's or the file cannot be reopened.
+    /// [`DumpError`] when the dump's header is not `spec` or the file cannot be reopened.
     pub fn reopen<K: Kernel, P: PressureSolver>(
         path: &Path,
+        spec: DumpSpec,
         solver: &SphSolver<K, P>,
-        scene_hash: u64,
         layout: SphLayout,
         keep: u64,
         end: u64,
     ) -> Result<Self, DumpError> {
-        let spec = Self::spec(solver, scene_hash, layout);
         Ok(Self::around(
             FrameWriter::reopen(path, spec, keep, end)?,
             solver,
