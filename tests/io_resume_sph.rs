@@ -14,7 +14,7 @@ fn scratch(name: &str) -> PathBuf {
     resume_common::scratch("resume-sph", name)
 }
 
-/// 250 particles in a 0.2 m box, DFSPH with wall rows, a sphere of control particles updated
+/// 500 particles in a 0.2 m box, DFSPH with wall rows, a sphere of control particles updated
 /// every 3 steps (so checkpoints fall while a change is held); frames every 0.04 s.
 const CONTROL: &str = r#"
 solver = "sph"

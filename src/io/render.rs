@@ -137,7 +137,7 @@ impl SliceOf {
         };
         // the first frame tells whether the field is one value per cell of the window
         if !opened.reader.frames().is_empty() {
-            slice_values(&opened.reader, 0, field, comps, dims, a, index)?;
+            cell_planes(&opened.reader, 0, field, comps, dims)?;
         }
         Ok(opened)
     }
@@ -170,29 +170,7 @@ pub fn slice_values(
 ) -> Result<Vec<f32>, String> {
     let (a, b) = plane_axes(axis);
     let (w, h) = (dims[a], dims[b]);
-    let planes: Vec<Plane<'_>> = (0..comps)
-        .map(|c| reader.plane(k, field, c))
-        .collect::<Result<_, DumpError>>()
-        .map_err(|e| e.to_string())?;
-    // a slice needs one value per cell of the window (not e.g. tracer positions or state)
-    let cells = dims.iter().try_fold(1usize, |p, &d| p.checked_mul(d));
-    if let Some(p) = planes.iter().find(|p| Some(p.len()) != cells) {
-        let spec = &reader.spec().fields[field];
-        return Err(format!(
-            "{}: frame {k}: field `{}` holds {} values, not one per cell of the {}×{}×{} window; slices show \
-             fields with one value per cell ({})",
-            reader.path().display(),
-            spec.name,
-            p.len(),
-            dims[0],
-            dims[1],
-            dims[2],
-            match per_cell_fields(reader, cells) {
-                f if f.is_empty() => "none here: the header's window does not match the frames".to_string(),
-                f => f.join(", "),
-            }
-        ));
-    }
+    let planes = cell_planes(reader, k, field, comps, dims)?;
     let value = |p: [usize; 3]| -> f32 {
         let idx = p[0] + dims[0] * (p[1] + dims[1] * p[2]);
         let mut sq = 0.0f32;
@@ -223,6 +201,43 @@ pub fn slice_values(
         }
     }
     Ok(vals)
+}
+
+/// The `comps` planes of field `field` in frame `k`, checked to hold one value per cell of the
+/// `dims` window (not e.g. tracer positions or checkpoint state).
+///
+/// # Errors
+/// A reader error, or a message naming the field and the fields that would do.
+fn cell_planes<'r>(
+    reader: &'r FrameReader,
+    k: u64,
+    field: usize,
+    comps: usize,
+    dims: [usize; 3],
+) -> Result<Vec<Plane<'r>>, String> {
+    let planes: Vec<Plane<'_>> = (0..comps)
+        .map(|c| reader.plane(k, field, c))
+        .collect::<Result<_, DumpError>>()
+        .map_err(|e| e.to_string())?;
+    let cells = dims.iter().try_fold(1usize, |p, &d| p.checked_mul(d));
+    if let Some(p) = planes.iter().find(|p| Some(p.len()) != cells) {
+        let spec = &reader.spec().fields[field];
+        return Err(format!(
+            "{}: frame {k}: field `{}` holds {} values, not one per cell of the {}×{}×{} window; slices show \
+             fields with one value per cell ({})",
+            reader.path().display(),
+            spec.name,
+            p.len(),
+            dims[0],
+            dims[1],
+            dims[2],
+            match per_cell_fields(reader, cells) {
+                f if f.is_empty() => "none here: the header's window does not match the frames".to_string(),
+                f => f.join(", "),
+            }
+        ));
+    }
+    Ok(planes)
 }
 
 /// The fields of `reader` whose first frame holds `cells` values per component.
