@@ -1,6 +1,7 @@
 //! The command-line front end: one file per command family.
 
 pub mod batch;
+pub mod caution;
 pub mod progress;
 pub mod render;
 pub mod replay;

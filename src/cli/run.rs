@@ -111,9 +111,27 @@ pub fn run(
     let mut tracers = prepared
         .tracer_stride()
         .map(|stride| detailflow::lbm::Tracers::seed_liquid(&solver, stride));
+    if let (Some(_), Some(every)) = (&out, frames_every) {
+        if let Some(c) = super::caution::frames(every as f64 * units.dt, steps as f64 * units.dt) {
+            println!("{c}");
+        }
+    }
     let mut control = prepared.control(&solver, &par).map_err(anyhow::Error::msg)?;
-    if let Some(c) = &control {
+    if let Some(c) = control.as_mut() {
         describe_raster(c);
+        let d = solver.dims();
+        let frame = super::caution::SetFrame {
+            len: units.dx,
+            time: units.dt,
+            lo: [0.0; 3],
+            hi: [d.nx, d.ny, d.nz].map(|n| n as f32),
+            t0: 0.0,
+            t1: steps as f64,
+            max_speed: Some(units.max_speed * units.dx / units.dt),
+        };
+        for line in super::caution::sets(c.sets_mut(), &frame) {
+            println!("{line}");
+        }
     }
     // the scene's `output.checkpoint` applies when there are frames; the flags need them
     let asked = checkpointing.resume || checkpointing.every.is_some();

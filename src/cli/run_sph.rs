@@ -150,6 +150,26 @@ fn drive<P: PressureSolver>(
         }
     }
     let frame_dt = if fps > 0.0 { 1.0 / fps } else { f64::INFINITY };
+    if out.is_some() {
+        if let Some(c) = super::caution::frames(frame_dt, duration) {
+            println!("{c}");
+        }
+    }
+    if let Some(c) = world.control.as_mut() {
+        let (lo, hi) = cfg.domain;
+        let frame = super::caution::SetFrame {
+            len: 1.0,
+            time: 1.0,
+            lo,
+            hi,
+            t0: 0.0,
+            t1: duration,
+            max_speed: None,
+        };
+        for line in super::caution::sets(c.sets_mut(), &frame) {
+            println!("{line}");
+        }
+    }
     // coverage is sampled at every frame time (25 times per run without frames)
     let sample_dt = if fps > 0.0 { frame_dt } else { duration / 25.0 };
     let fresh = RunState {

@@ -44,6 +44,6 @@ pub use error::ControlError;
 pub use forces::ControlMode;
 pub use kernel::ControlKernel;
 pub use lbm::{HeldState, LbmControl};
-pub use set::{ControlFunction, ControlSet, Motion, SetParams};
+pub use set::{ControlFunction, ControlSet, Motion, SetParams, Survey};
 pub use sph::{SphControl, SphControlSnapshot, SphMethod};
 pub use track::{Keys, Timing};

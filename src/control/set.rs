@@ -87,6 +87,19 @@ impl Default for SetParams {
     }
 }
 
+/// What [`ControlSet::survey`] found.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Survey {
+    /// The set acts at some surveyed time.
+    pub active: bool,
+    /// Some particle comes within `h` of the box at some surveyed time.
+    pub reaches: bool,
+    /// The largest particle speed seen (solver units).
+    pub speed: f32,
+    /// The particle and the time of that speed.
+    pub fastest: (usize, f64),
+}
+
 /// One control set and its per-update state.
 pub struct ControlSet {
     pub name: String,
@@ -232,6 +245,44 @@ impl ControlSet {
         }
     }
 
+    /// Where and how fast the set moves over the simulated times `t0 ..= t1`,
+    /// from `samples` evaluations spread evenly over them (the window's ends
+    /// included): the fastest particle, and whether any particle ever comes
+    /// within `h` of the box `lo ..= hi` (a set that never does exerts no
+    /// force). The set's particles are left as they were.
+    pub fn survey(&mut self, t0: f64, t1: f64, lo: [f32; 3], hi: [f32; 3], samples: usize) -> Survey {
+        let saved = [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].map(|v| v.clone());
+        let strength = self.strength;
+        let h = self.kernel.radius();
+        let mut out = Survey::default();
+        let w = &self.params.timing;
+        let (a, b) = (t0.max(w.start), t1.min(w.end));
+        let samples = samples.max(2);
+        if a <= b {
+            for k in 0..samples {
+                let t = a + (b - a) * k as f64 / (samples - 1) as f64;
+                if !self.evaluate(t) {
+                    continue;
+                }
+                out.active = true;
+                for i in 0..self.len() {
+                    let p = [self.x[i], self.y[i], self.z[i]];
+                    let d2: f32 = (0..3).map(|c| (lo[c] - p[c]).max(p[c] - hi[c]).max(0.0).powi(2)).sum();
+                    out.reaches |= d2 < h * h;
+                    let v2 = self.vx[i] * self.vx[i] + self.vy[i] * self.vy[i] + self.vz[i] * self.vz[i];
+                    if v2 > out.speed * out.speed {
+                        out.speed = v2.sqrt();
+                        out.fastest = (i, t);
+                    }
+                }
+            }
+        }
+        let [x, y, z, vx, vy, vz] = saved;
+        (self.x, self.y, self.z, self.vx, self.vy, self.vz) = (x, y, z, vx, vy, vz);
+        self.strength = strength;
+        out
+    }
+
     /// Bytes held by the set's per-particle arrays.
     pub fn bytes(&self) -> usize {
         self.len() * 11 * 4
@@ -258,6 +309,36 @@ mod tests {
         let set = ControlSet::new("lattice", Motion::Keys(keys), SetParams::default()).unwrap();
         assert!((set.kernel().radius() - 1.25).abs() < 1e-6);
         assert!((set.volume() - 0.125).abs() < 1e-6);
+    }
+
+    #[test]
+    fn survey_finds_the_fastest_particle_and_the_reach() {
+        // two particles 1 apart (h = 2.5) moving +x at 3 per time unit from x = −20
+        let keys = Keys::new(
+            vec![0.0, 10.0],
+            vec![
+                vec![[-20.0, 0.0, 0.0], [-20.0, 1.0, 0.0]],
+                vec![[10.0, 0.0, 0.0], [10.0, 1.0, 0.0]],
+            ],
+        )
+        .unwrap();
+        let mut set = ControlSet::new("moving", Motion::Keys(keys), SetParams::default()).unwrap();
+        let before = (set.x.clone(), set.vx.clone());
+        let s = set.survey(0.0, 10.0, [0.0; 3], [5.0; 3], 11);
+        assert!(s.active && s.reaches);
+        assert!((s.speed - 3.0).abs() < 1e-5, "{s:?}");
+        assert_eq!(
+            (set.x.clone(), set.vx.clone()),
+            before,
+            "the survey leaves the particles"
+        );
+        // only the first two time units: x ≤ −14, farther than h from the box
+        let s = set.survey(0.0, 2.0, [0.0; 3], [5.0; 3], 11);
+        assert!(s.active && !s.reaches, "{s:?}");
+        // a window after the run: never active
+        set.params.timing.start = 50.0;
+        let s = set.survey(0.0, 10.0, [0.0; 3], [5.0; 3], 11);
+        assert!(!s.active && !s.reaches);
     }
 
     #[test]

@@ -210,6 +210,10 @@ impl SphControl {
         &self.sets
     }
 
+    pub fn sets_mut(&mut self) -> &mut [ControlSet] {
+        &mut self.sets
+    }
+
     /// Bytes held by the control layer.
     pub fn bytes(&self) -> usize {
         self.sets.iter().map(ControlSet::bytes).sum::<usize>()
