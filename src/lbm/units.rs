@@ -42,6 +42,9 @@ pub struct Limits {
     pub target_lattice_speed: f64,
     /// Smallest accepted τ − ½ without LES.
     pub min_tau_margin: f64,
+    /// Largest accepted τ: above it the lattice is too coarse in time for
+    /// the viscosity (BGK's errors grow with τ − ½; bounce-back walls slip).
+    pub max_tau: f64,
     /// Largest accepted body force per cell (lattice units).
     pub max_force: f64,
 }
@@ -52,6 +55,7 @@ impl Default for Limits {
             max_lattice_speed: 0.2,
             target_lattice_speed: 0.1,
             min_tau_margin: 1e-3,
+            max_tau: 5.0,
             max_force: 1e-3,
         }
     }
@@ -105,6 +109,19 @@ pub enum UnitsError {
         dt: f64,
         dt_ok: Option<f64>,
         resolution_ok: usize,
+    },
+    #[error(
+        "relaxation time tau = {tau:.3} exceeds {limit} (viscosity {viscosity:.3e} m^2/s is too high for dx {dx:.3e} m \
+         and dt {dt:.3e} s; the lattice's viscous and wall errors grow with tau): set `dt` to at most {dt_ok:.3e} s \
+         (tau = 1), or check `viscosity` (m^2/s)"
+    )]
+    TauTooLarge {
+        tau: f64,
+        limit: f64,
+        viscosity: f64,
+        dx: f64,
+        dt: f64,
+        dt_ok: f64,
     },
     #[error(
         "gravity of {force:.3e} per cell in lattice units exceeds the limit {limit:.1e}: set `dt` to at most {dt_ok:.3e} s"
@@ -221,6 +238,16 @@ impl LatticeUnits {
                 dt,
                 dt_ok,
                 resolution_ok: hi,
+            });
+        }
+        if tau > limits.max_tau {
+            return Err(UnitsError::TauTooLarge {
+                tau,
+                limit: limits.max_tau,
+                viscosity: nu,
+                dx,
+                dt,
+                dt_ok: 0.5 * dx * dx / (3.0 * nu),
             });
         }
         // With LES the margin check above is off; the f32 collision still needs τ > ½.
@@ -360,6 +387,24 @@ mod tests {
             LatticeUnits::from_physical(&p, &lim),
             Err(UnitsError::ForceTooLarge { .. })
         ));
+
+        // far too viscous for the step: τ = 7500 as for `viscosity = 1e3` in a scene
+        let mut p = water_box();
+        p.viscosity = 1e3;
+        let err = LatticeUnits::from_physical(&p, &lim).unwrap_err();
+        let UnitsError::TauTooLarge { tau, dt_ok, .. } = err else {
+            panic!("{err:?}")
+        };
+        assert!(tau > 1e3 && err.to_string().contains("`dt` to at most"), "{err}");
+        p.dt = Some(dt_ok);
+        let u = LatticeUnits::from_physical(&p, &lim).unwrap();
+        assert!((u.tau - 1.0).abs() < 1e-9, "the suggested dt gives tau = 1: {}", u.tau);
+        // just within the limit passes
+        let mut p = water_box();
+        (p.gravity, p.max_speed) = ([0.0; 3], 1e-3);
+        p.dt = Some(4.4 * 1e-4 / (3.0 * 1e-3));
+        let u = LatticeUnits::from_physical(&p, &lim).unwrap();
+        assert!((u.tau - 4.9).abs() < 1e-9, "{}", u.tau);
 
         let mut p = water_box();
         p.viscosity = f64::NAN;
