@@ -82,6 +82,15 @@ fn index_out_of_range_names_file_line_and_counts() {
         "{e:?}"
     );
     assert!(e.to_string().contains("before this line"), "{e}");
+    // An index past every integer type is out of range too, not malformed.
+    let e = err(&format!("{SQUARE}f 1 2 99999999999999999999\n"));
+    assert!(
+        e.to_string()
+            .contains("mesh.obj:5: face refers to vertex 99999999999999999999 but only 4 vertices are defined"),
+        "{e}"
+    );
+    let e = err(&format!("{SQUARE}f 1 2 3x\n"));
+    assert!(e.to_string().contains("`3x` is not a vertex reference"), "{e}");
     // A face before the vertices it names.
     let e = err("v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n");
     assert!(

@@ -120,13 +120,17 @@ pub fn parse_obj(bytes: &[u8], file: &str) -> Result<TriMesh, MeshError> {
                 face.clear();
                 for t in tokens {
                     let head = t.split('/').next().unwrap_or("");
-                    let index: i64 = head.parse().map_err(|_| {
-                        syntax(
-                            line,
-                            format!("`{t}` is not a vertex reference; write `i`, `i/t`, `i//n` or `i/t/n`"),
-                        )
-                    })?;
                     let count = positions.len();
+                    let index: i64 = head.parse().map_err(|_| {
+                        let digits = head.strip_prefix('-').unwrap_or(head);
+                        let what = if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+                            // an integer past i64: out of range, not malformed
+                            format!("face refers to vertex {head} but only {count} vertices are defined; fix the index")
+                        } else {
+                            format!("`{t}` is not a vertex reference; write `i`, `i/t`, `i//n` or `i/t/n`")
+                        };
+                        syntax(line, what)
+                    })?;
                     let resolved = match index {
                         0 => {
                             return Err(syntax(
