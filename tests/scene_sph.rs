@@ -338,3 +338,31 @@ fn surface_tension_is_allocated_only_when_asked_for() {
         assert_eq!(w.sph.particles().has(Attr::NormalX), want, "gamma {gamma}");
     }
 }
+
+/// A box of liquid far too fine for the machine's memory is refused from its lattice count,
+/// before a particle is sampled: the message counts the whole box (less its face layers), not
+/// the part sampled up to the point where the memory ran out (a multiple of 2²⁰ near
+/// memory / 256 B).
+#[test]
+fn a_liquid_box_too_fine_for_the_memory_is_refused_from_its_count() {
+    let memory = detailflow::mem::physical_memory().expect("the machine reports its memory") as f64;
+    // a spacing giving memory / 20 lattice sites over the 0.2 m cube: the half-full box then
+    // holds memory / 40 particles, 6.4 × the memory at 256 B each
+    let d = 0.2 / (memory / 20.0).cbrt();
+    let text = BASE.replace("spacing = 0.02", &format!("spacing = {d}"));
+    let scene = parse(&text).unwrap();
+    let e = scene.liquid().err().expect("refused").to_string();
+    assert!(e.contains("raise `sph.spacing`"), "{e}");
+    let count: f64 = e
+        .split("the liquid at least ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN);
+    let n = |len: f64| (len / d).round() - 2.0;
+    let whole = n(0.2) * n(0.1) * n(0.2);
+    assert!(
+        count >= 0.99 * whole && count <= whole * 1.01,
+        "{count} against {whole}: {e}"
+    );
+}

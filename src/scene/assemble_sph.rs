@@ -308,6 +308,31 @@ impl SphScene {
         if let Some(e) = too_large(0) {
             return Err(e);
         }
+        // A box's lattice points are counted without sampling them: the largest box less every
+        // obstacle's bounding box (each index range less its two end layers, against rounding at
+        // the faces) is a lower bound of the particles, so a far too fine spacing is refused at
+        // once instead of after sampling gigabytes.
+        let count = |bb: &crate::geometry::Aabb, inner: bool| -> u64 {
+            (0..3)
+                .map(|a| {
+                    let r = self.index_range(bb.min[a], bb.max[a], n[a]);
+                    let len = r.len() as u64;
+                    if inner {
+                        len.saturating_sub(2)
+                    } else {
+                        len
+                    }
+                })
+                .product()
+        };
+        let blocked: u64 = obstacles.iter().map(|o| count(&o.bounds(), false)).sum();
+        for (i, e) in f.liquid.iter().enumerate().filter(|(_, e)| e.cuboid.is_some()) {
+            if let Shape::Box(bb) = self.shape(e, "liquid", i)? {
+                if let Some(err) = too_large(count(&bb, true).saturating_sub(blocked)) {
+                    return Err(err);
+                }
+            }
+        }
         let mut taken = vec![false; n[0] * n[1] * n[2]];
         let mut total = 0u64;
         let mut out = Vec::new();
