@@ -219,6 +219,17 @@ fn batch_reports_a_failed_scene_and_runs_the_others() {
     assert!(!o.status.success(), "one scene failed, so the batch reports failure");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("failed") && stdout.contains("resolutoin"), "{stdout}");
+    // the bad file is found before the first run starts, and is not run
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (refused, first) = (
+        stderr.find("== batch: 1 of 3 scene(s) refused before any run:"),
+        stderr.find("== batch 1/3"),
+    );
+    assert!(refused.is_some() && refused < first, "{stderr}");
+    assert!(
+        !stderr.contains("== batch 2/3"),
+        "the refused scene is not run: {stderr}"
+    );
     let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
     assert_eq!(json.matches("\"scene\"").count(), 3, "{json}");
     assert_eq!(json.matches("\"outcome\":\"completed\"").count(), 2, "{json}");

@@ -4,7 +4,8 @@
 use super::run::{run, RunRow};
 use anyhow::{bail, Context, Result};
 use detailflow::io::json::Json;
-use detailflow::scene::{Sweep, SweepValue};
+use detailflow::scene::builtin::Prepared;
+use detailflow::scene::{AnyScene, BuiltinScene, Sweep, SweepValue};
 use std::path::{Path, PathBuf};
 
 /// One run of a batch: what the table calls it, the folder name, the scene
@@ -74,10 +75,33 @@ pub fn batch(
         }
     };
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    // Every scene is read and its units checked before the first run starts, so a slip in the
+    // last of a long batch shows at once; refused scenes are not run, the others still are.
+    let refused: Vec<Option<String>> = entries
+        .iter()
+        .enumerate()
+        .map(|(k, e)| preflight(e, &out.join(format!("{:02}_{}", k + 1, e.stem)), until).err())
+        .collect();
+    let count = refused.iter().flatten().count();
+    if count > 0 {
+        eprintln!(
+            "== batch: {count} of {} scene(s) refused before any run:",
+            entries.len()
+        );
+        for (e, r) in entries.iter().zip(&refused) {
+            if let Some(r) = r {
+                eprintln!("   {}: {r}", e.label);
+            }
+        }
+    }
     let mut rows: Vec<(Entry, Result<RunRow, String>)> = Vec::new();
     let n = entries.len();
-    for (k, mut e) in entries.into_iter().enumerate() {
+    for ((k, mut e), refusal) in entries.into_iter().enumerate().zip(refused) {
         let dir = out.join(format!("{:02}_{}", k + 1, e.stem));
+        if let Some(r) = refusal {
+            rows.push((e, Err(r)));
+            continue;
+        }
         if let Some(text) = e.text.take() {
             // the resolved scene goes into the run folder, so the run can be repeated from it
             let path = dir.join(format!("{}.toml", e.stem));
@@ -204,6 +228,39 @@ pub fn batch(
     println!("wrote {}", path.display());
     if failed > 0 {
         bail!("{failed} of {} run(s) did not complete", rows.len());
+    }
+    Ok(())
+}
+
+/// Read an entry's scene (a file, a sweep's resolved text that will go into `dir`, or a
+/// built-in name) and, for a lattice scene, check its units and duration; what `run` would
+/// refuse before allocating anything. Files the scene names (meshes, recordings) are read
+/// when it runs: an earlier run of the batch may write a recording a later one reads.
+fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
+    let scene = match &e.text {
+        Some(text) => AnyScene::parse(text, &dir.join(format!("{}.toml", e.stem))),
+        None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => AnyScene::read(Path::new(&e.scene)),
+        None => {
+            return match BuiltinScene::parse(&e.scene) {
+                Some(_) => Ok(()),
+                None => Err(format!(
+                    "unknown scene `{}`: not a scene file (.toml) and not a built-in scene ({})",
+                    e.scene,
+                    BuiltinScene::NAMES.join(", ")
+                )),
+            }
+        }
+    }
+    .map_err(|err| err.to_string())?;
+    if let AnyScene::Lbm(scene) = scene {
+        let prepared = Prepared::from_scene(*scene, until)?;
+        let steps = prepared.steps()?;
+        if steps >= super::run::MAX_STEPS {
+            return Err(format!(
+                "the run's duration needs {steps} steps: a run takes at most {}; shorten the duration",
+                super::run::MAX_STEPS
+            ));
+        }
     }
     Ok(())
 }

@@ -262,7 +262,15 @@ impl Prepared {
     /// # Errors
     /// The file's [`SceneError`](super::SceneError), as text.
     pub fn from_file(path: &std::path::Path, until: Option<f64>) -> Result<Self, String> {
-        let mut scene = super::Scene::read(path).map_err(|e| e.to_string())?;
+        let scene = super::Scene::read(path).map_err(|e| e.to_string())?;
+        Self::from_scene(scene, until)
+    }
+
+    /// A parsed scene file, `until` overriding its duration.
+    ///
+    /// # Errors
+    /// A message for an `until` that is not a positive time.
+    pub fn from_scene(mut scene: super::Scene, until: Option<f64>) -> Result<Self, String> {
         if let Some(t) = until {
             if !(t.is_finite() && t > 0.0) {
                 return Err(format!("--until must be a positive time in s, got {t}"));
