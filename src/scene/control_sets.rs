@@ -11,8 +11,8 @@
 //! coordinates ([`MeshTarget::keys`]), frame `k` at track time
 //! `(k − first) / fps` s.
 
-use super::file::{Control, SceneError, SetEntry};
-use crate::control::functions::MovingSphere;
+use super::file::{Control, PathSource, SceneError, SetEntry};
+use crate::control::functions::{path_keys, MovingSphere, RotatingColumn, VortexRing};
 use crate::control::mesh_target::{frame_paths, read_mesh_sequence, MeshTarget};
 use crate::control::recorded::{read_recording, Selection};
 use crate::control::{ControlMode, ControlSet, Keys, Motion, SetParams, Timing};
@@ -164,6 +164,31 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
                 )
             }
         }
+    } else if let Some(c) = &e.rotating_column {
+        let l = len as f32;
+        let col = RotatingColumn::new(
+            [c.axis[0] as f32 / l, c.axis[1] as f32 / l],
+            c.y[0] as f32 / l,
+            c.y[1] as f32 / l,
+            c.radius as f32 / l,
+            c.omega as f32,
+            spacing,
+        )
+        .map_err(|err| bad(err.to_string()))?;
+        Motion::Function(Box::new(col))
+    } else if let Some(r) = &e.vortex_ring {
+        let l = len as f32;
+        let ring = VortexRing::new(
+            cells(r.centre),
+            r.axis.map(|c| c as f32),
+            r.ring as f32 / l,
+            r.core as f32 / l,
+            r.swirl as f32 / l,
+            r.travel as f32 / l,
+            spacing,
+        )
+        .map_err(|err| bad(err.to_string()))?;
+        Motion::Function(Box::new(ring))
     } else {
         let r = e.recording.as_ref().expect("checked: exactly one source");
         let path = at.relative(&r.file);
@@ -187,6 +212,15 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         let rec = rec.scaled((r.scale / len) as f32, r.offset.map(|o| (o / len) as f32));
         Motion::Keys(rec.into_keys().map_err(|err| bad(err.to_string()))?)
     };
+    let motion = match &e.path {
+        None => motion,
+        Some(p) => {
+            let line = (at.line)(p.span().start);
+            Motion::Keys(
+                along_path(&motion, p.get_ref(), len).map_err(|err| bad(format!("path (line {line}): {err}")))?,
+            )
+        }
+    };
     let steps = |s: f64| s / time;
     let params = SetParams {
         radius: e.radius.as_ref().map(|r| (*r.get_ref() / len) as f32),
@@ -196,7 +230,8 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         timing: Timing {
             start: steps(e.start),
             end: e.end.map_or(f64::INFINITY, steps),
-            offset: e.offset,
+            // a path's key times count from the set's `start`, unless an offset is given
+            offset: e.offset.or(e.path.as_ref().map(|_| 0.0)),
             scale: time * *e.scale.get_ref(),
             reverse: e.reverse,
             fade_in: steps(e.fade_in),
@@ -207,6 +242,35 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         file: at.path.display().to_string(),
         what: err.to_string(),
     })
+}
+
+/// The cloud a still source puts at track time 0, moved rigidly along `path`
+/// (offsets in metres, `len` metres per solver unit; [`path_keys`]).
+fn along_path(motion: &Motion, path: &PathSource, len: f64) -> Result<Keys, String> {
+    let cloud: Vec<[f32; 3]> = match motion {
+        Motion::Keys(k) => {
+            let [x, y, z] = k.first();
+            (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect()
+        }
+        Motion::Function(f) => {
+            let n = f.len();
+            let (mut p, mut v) = (
+                [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+                [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            );
+            {
+                let [a, b, c] = &mut p;
+                let [d, e, g] = &mut v;
+                f.eval(0.0, [a, b, c], [d, e, g]);
+            }
+            (0..n).map(|i| [p[0][i], p[1][i], p[2][i]]).collect()
+        }
+    };
+    let offsets: Vec<[f32; 3]> = path.offsets.iter().map(|o| o.map(|c| (c / len) as f32)).collect();
+    if let Some(k) = offsets.iter().position(|o| o.iter().any(|c| !c.is_finite())) {
+        return Err(format!("offset {k} {:?} is not finite", path.offsets[k]));
+    }
+    path_keys(&cloud, &path.times, &offsets).map_err(|e| e.to_string())
 }
 
 /// Makes a range error from (span, key, value, accepted range).
@@ -264,12 +328,35 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
             + usize::from(s.grid.is_some())
             + usize::from(s.sphere.is_some())
             + usize::from(s.mesh.is_some())
-            + usize::from(s.recording.is_some());
+            + usize::from(s.recording.is_some())
+            + usize::from(s.rotating_column.is_some())
+            + usize::from(s.vortex_ring.is_some());
         if n != 1 {
             return Err(build(format!(
-                        "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording` (got {n})",
-                        s.name
-                    )));
+                "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording`, \
+                 `rotating_column`, `vortex_ring` (got {n})",
+                s.name
+            )));
+        }
+        let moving =
+            s.recording.is_some() || s.sequence.is_some() || s.rotating_column.is_some() || s.vortex_ring.is_some();
+        if s.path.is_some() && moving {
+            return Err(build(format!(
+                "[[control.set]] `{}`: `path` moves a still cloud (`points`, `grid`, `sphere` or a `mesh` without \
+                 `sequence`); this source moves by itself: remove `path`",
+                s.name
+            )));
+        }
+        if s.velocity != [0.0; 3] && (s.path.is_some() || moving || s.mesh.is_some()) {
+            return Err(build(format!(
+                "[[control.set]] `{}`: `velocity` applies to still `points`, `grid` and `sphere` sets; {}",
+                s.name,
+                if s.path.is_some() {
+                    "along a `path` the velocities come from the motion: remove `velocity`"
+                } else {
+                    "this source gives its own velocities: remove `velocity`"
+                }
+            )));
         }
         if s.points.as_ref().is_some_and(Vec::is_empty) {
             return Err(build(format!(

@@ -30,7 +30,8 @@ impl<'de, T: Deserialize<'de> + Copy + Default, const N: usize> Deserialize<'de>
                 }
                 if n != N {
                     return Err(A::Error::custom(format!(
-                        "{n} values where exactly {N} belong ([x, y, z]); give {N}"
+                        "{n} values where exactly {N} belong{}; give {N}",
+                        if N == 3 { " ([x, y, z])" } else { "" }
                     )));
                 }
                 Ok(Exact(out))
@@ -50,6 +51,14 @@ pub fn opt_xyz<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::E
 
 pub fn opt_points<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 3]>>, D::Error> {
     Option::<Vec<Exact<f64, 3>>>::deserialize(d).map(|o| o.map(|v| v.into_iter().map(|e| e.0).collect()))
+}
+
+pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    Exact::<f64, 2>::deserialize(d).map(|e| e.0)
+}
+
+pub fn points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 3]>, D::Error> {
+    Vec::<Exact<f64, 3>>::deserialize(d).map(|v| v.into_iter().map(|e| e.0).collect())
 }
 
 pub fn spanned_xyz<'de, D: Deserializer<'de>>(d: D) -> Result<Spanned<[f64; 3]>, D::Error> {

@@ -33,8 +33,12 @@
 //! [[control.set]]
 //! name = "left"
 //! points = [[0.3, 0.1, 0.6], [0.5, 0.1, 0.6]]   # or: grid = { min, max, count }, sphere = { centre, radius },
-//!                                               # mesh = "target.obj", recording = { file, field, every, scale, offset }
-//! velocity = [-1.0, 0.0, 0.0]   # m/s (points and spheres)
+//!                                               # mesh = "target.obj", recording = { file, field, every, scale, offset },
+//!                                               # rotating_column = { axis = [x, z], y = [y0, y1], radius, omega },
+//!                                               # vortex_ring = { centre, axis, ring, core, swirl, travel }
+//! velocity = [-1.0, 0.0, 0.0]   # m/s (points, grid and spheres without a path)
+//! # path = { times = [0.0, 1.0], offsets = [[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]] }   # s, m: moves the cloud of
+//! #                             # points, grid, sphere or a still mesh along keyframes (velocities from the motion)
 //! spacing = 0.1                 # m, sample spacing (default: measured); radius = 2.5 × spacing
 //! w_a = 0.0                     # m/s², attraction (< 0 repels)
 //! w_v = 20.0                    # 1/s, velocity strength
@@ -311,6 +315,13 @@ pub struct SetEntry {
     /// Animated meshes for a `mesh` set (same connectivity as `mesh`).
     pub sequence: Option<Spanned<MeshSequence>>,
     pub recording: Option<RecordingSource>,
+    /// Built-in function of time: a column spinning about its vertical axis.
+    pub rotating_column: Option<RotatingColumnSource>,
+    /// Built-in function of time: a travelling vortex ring.
+    pub vortex_ring: Option<VortexRingSource>,
+    /// Keyframes moving the set's cloud (`points`, `grid`, `sphere` or a
+    /// still `mesh`) rigidly along a path.
+    pub path: Option<Spanned<PathSource>>,
     #[serde(default, deserialize_with = "super::exact::xyz")]
     pub velocity: [f64; 3],
     pub spacing: Option<Spanned<f64>>,
@@ -331,6 +342,52 @@ pub struct SetEntry {
     pub fade_in: f64,
     #[serde(default)]
     pub fade_out: f64,
+}
+
+/// A vertical column of control particles spinning about its axis (paper
+/// §3.1 (a)): axis through `(axis[0], ·, axis[1])` m, from height `y[0]` to
+/// `y[1]` m, `radius` m, `omega` rad/s (positive turns x towards z).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotatingColumnSource {
+    #[serde(deserialize_with = "super::exact::pair")]
+    pub axis: [f64; 2],
+    #[serde(deserialize_with = "super::exact::pair")]
+    pub y: [f64; 2],
+    pub radius: f64,
+    pub omega: f64,
+}
+
+/// A vortex ring of control particles (paper §3.1 (a)): a torus around
+/// `centre` (m) and `axis`, ring radius `ring`, core radius `core` (m),
+/// swirling at `swirl` m/s at the core's edge and travelling along the axis
+/// at `travel` m/s.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VortexRingSource {
+    #[serde(deserialize_with = "super::exact::xyz")]
+    pub centre: [f64; 3],
+    #[serde(deserialize_with = "super::exact::xyz")]
+    pub axis: [f64; 3],
+    pub ring: f64,
+    pub core: f64,
+    #[serde(default)]
+    pub swirl: f64,
+    #[serde(default)]
+    pub travel: f64,
+}
+
+/// A keyframed path (paper §3.1 (a)): at track time `times[k]` s the set's
+/// cloud stands translated by `offsets[k]` m from where its source puts it,
+/// linear in between and held outside; velocities come from the motion.
+/// Track time counts from the set's `start` (its `offset` defaults to 0 for
+/// a path, not to the first key), times its `scale`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSource {
+    pub times: Vec<f64>,
+    #[serde(deserialize_with = "super::exact::points")]
+    pub offsets: Vec<[f64; 3]>,
 }
 
 /// The frames of an animated target mesh: `pattern` with one frame-number
