@@ -179,6 +179,8 @@ fn sph_bench_json_follows_the_contract() {
                 "\"density_share\":",
                 "\"pressure_share\":",
                 "\"forces_share\":",
+                "\"cfl_wall_per_simulated_s\":",
+                "\"cfl_steps\":",
             ][..],
         ),
     ] {

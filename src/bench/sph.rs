@@ -10,7 +10,9 @@
 //!   compression the solver reached, its convergence criterion), `density_error_actual_max` and
 //!   `density_error_actual_mean` (mean compression of the summed densities at the start of each step), stage
 //!   shares `neighbours_share`, `density_share`, `pressure_share`, `forces_share`, `integrate_share`,
-//!   `check_share`, and `iterations_per_step`, `divergence_iterations_per_step`.
+//!   `check_share`, and `iterations_per_step`, `divergence_iterations_per_step`. The same scene then runs
+//!   with the CFL step (cfl 0.4, dt ≤ 5 ms) over 0.6 s (0.12 s quick): `cfl_wall_per_simulated_s` (wall
+//!   seconds per simulated second), `cfl_simulated_s`, `cfl_steps`, `cfl_density_error_actual_max`.
 
 use crate::io::json::Json;
 use crate::metrics::{Stage, StageTimers};
@@ -120,16 +122,45 @@ pub fn dam_break_scene_with(
     config: DfsphConfig,
     par: &Par,
 ) -> anyhow::Result<SphSolver<CubicSpline, Dfsph>> {
+    dam_break_stepped(quick, config, (2e-3, 2e-3), par)
+}
+
+/// The dam break with the step bounds `dt` (`(dt_min, dt_max)`, s).
+fn dam_break_stepped(
+    quick: bool,
+    config: DfsphConfig,
+    dt: (f32, f32),
+    par: &Par,
+) -> anyhow::Result<SphSolver<CubicSpline, Dfsph>> {
     let d = if quick { 0.08 } else { 0.05 };
     let tank = [4.0, 3.0, 1.0];
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], tank, d, 2, false);
     let mut cfg = SphConfig::water(d, ([-0.2; 3], [tank[0] + 0.2, tank[1] + 0.2, tank[2] + 0.2]));
-    cfg.dt_min = 2e-3;
-    cfg.dt_max = 2e-3;
+    (cfg.dt_min, cfg.dt_max) = dt;
     let mut sph = SphSolver::new(cfg, Dfsph::new(config), walls, par)?;
     sph.add_fluid(&box_lattice([0.0; 3], [1.0, 2.0, 1.0], d), |_| [0.0; 3])?;
     Ok(sph)
+}
+
+/// Largest step of the CFL run: SPlisHSPlasH's default upper bound.
+const CFL_DT_MAX: f32 = 5e-3;
+
+/// The same dam break with the CFL step (`cfl` 0.4, at most [`CFL_DT_MAX`]) over `seconds` of
+/// simulated time: wall seconds, steps, and the largest actual mean compression.
+fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, u64, f64)> {
+    let mut sph = dam_break_stepped(quick, DfsphConfig::default(), (1e-5, CFL_DT_MAX), par)?;
+    let (mut steps, mut worst) = (0u64, 0.0f64);
+    let t0 = Instant::now();
+    par.install(|| -> anyhow::Result<()> {
+        while sph.time() < seconds {
+            let r = sph.step(par)?;
+            worst = worst.max(r.density_error);
+            steps += 1;
+        }
+        Ok(())
+    })?;
+    Ok((t0.elapsed().as_secs_f64(), steps, worst))
 }
 
 /// `sph_dfsph_dam_break` for each thread count.
@@ -165,6 +196,8 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
             Ok(())
         })?;
         let secs = t0.elapsed().as_secs_f64();
+        let simulated = if quick { 0.12 } else { 0.6 };
+        let (cfl_secs, cfl_steps, cfl_worst) = cfl_run(quick, simulated, &par)?;
         let timers: &StageTimers = &sph.timers;
         let rate = n as f64 * steps as f64 / secs;
         log(&format!(
@@ -180,6 +213,14 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
             100.0 * timers.share(Stage::SphDensity),
             100.0 * timers.share(Stage::SphPressure),
             100.0 * timers.share(Stage::SphForces),
+        ));
+        log(&format!(
+            "  {t} thread(s), CFL step (cfl 0.4, dt ≤ {:.0} ms) over {simulated} s: {cfl_steps} steps (mean dt {:.2} ms), \
+             {:.2} wall s per simulated s, actual density error max {:.3}%",
+            1e3 * CFL_DT_MAX,
+            1e3 * simulated / cfl_steps as f64,
+            cfl_secs / simulated,
+            100.0 * cfl_worst
         ));
         out.push(
             Json::obj()
@@ -203,6 +244,10 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
                 .with("integrate_share", timers.share(Stage::SphIntegrate))
                 .with("check_share", timers.share(Stage::StabilityCheck))
                 .with("bytes", sph.bytes())
+                .with("cfl_wall_per_simulated_s", cfl_secs / simulated)
+                .with("cfl_simulated_s", simulated)
+                .with("cfl_steps", cfl_steps)
+                .with("cfl_density_error_actual_max", cfl_worst)
                 .with("quick", quick),
         );
     }
