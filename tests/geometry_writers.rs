@@ -205,4 +205,8 @@ fn committed_example_meshes_are_what_the_generator_writes() {
     let read = read_mesh("data/meshes/icosphere2.obj").unwrap();
     assert_eq!(read.check().first, None);
     assert!(read == sphere);
+    // the figure of data/scenes/stairs_figure.toml: six closed boxes on the stairs' platform
+    let figure = read_mesh("data/meshes/figure.obj").unwrap();
+    assert_eq!(figure.check().first, None, "closed");
+    assert_eq!((figure.positions().len(), figure.triangles().len()), (48, 72));
 }

@@ -261,3 +261,25 @@ fn a_control_velocity_beyond_the_time_step_is_refused() {
         assert!(e.contains("`fast`") && e.contains("fluid.max_speed"), "{v}: {e}");
     }
 }
+
+/// The second layer of the Fig. 4 scene (`stairs_figure.toml`): the figure mesh sampled 1 cm
+/// apart (its six boxes hold 596 lattice cells at dx = 1 cm, so between 400 and 800 samples),
+/// radius 5 cm, acting from 2.1 s to its release at 3.6 s. The first layer needs a recorded
+/// run and is left out here (`tests/scene_stairs.rs` runs one).
+#[test]
+fn the_figure_layer_of_the_stairs_scene_samples_its_mesh() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/stairs_figure.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (a, b) = (text.find("# layer 1").unwrap(), text.find("# layer 2").unwrap());
+    let s = Scene::parse(&format!("{}{}", &text[..a], &text[b..]), &path).unwrap();
+    let u = s.units().unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    let mut ctl = s.control(&lbm, &Par::Seq).unwrap().unwrap();
+    let set = &mut ctl.sets_mut()[0];
+    assert_eq!(set.name, "figure");
+    assert!((400..=800).contains(&set.len()), "{} samples", set.len());
+    assert!((set.kernel().radius() as f64 * u.dx - 0.05).abs() < 1e-6);
+    for (t, acts) in [(2.0, false), (2.5, true), (3.5, true), (3.7, false)] {
+        assert_eq!(set.evaluate(t / u.dt), acts, "at {t} s");
+    }
+}
