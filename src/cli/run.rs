@@ -230,6 +230,11 @@ pub fn run(
     let cells = world.lbm.fluid_cells();
     let mass1 = world.lbm.total_mass();
     let mass_drift = (mass1 - mass0) / mass0;
+    // With inflows or outflows the drift is mostly what they moved: the balance closes it. Their
+    // counts start with the run (a resumed run does not carry them), so only a fresh run has one.
+    let (mass_in, mass_out) = world.lbm.open_flux();
+    let balance = (mass_in + mass_out > 0.0 && first_step == 1)
+        .then(|| (mass_in, mass_out, (mass1 - mass0 - (mass_in - mass_out)) / mass0));
     let mlups = cell_updates as f64 / wall / 1e6;
     let bytes = world.lbm.bytes_allocated() + world.control.as_ref().map_or(0, |c| c.bytes());
     let lattice_cells = world.lbm.dims().cells();
@@ -248,6 +253,9 @@ pub fn run(
         bytes as f64 / lattice_cells as f64
     );
     println!("mass drift     {mass_drift:.3e} (relative)");
+    if let Some((i, o, e)) = balance {
+        println!("mass balance   in {i:.4e}, out {o:.4e} through inflows and outflows (lattice units): error {e:.3e} of the initial mass");
+    }
     println!("max speed      {:.4} (lattice)", world.lbm.max_speed());
     if outcome != "completed" {
         println!("results        none: the run stopped before the end");
@@ -322,6 +330,11 @@ pub fn run(
             .with("outcome", outcome.as_str());
         for (k, v) in results {
             summary.set(k, v);
+        }
+        if let Some((i, o, e)) = balance {
+            summary.set("mass_in", i);
+            summary.set("mass_out", o);
+            summary.set("mass_balance_error", e);
         }
         if let Some(c) = &world.control {
             let mut record = summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells");

@@ -84,9 +84,37 @@ struct EqCell {
     /// Density and velocity emitted at the last pass.
     rho: f32,
     u: [f32; 3],
+    /// Mass this cell has given to its liquid neighbours and taken from them
+    /// since the lattice was built (see [`Boundaries::open_flux`]).
+    given: f64,
+    taken: f64,
 }
 
 impl EqCell {
+    /// Count one step's exchange with the liquid neighbours `x = e − c_j`:
+    /// each sent it `f*_j(x)` in the sweep just done, read by `sent(j, x)`,
+    /// and will pull `f_eq_j̄` of the state this cell now emits (call it after
+    /// [`extrapolate`](Self::extrapolate); shifted values: the `w_j` cancel).
+    /// The liquid's mass ([`super::LbmSolver::total_mass`]) sums the
+    /// populations its cells will pull next, so it holds an emission from
+    /// the moment it is written (the first one in the initial mass), and what
+    /// a cell sent from the moment it left. The free surface's mass exchange
+    /// weighs these links 1 for an interface cell (inflow and outflow cells
+    /// are fluid-like there), so the liquid mass changes by `given − taken`.
+    #[inline]
+    fn count(&mut self, off: &[isize; Q], flags: &[u8], sent: impl Fn(usize, usize) -> f32) {
+        let (mut given, mut taken) = (0.0f32, 0.0f32);
+        for j in 1..Q {
+            let x = self.cell as isize - off[j];
+            if (0..flags.len() as isize).contains(&x) && cell::is_liquid(cell::kind(flags[x as usize])) {
+                given += shifted_equilibrium(OPP[j], self.rho, self.u);
+                taken += sent(j, x as usize);
+            }
+        }
+        self.given += given as f64;
+        self.taken += taken as f64;
+    }
+
     /// Update the emitted state from the inward cell's `(ρ, u)`: an inlet
     /// keeps its velocity and takes the inner density (so the mass flux is
     /// ρ u_in whatever the pressure drop downstream); an outlet keeps ρ = 1
@@ -228,6 +256,8 @@ impl Boundaries {
                                 inflow,
                                 rho: 1.0,
                                 u: inflow.unwrap_or_default(),
+                                given: 0.0,
+                                taken: 0.0,
                             })
                         }
                         _ => {}
@@ -285,6 +315,21 @@ impl Boundaries {
     }
 
     /// Number of bounce-back links.
+    /// Mass the inflow and outflow cells have given to the liquid and taken
+    /// from it since the lattice was built, summed over those cells:
+    /// `(into the domain, out of it)` (both `given − taken` of each cell, split
+    /// by sign per cell: an inflow cell normally gives, an outflow cell takes).
+    pub fn open_flux(&self) -> (f64, f64) {
+        self.eq_cells.iter().fold((0.0, 0.0), |(i, o), e| {
+            let net = e.given - e.taken;
+            if net >= 0.0 {
+                (i + net, o)
+            } else {
+                (i, o - net)
+            }
+        })
+    }
+
     pub fn link_count(&self) -> usize {
         self.links.len()
     }
@@ -300,15 +345,31 @@ impl Boundaries {
     /// Complete the lattice after an even sweep so the odd sweep can pull;
     /// `sweep` holds the runs of the lattice's liquid cells.
     pub fn after_even(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par) {
+        self.complete_even(lattice, sweep, par, true);
+    }
+
+    /// [`after_even`](Self::after_even) on a state that no sweep has just
+    /// exchanged (new boundary cells mid-run): nothing is counted.
+    pub fn refresh_after_even(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par) {
+        self.complete_even(lattice, sweep, par, false);
+    }
+
+    fn complete_even(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par, counting: bool) {
         let st = lattice.stride();
-        let (df, _) = lattice.split_mut();
+        let off = lattice.dims.offsets();
+        let (df, flags) = lattice.split_mut();
+        let flags: &[u8] = flags;
         let df = SharedDf::new(df);
         // 1. outlet velocities from the post-collision state of the inward cell: f*_i(n) = A[ī][n]
-        //    (reads only; the writes below come after)
+        //    (reads only; the writes below come after); the sweep's exchange with the liquid:
+        //    what x sent towards e = x + c_j is f*_j(x) = A[j̄][x]
         par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |_, cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
                     e.extrapolate(moments_of(|i| df.get(OPP[i] * st + n as usize)));
+                }
+                if counting {
+                    e.count(&off, flags, |j, x| df.get(OPP[j] * st + x));
                 }
             }
         });
@@ -360,13 +421,18 @@ impl Boundaries {
     pub fn after_odd(&mut self, lattice: &mut Lattice, sweep: &Sweep, par: &Par) {
         let st = lattice.stride();
         let off = lattice.dims.offsets();
-        let df = SharedDf::new(lattice.raw_mut());
-        // 1. outlet velocities: after the odd sweep f*_i(n) = A[i][n + c_i]
+        let (df, flags) = lattice.split_mut();
+        let flags: &[u8] = flags;
+        let df = SharedDf::new(df);
+        // 1. outlet velocities: after the odd sweep f*_i(n) = A[i][n + c_i]; what x sent towards
+        //    e = x + c_j is f*_j(x) = A[j][e]
         par.for_each_chunk_mut(&mut self.eq_cells, CHUNK, |_, cells| {
             for e in cells.iter_mut() {
                 if let Some(n) = e.inward {
                     e.extrapolate(moments_of(|i| df.get(i * st + (n as isize + off[i]) as usize)));
                 }
+                let at = e.cell as usize;
+                e.count(&off, flags, |j, _| df.get(j * st + at));
             }
         });
         // 2. equilibrium cells push into their fluid neighbours

@@ -215,7 +215,8 @@ impl LbmSolver {
         if self.time % 2 == 0 {
             self.bounds.emit_for_even(&mut self.lattice, &Par::Seq);
         } else {
-            self.bounds.after_even(&mut self.lattice, &self.sweep, &Par::Seq);
+            self.bounds
+                .refresh_after_even(&mut self.lattice, &self.sweep, &Par::Seq);
         }
     }
 
@@ -349,6 +350,16 @@ impl LbmSolver {
             self.bounds.after_even(&mut self.lattice, &self.sweep, par);
         }
         self.time += 1;
+    }
+
+    /// Mass the inflow and outflow cells have moved into and out of the
+    /// liquid since the boundaries were last built (lattice units, as
+    /// [`total_mass`](Self::total_mass)): `(in, out)`. With them the liquid's
+    /// mass balance closes: `total_mass − initial + out − in` is the
+    /// conservation error (`tests/lbm_open_mass_balance.rs`). Not kept in
+    /// checkpoints: after a resume they count from the resume.
+    pub fn open_flux(&self) -> (f64, f64) {
+        self.bounds.open_flux()
     }
 
     /// Steps taken since the last [`initialise`](Self::initialise).

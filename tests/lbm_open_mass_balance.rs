@@ -1,0 +1,119 @@
+//! The liquid's mass balance with open boundaries: every step's exchange of
+//! the inflow and outflow cells with their liquid neighbours is counted
+//! (`LbmSolver::open_flux`), and `m(t) − m(0) = in − out` then holds to
+//! float rounding, where before only the direction of the change could be
+//! checked ("mass is conserved up to what leaves through outflows").
+//!
+//! Tolerance: 1e-5 of the mass the boundaries moved, plus 1e-6 of the
+//! liquid's mass (f32 populations summed in f64 over a few thousand steps).
+
+use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
+use detailflow::par::Par;
+
+fn tank(nx: usize, ny: usize, x_faces: [Face; 2], nz: usize) -> LbmSolver {
+    LbmSolver::new(LbmConfig {
+        size: [nx, ny, nz],
+        faces: [x_faces, [Face::Wall; 2], [Face::Periodic; 2]],
+        collision: Collision::bgk(0.55),
+        body_force: [0.0, -1e-4, 0.0],
+        force_field: false,
+    })
+    .unwrap()
+}
+
+/// Run `steps` steps; return (initial mass, final mass, in, out) and check the balance.
+fn balance(s: &mut LbmSolver, steps: usize, threads: usize) -> (f64, f64, f64, f64) {
+    let par = Par::threads(threads).unwrap();
+    let m0 = s.total_mass();
+    for k in 0..steps {
+        s.step(&par);
+        if k % 100 == 99 {
+            let (i, o) = s.open_flux();
+            let err = s.total_mass() - m0 - (i - o);
+            assert!(
+                err.abs() <= 1e-5 * (i + o) + 1e-6 * m0,
+                "step {}: mass {} from {m0}, in {i}, out {o}: off by {err}",
+                k + 1,
+                s.total_mass()
+            );
+        }
+    }
+    assert!(s.first_non_finite().is_none());
+    let (i, o) = s.open_flux();
+    (m0, s.total_mass(), i, o)
+}
+
+/// An inflow object at the bottom of a pool (4 cells wide, u = 0.02) fills the tank: the mass
+/// grows by what the inflow cells gave less what they took back, which is within 15 % of the
+/// nominal flux ρ u per face cell (measured 209.6 against 240 over 3000 steps; the balance itself
+/// holds to 1.1e-4, about 5e-7 of what moved).
+#[test]
+fn a_free_surface_inflow_adds_what_it_gives() {
+    let mut s = tank(32, 48, [Face::Wall; 2], 1);
+    s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+        if y < 12 {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    let u_in = 0.02f32;
+    s.add_inflow(|x, y, _| (14..18).contains(&x) && y < 2, [0.0, u_in, 0.0])
+        .unwrap();
+    let (m0, m1, i, o) = balance(&mut s, 3000, 1);
+    let nominal = 4.0 * u_in as f64 * 3000.0;
+    println!("inflow: mass {m0:.2} -> {m1:.2}, in {i:.3}, out {o:.3}, nominal {nominal:.1}");
+    // the inflow cells next to the walls take back a little (in − out is the net)
+    assert!(i > 0.0 && o < 0.05 * i, "an inflow gives: in {i}, out {o}");
+    assert!(
+        (i - o - nominal).abs() < 0.15 * nominal,
+        "in − out = {} against the nominal {nominal}",
+        i - o
+    );
+}
+
+/// An outflow region in the corner of a pool drains it: the mass falls by what the outflow
+/// cells took; with two threads the sums are the same to the tolerance.
+#[test]
+fn a_free_surface_outflow_takes_what_leaves() {
+    for threads in [1, 2] {
+        let mut s = tank(32, 48, [Face::Wall; 2], 1);
+        s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+            if y < 12 {
+                Phase::Liquid
+            } else {
+                Phase::Gas
+            }
+        });
+        s.add_outflow(|x, y, _| x < 3 && y < 3);
+        let (m0, m1, i, o) = balance(&mut s, 3000, threads);
+        println!("outflow, {threads} thread(s): mass {m0:.2} -> {m1:.2}, in {i:.3}, out {o:.3}");
+        assert!(m0 - m1 > 1.0 && o > 1.0, "the drain took {}", m0 - m1);
+    }
+}
+
+/// A channel of liquid (no free surface) between an inflow face and an outflow face, in 3D:
+/// the balance holds while the flow develops, and the two fluxes come to match.
+#[test]
+fn a_channel_between_inflow_and_outflow_faces_balances() {
+    let mut s = LbmSolver::new(LbmConfig {
+        size: [48, 12, 8],
+        faces: [
+            [Face::Inflow([0.03, 0.0, 0.0]), Face::Outflow],
+            [Face::Wall; 2],
+            [Face::Wall; 2],
+        ],
+        collision: Collision::bgk(0.8),
+        body_force: [0.0; 3],
+        force_field: false,
+    })
+    .unwrap();
+    s.initialise(|_, _, _| (1.0, [0.0; 3]));
+    let (m0, m1, i, o) = balance(&mut s, 3000, 2);
+    println!("channel: mass {m0:.3} -> {m1:.3}, in {i:.3}, out {o:.3}");
+    assert!(i > 100.0 && o > 100.0, "both faces move mass: in {i}, out {o}");
+    assert!(
+        (i - o).abs() < 0.05 * i,
+        "in steady flow what enters leaves: in {i}, out {o}"
+    );
+}
