@@ -117,3 +117,43 @@ fn a_channel_between_inflow_and_outflow_faces_balances() {
         "in steady flow what enters leaves: in {i}, out {o}"
     );
 }
+
+/// A tap: an inflow object in the air (4 × 4 cells at y = 36..38, u = −0.03 downwards) above an
+/// empty 2D-periodic tank. Its mouth starts wet and the inflow pours: after 2000 steps the
+/// liquid has reached the floor, and the mass grew by what the inflow gave, within 25 % of the
+/// nominal flux ρ |u| per mouth cell (4 × 4 cells across the jet), with the balance closed.
+#[test]
+fn an_inflow_into_gas_pours() {
+    let mut s = LbmSolver::new(LbmConfig {
+        size: [24, 40, 24],
+        faces: [[Face::Wall; 2], [Face::Wall; 2], [Face::Wall; 2]],
+        collision: Collision::bgk(0.55),
+        body_force: [0.0, -1e-4, 0.0],
+        force_field: false,
+    })
+    .unwrap();
+    let u = 0.03f32;
+    s.add_inflow(
+        |x, y, z| (10..14).contains(&x) && (36..38).contains(&y) && (10..14).contains(&z),
+        [0.0, -u, 0.0],
+    )
+    .unwrap();
+    s.enable_free_surface(FreeSurfaceConfig::default(), |_, _, _| Phase::Gas);
+    let m_start = s.total_mass();
+    // the 104 gas cells around the 4 × 2 × 4 object (D3Q19 neighbours, no corners), plus what
+    // is in flight from the inflow cells
+    assert!((m_start - 104.0).abs() < 0.1, "only the mouth starts wet: {m_start}");
+    let (m0, m1, i, o) = balance(&mut s, 2000, 2);
+    let nominal = 16.0 * u as f64 * 2000.0;
+    println!("tap: mass {m0:.2} -> {m1:.2}, in {i:.2}, out {o:.2}, nominal {nominal:.1}");
+    assert!(
+        (i - o - nominal).abs() < 0.25 * nominal,
+        "in − out = {} against {nominal}",
+        i - o
+    );
+    let floor: f32 = (0..24)
+        .flat_map(|x| (0..24).map(move |z| (x, z)))
+        .map(|(x, z)| s.fill(x, 0, z))
+        .sum();
+    assert!(floor > 4.0, "liquid on the floor: {floor}");
+}

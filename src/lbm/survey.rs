@@ -230,11 +230,11 @@ pub(super) struct Seen {
     pub code: u8,
 }
 
-/// [`Seen::code`]: a fluid neighbour.
+/// [`Seen::code`]: a fluid (or inflow) neighbour.
 pub(super) const FLUID_NB: u8 = 1;
 /// [`Seen::code`]: a gas neighbour.
 pub(super) const GAS_NB: u8 = 2;
-/// [`Seen::code`]: a liquid (fluid, interface, inflow or outflow) neighbour.
+/// [`Seen::code`]: a liquid (fluid, interface or inflow) neighbour.
 pub(super) const LIQUID_NB: u8 = 4;
 /// [`Seen::code`]: the bits of the verdict.
 const VERDICT: u8 = 0x18;
@@ -355,11 +355,15 @@ pub(super) fn survey_cell<const ODD: bool>(s: &Surface, x: usize, k: usize) -> S
     each_direction!(I in 1 => {
         let (n, f) = nb[I];
         let k = cell::kind(f);
+        // An inflow cell feeds its neighbours like a fluid cell: a cell at the mouth of an inflow
+        // into gas is neither stranded nor without liquid around it, so it fills instead of
+        // emptying, and the inflow pours (an outflow only takes, and counts as neither).
+        let fed = k == cell::FLUID || k == cell::INFLOW;
         // its own periodic image (a one-cell-thick periodic axis) is no neighbour
         seen |= u8::from(n != x)
-            * ((u8::from(k == cell::FLUID) * FLUID_NB)
+            * ((u8::from(fed) * FLUID_NB)
                 | (u8::from(k == cell::GAS) * GAS_NB)
-                | (u8::from(cell::is_liquid(k)) * LIQUID_NB));
+                | (u8::from(fed || k == cell::INTERFACE) * LIQUID_NB));
     });
     let mut rebuilt = Rebuilt::default();
     let mut rho = 1.0f32 + received[0];

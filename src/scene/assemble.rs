@@ -141,8 +141,10 @@ impl Scene {
                 .enumerate()
                 .map(|(i, e)| self.mask(&s, e, "liquid", i, par))
                 .collect::<Result<Vec<_>, _>>()?;
-            if masks.is_empty() {
-                return Err(self.build_error("a free surface needs at least one [[liquid]] shape"));
+            if masks.is_empty() && f.inflow.is_empty() {
+                return Err(self.build_error(
+                    "a free surface needs liquid to start from: at least one [[liquid]] shape or an [[inflow]]",
+                ));
             }
             s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
                 if masks.iter().any(|m| at(m, x, y, z)) {

@@ -210,6 +210,18 @@ impl FreeSurface {
                 }
             }
         }
+        // The mouth of an inflow into gas starts wet: its gas neighbours are liquid, so the
+        // inflow has cells to feed (a gas cell would never receive what it emits).
+        let mouth: Vec<usize> = (0..n)
+            .filter(|&i| {
+                lattice.kind(i) == cell::GAS
+                    && d.is_interior(d.coords(i))
+                    && (1..Q).any(|k| resolve(lattice, lattice.neighbour(i, k)).1 == cell::INFLOW)
+            })
+            .collect();
+        for idx in mouth {
+            lattice.flags[idx] = cell::FLUID;
+        }
         let liquid: Vec<usize> = (0..n).filter(|&i| lattice.kind(i) == cell::FLUID).collect();
         for idx in liquid {
             if (1..Q).any(|i| resolve(lattice, lattice.neighbour(idx, i)).1 == cell::GAS) {

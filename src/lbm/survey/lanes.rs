@@ -156,11 +156,13 @@ pub(in crate::lbm) unsafe fn survey_lanes<const ODD: bool>(s: &Surface, cells: &
     let mut seen = zi;
     each_direction!(I in 1 => {
         let k = kind_of(flag[I]);
+        // an inflow cell feeds its neighbours like a fluid cell (see `survey_cell`)
+        let fed = is(k, cell::FLUID) | is(k, cell::INFLOW);
         let bits = _mm512_or_epi32(
-            _mm512_maskz_set1_epi32(is(k, cell::FLUID), FLUID_NB as i32),
+            _mm512_maskz_set1_epi32(fed, FLUID_NB as i32),
             _mm512_or_epi32(
                 _mm512_maskz_set1_epi32(is(k, cell::GAS), GAS_NB as i32),
-                _mm512_maskz_set1_epi32(is(k, cell::FLUID) | is(k, cell::INTERFACE), LIQUID_NB as i32),
+                _mm512_maskz_set1_epi32(fed | is(k, cell::INTERFACE), LIQUID_NB as i32),
             ),
         );
         seen = _mm512_or_epi32(seen, bits);
