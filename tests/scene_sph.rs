@@ -40,6 +40,7 @@ fn example_scenes_parse_and_assemble() {
         ("dam_break_sph.toml", 16 * 32 * 16),
         ("dam_break_sph_large.toml", 32 * 64 * 32),
         ("target_shape.toml", 40 * 10 * 20),
+        ("stairs_sph.toml", 14 * 20 * 24),
     ] {
         let path = scenes().join(name);
         let AnyScene::Sph(s) = AnyScene::read(&path).unwrap_or_else(|e| panic!("{e}")) else {
