@@ -522,3 +522,26 @@ fn frame_rates_and_durations_past_the_step_count_are_refused() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && e.contains("a run takes at most"), "{e}");
 }
+
+/// A built-in cavity at a Reynolds number too low for its lattice (τ = 10.1 at Re 2 on 64 cells)
+/// is refused with the options of that scene, and the values it names run.
+#[test]
+fn a_cavity_too_viscous_for_its_lattice_names_its_own_options() {
+    let o = detailflow(&["run", "cavity", "--reynolds", "2", "--until", "0.01"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && e.contains("tau = 10.100 exceeds 5")
+            && e.contains("raise --reynolds to at least 4.267 or lower --resolution to at most 30"),
+        "{e}"
+    );
+    for args in [["--reynolds", "4.3"], ["--resolution", "30"]] {
+        let mut a = vec!["run", "cavity", "--until", "0.01"];
+        a.extend(args);
+        if args[0] == "--resolution" {
+            a.extend(["--reynolds", "2"]);
+        }
+        let o = detailflow(&a);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}

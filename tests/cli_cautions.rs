@@ -157,8 +157,8 @@ fn a_track_faster_than_max_speed_is_cautioned() {
     assert!(
         c.len() == 1
             && c[0].contains("control set `bend` moves its particles at up to")
-            && c[0].contains("above fluid.max_speed = 6.9 m/s")
-            && c[0].contains("raise fluid.max_speed to at least"),
+            && c[0].contains("above the 6.900 m/s the time step is chosen for")
+            && c[0].contains("raise `fluid.max_speed` (line 18) to at least"),
         "{text}"
     );
     // the advised speed is the one found, above the limit
@@ -169,6 +169,17 @@ fn a_track_faster_than_max_speed_is_cautioned() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(f64::NAN);
     assert!(advised > 6.9, "{}", c[0]);
+    // with the step given in the file, that is the key to change
+    let given = fast.replace("max_speed = 6.9 ", "max_speed = 6.9\ndt = 1.5e-4 ");
+    assert_ne!(given, fast, "the scene's max_speed line changed");
+    let path = write("given", &given);
+    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
+    assert!(ok, "{text}");
+    let c = cautions(&text);
+    assert!(
+        c.len() == 1 && c[0].contains("set `fluid.dt` (now 1.500e-4 s, line 19) to at most"),
+        "{text}"
+    );
     // at the sequence's own 6 frames per second it stays below: no caution
     let slow = format!("{}{}{}", &base[..start], set(6.0), &base[end..]);
     let path = write("slow", &slow);

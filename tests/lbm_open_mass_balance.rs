@@ -73,23 +73,38 @@ fn a_free_surface_inflow_adds_what_it_gives() {
 }
 
 /// An outflow region in the corner of a pool drains it: the mass falls by what the outflow
-/// cells took; with two threads the sums are the same to the tolerance.
+/// cells took; with two threads the mass and the counts are those of one thread (to 1e-9
+/// relative: the passes do the same sums, split differently).
 #[test]
 fn a_free_surface_outflow_takes_what_leaves() {
-    for threads in [1, 2] {
-        let mut s = tank(32, 48, [Face::Wall; 2], 1);
-        s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
-            if y < 12 {
-                Phase::Liquid
-            } else {
-                Phase::Gas
-            }
-        });
-        s.add_outflow(|x, y, _| x < 3 && y < 3);
-        let (m0, m1, i, o) = balance(&mut s, 3000, threads);
-        println!("outflow, {threads} thread(s): mass {m0:.2} -> {m1:.2}, in {i:.3}, out {o:.3}");
-        assert!(m0 - m1 > 1.0 && o > 1.0, "the drain took {}", m0 - m1);
-    }
+    let runs: Vec<(f64, f64, f64, f64)> = [1, 2]
+        .into_iter()
+        .map(|threads| {
+            let mut s = tank(32, 48, [Face::Wall; 2], 1);
+            s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+                if y < 12 {
+                    Phase::Liquid
+                } else {
+                    Phase::Gas
+                }
+            });
+            s.add_outflow(|x, y, _| x < 3 && y < 3);
+            let r = balance(&mut s, 3000, threads);
+            println!(
+                "outflow, {threads} thread(s): mass {:.2} -> {:.2}, in {:.3}, out {:.3}",
+                r.0, r.1, r.2, r.3
+            );
+            r
+        })
+        .collect();
+    let (m0, m1, _, o) = runs[0];
+    assert!(m0 - m1 > 1.0 && o > 1.0, "the drain took {}", m0 - m1);
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    let (a, b) = (runs[0], runs[1]);
+    assert!(
+        same(a.1, b.1) && same(a.2, b.2) && same(a.3, b.3),
+        "1 thread {a:?}, 2 threads {b:?}"
+    );
 }
 
 /// A channel of liquid (no free surface) between an inflow face and an outflow face, in 3D:
@@ -118,8 +133,8 @@ fn a_channel_between_inflow_and_outflow_faces_balances() {
     );
 }
 
-/// A tap: an inflow object in the air (4 × 4 cells at y = 36..38, u = −0.03 downwards) above an
-/// empty 2D-periodic tank. Its mouth starts wet and the inflow pours: after 2000 steps the
+/// A tap: an inflow object in the air (4 × 2 × 4 cells at y = 36..38, u = −0.03 downwards) above an
+/// empty closed 24 × 40 × 24 tank. Its mouth starts wet and the inflow pours: after 2000 steps the
 /// liquid has reached the floor, and the mass grew by what the inflow gave, within 25 % of the
 /// nominal flux ρ |u| per mouth cell (4 × 4 cells across the jet), with the balance closed.
 #[test]

@@ -114,7 +114,7 @@ fn a_rotating_column_turns_about_its_axis() {
             assert!(r <= 0.03 / u.dx + 1e-3, "inside the column: {r}");
             let y = set.y[i] as f64 * u.dx;
             assert!((0.05 - 1e-6..=0.15 + 1e-6).contains(&y), "{y}");
-            // v = ω ŷ × r per step: (−ω r_z, 0, ω r_x) · dt
+            // turning x towards z: v = (−ω r_z, 0, ω r_x) per step, i.e. −ω ŷ × r (clockwise seen from +y)
             let w = 2.0 * u.dt;
             assert!((set.vx[i] as f64 + w * rz).abs() < 1e-6 && (set.vz[i] as f64 - w * rx).abs() < 1e-6);
             assert_eq!(set.vy[i], 0.0);

@@ -283,3 +283,34 @@ fn the_figure_layer_of_the_stairs_scene_samples_its_mesh() {
         assert_eq!(set.evaluate(t / u.dt), acts, "at {t} s");
     }
 }
+
+/// A `[[liquid]]` shape that covers no open cell is refused even when an inflow's wet mouth
+/// gives the lattice liquid; a scene of an inflow alone runs from that mouth, unless the inflow
+/// touches no open cell.
+#[test]
+fn liquid_and_inflow_starts_are_checked_apart() {
+    let inflow =
+        "\n[[inflow]]\nbox = { min = [0.2, 0.15, 0.08], max = [0.23, 0.18, 0.12] }\nvelocity = [0.5, 0.0, 0.0]\n";
+    let buried = BASE.replace(
+        "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }",
+        "[[obstacle]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\n\n\
+         [[liquid]]\nbox = { min = [0.02, 0.02, 0.02], max = [0.08, 0.1, 0.18] }",
+    );
+    assert_ne!(buried, BASE, "the base scene's liquid line changed");
+    let s = parse(&format!("{buried}{inflow}")).unwrap();
+    let e = s.solver(&Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("the [[liquid]] shapes leave no liquid cell"), "{e}");
+    // an inflow alone: its mouth is the liquid to start from
+    let alone = BASE.replace(
+        "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }",
+        "",
+    );
+    let s = parse(&format!("{alone}{inflow}")).unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    assert!(lbm.fluid_cells() > 0);
+    // ... unless it lies inside an obstacle
+    let inside = "\n[[obstacle]]\nbox = { min = [0.15, 0.1, 0.03], max = [0.3, 0.2, 0.17] }\n";
+    let s = parse(&format!("{alone}{inside}{inflow}")).unwrap();
+    let e = s.solver(&Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("the [[inflow]] objects touch no open cell"), "{e}");
+}

@@ -146,9 +146,10 @@ fn dam_break_stepped(
 /// Largest step of the CFL run: SPlisHSPlasH's default upper bound.
 const CFL_DT_MAX: f32 = 5e-3;
 
-/// The same dam break with the CFL step (`cfl` 0.4, at most [`CFL_DT_MAX`]) over `seconds` of
-/// simulated time: wall seconds, steps, and the largest actual mean compression.
-fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, u64, f64)> {
+/// The same dam break with the CFL step (`cfl` 0.4, at most [`CFL_DT_MAX`]) over at least
+/// `seconds` of simulated time: wall seconds, the simulated time reached (the last step may pass
+/// `seconds`), steps, and the largest actual mean compression.
+fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, f64, u64, f64)> {
     let mut sph = dam_break_stepped(quick, DfsphConfig::default(), (1e-5, CFL_DT_MAX), par)?;
     let (mut steps, mut worst) = (0u64, 0.0f64);
     let t0 = Instant::now();
@@ -160,7 +161,7 @@ fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, u64, f6
         }
         Ok(())
     })?;
-    Ok((t0.elapsed().as_secs_f64(), steps, worst))
+    Ok((t0.elapsed().as_secs_f64(), sph.time(), steps, worst))
 }
 
 /// `sph_dfsph_dam_break` for each thread count.
@@ -196,8 +197,7 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
             Ok(())
         })?;
         let secs = t0.elapsed().as_secs_f64();
-        let simulated = if quick { 0.12 } else { 0.6 };
-        let (cfl_secs, cfl_steps, cfl_worst) = cfl_run(quick, simulated, &par)?;
+        let (cfl_secs, simulated, cfl_steps, cfl_worst) = cfl_run(quick, if quick { 0.12 } else { 0.6 }, &par)?;
         let timers: &StageTimers = &sph.timers;
         let rate = n as f64 * steps as f64 / secs;
         log(&format!(
@@ -215,7 +215,7 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
             100.0 * timers.share(Stage::SphForces),
         ));
         log(&format!(
-            "  {t} thread(s), CFL step (cfl 0.4, dt ≤ {:.0} ms) over {simulated} s: {cfl_steps} steps (mean dt {:.2} ms), \
+            "  {t} thread(s), CFL step (cfl 0.4, dt ≤ {:.0} ms) over {simulated:.4} s: {cfl_steps} steps (mean dt {:.2} ms), \
              {:.2} wall s per simulated s, actual density error max {:.3}%",
             1e3 * CFL_DT_MAX,
             1e3 * simulated / cfl_steps as f64,

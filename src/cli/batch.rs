@@ -88,9 +88,15 @@ pub fn batch(
             "== batch: {count} of {} scene(s) refused before any run:",
             entries.len()
         );
-        for (e, r) in entries.iter().zip(&refused) {
+        for (k, (e, r)) in entries.iter().zip(&refused).enumerate() {
             if let Some(r) = r {
-                eprintln!("   {}: {r}", e.label);
+                let values: Vec<String> = keys.iter().zip(&e.values).map(|(k, v)| format!("{k} = {v}")).collect();
+                let swept = if values.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", values.join(", "))
+                };
+                eprintln!("   {}/{}: {}{swept}: {r}", k + 1, entries.len(), e.label);
             }
         }
     }

@@ -21,22 +21,23 @@ pub fn frames(frame_interval_s: f64, duration_s: f64) -> Option<String> {
 /// Where the solver's units meet the scene's: `len` metres and `time`
 /// seconds per solver unit, the domain box in solver units, the run's
 /// simulated times in solver units, and the fastest flow the time step is
-/// chosen for (m/s; `None` for adaptive steps).
-pub struct SetFrame {
+/// chosen for (m/s; `None` for adaptive steps) with what to change for a
+/// faster one (`advice(speed in m/s)`).
+pub struct SetFrame<'a> {
     pub len: f64,
     pub time: f64,
     pub lo: [f32; 3],
     pub hi: [f32; 3],
     pub t0: f64,
     pub t1: f64,
-    pub max_speed: Option<f64>,
+    pub max_speed: Option<(f64, &'a dyn Fn(f64) -> String)>,
 }
 
 /// Cautions for control sets that never act on the run (inactive over it, or
 /// never within their radius of the domain) and for tracks that move faster
 /// than the speed the time step is chosen for (the velocity force drives the
 /// fluid towards them, so such a run stops at the speed check).
-pub fn sets(sets: &mut [ControlSet], f: &SetFrame) -> Vec<String> {
+pub fn sets(sets: &mut [ControlSet], f: &SetFrame<'_>) -> Vec<String> {
     let mut out = Vec::new();
     for set in sets {
         let s = set.survey(f.t0, f.t1, f.lo, f.hi, SURVEY_SAMPLES);
@@ -55,15 +56,15 @@ pub fn sets(sets: &mut [ControlSet], f: &SetFrame) -> Vec<String> {
             ));
         }
         let speed = s.speed as f64 * f.len / f.time;
-        if let Some(max) = f.max_speed {
+        if let Some((max, advice)) = f.max_speed {
             if speed > max {
                 let (i, t) = s.fastest;
                 out.push(format!(
                     "caution        control set `{name}` moves its particles at up to {speed:.3} m/s (particle {i} at \
-                     t = {:.3} s), above fluid.max_speed = {max} m/s that the time step is chosen for: where the \
-                     velocity force follows them the flow will outrun it; raise fluid.max_speed to at least \
-                     {speed:.3} m/s or slow the track (`scale`)",
-                    t * f.time
+                     t = {:.3} s), above the {max:.3} m/s the time step is chosen for: where the velocity force \
+                     follows them the flow will outrun it; {}, or slow the track (`scale`)",
+                    t * f.time,
+                    advice(speed)
                 ));
             }
         }

@@ -120,6 +120,7 @@ pub fn run(
     if let Some(c) = control.as_mut() {
         describe_raster(c);
         let d = solver.dims();
+        let advice = |v: f64| prepared.step_advice(&units, v);
         let frame = super::caution::SetFrame {
             len: units.dx,
             time: units.dt,
@@ -127,7 +128,7 @@ pub fn run(
             hi: [d.nx, d.ny, d.nz].map(|n| n as f32),
             t0: 0.0,
             t1: steps as f64,
-            max_speed: Some(units.max_speed * units.dx / units.dt),
+            max_speed: Some((units.max_speed * units.dx / units.dt, &advice)),
         };
         for line in super::caution::sets(c.sets_mut(), &frame) {
             println!("{line}");

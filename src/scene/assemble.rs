@@ -146,17 +146,27 @@ impl Scene {
                     "a free surface needs liquid to start from: at least one [[liquid]] shape or an [[inflow]]",
                 ));
             }
+            // the cells the shapes make liquid (asked for open cells only), before an inflow's mouth is wetted
+            let shaped = std::cell::Cell::new(0usize);
             s.enable_free_surface(FreeSurfaceConfig::default(), |x, y, z| {
                 if masks.iter().any(|m| at(m, x, y, z)) {
+                    shaped.set(shaped.get() + 1);
                     Phase::Liquid
                 } else {
                     Phase::Gas
                 }
             });
-            if s.fluid_cells() == 0 {
+            if !masks.is_empty() && shaped.get() == 0 {
                 return Err(self.build_error(
                     "the [[liquid]] shapes leave no liquid cell: every cell they cover is an obstacle, inflow or \
                      outflow cell; move them out of the [[obstacle]], [[inflow]] and [[outflow]] shapes",
+                ));
+            }
+            if s.fluid_cells() == 0 {
+                return Err(self.build_error(
+                    "no liquid to start from: the [[inflow]] objects touch no open cell (they lie inside obstacles \
+                     or other inflow and outflow cells) and there is no [[liquid]] shape; move an inflow next to open \
+                     space or add a [[liquid]] shape",
                 ));
             }
         }

@@ -328,7 +328,21 @@ impl Prepared {
     /// A units error, as text.
     pub fn units(&self) -> Result<LatticeUnits, String> {
         match self {
-            Prepared::Cavity(c) => c.units(),
+            // τ = 0.3 N / Re + ½ with the chosen step: the scene's own options are what to change
+            Prepared::Cavity(c) => {
+                return c.units().map_err(|e| match e {
+                    UnitsError::TauTooLarge { tau, limit, .. } => format!(
+                        "scene `cavity`: relaxation time tau = {tau:.3} exceeds {limit} at Reynolds number {} on {} \
+                         cells (the lid's viscosity is too high for the lattice): raise --reynolds to at least {:.3} \
+                         or lower --resolution to at most {}",
+                        c.reynolds,
+                        c.resolution,
+                        0.3 * c.resolution as f64 / (limit - 0.5),
+                        ((limit - 0.5) * c.reynolds / 0.3).floor().max(1.0)
+                    ),
+                    e => format!("scene `cavity`: {e}"),
+                })
+            }
             Prepared::DamBreak(d) => d.units(),
             Prepared::TJunction(t) => t.units(),
             Prepared::File(f) => return f.units().map_err(|e| e.to_string()),
@@ -367,6 +381,29 @@ impl Prepared {
     /// (see [`crate::world::Unstable::TooFast`]): the speed in m/s and the scene key that
     /// set the time step, with a value that keeps the lattice speed at the target 0.1
     /// ([`Limits`]). A scene file is named with the key's line.
+    /// What to change so the time step allows a flow of `speed` m/s: the scene key that sets
+    /// the step (`fluid.dt` when given, else `fluid.max_speed`), or for a built-in scene, that it
+    /// cannot (its options do not set the step).
+    pub fn step_advice(&self, units: &LatticeUnits, speed: f64) -> String {
+        let target = Limits::default().target_lattice_speed;
+        match self {
+            Prepared::File(f) => match &f.file.fluid.dt {
+                Some(dt) => format!(
+                    "set `fluid.dt` (now {:.3e} s, line {}) to at most {:.3e} s",
+                    dt.get_ref(),
+                    f.line(dt.span().start),
+                    target * units.dx / speed
+                ),
+                None => format!(
+                    "raise `fluid.max_speed` (line {}) to at least {:.2} m/s",
+                    f.line(f.file.fluid.max_speed.span().start),
+                    (speed * 1.25 * 100.0).ceil() / 100.0
+                ),
+            },
+            _ => "this built-in scene's options do not set the time step: slow the track".into(),
+        }
+    }
+
     pub fn speed_advice(&self, units: &LatticeUnits, lattice_speed: f32) -> String {
         let reached = f64::from(lattice_speed) * units.dx / units.dt;
         let target = Limits::default().target_lattice_speed;

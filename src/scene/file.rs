@@ -346,7 +346,8 @@ pub struct SetEntry {
 
 /// A vertical column of control particles spinning about its axis (paper
 /// §3.1 (a)): axis through `(axis[0], ·, axis[1])` m, from height `y[0]` to
-/// `y[1]` m, `radius` m, `omega` rad/s (positive turns x towards z).
+/// `y[1]` m, `radius` m, `omega` rad/s (positive turns x towards z: clockwise
+/// seen from above, a rotation by −ω about +y).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotatingColumnSource {
