@@ -178,7 +178,11 @@ impl LbmSolver {
 
     /// Mark interior cells (0-based interior coordinates) as an inflow
     /// object: equilibrium cells at ρ = 1 emitting `velocity` (lattice units)
-    /// into their neighbours, a source of liquid.
+    /// into their neighbours, a source of liquid. With a free surface, add
+    /// inflows before [`enable_free_surface`](Self::enable_free_surface) (as
+    /// the scene assembly does): it wets the gas cells around them, which an
+    /// inflow into gas needs to pour; one added later feeds only liquid it
+    /// already touches.
     ///
     /// # Errors
     /// [`LbmError::TooManyBoundaryIds`] past 15 distinct boundary velocities.

@@ -10,6 +10,7 @@ mod control_sets;
 pub mod dam_break;
 mod exact;
 pub mod file;
+mod file_control;
 mod read;
 pub mod sph_file;
 pub mod sweep;
