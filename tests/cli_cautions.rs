@@ -3,7 +3,7 @@
 //! the domain or are never active, and tracks faster than the speed the
 //! lattice's time step is chosen for.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn detailflow(args: &[&str]) -> (bool, String) {
@@ -30,6 +30,13 @@ fn write(tag: &str, text: &str) -> PathBuf {
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// `run SCENE --until SECONDS --threads 1`, which must succeed; its output.
+fn run_short(scene: &Path, until: &str) -> String {
+    let (ok, text) = detailflow(&["run", scene.to_str().unwrap(), "--until", until, "--threads", "1"]);
+    assert!(ok, "{text}");
+    text
 }
 
 fn cautions(text: &str) -> Vec<&str> {
@@ -101,8 +108,7 @@ fn control_sets_that_never_act_are_cautioned() {
     );
     assert_ne!(far, base, "the scene's grid line changed");
     let path = write("far", &far);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
-    assert!(ok, "{text}");
+    let text = run_short(&path, "0.005");
     assert_eq!(
         cautions(&text),
         [
@@ -115,8 +121,7 @@ fn control_sets_that_never_act_are_cautioned() {
     let late = base.replace("w_v = 20.0 ", "start = 5.0\nw_v = 20.0 ");
     assert_ne!(late, base, "the scene's w_v line changed");
     let path = write("late", &late);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
-    assert!(ok, "{text}");
+    let text = run_short(&path, "0.005");
     assert!(
         text.contains("caution        control set `left_arm` is not active during the run"),
         "{text}"
@@ -126,8 +131,7 @@ fn control_sets_that_never_act_are_cautioned() {
         + "\n[control]\nmode = \"detail_preserving\"\n\n[[control.set]]\nname = \"away\"\n\
            sphere = { centre = [5.0, 5.0, 5.0], radius = 0.05 }\nw_v = 1.0\n";
     let path = write("sph", &sph);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.004", "--threads", "1"]);
-    assert!(ok, "{text}");
+    let text = run_short(&path, "0.004");
     assert!(
         text.contains("caution        control set `away` never comes within its radius of the domain"),
         "{text}"
@@ -151,8 +155,7 @@ fn a_track_faster_than_max_speed_is_cautioned() {
     };
     let fast = format!("{}{}{}", &base[..start], set(60000.0), &base[end..]);
     let path = write("fast", &fast);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
-    assert!(ok, "{text}");
+    let text = run_short(&path, "0.005");
     let c = cautions(&text);
     assert!(
         c.len() == 1
@@ -173,8 +176,7 @@ fn a_track_faster_than_max_speed_is_cautioned() {
     let given = fast.replace("max_speed = 6.9 ", "max_speed = 6.9\ndt = 1.5e-4 ");
     assert_ne!(given, fast, "the scene's max_speed line changed");
     let path = write("given", &given);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
-    assert!(ok, "{text}");
+    let text = run_short(&path, "0.005");
     let c = cautions(&text);
     assert!(
         c.len() == 1 && c[0].contains("set `fluid.dt` (now 1.500e-4 s, line 19) to at most"),
@@ -183,6 +185,6 @@ fn a_track_faster_than_max_speed_is_cautioned() {
     // at the sequence's own 6 frames per second it stays below: no caution
     let slow = format!("{}{}{}", &base[..start], set(6.0), &base[end..]);
     let path = write("slow", &slow);
-    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.005", "--threads", "1"]);
-    assert!(ok && cautions(&text).is_empty(), "{text}");
+    let text = run_short(&path, "0.005");
+    assert!(cautions(&text).is_empty(), "{text}");
 }
