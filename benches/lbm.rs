@@ -100,6 +100,18 @@ fn free_surface(c: &mut Criterion) {
                 s.step(&par);
             })
         });
+        // the same tank full, on the fluid-only path (no surface arrays, no surface pass): its
+        // elements per second against step_pair's give the free surface's share of the rate
+        let mut full = LbmSolver::new(cfg.clone()).unwrap();
+        full.step(&par);
+        full.step(&par);
+        g.throughput(Throughput::Elements(2 * full.fluid_cells() as u64));
+        g.bench_function(BenchmarkId::new("full_tank_step_pair", threads), |b| {
+            b.iter(|| {
+                full.step(&par);
+                full.step(&par);
+            })
+        });
     }
     g.finish();
 }

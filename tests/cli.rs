@@ -139,10 +139,23 @@ fn free_surface_bench_json_follows_the_contract() {
         "\"fluid_only_ratio\":",
         "\"over_run_mlups\":",
         "\"over_run_ratio\":",
+        "\"bytes_per_cell\":",
+        "\"fluid_only_bytes_per_cell\":",
         "\"phases\":[[0.5,",
     ] {
         assert!(json.contains(key), "bench record lacks {key}: {json}");
     }
+    // the fluid-only path allocates none of the surface's arrays (mass and fill: 8 B per cell)
+    let number = |key: &str| -> f64 {
+        let rest = json.split(&format!("\"{key}\":")).nth(1).unwrap_or_default();
+        rest.split([',', '}'])
+            .next()
+            .unwrap_or_default()
+            .parse()
+            .unwrap_or(f64::NAN)
+    };
+    let (fs, full) = (number("bytes_per_cell"), number("fluid_only_bytes_per_cell"));
+    assert!(fs - full >= 8.0, "free surface {fs} B per cell, fluid-only {full}");
     // six blocks, T = 0.5 … 3, each [T, ratio, interface cells] with a ratio in (0, 2)
     let phases = json.split("\"phases\":[").nth(1).unwrap();
     let phases = &phases[..phases.find("]]").unwrap() + 1];

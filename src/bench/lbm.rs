@@ -227,12 +227,19 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
             run_updates += u;
             run_full_updates += full_updates;
         }
+        // what each path allocates: the surface's mass and fill (8 B per cell) only in the dam break
+        let (bytes, full_bytes) = (s.bytes_allocated(), full.bytes_allocated());
         drop(full);
         let over_run_mlups = run_updates as f64 / run_secs / 1e6;
         let over_run_ratio = full_rate(run_updates, run_secs) / full_rate(run_full_updates, run_full_secs);
         log(&format!(
             "    over the run (T = 0.5 … 3, the six blocks): {over_run_mlups:.1} MLUPS per liquid cell, {:.0} % of the full tank",
             100.0 * over_run_ratio
+        ));
+        log(&format!(
+            "    allocated: {:.1} B per cell with the free surface, {:.1} B fluid-only",
+            bytes as f64 / s.dims().cells() as f64,
+            full_bytes as f64 / s.dims().cells() as f64
         ));
         out.push(
             Json::obj()
@@ -250,6 +257,8 @@ pub fn free_surface(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -
                 .with("liquid_cells", liquid_cells)
                 .with("interface_cells", interface_cells)
                 .with("cells", s.dims().cells())
+                .with("bytes_per_cell", bytes as f64 / s.dims().cells() as f64)
+                .with("fluid_only_bytes_per_cell", full_bytes as f64 / s.dims().cells() as f64)
                 .with("steps", steps)
                 .with("seconds", secs)
                 .with("quick", quick),
