@@ -10,7 +10,11 @@ use std::time::Duration;
 fn inspect_into_a_closed_pipe_fails_with_one_clear_line() {
     let path = std::env::temp_dir().join(format!("detailflow-pipe-{}.dfd", std::process::id()));
     write_demo(&path, 3, 24, Duration::ZERO, Some(2), &mut |_| {}).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_detailflow"))
+    // A pipe whose reading end is closed before the child starts: its first write meets EPIPE
+    // whatever the timing (the Rust runtime ignores SIGPIPE, so the write returns the error).
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_detailflow"))
         .args([
             "inspect",
             path.to_str().unwrap(),
@@ -20,14 +24,10 @@ fn inspect_into_a_closed_pipe_fails_with_one_clear_line() {
             "density",
             "--csv",
         ])
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(writer))
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .expect("binary runs");
-    // Close the reading end before the child has opened the dump: its first write meets EPIPE
-    // (the Rust runtime ignores SIGPIPE, so the write returns the error).
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "a failed write is a failure: {err}");
     assert!(!err.contains("panicked"), "{err}");
