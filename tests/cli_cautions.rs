@@ -32,11 +32,20 @@ fn write(tag: &str, text: &str) -> PathBuf {
     path
 }
 
-/// `run SCENE --until SECONDS --threads 1`, which must succeed; its output.
-fn run_short(scene: &Path, until: &str) -> String {
-    let (ok, text) = detailflow(&["run", scene.to_str().unwrap(), "--until", until, "--threads", "1"]);
+/// `run SCENE --until SECONDS --threads 1 [--out DIR]`, which must succeed; its output.
+fn run_into(scene: &Path, until: &str, out: Option<&Path>) -> String {
+    let mut args = vec!["run", scene.to_str().unwrap(), "--until", until, "--threads", "1"];
+    if let Some(dir) = out {
+        args.extend(["--out", dir.to_str().unwrap()]);
+    }
+    let (ok, text) = detailflow(&args);
     assert!(ok, "{text}");
     text
+}
+
+/// [`run_into`] without frames.
+fn run_short(scene: &Path, until: &str) -> String {
+    run_into(scene, until, None)
 }
 
 fn cautions(text: &str) -> Vec<&str> {
@@ -46,20 +55,10 @@ fn cautions(text: &str) -> Vec<&str> {
 #[test]
 fn a_frame_interval_longer_than_the_run_is_cautioned() {
     let dir = std::env::temp_dir().join(format!("detailflow-cautions-frames-{}", std::process::id()));
-    let t = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/t_junction.toml");
+    let t = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/t_junction.toml"));
     let out = dir.join("lbm");
     // 25 frames per second over 5 ms: frame 0 only
-    let (ok, text) = detailflow(&[
-        "run",
-        t,
-        "--until",
-        "0.005",
-        "--threads",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{text}");
+    let text = run_into(t, "0.005", Some(&out));
     assert!(
         text.contains("caution        a frame every 0.04")
             && text.contains("frame 0 only")
@@ -67,30 +66,10 @@ fn a_frame_interval_longer_than_the_run_is_cautioned() {
         "{text}"
     );
     // 0.1 s holds frames: no caution
-    let (ok, text) = detailflow(&[
-        "run",
-        t,
-        "--until",
-        "0.1",
-        "--threads",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok && cautions(&text).is_empty(), "{text}");
-    let s = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/dam_break_sph.toml");
-    let out = dir.join("sph");
-    let (ok, text) = detailflow(&[
-        "run",
-        s,
-        "--until",
-        "0.004",
-        "--threads",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{text}");
+    let text = run_into(t, "0.1", Some(&out));
+    assert!(cautions(&text).is_empty(), "{text}");
+    let s = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/dam_break_sph.toml"));
+    let text = run_into(s, "0.004", Some(&dir.join("sph")));
     assert!(
         text.contains("caution        a frame every") && text.contains("frame 0 only"),
         "{text}"

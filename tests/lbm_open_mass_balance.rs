@@ -10,15 +10,24 @@
 use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
 use detailflow::par::Par;
 
-fn tank(nx: usize, ny: usize, x_faces: [Face; 2], nz: usize) -> LbmSolver {
-    LbmSolver::new(LbmConfig {
-        size: [nx, ny, nz],
-        faces: [x_faces, [Face::Wall; 2], [Face::Periodic; 2]],
+/// A closed 32 × 48 slab (periodic in z, one cell deep) with a free-surface pool 12 cells deep.
+fn pool() -> LbmSolver {
+    let mut s = LbmSolver::new(LbmConfig {
+        size: [32, 48, 1],
+        faces: [[Face::Wall; 2], [Face::Wall; 2], [Face::Periodic; 2]],
         collision: Collision::bgk(0.55),
         body_force: [0.0, -1e-4, 0.0],
         force_field: false,
     })
-    .unwrap()
+    .unwrap();
+    s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
+        if y < 12 {
+            Phase::Liquid
+        } else {
+            Phase::Gas
+        }
+    });
+    s
 }
 
 /// Run `steps` steps; return (initial mass, final mass, in, out) and check the balance.
@@ -49,21 +58,14 @@ fn balance(s: &mut LbmSolver, steps: usize, threads: usize) -> (f64, f64, f64, f
 /// holds to 1.1e-4, about 5e-7 of what moved).
 #[test]
 fn a_free_surface_inflow_adds_what_it_gives() {
-    let mut s = tank(32, 48, [Face::Wall; 2], 1);
-    s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
-        if y < 12 {
-            Phase::Liquid
-        } else {
-            Phase::Gas
-        }
-    });
+    let mut s = pool();
     let u_in = 0.02f32;
     s.add_inflow(|x, y, _| (14..18).contains(&x) && y < 2, [0.0, u_in, 0.0])
         .unwrap();
     let (m0, m1, i, o) = balance(&mut s, 3000, 1);
     let nominal = 4.0 * u_in as f64 * 3000.0;
     println!("inflow: mass {m0:.2} -> {m1:.2}, in {i:.3}, out {o:.3}, nominal {nominal:.1}");
-    // the inflow cells next to the walls take back a little (in − out is the net)
+    // some inflow cells take back more than they give (measured out 3.3): in − out is the net
     assert!(i > 0.0 && o < 0.05 * i, "an inflow gives: in {i}, out {o}");
     assert!(
         (i - o - nominal).abs() < 0.15 * nominal,
@@ -80,14 +82,7 @@ fn a_free_surface_outflow_takes_what_leaves() {
     let runs: Vec<(f64, f64, f64, f64)> = [1, 2]
         .into_iter()
         .map(|threads| {
-            let mut s = tank(32, 48, [Face::Wall; 2], 1);
-            s.enable_free_surface(FreeSurfaceConfig::default(), |_, y, _| {
-                if y < 12 {
-                    Phase::Liquid
-                } else {
-                    Phase::Gas
-                }
-            });
+            let mut s = pool();
             s.add_outflow(|x, y, _| x < 3 && y < 3);
             let r = balance(&mut s, 3000, threads);
             println!(

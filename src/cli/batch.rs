@@ -260,12 +260,8 @@ fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
     .map_err(|err| err.to_string())?;
     if let AnyScene::Lbm(scene) = scene {
         let prepared = Prepared::from_scene(*scene, until)?;
-        let steps = prepared.steps()?;
-        if steps >= super::run::MAX_STEPS {
-            return Err(format!(
-                "the run's duration needs {steps} steps: a run takes at most {}; shorten the duration",
-                super::run::MAX_STEPS
-            ));
+        if let Some(e) = super::run::too_many_steps(prepared.steps()?, prepared.units()?.dt) {
+            return Err(e);
         }
     }
     Ok(())

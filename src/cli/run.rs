@@ -32,6 +32,21 @@ fn stopped(e: &Unstable, prepared: &Prepared, units: &LatticeUnits) -> String {
 /// smallest lattice take weeks).
 pub const MAX_STEPS: u64 = 1_000_000_000_000;
 
+/// The refusal of a run of `steps` steps of `dt` s, when that is [`MAX_STEPS`] or more.
+pub fn too_many_steps(steps: u64, dt: f64) -> Option<String> {
+    (steps >= MAX_STEPS).then(|| {
+        format!(
+            "the run's duration needs {} steps of dt = {dt:.3e} s: a run takes at most {MAX_STEPS}; shorten the \
+             duration (--until or `duration`)",
+            if steps == u64::MAX {
+                "more than 2^64".to_string()
+            } else {
+                steps.to_string()
+            }
+        )
+    })
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     scene: &str,
@@ -82,17 +97,8 @@ pub fn run(
         par.thread_count()
     );
     let mass0 = solver.total_mass();
-    if steps >= MAX_STEPS {
-        bail!(
-            "the run's duration needs {} steps of dt = {:.3e} s: a run takes at most {MAX_STEPS}; shorten the \
-             duration (--until or `duration`)",
-            if steps == u64::MAX {
-                "more than 2^64".to_string()
-            } else {
-                steps.to_string()
-            },
-            units.dt
-        );
+    if let Some(e) = too_many_steps(steps, units.dt) {
+        bail!(e);
     }
     let frames_every = match fps {
         Some(f) if !(f.is_finite() && f >= 0.0) => bail!("--fps must be a non-negative number, got {f}"),
