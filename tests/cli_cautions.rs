@@ -167,3 +167,61 @@ fn a_track_faster_than_max_speed_is_cautioned() {
     let text = run_short(&path, "0.005");
     assert!(cautions(&text).is_empty(), "{text}");
 }
+
+/// A set whose kernel is wider than the whole domain runs with a caution; a
+/// sphere sampled coarser than its diameter (one particle) and a spacing
+/// whose cube overflows single precision are refused naming the set.
+#[test]
+fn a_kernel_wider_than_the_domain_is_cautioned_and_one_particle_sets_are_refused() {
+    let base = scene("lift_into_sphere.toml");
+    let wide = base.replace(
+        "spacing = 0.02                 # m: h = 5 cm",
+        "spacing = 0.02\nradius = 1.0",
+    );
+    assert_ne!(wide, base, "the scene's spacing line changed");
+    let path = write("wide", &wide);
+    let text = run_short(&path, "0.01");
+    assert_eq!(
+        cautions(&text),
+        [
+            "caution        control set `target` has a kernel radius of 1.000 m, wider than the whole domain \
+             (0.831 m across): its weights barely vary over the fluid, so it steers everything at once; give a \
+             smaller `radius` or `spacing`"
+        ],
+        "{text}"
+    );
+    for (spacing, says) in [
+        (
+            "0.2",
+            "`spacing` = 0.2 m is larger than the sphere's diameter (0.16 m), so the set would hold at most one \
+             particle: give a `spacing` below 0.16 m",
+        ),
+        (
+            "1e18",
+            "`spacing` = 1000000000000000000 m is larger than the sphere's diameter (0.16 m)",
+        ),
+    ] {
+        let coarse = base.replace(
+            "spacing = 0.02                 # m: h = 5 cm",
+            &format!("spacing = {spacing}"),
+        );
+        let path = write("coarse", &coarse);
+        let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.01"]);
+        assert!(
+            !ok && text.contains("[[control.set]] `target`") && text.contains(says),
+            "{text}"
+        );
+    }
+    // a grid of one point with a radius past single precision
+    let huge = base.replace(
+        "sphere = { centre = [0.24, 0.25, 0.24], radius = 0.08 }\nspacing = 0.02                 # m: h = 5 cm",
+        "points = [[0.24, 0.25, 0.24]]\nradius = 1e30",
+    );
+    assert_ne!(huge, base, "the scene's sphere lines changed");
+    let path = write("huge", &huge);
+    let (ok, text) = detailflow(&["run", path.to_str().unwrap(), "--until", "0.01"]);
+    assert!(
+        !ok && text.contains("`target`") && text.contains("outside single precision"),
+        "{text}"
+    );
+}

@@ -55,6 +55,15 @@ pub fn sets(sets: &mut [ControlSet], f: &SetFrame<'_>) -> Vec<String> {
                  exerts no force; move its particles inside the domain"
             ));
         }
+        if s.wider {
+            let diag = (0..3).map(|c| ((f.hi[c] - f.lo[c]) as f64).powi(2)).sum::<f64>().sqrt() * f.len;
+            out.push(format!(
+                "caution        control set `{name}` has a kernel radius of {:.3} m, wider than the whole domain \
+                 ({diag:.3} m across): its weights barely vary over the fluid, so it steers everything at once; \
+                 give a smaller `radius` or `spacing`",
+                set.kernel().radius() as f64 * f.len
+            ));
+        }
         let speed = s.speed as f64 * f.len / f.time;
         if let Some((max, advice)) = f.max_speed {
             if speed > max {

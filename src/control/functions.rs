@@ -37,6 +37,18 @@ fn check(name: &str, values: &[(&str, f32)]) -> Result<(), ControlError> {
     Ok(())
 }
 
+/// A sample spacing coarser than the shape it samples leaves at most one
+/// particle, a set with no shape at all.
+fn fits(name: &str, spacing: f32, size: f32, what: &str) -> Result<(), ControlError> {
+    if spacing > size {
+        return Err(ControlError::Config(format!(
+            "{name}: spacing {spacing} is larger than its {what} {size}, so it samples at most one particle; \
+             give a spacing below {size} (a few samples across at least)"
+        )));
+    }
+    Ok(())
+}
+
 fn finite(name: &str, v: &[f32]) -> Result<(), ControlError> {
     if v.iter().all(|c| c.is_finite()) {
         Ok(())
@@ -73,6 +85,7 @@ impl MovingSphere {
     /// [`ControlError::Config`] for a non-positive radius/spacing or too many samples.
     pub fn new(centre: [f32; 3], radius: f32, velocity: [f32; 3], spacing: f32) -> Result<Self, ControlError> {
         check("moving sphere", &[("radius", radius), ("spacing", spacing)])?;
+        fits("moving sphere", spacing, 2.0 * radius, "diameter")?;
         finite("moving sphere centre/velocity", &[centre, velocity].concat())?;
         too_many("moving sphere", estimate(4.2 * radius.powi(3), spacing))?;
         let pts = lattice_in(centre, [radius; 3], spacing, |p| {
@@ -126,6 +139,7 @@ impl RotatingColumn {
             "rotating column",
             &[("radius", radius), ("spacing", spacing), ("height", y1 - y0)],
         )?;
+        fits("rotating column", spacing, 2.0 * radius, "diameter")?;
         finite("rotating column axis/omega", &[axis[0], axis[1], y0, omega])?;
         too_many("rotating column", estimate(3.2 * radius * radius * (y1 - y0), spacing))?;
         let c = [axis[0], 0.5 * (y0 + y1), axis[1]];
@@ -220,6 +234,7 @@ impl VortexRing {
                 "vortex ring: core radius {core} must be below the ring radius {ring}"
             )));
         }
+        fits("vortex ring", spacing, 2.0 * core, "core diameter")?;
         let axis = axis.map(|c| c / len);
         too_many("vortex ring", estimate(20.0 * ring * core * core, spacing))?;
         let reach = ring + core;
@@ -356,6 +371,12 @@ mod tests {
         let k = path_keys(&[[0.0; 3], [1.0, 0.0, 0.0]], &[0.0, 2.0], &[[0.0; 3], [4.0, 2.0, 0.0]]).unwrap();
         assert_eq!(k.len(), 2);
         assert!(MovingSphere::new([0.0; 3], -1.0, [0.0; 3], 0.5).is_err());
+        // sampled coarser than the shape: at most one particle, refused
+        assert!(MovingSphere::new([0.0; 3], 2.0, [0.0; 3], 4.0).is_ok());
+        let e = MovingSphere::new([0.0; 3], 2.0, [0.0; 3], 4.5).err().unwrap();
+        assert!(e.to_string().contains("larger than its diameter 4"), "{e}");
+        assert!(RotatingColumn::new([4.0, 4.0], 0.0, 3.0, 2.0, 0.7, 4.5).is_err());
+        assert!(VortexRing::new([0.0; 3], [0.0, 0.0, 1.0], 4.0, 1.5, 1.0, 0.0, 3.5).is_err());
     }
 
     #[test]

@@ -98,6 +98,10 @@ pub struct Survey {
     pub speed: f32,
     /// The particle and the time of that speed.
     pub fastest: (usize, f64),
+    /// The kernel radius `h` exceeds the box's diagonal: every element the
+    /// set reaches sits near its particles' centres, where the kernel is
+    /// nearly flat.
+    pub wider: bool,
 }
 
 /// One control set and its per-update state.
@@ -190,6 +194,14 @@ impl ControlSet {
                 ))
             }
         };
+        // h², 1/h² and the particle volume s³ enter every weight: past f32's
+        // range they turn into inf or 0 and the kernel into a flat 1 or nothing
+        if !((h * h).is_finite() && (s * s * s).is_finite() && (1.0 / (h * h)).is_normal() && (s * s * s).is_normal()) {
+            return Err(bad(format!(
+                "radius h = {h:e} and sample spacing s = {s:e} (solver units) put h² or s³ outside single \
+                 precision: give a `radius` and `spacing` of the order of the fluid's features"
+            )));
+        }
         set.kernel = ControlKernel::new(h);
         set.volume = s * s * s;
         Ok(set)
@@ -254,7 +266,10 @@ impl ControlSet {
         let saved = [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].map(|v| v.clone());
         let strength = self.strength;
         let h = self.kernel.radius();
-        let mut out = Survey::default();
+        let mut out = Survey {
+            wider: (0..3).map(|c| (hi[c] - lo[c]).powi(2)).sum::<f32>() < h * h,
+            ..Survey::default()
+        };
         let w = &self.params.timing;
         let (a, b) = (t0.max(w.start), t1.min(w.end));
         let samples = samples.max(2);

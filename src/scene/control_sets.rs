@@ -89,7 +89,20 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         what: format!("[[control.set]] `{}`: {what}", e.name),
     };
     let vel = e.velocity.map(|c| (c / len) as f32);
-    let spacing = (e.spacing.as_ref().map_or(u.default_spacing, |s| *s.get_ref()) / len) as f32;
+    let spacing_m = e.spacing.as_ref().map_or(u.default_spacing, |s| *s.get_ref());
+    let spacing = (spacing_m / len) as f32;
+    // a shape sampled coarser than itself holds at most one particle (checked here in metres;
+    // the functions check it again in solver units)
+    let fits = |size_m: f64, what: &str| {
+        if spacing_m > size_m {
+            let given = if e.spacing.is_some() { "" } else { " (the default)" };
+            return Err(bad(format!(
+                "`spacing` = {spacing_m} m{given} is larger than the {what} ({size_m} m), so the set would hold at \
+                 most one particle: give a `spacing` below {size_m} m, a few samples across"
+            )));
+        }
+        Ok(())
+    };
     let motion = if let Some(pts) = &e.points {
         let p: Vec<[f32; 3]> = pts.iter().map(|&p| cells(p)).collect();
         let n = p.len();
@@ -130,6 +143,7 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
                 .map_err(|err| bad(err.to_string()))?,
         )
     } else if let Some(sp) = &e.sphere {
+        fits(2.0 * *sp.radius.get_ref(), "sphere's diameter")?;
         let s = MovingSphere::new(cells(sp.centre), (*sp.radius.get_ref() / len) as f32, vel, spacing)
             .map_err(|err| bad(err.to_string()))?;
         Motion::Function(Box::new(s))
@@ -165,6 +179,7 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
             }
         }
     } else if let Some(c) = &e.rotating_column {
+        fits(2.0 * c.radius, "column's diameter")?;
         let l = len as f32;
         let col = RotatingColumn::new(
             [c.axis[0] as f32 / l, c.axis[1] as f32 / l],
@@ -177,6 +192,7 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         .map_err(|err| bad(err.to_string()))?;
         Motion::Function(Box::new(col))
     } else if let Some(r) = &e.vortex_ring {
+        fits(2.0 * r.core, "ring's core diameter")?;
         let l = len as f32;
         let ring = VortexRing::new(
             cells(r.centre),
