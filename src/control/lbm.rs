@@ -27,8 +27,10 @@
 //!    force `ρ Δv / N` on top of gravity (faded inside attraction zones when
 //!    asked). Only liquid cells (fluid and interface, as in the paper
 //!    authors' solver) are controlled: blocks and rows without liquid are
-//!    skipped like those no kernel reaches, and a cell that fills between
-//!    updates moves under gravity alone until the next one. Rows that held
+//!    skipped like those no kernel reaches, and a gas cell that joins the
+//!    surface between updates takes the mean force of its liquid neighbours
+//!    (the free surface's conversion pass does it, as the paper authors'
+//!    solver did; `tests/lbm_force_of_joining_cells.rs`). Rows that held
 //!    forces and hold no liquid now, and blocks reached last update but not
 //!    now, get gravity back.
 //!

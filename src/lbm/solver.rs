@@ -320,7 +320,11 @@ impl LbmSolver {
     /// sweep's runs follow the cells that changed.
     pub fn move_surface(&mut self, par: &Par) {
         if let Some(fs) = &mut self.free_surface {
-            if fs.advance(&mut self.lattice, self.time % 2 == 1, par) {
+            let force = self
+                .force_field
+                .as_mut()
+                .map(|[x, y, z]| [x.as_mut_slice(), y.as_mut_slice(), z.as_mut_slice()]);
+            if fs.advance(&mut self.lattice, force, self.time % 2 == 1, par) {
                 // rescan only the rows where cells changed type
                 let d = self.lattice.dims;
                 self.dirty_rows.clear();

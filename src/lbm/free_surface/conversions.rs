@@ -82,7 +82,14 @@ impl FreeSurface {
     }
 
     /// 4. Flag changes with their fix-ups, recording each converted cell's excess mass.
-    pub(super) fn convert(&mut self, lattice: &mut Lattice, odd: bool) {
+    ///
+    /// With a per-cell force field (`force`, scenes with control), a gas cell
+    /// that joins the surface also takes the mean force of its liquid
+    /// neighbours, as the paper authors' solver did between control updates:
+    /// otherwise it would keep whatever its slot held (gravity, or a force of
+    /// an update when it was last liquid) until the next update, and inside
+    /// an attraction zone with gravity faded it would fall.
+    pub(super) fn convert(&mut self, lattice: &mut Lattice, mut force: Option<[&mut [f32]; 3]>, odd: bool) {
         self.excess.clear();
         self.fresh.clear();
         self.fresh_rho.clear();
@@ -124,17 +131,25 @@ impl FreeSurface {
         // new interface cells start at equilibrium with their liquid neighbours' mean (ρ, u), and no mass
         for &n in &self.fresh {
             let n = n as usize;
-            let (mut rho, mut u, mut count) = (0.0f32, [0.0f32; 3], 0);
+            let (mut rho, mut u, mut f, mut count) = (0.0f32, [0.0f32; 3], [0.0f32; 3], 0);
             for i in 1..Q {
                 let (m, k) = resolve(lattice, lattice.neighbour(n, i));
                 if cell::is_liquid(k) {
                     let (r, v) = moments(lattice, odd, m);
                     rho += r;
                     u = [u[0] + v[0], u[1] + v[1], u[2] + v[2]];
+                    if let Some(planes) = &force {
+                        f = [0, 1, 2].map(|a| f[a] + planes[a][m]);
+                    }
                     count += 1;
                 }
             }
             let (rho, u) = if count > 0 {
+                if let Some(planes) = &mut force {
+                    for (plane, fa) in planes.iter_mut().zip(f) {
+                        plane[n] = fa / count as f32;
+                    }
+                }
                 (rho / count as f32, u.map(|v| v / count as f32))
             } else {
                 (1.0, [0.0; 3])

@@ -334,8 +334,9 @@ impl FreeSurface {
 
     /// Run the surface passes on the complete state at a step of parity
     /// `odd`, before the sweep. Returns true when cells changed type (the
-    /// sweep's runs must then be rebuilt).
-    pub fn advance(&mut self, lattice: &mut Lattice, odd: bool, par: &Par) -> bool {
+    /// sweep's runs must then be rebuilt). `force`: the per-cell force field,
+    /// when the lattice has one (joining cells take their neighbours' mean).
+    pub fn advance(&mut self, lattice: &mut Lattice, force: Option<[&mut [f32]; 3]>, odd: bool, par: &Par) -> bool {
         self.exchange_and_reconstruct(lattice, odd, par);
         self.find_conversions(lattice);
         if self.filled.is_empty() && self.emptied.is_empty() {
@@ -349,7 +350,7 @@ impl FreeSurface {
             self.update_fill();
             return false;
         }
-        self.convert(lattice, odd);
+        self.convert(lattice, force, odd);
         self.share_excess(lattice);
         self.share_surplus(lattice);
         self.spread_stray_excess(lattice);
