@@ -59,6 +59,67 @@ w_v = 5.0
 fps = 25
 "#;
 
+/// A tap over an empty tank with a drain (a smaller `data/scenes/tap.toml`): inflow and outflow
+/// cells, whose mass counts the checkpoints carry.
+const TAP: &str = r#"
+solver = "lbm"
+duration = 0.3
+[domain]
+size = [0.2, 0.15, 0.1]
+resolution = 20
+[fluid]
+viscosity = 1e-6
+gravity = [0.0, -9.81, 0.0]
+max_speed = 3.0
+free_surface = true
+[[inflow]]
+box = { min = [0.0, 0.1, 0.04], max = [0.02, 0.13, 0.06] }
+velocity = [1.0, 0.0, 0.0]
+[[outflow]]
+box = { min = [0.16, 0.0, 0.0], max = [0.2, 0.02, 0.04] }
+[output]
+fps = 25
+"#;
+
+/// `summary.json`'s number under `key`.
+fn summary_number(dir: &Path, key: &str) -> f64 {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let at = text
+        .find(&format!("\"{key}\""))
+        .unwrap_or_else(|| panic!("no `{key}` in {text}"));
+    let rest = text[at + key.len() + 2..].trim_start_matches([':', ' ']);
+    let end = rest.find([',', '\n', '}']).unwrap();
+    rest[..end].trim().parse().unwrap()
+}
+
+/// The inflow/outflow counts survive a checkpoint: the resumed run reports the same mass balance
+/// (mass in, mass out, balance error) as the uninterrupted one, to the bit, and the same frames.
+#[test]
+fn resume_keeps_the_mass_balance_of_inflows_and_outflows() {
+    let dir = scratch("tap");
+    let s = scene(&dir, "tap", TAP);
+    let (s, a, b) = (s.to_str().unwrap(), dir.join("a"), dir.join("b"));
+    let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
+    run_ok(&["run", s, "--out", a_s, "--checkpoint", "0.08"]);
+    run_ok(&["run", s, "--out", b_s, "--checkpoint", "0.08", "--until", "0.17"]);
+    let out = run_ok(&["run", s, "--out", b_s, "--resume", "--threads", "1"]);
+    assert!(out.contains("mass balance"), "{out}");
+    let r = FrameReader::open(b.join("run.dfd")).unwrap();
+    assert!(r.spec().fields.iter().any(|f| f.name == "state.open"));
+    drop(r);
+    assert_same_frames(&a.join("run.dfd"), &b.join("run.dfd"));
+    let mass_in = summary_number(&a, "mass_in");
+    assert!(mass_in > 10.0, "the tap pours: {mass_in}");
+    for key in ["mass_in", "mass_out", "mass_balance_error"] {
+        assert_eq!(
+            summary_number(&a, key).to_bits(),
+            summary_number(&b, key).to_bits(),
+            "{key}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn scratch(name: &str) -> PathBuf {
     common::scratch("resume", name)
 }

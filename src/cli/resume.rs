@@ -137,9 +137,15 @@ pub fn open(
     let expected = LbmFrames::spec(solver, hash, layout);
     if reader.spec().fields != expected.fields {
         let names = |f: &[detailflow::io::dump::FieldSpec]| f.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
+        let has = |f: &[detailflow::io::dump::FieldSpec]| f.iter().any(|f| f.name == checkpoint::OPEN);
+        let why = if has(&expected.fields) && !has(&reader.spec().fields) {
+            "written by an earlier build, whose checkpoints lack the inflow and outflow mass counts"
+        } else {
+            "written without --checkpoint, or with other tracers or control"
+        };
         return Err(refuse(format!(
-            "its fields [{}] are not those this run writes [{}] (written without --checkpoint, or with other \
-             tracers or control); run the scene again with --checkpoint SECONDS",
+            "its fields [{}] are not those this run writes [{}] ({why}); run the scene again with \
+             --checkpoint SECONDS",
             names(&reader.spec().fields).join(", "),
             names(&expected.fields).join(", ")
         )));

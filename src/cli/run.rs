@@ -238,9 +238,9 @@ pub fn run(
     let mass1 = world.lbm.total_mass();
     let mass_drift = (mass1 - mass0) / mass0;
     // With inflows or outflows the drift is mostly what they moved: the balance closes it. Their
-    // counts start with the run (a resumed run does not carry them), so only a fresh run has one.
+    // counts cover the run (checkpoints carry them) unless restored from a state without them.
     let (mass_in, mass_out) = world.lbm.open_flux();
-    let balance = (mass_in + mass_out > 0.0 && first_step == 1)
+    let balance = (mass_in + mass_out > 0.0 && world.lbm.open_flux_covers_run())
         .then(|| (mass_in, mass_out, (mass1 - mass0 - (mass_in - mass_out)) / mass0));
     let mlups = cell_updates as f64 / wall / 1e6;
     let bytes = world.lbm.bytes_allocated() + world.control.as_ref().map_or(0, |c| c.bytes());

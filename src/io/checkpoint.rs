@@ -14,6 +14,7 @@
 //! | `state.force` | 3 × f32 | padded cells | the per-cell force field, holding control forces between updates (scenes with control) |
 //! | `state.ctl_active` | u32 | varies | blocks the last control update reached |
 //! | `state.ctl_forced` | u8 | blocks | 1 for blocks whose cells hold control forces |
+//! | `state.open` | u32 | 4 × open cells | what each inflow and outflow cell gave to the liquid and took from it (two f64, bits as (low, high) pairs; scenes with such cells), so a resumed run's mass balance covers the whole run |
 //!
 //! Tracer positions are the frame's own `tracers` field (exact f32 copies), not repeated.
 //! `state.meta` holds 64-bit values as (low, high) u32 pairs: word 0 the layout version
@@ -35,6 +36,7 @@ pub const FILL: &str = "state.fill";
 pub const FORCE: &str = "state.force";
 pub const CONTROL_ACTIVE: &str = "state.ctl_active";
 pub const CONTROL_FORCED: &str = "state.ctl_forced";
+pub const OPEN: &str = "state.open";
 /// Layout version of the state fields (word 0 of `state.meta`).
 pub const LAYOUT: u32 = 1;
 /// Words of `state.meta`.
@@ -72,6 +74,9 @@ pub fn state_fields(solver: &LbmSolver, control: bool) -> Vec<FieldSpec> {
         f.push(pf(CONTROL_ACTIVE, ElemType::U32, 1));
         f.push(pf(CONTROL_FORCED, ElemType::U8, 1));
     }
+    if solver.open_cells() > 0 {
+        f.push(pf(OPEN, ElemType::U32, 1));
+    }
     f
 }
 
@@ -102,6 +107,7 @@ pub fn meta_words(out: &mut Vec<u32>, meta: &RunMeta, surface: SurfaceCounters, 
 pub fn state_data<'a>(
     solver: &'a SolverState<'a>,
     meta: &'a [u32],
+    open: &'a [u32],
     held: Option<&'a HeldState<'a>>,
     declared: &[FieldSpec],
     checkpoint: bool,
@@ -123,6 +129,7 @@ pub fn state_data<'a>(
             (true, FORCE) => FieldData::F32x3(solver.force.unwrap_or([&[], &[], &[]])),
             (true, CONTROL_ACTIVE) => FieldData::U32(held.map_or(&[], |h| h.active)),
             (true, CONTROL_FORCED) => FieldData::U8(held.map_or(&[], |h| h.forced)),
+            (true, OPEN) => FieldData::U32(open),
             (true, _) => FieldData::U8(&[]),
         })
         .collect()
@@ -362,7 +369,24 @@ pub fn restore(
         }
         None => None,
     };
+    let open = match plane(OPEN, 0)? {
+        Some(Plane::U32(w)) => Some(w),
+        Some(_) => return Err(bad(format!("field `{OPEN}` is not u32"))),
+        None if solver.open_cells() > 0 => {
+            return Err(bad(format!(
+                "the scene has inflow or outflow cells, the dump no field `{OPEN}` (their mass counts)"
+            )))
+        }
+        None => None,
+    };
+    if let Some(w) = open {
+        // checked before anything changes
+        solver.check_open_counts(w).map_err(bad)?;
+    }
     solver.restore(&state).map_err(|e: RestoreError| bad(e.to_string()))?;
+    if let Some(w) = open {
+        solver.restore_open_counts(w).map_err(bad)?;
+    }
     if let (Some(t), Some(p)) = (tracers, tracer_planes) {
         t.x.copy_from_slice(p[0]);
         t.y.copy_from_slice(p[1]);

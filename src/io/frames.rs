@@ -43,6 +43,8 @@ pub struct LbmFrames {
     /// The state fields, when the dump has checkpoints.
     state: Vec<FieldSpec>,
     meta: Vec<u32>,
+    /// Scratch: the inflow/outflow counts of a checkpoint.
+    open: Vec<u32>,
     forced: Vec<u8>,
     /// Seconds in the fields pass and in the dump writer (copy, checksum, checkpoint sync).
     seconds: [f64; 2],
@@ -154,6 +156,7 @@ impl LbmFrames {
                 Vec::new()
             },
             meta: Vec::new(),
+            open: Vec::new(),
             forced: Vec::new(),
             seconds: [0.0; 2],
             writer,
@@ -268,10 +271,12 @@ impl LbmFrames {
         };
         if let Some((_, meta)) = checkpoint {
             meta_words(&mut self.meta, meta, state.surface, held.as_ref());
+            solver.open_count_words(&mut self.open);
         }
         extra.extend(state_data(
             &state,
             &self.meta,
+            &self.open,
             held.as_ref(),
             &self.state,
             checkpoint.is_some(),

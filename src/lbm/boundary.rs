@@ -72,6 +72,11 @@ struct Ghost {
     mask: u32,
 }
 
+/// Value `k` of the (low, high) u32 pairs of [`Boundaries::open_count_words`].
+fn count_value(words: &[u32], k: usize) -> f64 {
+    f64::from_bits(words[2 * k] as u64 | (words[2 * k + 1] as u64) << 32)
+}
+
 /// An equilibrium cell (inlet or outlet).
 #[derive(Clone, Copy, Debug)]
 struct EqCell {
@@ -328,6 +333,66 @@ impl Boundaries {
                 (i, o - net)
             }
         })
+    }
+
+    /// The inflow and outflow cells' counts as u32 words, four per cell in
+    /// list order: `given` and `taken` as f64 bits in (low, high) pairs (for
+    /// checkpoints).
+    pub fn open_count_words(&self, out: &mut Vec<u32>) {
+        out.clear();
+        for e in &self.eq_cells {
+            for v in [e.given.to_bits(), e.taken.to_bits()] {
+                out.push(v as u32);
+                out.push((v >> 32) as u32);
+            }
+        }
+    }
+
+    /// Whether `words` are counts [`open_count_words`](Self::open_count_words)
+    /// could have given for this lattice: four per cell, each a finite number
+    /// (the counts sum shifted populations, `f − w`, so either sign occurs).
+    pub fn check_open_counts(&self, words: &[u32]) -> Result<(), String> {
+        if words.len() != 4 * self.eq_cells.len() {
+            return Err(format!(
+                "the saved inflow/outflow counts hold {} words, this lattice's {} inflow and outflow cells need {}",
+                words.len(),
+                self.eq_cells.len(),
+                4 * self.eq_cells.len()
+            ));
+        }
+        if let Some(k) = (0..2 * self.eq_cells.len()).find(|&k| !count_value(words, k).is_finite()) {
+            return Err(format!(
+                "inflow/outflow cell {}: its saved {} mass {} is not a finite number",
+                k / 2,
+                ["given", "taken"][k % 2],
+                count_value(words, k)
+            ));
+        }
+        Ok(())
+    }
+
+    /// Set the counts from [`open_count_words`](Self::open_count_words) of
+    /// the same lattice; nothing changes when [`check_open_counts`](Self::check_open_counts) fails.
+    pub fn restore_open_counts(&mut self, words: &[u32]) -> Result<(), String> {
+        self.check_open_counts(words)?;
+        for (i, e) in self.eq_cells.iter_mut().enumerate() {
+            e.given = count_value(words, 2 * i);
+            e.taken = count_value(words, 2 * i + 1);
+        }
+        Ok(())
+    }
+
+    /// Start the counts again from zero.
+    pub fn clear_open_counts(&mut self) {
+        for e in &mut self.eq_cells {
+            e.given = 0.0;
+            e.taken = 0.0;
+        }
+    }
+
+    /// Inflow and outflow cells.
+    pub fn open_cells(&self) -> usize {
+        self.eq_cells.len()
     }
 
     pub fn link_count(&self) -> usize {

@@ -180,6 +180,9 @@ impl LbmSolver {
             }
         }
         self.time = state.step;
+        // the inflow/outflow counts start again unless restored too (`restore_open_counts`)
+        self.bounds.clear_open_counts();
+        self.open_counts_from_start = state.step == 0;
         self.sweep = Sweep::build(&self.lattice, &self.velocities);
         Ok(())
     }

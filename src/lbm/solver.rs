@@ -101,7 +101,7 @@ pub struct Moments {
 pub struct LbmSolver {
     pub(super) config: LbmConfig,
     pub(super) lattice: Lattice,
-    bounds: Boundaries,
+    pub(super) bounds: Boundaries,
     pub(super) sweep: Sweep,
     pub(super) params: KernelParams,
     pub(super) force_field: Option<[AlignedBuf; 3]>,
@@ -110,6 +110,8 @@ pub struct LbmSolver {
     dirty_rows: Vec<u32>,
     pub(super) velocities: Vec<[f32; 3]>,
     pub(super) time: u64,
+    /// The inflow/outflow counts start at step 0 (see [`LbmSolver::open_flux_covers_run`]).
+    pub(super) open_counts_from_start: bool,
 }
 
 impl LbmSolver {
@@ -165,6 +167,7 @@ impl LbmSolver {
             dirty_rows: Vec::new(),
             velocities,
             time: 0,
+            open_counts_from_start: true,
         };
         s.rebuild();
         s.initialise(|_, _, _| (1.0, [0.0; 3]));
@@ -364,10 +367,47 @@ impl LbmSolver {
     /// liquid since the boundaries were last built (lattice units, as
     /// [`total_mass`](Self::total_mass)): `(in, out)`. With them the liquid's
     /// mass balance closes: `total_mass − initial + out − in` is the
-    /// conservation error (`tests/lbm_open_mass_balance.rs`). Not kept in
-    /// checkpoints: after a resume they count from the resume.
+    /// conservation error (`tests/lbm_open_mass_balance.rs`). Checkpoints
+    /// keep them ([`open_count_words`](Self::open_count_words)); a state
+    /// restored without them counts from the restore on
+    /// ([`open_flux_covers_run`](Self::open_flux_covers_run) is then false).
     pub fn open_flux(&self) -> (f64, f64) {
         self.bounds.open_flux()
+    }
+
+    /// Whether [`open_flux`](Self::open_flux) counts from step 0: false after
+    /// a [`restore`](Self::restore) until the counts are restored too.
+    pub fn open_flux_covers_run(&self) -> bool {
+        self.open_counts_from_start
+    }
+
+    /// Inflow and outflow cells of the lattice.
+    pub fn open_cells(&self) -> usize {
+        self.bounds.open_cells()
+    }
+
+    /// The inflow and outflow cells' counts as u32 words (for checkpoints).
+    pub fn open_count_words(&self, out: &mut Vec<u32>) {
+        self.bounds.open_count_words(out);
+    }
+
+    /// Whether `words` fit this lattice's counts (see [`restore_open_counts`](Self::restore_open_counts)).
+    ///
+    /// # Errors
+    /// A message naming what does not fit.
+    pub fn check_open_counts(&self, words: &[u32]) -> Result<(), String> {
+        self.bounds.check_open_counts(words)
+    }
+
+    /// Restore the counts [`open_count_words`](Self::open_count_words) gave
+    /// for this lattice, after [`restore`](Self::restore).
+    ///
+    /// # Errors
+    /// A message naming what does not fit; nothing changes then.
+    pub fn restore_open_counts(&mut self, words: &[u32]) -> Result<(), String> {
+        self.bounds.restore_open_counts(words)?;
+        self.open_counts_from_start = true;
+        Ok(())
     }
 
     /// Steps taken since the last [`initialise`](Self::initialise).
