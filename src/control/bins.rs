@@ -2,8 +2,8 @@
 //!
 //! Each update counting-sorts the fluid particles inside the control sets'
 //! reach into rows of cells along x (cells `c_x × c_yz × c_yz`, `c_x` the
-//! fluid spacing) and copies their positions and velocities in that order
-//! ("slots", 64-byte aligned planes interleaved in blocks, [`Planes`]). Every row starts on a
+//! fluid spacing) and copies their positions, velocities and SPH volumes
+//! (as `ρ₀/ρ_e`, [`volume_ratio`]) in that order ("slots", 64-byte aligned planes interleaved in blocks, [`Planes`]). Every row starts on a
 //! multiple of [`ALIGN`] slots; the gap after its last particle is padding
 //! far away. The fluid within `h` of a control particle is then one
 //! contiguous run per row of cells its kernel ball reaches: the row's cells
@@ -18,7 +18,8 @@
 //! particles update the same vectors, never overlapping halves of them.
 //!
 //! * [`gather`] — one control particle's fluid sums (eq. 4 coverage, §3.3
-//!   filtered velocity): `Σ (h² − d²)³` and `Σ (h² − d²)³ v_e` over `d < h`;
+//!   filtered velocity): `Σ r_e (h² − d²)³` and `Σ r_e (h² − d²)³ v_e` over
+//!   `d < h`, `r_e = ρ₀/ρ_e` the particle's volume over the rest volume;
 //! * [`scatter`] — one control particle's share of the element sums of
 //!   [`super::forces::Sums`] added into per-slot planes.
 //!
@@ -172,9 +173,25 @@ impl SumPlanes {
     }
 }
 
-/// Slot planes: x, y, z, vx, vy, vz.
+/// Slot planes: x, y, z, vx, vy, vz, and the volume ratio `V_e / V`
+/// ([`volume_ratio`]).
 pub const X: usize = 0;
 pub const VX: usize = 3;
+pub const VOL: usize = 6;
+/// Planes per slot.
+pub const SLOT_PLANES: usize = 7;
+
+/// A fluid particle's SPH volume `V_e = m/ρ_e` relative to the rest volume
+/// `V = m/ρ₀`: `ρ₀/ρ_e` for its summed density `ρ_e`, 1 when it has none
+/// (`ρ_e` not positive or not finite: added since the last density pass).
+#[inline(always)]
+pub fn volume_ratio(rho: f32, rho0: f32) -> f32 {
+    if rho > 0.0 && rho.is_finite() {
+        rho0 / rho
+    } else {
+        1.0
+    }
+}
 
 /// Fluid particles in padded rows of cells (see the module docs).
 #[derive(Default)]
@@ -189,7 +206,8 @@ pub struct FluidBins {
     start: Vec<u32>,
     cell_of: Vec<u32>,
     rank: Vec<u32>,
-    /// Positions and velocities per slot ([`X`] + axis, [`VX`] + axis).
+    /// Positions, velocities and volume ratios per slot ([`X`] + axis,
+    /// [`VX`] + axis, [`VOL`]).
     pub data: Planes,
     /// Particle index of each slot ([`NONE`] for padding).
     pub idx: Vec<u32>,
@@ -217,11 +235,13 @@ impl FluidBins {
             + self.data.bytes()
     }
 
-    /// Bin the particles at `pos` (velocities `vel`) inside `[lo, hi)` with
+    /// Bin the particles at `pos` (velocities `vel`, summed densities `rho`,
+    /// stored as [`volume_ratio`]`(ρ_e, rho0)`) inside `[lo, hi)` with
     /// cell edges `cell`; the cells grow when the box would hold more than
     /// `4 n + 2¹⁶` of them. Particles outside the box (or not finite) are
     /// left out. Returns false (and bins nothing) for an empty or
     /// non-finite box.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
         lo: [f32; 3],
@@ -229,6 +249,7 @@ impl FluidBins {
         cell: [f32; 3],
         pos: [&[f32]; 3],
         vel: [&[f32]; 3],
+        (rho, rho0): (&[f32], f32),
         par: &Par,
     ) -> bool {
         let n = pos[0].len();
@@ -300,7 +321,7 @@ impl FluidBins {
         starts[cells] = acc as u32;
         self.binned = binned;
         let slots = acc;
-        self.data.resize(6, slots);
+        self.data.resize(SLOT_PLANES, slots);
         self.idx.resize(slots, NONE);
         {
             let (cell_of, rank, starts) = (&self.cell_of, &self.rank, &self.start);
@@ -313,13 +334,21 @@ impl FluidBins {
                         continue;
                     }
                     let k = (starts[l as usize] + rank[i]) as usize;
-                    let src = [pos[0][i], pos[1][i], pos[2][i], vel[0][i], vel[1][i], vel[2][i]];
+                    let src = [
+                        pos[0][i],
+                        pos[1][i],
+                        pos[2][i],
+                        vel[0][i],
+                        vel[1][i],
+                        vel[2][i],
+                        volume_ratio(rho[i], rho0),
+                    ];
                     // SAFETY: (cell, rank) pairs are distinct, so each slot k is
                     // written once; the slot arrays are not read until
                     // `for_each` returns.
                     unsafe {
                         for (p, v) in src.into_iter().enumerate() {
-                            *dst.get().add(block_index(6, p, k)) = v;
+                            *dst.get().add(block_index(SLOT_PLANES, p, k)) = v;
                         }
                         *idx.get().cast::<u32>().add(k) = i as u32;
                     }
@@ -331,8 +360,8 @@ impl FluidBins {
         let data = self.data.all_mut();
         let mut fill = |s: usize, e: usize| {
             for k in s..e {
-                for p in 0..6 {
-                    data[block_index(6, p, k)] = if p < VX { FAR } else { 0.0 };
+                for p in 0..SLOT_PLANES {
+                    data[block_index(SLOT_PLANES, p, k)] = if p < VX { FAR } else { 0.0 };
                 }
             }
         };

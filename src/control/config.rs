@@ -124,7 +124,9 @@ pub struct ControlStats {
     /// Mean coverage `1 − α_i` over the active control particles at the last update.
     pub mean_coverage: f64,
     /// High-pass kinetic energy `½ Σ V_e |v − ṽ_f|²` inside the controlled
-    /// region (elements with χ > 0) at the last update, and its mean over updates.
+    /// region (elements with χ > 0) at the last update, and its mean over
+    /// updates; on particles with the rest volume `V_e = m/ρ₀` (the
+    /// mass-weighted energy over `ρ₀`), unlike the coverage's `m/ρ_e`.
     pub high_pass_energy: f64,
     pub high_pass_energy_mean: f64,
     /// Elements inside the controlled region at the last update.

@@ -17,7 +17,7 @@
 //!    `h` taken as a few contiguous runs of the rows its kernel ball
 //!    reaches, listed as one array of aligned SIMD vectors
 //!    ([`super::bins::FluidBins::vectors`]): first its coverage `α_i` (eq. 4
-//!    with `V_e` the particle volume `m/ρ₀`) and filtered velocity
+//!    with `V_e = m/ρ_e`, see "Volume" below) and filtered velocity
 //!    `ṽ_i = Σ V_e W v_e / Σ V_e W` (§3.3), keeping the vectors with a lane
 //!    within `h`; then — needing only its own `α_i`, `ṽ_i` — its share of
 //!    the element sums of [`super::forces`] (χ, control velocity, filtered
@@ -34,6 +34,24 @@
 //!    ("integrating f(e) gives the new velocity v'(e) that is then used for
 //!    the next SPH step", §3.2). With gravity fading, `−g min(1, χ) span` is
 //!    added inside attraction zones.
+//!
+//! **Volume.** Eq. 4 sums the volumes of "mollified particles": `V_e = m/ρ_e`
+//! with `ρ_e` the particle's summed density of the last step (fluid and
+//! walls, `core::RHO`), the volume of eq. 1, so `Σ V_e W ≈ 1` wherever the
+//! ball is full (Shepard) and `α_i` is the empty share of the ball, however
+//! dense the fluid. The rest volume `m/ρ₀` measured number density instead:
+//! DFSPH clamps negative pressure, and water held up by attraction without
+//! gravity sits below rest density (0.90 ρ₀ in `tests/control_coverage.rs`'s
+//! target, where the centre particle read α = 0.125 with `m/ρ₀` and 0.020
+//! with `m/ρ_e` with its ball inside the water), so no particle got under
+//! the covered threshold of 0.1 and the attraction kept pulling. The bins
+//! carry `ρ₀/ρ_e` per slot ([`super::bins::volume_ratio`]; 1 for a particle
+//! without a density yet); the scatter's weights are the control particles'
+//! and do not change. A lone particle (only its own kernel in `ρ_e`) counts
+//! `1/(V W_SPH(0))` rest volumes, 3.1 for the cubic spline at `h = 2d`, as
+//! SPH interpolation does. The high-pass energy keeps `m/ρ₀`: it is the
+//! kinetic energy `½ Σ m |v − ṽ_f|²` over `ρ₀`, mass-weighted, so it does
+//! not grow when the same particles spread out.
 //!
 //! **Exactness.** Nothing is approximated: the binned search visits exactly
 //! the pairs with `d < h` (current positions) with the weights of eq. 5, so
@@ -66,7 +84,7 @@
 //! costs one pass over the velocities.
 //!
 //! Units are SI: positions in metres, velocities in m/s, `w_a` in m/s²,
-//! `w_v` in 1/s. Memory once warm: the bins (7 floats per binned particle),
+//! `w_v` in 1/s. Memory once warm: the bins (8 floats per binned particle),
 //! [`PLANES`] floats per binned particle and set, and nothing allocated per
 //! step.
 
@@ -417,7 +435,8 @@ impl SphControl {
             let p = sph.particles();
             let vel = [p.plane(core::VX), p.plane(core::VY), p.plane(core::VZ)];
             let cell = [spacing, ROW_CELL * spacing, ROW_CELL * spacing];
-            self.bins.build(lo, hi, cell, p.positions(), vel, par)
+            let rho = (p.plane(core::RHO), sph.config().rest_density);
+            self.bins.build(lo, hi, cell, p.positions(), vel, rho, par)
         };
         let t_bin = clock.elapsed().as_secs_f64();
         // 2–3: per control particle, tile by tile: gather α_i, ṽ_i, then
@@ -482,7 +501,7 @@ impl SphControl {
                                 continue;
                             }
                             let lanes = |k: usize| -> &[f32; combine::LANES] {
-                                let at = block_index(6, k, g);
+                                let at = block_index(bins::SLOT_PLANES, k, g);
                                 data[at..at + combine::LANES].try_into().unwrap()
                             };
                             let v_e = [lanes(bins::VX), lanes(bins::VX + 1), lanes(bins::VX + 2)];

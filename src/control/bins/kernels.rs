@@ -4,12 +4,14 @@
 //! each over one run at a time or over a listed set of aligned vectors,
 //! with [`inv_sqrt`] for the attraction direction.
 
-use super::{block_index, FluidBins, RunVisitor, SumPlanes, ALIGN};
+use super::{block_index, FluidBins, RunVisitor, SumPlanes, ALIGN, SLOT_PLANES, VOL};
 use crate::control::raster::{each3, each4};
 use pulp::Simd;
 
 /// A control particle's gather state: its position and `h²` splatted, and
-/// the lane sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`, `t = max(h² − d², 0)`.
+/// the lane sums `[Σ r t³, Σ r t³ v_x, Σ r t³ v_y, Σ r t³ v_z]`,
+/// `t = max(h² − d², 0)`, `r = ρ₀/ρ_e` the fluid particle's volume over the
+/// rest volume (eq. 4's `V_e`).
 pub struct Gathering<S: Simd> {
     p: [S::f32s; 3],
     h2: S::f32s,
@@ -49,7 +51,7 @@ impl<S: Simd> Gathering<S> {
     fn vector(&mut self, simd: S, all: &[f32], k: usize) -> S::f32s {
         let lanes = S::F32_LANES;
         let load = |p: usize| {
-            let i = block_index(6, p, k);
+            let i = block_index(SLOT_PLANES, p, k);
             S::as_simd_f32s(&all[i..i + lanes]).0[0]
         };
         let dx = simd.sub_f32s(load(0), self.p[0]);
@@ -57,7 +59,7 @@ impl<S: Simd> Gathering<S> {
         let dz = simd.sub_f32s(load(2), self.p[2]);
         let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
         let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
-        let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+        let w = simd.mul_f32s(simd.mul_f32s(simd.mul_f32s(t, t), t), load(VOL));
         self.acc[0] = simd.add_f32s(self.acc[0], w);
         self.acc[1] = simd.mul_add_f32s(w, load(3), self.acc[1]);
         self.acc[2] = simd.mul_add_f32s(w, load(4), self.acc[2]);
@@ -72,8 +74,8 @@ impl<S: Simd> Gathering<S> {
     }
 }
 
-/// One control particle's fluid sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]`
-/// with `t = max(h² − d², 0)`, over the fluid within `reach ≥ h`.
+/// One control particle's fluid sums `[Σ r t³, Σ r t³ v_x, Σ r t³ v_y, Σ r t³ v_z]`
+/// with `t = max(h² − d², 0)` and `r = ρ₀/ρ_e`, over the fluid within `reach ≥ h`.
 #[inline(always)]
 pub fn gather<S: Simd>(simd: S, bins: &FluidBins, p: [f32; 3], h2: f32, reach: f32) -> [f32; 4] {
     /// The gather per run (a struct, not a closure: see [`RunVisitor`]).
@@ -159,7 +161,7 @@ impl<S: Simd> Emitting<S> {
     unsafe fn vector(&self, simd: S, all: &[f32], off: usize, acc: &SumPlanes) {
         let lanes = S::F32_LANES;
         let load = |p: usize| {
-            let i = block_index(6, p, off);
+            let i = block_index(SLOT_PLANES, p, off);
             S::as_simd_f32s(&all[i..i + lanes]).0[0]
         };
         let rx = simd.sub_f32s(self.p[0], load(0));
@@ -276,11 +278,12 @@ impl<S: Simd, const G: usize> GroupGathering<S, G> {
         for j in 0..offsets.len() {
             let k = offsets[j];
             let load = |p: usize| {
-                let i = block_index(6, p, k as usize);
+                let i = block_index(SLOT_PLANES, p, k as usize);
                 S::as_simd_f32s(&all[i..i + lanes]).0[0]
             };
             let x = [load(0), load(1), load(2)];
             let v = [load(3), load(4), load(5)];
+            let vol = load(VOL);
             let mut any = self.zero;
             for g in 0..G {
                 let dx = simd.sub_f32s(x[0], self.p[g][0]);
@@ -289,10 +292,12 @@ impl<S: Simd, const G: usize> GroupGathering<S, G> {
                 let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
                 let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
                 let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
+                // the gather weighs by the volume ratio, the scatter (below) by t³ alone
+                let wv = simd.mul_f32s(w, vol);
                 let acc = &mut self.acc[g];
-                acc[0] = simd.add_f32s(acc[0], w);
+                acc[0] = simd.add_f32s(acc[0], wv);
                 for a in 0..3 {
-                    acc[1 + a] = simd.mul_add_f32s(w, v[a], acc[1 + a]);
+                    acc[1 + a] = simd.mul_add_f32s(wv, v[a], acc[1 + a]);
                 }
                 // written always, kept when a lane is live (kept ≤ j: in place)
                 t3[kept * G + g] = w;
@@ -307,7 +312,7 @@ impl<S: Simd, const G: usize> GroupGathering<S, G> {
         kept
     }
 
-    /// Each particle's sums `[Σ t³, Σ t³ v_x, Σ t³ v_y, Σ t³ v_z]` so far.
+    /// Each particle's sums `[Σ r t³, Σ r t³ v_x, Σ r t³ v_y, Σ r t³ v_z]` so far.
     #[inline(always)]
     pub fn sums(&self, simd: S) -> [[f32; 4]; G] {
         let mut out = [[0.0; 4]; G];
@@ -419,7 +424,7 @@ impl<S: Simd, const G: usize> GroupEmitting<S, G> {
                 let j = j as usize;
                 let off = offsets[j] as usize;
                 let load = |p: usize| {
-                    let i = block_index(6, p, off);
+                    let i = block_index(SLOT_PLANES, p, off);
                     S::as_simd_f32s(&all[i..i + lanes]).0[0]
                 };
                 let plane = planes(off);

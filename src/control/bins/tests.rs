@@ -44,13 +44,14 @@ fn inv_sqrt_agrees_on_scalar_and_simd_lanes() {
     }
 }
 
-/// One control particle `e` and fluid particle `i`, in f64: the gather's
-/// sums into `want`, the particle's share of the element sums into `acc`.
+/// One control particle `e` and fluid particle `i` (volume ratio `vol[i]`),
+/// in f64: the gather's sums into `want`, the particle's share of the
+/// element sums into `acc`.
 #[allow(clippy::type_complexity)]
 fn brute_force_pair(
     e: &Emitter,
     h2: f32,
-    (pos, vel): (&[Vec<f32>; 3], &[Vec<f32>; 3]),
+    (pos, vel, vol): (&[Vec<f32>; 3], &[Vec<f32>; 3], &[f32]),
     i: usize,
     want: &mut [f64; 4],
     acc: &mut [f64; PLANES],
@@ -62,9 +63,11 @@ fn brute_force_pair(
         return;
     }
     let w = ((h2 - d2) as f64).powi(3);
-    want[0] += w;
+    // the gather weighs by the fluid particle's volume, the scatter does not
+    let wv = w * vol[i] as f64;
+    want[0] += wv;
     for a in 0..3 {
-        want[1 + a] += w * vel[a][i] as f64;
+        want[1 + a] += wv * vel[a][i] as f64;
     }
     let w = w * e.weight as f64;
     acc[0] += w;
@@ -81,16 +84,23 @@ fn brute_force_pair(
 /// those outside are left out.
 const BOX: ([f32; 3], [f32; 3]) = ([0.1, 0.0, 0.05], [0.9, 1.0, 1.0]);
 
-/// 3000 random fluid particles in the unit cube, binned within [`BOX`].
+/// 3000 random fluid particles in the unit cube, binned within [`BOX`],
+/// with densities from 0.3 to 1.5 ρ₀ (one in 50 without one: 0); returns
+/// their volume ratios `ρ₀/ρ_e` (1 for those) too.
 #[allow(clippy::type_complexity)]
-fn random_bins(r: &mut Rng) -> ([Vec<f32>; 3], [Vec<f32>; 3], FluidBins) {
+fn random_bins(r: &mut Rng) -> ([Vec<f32>; 3], [Vec<f32>; 3], Vec<f32>, FluidBins) {
     let n = 3000;
+    let rho0 = 1000.0;
     let pos: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f()).collect());
     let vel: [Vec<f32>; 3] = std::array::from_fn(|_| (0..n).map(|_| r.f() - 0.5).collect());
+    let rho: Vec<f32> = (0..n)
+        .map(|i| if i % 50 == 7 { 0.0 } else { rho0 * (0.3 + 1.2 * r.f()) })
+        .collect();
+    let vol: Vec<f32> = rho.iter().map(|&d| if d > 0.0 { rho0 / d } else { 1.0 }).collect();
     let mut bins = FluidBins::default();
     let (pv, vv) = ([&pos[0][..], &pos[1], &pos[2]], [&vel[0][..], &vel[1], &vel[2]]);
-    assert!(bins.build(BOX.0, BOX.1, [0.05, 0.08, 0.08], pv, vv, &Par::Seq));
-    (pos, vel, bins)
+    assert!(bins.build(BOX.0, BOX.1, [0.05, 0.08, 0.08], pv, vv, (&rho, rho0), &Par::Seq));
+    (pos, vel, vol, bins)
 }
 
 /// Groups of 1–4 nearby control particles through
@@ -100,7 +110,7 @@ fn random_bins(r: &mut Rng) -> ([Vec<f32>; 3], [Vec<f32>; 3], FluidBins) {
 #[test]
 fn groups_visit_exactly_the_pairs_within_h() {
     let mut r = Rng(17);
-    let (pos, vel, bins) = random_bins(&mut r);
+    let (pos, vel, vol, bins) = random_bins(&mut r);
     let inside = |i: usize| (0..3).all(|a| pos[a][i] >= BOX.0[a] && pos[a][i] < BOX.1[a]);
     let slots = bins.slots();
 
@@ -140,11 +150,13 @@ fn groups_visit_exactly_the_pairs_within_h() {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn case<const G: usize>(
         r: &mut Rng,
         bins: &FluidBins,
         pos: &[Vec<f32>; 3],
         vel: &[Vec<f32>; 3],
+        vol: &[f32],
         inside: &dyn Fn(usize) -> bool,
         slots: usize,
         case: usize,
@@ -165,7 +177,7 @@ fn groups_visit_exactly_the_pairs_within_h() {
         let mut want_acc = vec![[0.0f64; PLANES]; n];
         for (g, e) in e.iter().enumerate() {
             for i in (0..n).filter(|&i| inside(i)) {
-                brute_force_pair(e, h2, (pos, vel), i, &mut want[g], &mut want_acc[i]);
+                brute_force_pair(e, h2, (pos, vel, vol), i, &mut want[g], &mut want_acc[i]);
             }
         }
         let scale = h2.powi(3) as f64;
@@ -205,10 +217,10 @@ fn groups_visit_exactly_the_pairs_within_h() {
         }
     }
     for k in 0..15 {
-        case::<1>(&mut r, &bins, &pos, &vel, &inside, slots, k);
-        case::<2>(&mut r, &bins, &pos, &vel, &inside, slots, k);
-        case::<3>(&mut r, &bins, &pos, &vel, &inside, slots, k);
-        case::<4>(&mut r, &bins, &pos, &vel, &inside, slots, k);
+        case::<1>(&mut r, &bins, &pos, &vel, &vol, &inside, slots, k);
+        case::<2>(&mut r, &bins, &pos, &vel, &vol, &inside, slots, k);
+        case::<3>(&mut r, &bins, &pos, &vel, &vol, &inside, slots, k);
+        case::<4>(&mut r, &bins, &pos, &vel, &vol, &inside, slots, k);
     }
 }
 
@@ -217,7 +229,7 @@ fn groups_visit_exactly_the_pairs_within_h() {
 #[test]
 fn runs_visit_exactly_the_pairs_within_h() {
     let mut r = Rng(11);
-    let (pos, vel, bins) = random_bins(&mut r);
+    let (pos, vel, vol, bins) = random_bins(&mut r);
     let n = pos[0].len();
     let inside = |i: usize| (0..3).all(|a| pos[a][i] >= BOX.0[a] && pos[a][i] < BOX.1[a]);
     assert_eq!(bins.binned(), (0..n).filter(|&i| inside(i)).count());
@@ -237,7 +249,7 @@ fn runs_visit_exactly_the_pairs_within_h() {
         };
         let mut want_acc = vec![[0.0f64; PLANES]; n];
         for i in (0..n).filter(|&i| inside(i)) {
-            brute_force_pair(&e, h2, (&pos, &vel), i, &mut want, &mut want_acc[i]);
+            brute_force_pair(&e, h2, (&pos, &vel, &vol), i, &mut want, &mut want_acc[i]);
         }
         let scale = h2.powi(3) as f64;
         let check = |got: &[f32; 4], what: &str| {

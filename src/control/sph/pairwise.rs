@@ -3,6 +3,7 @@
 //! grid, per fluid particle through a cell grid over the control particles.
 
 use super::{take_gathered, Finish, SphControl, HELD};
+use crate::control::bins::volume_ratio;
 use crate::control::forces::Sums;
 use crate::par::Par;
 use crate::sph::{core, Grid, Kernel, PressureSolver, SphSolver};
@@ -40,6 +41,7 @@ impl SphControl {
             let p = sph.particles();
             let [px, py, pz] = p.positions();
             let (vx, vy, vz) = (p.plane(core::VX), p.plane(core::VY), p.plane(core::VZ));
+            let (rho, rho0) = (p.plane(core::RHO), sph.config().rest_density);
             let grid = sph.grid();
             self.gathered.clear();
             self.gathered.resize(set.len(), [0.0; 4]);
@@ -52,7 +54,8 @@ impl SphControl {
                     grid.for_each_within(c, k.radius() + spacing, |e, _| {
                         let e = e as usize;
                         let d2 = (px[e] - c[0]).powi(2) + (py[e] - c[1]).powi(2) + (pz[e] - c[2]).powi(2);
-                        let w = volume * k.w(d2);
+                        // eq. 4's V_e = m/ρ_e
+                        let w = volume * volume_ratio(rho[e], rho0) * k.w(d2);
                         if w > 0.0 {
                             acc[0] += w;
                             acc[1] += w * vx[e];

@@ -37,7 +37,8 @@ pub(super) struct GroupTileOp<'a, const G: usize> {
     pub(super) acc: SumPlanes,
     /// `[Σ V_e W, Σ V_e W v_e]` per control particle.
     pub(super) gathered: SyncPtr,
-    /// `V_e` times the kernel normalisation.
+    /// The rest volume `V = m/ρ₀` times the kernel normalisation (the
+    /// bins carry each particle's `V_e / V`).
     pub(super) scale: f32,
     pub(super) h2: f32,
     pub(super) reach: f32,
