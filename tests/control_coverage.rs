@@ -3,19 +3,22 @@
 //! min(1, Σ V_e W(x_i − x_e) φ_e)), under attraction and repulsion (the
 //! control issue: "attraction fills an empty spherical target with fluid
 //! (coverage rises above a stated level); w_a < 0 empties a region"), on the
-//! lattice and on particles.
+//! lattice and on particles. On particles `V_e = m/ρ_e` with the particle's
+//! summed density (`control/sph.rs`, "Volume").
 //!
 //! | case | covered share at the first update → end | bound |
 //! |---|---|---|
 //! | LBM, attraction w_a = 3e-2 into an empty sphere (r = 5, h = 5) touching the surface, 3000 steps | 0 → 0.815 (0.605 at step 2000) | > 0.5 |
 //! | LBM, repulsion w_a = −3e-3 of a submerged sphere (r = 5, top one cell under the surface), 1500 steps | 1.0 → 0 (0 from step 1200 to 3000) | start ≥ 0.9, end < 0.1 |
-//! | SPH, repulsion w_a = −300 m/s² of a submerged sphere (r = 8 cm, top at the surface), 200 steps | 0.970 → 0 (0 from step 80 to 600; 148 → 47 particles inside) | start ≥ 0.9, < 0.1 at every update from step 100 |
-//! | SPH, attraction w_a = 3000 m/s² into an empty sphere touching the surface from above (r = 8 cm, h = 10 cm), 600 steps | 0 → 0.031 (mean coverage 0.81; 0 → 120 particles inside) | > 0.5: **fails, ignored** |
+//! | SPH, repulsion w_a = −300 m/s² of a submerged sphere (r = 8 cm, top at the surface), 200 steps | 0.970 → 0 (0 from step 100 to 600; 148 → 29 particles inside) | start ≥ 0.9, < 0.1 at every update from step 100 |
+//! | SPH, attraction w_a = 3000 m/s² into an empty sphere touching the surface from above (r = 8 cm, h = 10 cm), 600 steps | 0 → 0.438 (0.406–0.531 from step 220; 0 → 114 particles inside) | > 0.3 at every update from step 300; each α_i within 0.06 of its ball's empty share |
 //!
 //! Measured with `cargo test --release --test control_coverage -- --nocapture --include-ignored`.
 
 use detailflow::control::functions::MovingSphere;
-use detailflow::control::{ControlConfig, ControlSet, ControlStats, LbmControl, Motion, SetParams, SphControl};
+use detailflow::control::{
+    ControlConfig, ControlKernel, ControlSet, ControlStats, LbmControl, Motion, SetParams, SphControl,
+};
 use detailflow::lbm::{Collision, Face, FreeSurfaceConfig, LbmConfig, LbmSolver, Phase};
 use detailflow::par::Par;
 use detailflow::sph::{box_lattice, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
@@ -95,9 +98,16 @@ fn lbm_sphere(
 /// faded inside attraction zones) and a sphere of control particles every
 /// 4 cm (h = 10 cm) at `c` with radius `r` and attraction `w_a`; returns the
 /// statistics after the first update and at the end, the covered share
-/// every 20 steps, and the fluid particles inside the sphere at the start and
-/// at the end.
-fn sph_sphere(c: [f32; 3], r: f32, w_a: f32, steps: usize) -> (ControlStats, ControlStats, Vec<f64>, [usize; 2]) {
+/// every 20 steps, the fluid particles inside the sphere at the start and
+/// at the end, and per control particle its α_i and the empty share of its
+/// ball at the end ([`empty_share`]).
+#[allow(clippy::type_complexity)]
+fn sph_sphere(
+    c: [f32; 3],
+    r: f32,
+    w_a: f32,
+    steps: usize,
+) -> (ControlStats, ControlStats, Vec<f64>, [usize; 2], Vec<(f32, f32)>) {
     let d = 0.025;
     let par = Par::threads(2).unwrap();
     let mut walls = Boundary::new();
@@ -146,7 +156,51 @@ fn sph_sphere(c: [f32; 3], r: f32, w_a: f32, steps: usize) -> (ControlStats, Con
             trace.push(ctl.stats.covered_share);
         }
     }
-    (first, ctl.stats, trace, [start, inside(&sph)])
+    let set = &ctl.sets()[0];
+    let p = sph.particles();
+    let fluid: Vec<[f32; 3]> = (0..p.len()).map(|i| p.position(i)).collect();
+    let alphas = (0..set.len())
+        .map(|i| {
+            (
+                set.alpha[i],
+                empty_share([set.x[i], set.y[i], set.z[i]], set.kernel(), &fluid, d),
+            )
+        })
+        .collect();
+    (first, ctl.stats, trace, [start, inside(&sph)], alphas)
+}
+
+/// The share of the kernel weight of the ball of `k` at `x` (eq. 5, midpoint
+/// sums on a lattice of spacing d/3) where no fluid particle lies within
+/// 0.87 d (the farthest a point of a full lattice of spacing d is from its
+/// nearest particle): what α_i should read.
+fn empty_share(x: [f32; 3], k: &ControlKernel, fluid: &[[f32; 3]], d: f32) -> f32 {
+    let h = k.radius();
+    let dist2 = |a: [f32; 3], b: [f32; 3]| (0..3).map(|t| (a[t] - b[t]).powi(2)).sum::<f32>();
+    let near: Vec<[f32; 3]> = fluid
+        .iter()
+        .copied()
+        .filter(|&q| dist2(q, x) < (h + d).powi(2))
+        .collect();
+    let step = d / 3.0;
+    let n = (h / step).ceil() as i32;
+    let (mut all, mut empty) = (0.0f64, 0.0f64);
+    for a in -n..=n {
+        for b in -n..=n {
+            for c in -n..=n {
+                let q = [a, b, c].map(|o| o as f32 + 0.5);
+                let q = [x[0] + q[0] * step, x[1] + q[1] * step, x[2] + q[2] * step];
+                let w = k.w(dist2(q, x)) as f64;
+                if w > 0.0 {
+                    all += w;
+                    if !near.iter().any(|&e| dist2(e, q) < (0.87 * d).powi(2)) {
+                        empty += w;
+                    }
+                }
+            }
+        }
+    }
+    (empty / all) as f32
 }
 
 /// LBM: attraction (w_a = 3e-2 cells/step², ten times `control_lbm.rs`'s
@@ -201,14 +255,15 @@ fn lbm_repulsion_lowers_the_covered_share_of_a_full_sphere() {
 /// SPH: repulsion (w_a = −300 m/s²) of a sphere of radius 8 cm whose top
 /// touches the surface (centre 12 cm, water 20 cm deep): the covered share
 /// falls from ≥ 0.9 (measured 0.970, 32 of 33 particles) to below 0.1 by
-/// step 100 and stays there at every update to step 200 (measured 0 from
-/// step 80 on, up to step 600, while water sloshes back around the sphere:
-/// mean coverage 0.957 → 0.26 at step 100, 0.36–0.51 later; 148 particles
-/// inside at the start, 47 at step 200). Fails if the
-/// repulsion does not push the particles out or the share is not updated.
+/// step 100 and stays there at every update to step 200 (measured 0.121 at
+/// step 80 and 0 from step 100 on, up to step 600, while water sloshes back
+/// around the sphere: mean coverage 0.969 at the first update, 0.424 at step
+/// 200, 0.348 at step 600; 148 particles inside at the start, 29 at step 200,
+/// 10 at step 600). Fails if the repulsion does not push the particles out
+/// or the share is not updated.
 #[test]
 fn sph_repulsion_lowers_the_covered_share_of_a_full_sphere() {
-    let (first, last, trace, inside) = sph_sphere([0.2, 0.12, 0.2], 0.08, -300.0, 200);
+    let (first, last, trace, inside, _) = sph_sphere([0.2, 0.12, 0.2], 0.08, -300.0, 200);
     eprintln!(
         "SPH repulsion: covered share {:.3} -> {:.3} (every 20 steps {trace:.3?}), mean coverage {:.3} -> {:.3}, particles inside {inside:?}",
         first.covered_share, last.covered_share, first.mean_coverage, last.mean_coverage
@@ -223,31 +278,49 @@ fn sph_repulsion_lowers_the_covered_share_of_a_full_sphere() {
 
 /// SPH: attraction (w_a = 3000 m/s², ten times `control_sph.rs`'s target
 /// test, gravity faded) into an empty sphere of radius 8 cm whose lowest
-/// point touches the surface (centre 28 cm): the covered share should rise
-/// above 0.5 as on the lattice. It does not: 0 → 0.031 (one particle of 33)
-/// after 600 steps, although the sphere fills (120 particles inside against
-/// 137 at rest spacing, 258 of 268 within h of the centre) and the mean
-/// coverage rises 0.042 → 0.81. The inner particles' α settle at 0.09–0.18,
-/// around the threshold of 0.1, while the particles of the full sphere of
-/// the repulsion test start at a mean α of 0.043 (covered share 0.970): even
-/// water at rest leaves little room under the threshold, and a target held
-/// up by attraction at the surface is not packed as densely (not measured
-/// further). Other targets gave the same: r = 10 cm (sampled every 4 or
-/// 2.5 cm), r = 12 cm sampled every 3 cm, h = 6 or 7 cm, w_a = 300 to
-/// 10 000 m/s², 600–1000 steps: covered share ≤ 0.031 with mean coverage
-/// 0.37–0.81.
+/// point touches the surface (centre 28 cm; 32 control particles): the
+/// covered share rises from 0 to above 0.3 by step 300 and stays there to
+/// step 600 (measured 0.344 at step 200, 0.406–0.531 from step 220 on, 0.438
+/// = 14 of 32 at step 600; mean coverage 0.047 → 0.874; 0 → 114 particles
+/// inside against 137 at rest spacing). Every control particle's α_i is
+/// within 0.06 of the empty share of its ball ([`empty_share`]; measured
+/// worst 0.039, at the lowest particle next to the pool, 0.021 for the
+/// others; the run with `V_e = m/ρ₀` read 0.125 at the centre after 600
+/// steps, where the empty share was 0.000).
+///
+/// The bound is below the lattice test's 0.5 because h = 10 cm > r: the 13
+/// particles 6.9 and 8 cm from the centre have balls reaching 17–18 cm from
+/// it, and at step 600 11–25 % of their kernel weight lies where no fluid
+/// particle is within 0.87 d (α 0.12–0.28; only the lowest, at the pool, is
+/// covered), so at most 20 of 32 (0.625) can be covered unless the water
+/// piles up far past the target; of the 19 inner ones, 6 on the upper side
+/// read α 0.10–0.16.
+///
+/// With `V_e = m/ρ₀` instead the share stayed at 0.031 (one particle;
+/// mean coverage 0.81, 120 particles inside): the water held up by the
+/// attraction sits at 0.90 ρ₀ inside the sphere (DFSPH clamps negative
+/// pressure), so even the centre particle, whose ball is inside the water,
+/// read α = 0.125; the same state gives α = 0.020 there with `m/ρ_e` and a
+/// share of 0.531. Fails if α does not measure the empty share of the ball
+/// (`V_e` back to `m/ρ₀`: share 0.031, α 0.125 at the full centre), the
+/// attraction does not fill the sphere, or the share is not updated.
 #[test]
-#[ignore = "fails on main: SPH attraction fills the sphere (mean coverage 0.81) but covered_share stays at 0.031 (α of inner particles 0.09–0.18 against the 0.1 threshold)"]
 fn sph_attraction_raises_the_covered_share_of_an_empty_sphere() {
-    let (first, last, trace, inside) = sph_sphere([0.2, 0.28, 0.2], 0.08, 3000.0, 600);
+    let (first, last, trace, inside, alphas) = sph_sphere([0.2, 0.28, 0.2], 0.08, 3000.0, 600);
+    let worst = alphas.iter().map(|&(a, e)| (a - e).abs()).fold(0.0f32, f32::max);
     eprintln!(
-        "SPH attraction: covered share {:.3} -> {:.3} (every 20 steps {trace:.3?}), mean coverage {:.3} -> {:.3}, particles inside {inside:?}",
+        "SPH attraction: covered share {:.3} -> {:.3} (every 20 steps {trace:.3?}), mean coverage {:.3} -> {:.3}, particles inside {inside:?}; (alpha, empty share) {alphas:.3?}, worst difference {worst:.3}",
         first.covered_share, last.covered_share, first.mean_coverage, last.mean_coverage
     );
+    assert!(worst < 0.06, "alpha against the empty share of the ball: {alphas:?}");
     assert_eq!(inside[0], 0, "the sphere starts empty");
     assert_eq!(first.covered_share, 0.0, "the empty sphere starts uncovered");
+    // trace[k] is the share after step 20 k
+    for (k, &share) in trace.iter().enumerate().skip(15) {
+        assert!(share > 0.3, "covered share after step {}: {share}", 20 * k);
+    }
     assert!(
-        last.covered_share > 0.5,
+        last.covered_share > 0.3,
         "covered share after 600 steps: {}",
         last.covered_share
     );
