@@ -84,12 +84,13 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         ));
         let step_ms = 1e3 * secs / steps as f64;
         let error = match spacing {
-            1 => [0.0; 2],
+            1 => NodeError::default(),
             _ => node_error(&scene, &mut world)?,
         };
         log(&format!(
-            "  {t} thread(s), node spacing {spacing}: force error {:.2e} max, {:.2e} rms of the largest control force",
-            error[0], error[1]
+            "  {t} thread(s), node spacing {spacing}: force error {:.2e} max, {:.2e} rms of the largest control force; \
+             {:.2e} max over the cells both rasters push, {} cell(s) pushed by one raster only",
+            error.max, error.rms, error.max_both, error.one_sided
         ));
         log(&format!(
             "  {t} thread(s): control {:.2} % of the step time ({per_update:.2} ms per update, {:.2} ms per step); \
@@ -106,8 +107,10 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
                 .with("case", "control_lbm")
                 .with("threads", t)
                 .with("node_spacing", spacing)
-                .with("force_error_max", error[0])
-                .with("force_error_rms", error[1])
+                .with("force_error_max", error.max)
+                .with("force_error_rms", error.rms)
+                .with("force_error_max_both_pushed", error.max_both)
+                .with("force_one_sided_cells", error.one_sided)
                 .with("control_share", share)
                 .with("control_ms_per_update", per_update)
                 .with("step_ms", step_ms)
@@ -136,7 +139,7 @@ pub fn lbm(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
 /// one update each from the same state: the largest and the root-mean-square
 /// difference over the controlled cells, as fractions of the largest control
 /// force (force minus gravity) of the cell raster.
-fn node_error(scene: &TJunction, world: &mut World) -> anyhow::Result<[f64; 2]> {
+fn node_error(scene: &TJunction, world: &mut World) -> anyhow::Result<NodeError> {
     let exact = TJunction {
         node_spacing: 1,
         ..*scene
@@ -159,6 +162,7 @@ fn node_error(scene: &TJunction, world: &mut World) -> anyhow::Result<[f64; 2]> 
     cells.update(&mut world.lbm, &par);
     let want = copy(&mut world.lbm);
     let (mut peak, mut worst, mut sq, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    let (mut worst_both, mut one_sided) = (0.0f64, 0usize);
     for i in 0..want[0].len() {
         let c: [f64; 3] = [0, 1, 2].map(|a| (want[a][i] - g[a]) as f64);
         let d: [f64; 3] = [0, 1, 2].map(|a| (approx[a][i] - want[a][i]) as f64);
@@ -171,12 +175,36 @@ fn node_error(scene: &TJunction, world: &mut World) -> anyhow::Result<[f64; 2]> 
             worst = worst.max(dm);
             sq += dm * dm;
             n += 1;
+            // one raster pushes the cell and the other leaves it at gravity: the kernel's edge,
+            // or eq. 9's "no push past the control velocity" decided the other way
+            let pushed = (0..3).any(|a| approx[a][i] != g[a]);
+            if (cm > 0.0) != pushed {
+                one_sided += 1;
+            } else {
+                worst_both = worst_both.max(dm);
+            }
         }
     }
     if peak == 0.0 {
         anyhow::bail!("no control force to compare the nodes against");
     }
-    Ok([worst / peak, (sq / n.max(1) as f64).sqrt() / peak])
+    Ok(NodeError {
+        max: worst / peak,
+        rms: (sq / n.max(1) as f64).sqrt() / peak,
+        max_both: worst_both / peak,
+        one_sided,
+    })
+}
+
+/// The raster on nodes against the cell raster, one update from the same state, relative to the
+/// largest control force: the worst cell, the root mean square, the worst cell that both rasters
+/// push, and the cells only one of them pushes.
+#[derive(Clone, Copy, Debug, Default)]
+struct NodeError {
+    max: f64,
+    rms: f64,
+    max_both: f64,
+    one_sided: usize,
 }
 
 /// `control_raster`: particles × radius, early reject on and off.
