@@ -24,6 +24,22 @@ use detailflow::par::Par;
 use detailflow::sph::{box_lattice, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
 use detailflow::world::World;
 
+/// A still sphere of control particles at `c` (radius `r`, sampled every
+/// `spacing`) that attracts (`w_a > 0`) or repels, without velocity force.
+fn target(c: [f32; 3], r: f32, spacing: f32, w_a: f32) -> ControlSet {
+    let sphere = MovingSphere::new(c, r, [0.0; 3], spacing).unwrap();
+    ControlSet::new(
+        "target",
+        Motion::Function(Box::new(sphere)),
+        SetParams {
+            w_a,
+            w_v: 0.0,
+            ..SetParams::default()
+        },
+    )
+    .unwrap()
+}
+
 /// A sphere of control particles every 2 cells (h = 5 cells) at `c` with
 /// radius `r` and attraction `w_a`, in a closed 24 × 32 × 24 free-surface
 /// tank without gravity, liquid below `level`. Checks that every cell inside
@@ -64,17 +80,7 @@ fn lbm_sphere(
             }
         }
     }
-    let sphere = MovingSphere::new(c, r, [0.0; 3], 2.0).unwrap();
-    let set = ControlSet::new(
-        "target",
-        Motion::Function(Box::new(sphere)),
-        SetParams {
-            w_a,
-            w_v: 0.0,
-            ..SetParams::default()
-        },
-    )
-    .unwrap();
+    let set = target(c, r, 2.0, w_a);
     let ctl = LbmControl::new(vec![set], ControlConfig::lbm(), &lbm).unwrap();
     let mut world = World::new(lbm, Par::threads(2).unwrap()).with_control(ctl);
     let stats = |w: &World| w.control.as_ref().unwrap().stats;
@@ -117,17 +123,7 @@ fn sph_sphere(
     let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
     sph.add_fluid(&box_lattice([0.0; 3], [0.4, 0.2, 0.4], d), |_| [0.0; 3])
         .unwrap();
-    let sphere = MovingSphere::new(c, r, [0.0; 3], 0.04).unwrap();
-    let set = ControlSet::new(
-        "target",
-        Motion::Function(Box::new(sphere)),
-        SetParams {
-            w_a,
-            w_v: 0.0,
-            ..SetParams::default()
-        },
-    )
-    .unwrap();
+    let set = target(c, r, 0.04, w_a);
     let mut ctl = SphControl::new(
         vec![set],
         ControlConfig {
