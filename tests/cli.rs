@@ -194,6 +194,8 @@ fn sph_bench_json_follows_the_contract() {
                 "\"forces_share\":",
                 "\"cfl_wall_per_simulated_s\":",
                 "\"cfl_steps\":",
+                "\"strict_particle_steps_per_s\":",
+                "\"strict_density_error_actual_max\":",
             ][..],
         ),
     ] {

@@ -10,7 +10,10 @@
 //!   compression the solver reached, its convergence criterion), `density_error_actual_max` and
 //!   `density_error_actual_mean` (mean compression of the summed densities at the start of each step), stage
 //!   shares `neighbours_share`, `density_share`, `pressure_share`, `forces_share`, `integrate_share`,
-//!   `check_share`, and `iterations_per_step`, `divergence_iterations_per_step`. The same scene then runs
+//!   `check_share`, and `iterations_per_step`, `divergence_iterations_per_step`. The same 300 steps again at the
+//!   solver tolerance [`STRICT_TOLERANCE`] (0.035 %), which keeps the *summed* densities within 0.05 %:
+//!   `strict_max_density_error`, `strict_particle_steps_per_s`, `strict_density_error_actual_max`,
+//!   `strict_iterations_per_step`. The same scene then runs
 //!   with the CFL step (cfl 0.4, dt ≤ 5 ms) over 0.6 s (0.12 s quick): `cfl_wall_per_simulated_s` (wall
 //!   seconds per simulated second), `cfl_simulated_s`, `cfl_steps`, `cfl_density_error_actual_max`.
 
@@ -164,6 +167,48 @@ fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, f64, u6
     Ok((t0.elapsed().as_secs_f64(), sph.time(), steps, worst))
 }
 
+/// Solver tolerance of the bench's second fixed-step run: the largest of 5, 4, 3.5, 3 and 2.5 · 10⁻⁴ whose
+/// summed densities stay within 0.05 % mean compression on this dam break (actual max 0.0604, 0.0506, 0.0457,
+/// 0.0410, 0.0293 %; the solver's prediction stops at the tolerance, the summed densities of the next step read
+/// about 0.01 points more).
+pub const STRICT_TOLERANCE: f64 = 3.5e-4;
+
+/// What a fixed-step run of the dam break measured.
+struct FixedRun {
+    secs: f64,
+    worst_pred: f64,
+    worst_act: f64,
+    sum_act: f64,
+    iters: u64,
+    div_iters: u64,
+}
+
+/// `steps` steps of `sph`, timed.
+fn fixed_run(sph: &mut SphSolver<CubicSpline, Dfsph>, steps: usize, par: &Par) -> anyhow::Result<FixedRun> {
+    let mut r = FixedRun {
+        secs: 0.0,
+        worst_pred: 0.0,
+        worst_act: 0.0,
+        sum_act: 0.0,
+        iters: 0,
+        div_iters: 0,
+    };
+    let t0 = Instant::now();
+    par.install(|| -> anyhow::Result<()> {
+        for _ in 0..steps {
+            let s = sph.step(par)?;
+            r.worst_pred = r.worst_pred.max(s.solve.density_error);
+            r.worst_act = r.worst_act.max(s.density_error);
+            r.sum_act += s.density_error;
+            r.iters += s.solve.iterations as u64;
+            r.div_iters += s.solve.divergence_iterations as u64;
+        }
+        Ok(())
+    })?;
+    r.secs = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
 /// `sph_dfsph_dam_break` for each thread count.
 ///
 /// # Errors
@@ -182,21 +227,21 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
                 steps as f64 * 2e-3
             ));
         }
-        let (mut worst_pred, mut worst_act, mut sum_act) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut iters, mut div_iters) = (0u64, 0u64);
-        let t0 = Instant::now();
-        par.install(|| -> anyhow::Result<()> {
-            for _ in 0..steps {
-                let r = sph.step(&par)?;
-                worst_pred = worst_pred.max(r.solve.density_error);
-                worst_act = worst_act.max(r.density_error);
-                sum_act += r.density_error;
-                iters += r.solve.iterations as u64;
-                div_iters += r.solve.divergence_iterations as u64;
-            }
-            Ok(())
-        })?;
-        let secs = t0.elapsed().as_secs_f64();
+        let FixedRun {
+            secs,
+            worst_pred,
+            worst_act,
+            sum_act,
+            iters,
+            div_iters,
+        } = fixed_run(&mut sph, steps, &par)?;
+        // the same steps at the tighter tolerance that keeps the summed densities' compression, not only the
+        // solver's prediction, within 0.05 %
+        let strict_config = DfsphConfig {
+            max_density_error: STRICT_TOLERANCE,
+            ..DfsphConfig::default()
+        };
+        let strict = fixed_run(&mut dam_break_scene_with(quick, strict_config, &par)?, steps, &par)?;
         let (cfl_secs, simulated, cfl_steps, cfl_worst) = cfl_run(quick, if quick { 0.12 } else { 0.6 }, &par)?;
         let timers: &StageTimers = &sph.timers;
         let rate = n as f64 * steps as f64 / secs;
@@ -214,6 +259,20 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
             100.0 * timers.share(Stage::SphPressure),
             100.0 * timers.share(Stage::SphForces),
         ));
+        let strict_rate = n as f64 * steps as f64 / strict.secs;
+        log(&format!(
+            "  {t} thread(s) at tolerance {:.3}%: {:.3} M particle-steps/s, actual density error max {:.3}%{}, \
+             {:.1} iterations per step",
+            100.0 * STRICT_TOLERANCE,
+            strict_rate / 1e6,
+            100.0 * strict.worst_act,
+            if strict.worst_act <= 5e-4 {
+                ""
+            } else {
+                " (above 0.05 %)"
+            },
+            strict.iters as f64 / steps as f64,
+        ));
         log(&format!(
             "  {t} thread(s), CFL step (cfl 0.4, dt ≤ {:.0} ms) over {simulated:.4} s: {cfl_steps} steps (mean dt {:.2} ms), \
              {:.2} wall s per simulated s, actual density error max {:.3}%",
@@ -230,6 +289,10 @@ pub fn dfsph_dam_break(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)
                 .with("density_error", worst_pred)
                 .with("density_error_actual_max", worst_act)
                 .with("density_error_actual_mean", sum_act / steps as f64)
+                .with("strict_max_density_error", STRICT_TOLERANCE)
+                .with("strict_particle_steps_per_s", strict_rate)
+                .with("strict_density_error_actual_max", strict.worst_act)
+                .with("strict_iterations_per_step", strict.iters as f64 / steps as f64)
                 .with("fluid_particles", n)
                 .with("boundary_particles", sph.boundary().len())
                 .with("steps", steps)
