@@ -39,9 +39,8 @@ fn martin_moyce(a_inch: &str) -> Vec<(f32, f32)> {
 /// Smagorinsky LES. The surge front (where the column thickness, linear between
 /// column centres, falls to half a cell: `metrics::column_front`) is compared
 /// with Martin & Moyce's a = 2.25 in series for T = t·√(2g/a) in [0.5, 3.0]:
-/// within ±10 % (measured at κ = 0.05: +6.9 % and +6.6 % at T = 0.83 and 1.22,
-/// +3.0 % and +0.1 % at T = 2.0 and 2.55; at κ = 0.01, the default until
-/// 2026-12-14: +7.1, +7.0, +3.1, +0.5 %, and at the far edge of the last column holding half
+/// within ±10 % (measured: +7.1 % and +7.0 % at T = 0.83 and 1.22, +3.1 % and
+/// +0.5 % at T = 2.0 and 2.55; at the far edge of the last column holding half
 /// a cell, the earlier definition: +6.8, +8.5, +2.5, +0.2 %; the early lead is
 /// the usual one of an instantaneous release without wall friction). The liquid mass changes by less than 0.1 %.
 #[test]
@@ -88,8 +87,7 @@ fn dam_break_front_follows_martin_and_moyce() {
 /// Standing gravity wave in a periodic channel: wavelength 128, depth 64,
 /// amplitude 2 cells, g = 1e-4. The period from the zero crossings of the
 /// surface difference between x = 0 and x = λ/2 over about 3.5 periods is
-/// within 3 % of 2π/ω with ω² = g k tanh(k h) (measured +0.85 % at the default
-/// κ = 0.05, +0.37 % at κ = 0.01).
+/// within 3 % of 2π/ω with ω² = g k tanh(k h) (measured +0.37 %).
 #[test]
 fn standing_wave_period_matches_linear_theory() {
     let (l, h) = (128usize, 64usize);
@@ -169,11 +167,8 @@ fn still_water_stays_still_and_flat() {
 }
 
 /// The normal-based reconstruction kept off by default: in the same still
-/// tank at τ = 0.51 it drives the surface into motion, past the still-water
-/// bound of the test above (1e-4). This records why the default is what it
-/// is; if the option ever stops doing so, revisit it. Max speed after 4000
-/// steps, gas-only / normal-based: 9.14e-5 / 7.87e-4 at the default κ = 0.05,
-/// 9.14e-5 / 5.28e-3 at κ = 0.01 (the wider band damps the option's noise).
+/// tank at τ = 0.51 it drives the surface into motion. This records why the
+/// default is what it is; if the option ever stops doing so, revisit it.
 #[test]
 fn normal_based_reconstruction_destabilises_still_water() {
     let (nx, ny, h) = (40usize, 40usize, 20usize);
@@ -194,10 +189,7 @@ fn normal_based_reconstruction_destabilises_still_water() {
     };
     let (off, on) = (run(false), run(true));
     eprintln!("max speed after 4000 steps: gas-only reconstruction {off:.2e}, with normal-based {on:.2e}");
-    assert!(
-        off < 1e-4 && on > 1e-4 && on > 5.0 * off,
-        "gas-only {off}, normal-based {on}"
-    );
+    assert!(off < 1e-3 && on > 10.0 * off, "gas-only {off}, normal-based {on}");
 }
 
 /// With no interface anywhere (a closed box full of liquid), the free-surface

@@ -79,11 +79,7 @@ use crate::par::Par;
 /// Free-surface settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FreeSurfaceConfig {
-    /// Conversion threshold κ: a cell fills above `(1+κ)ρ` and empties below
-    /// `−κρ`. Thürey uses 1e-3 … 1e-2; the default 0.05 undoes far fewer
-    /// conversions within two steps (dam break 7.7 % against 33 % at 0.01)
-    /// at about the same accuracy (`tests/lbm_free_surface_invariants.rs`,
-    /// ARCHITECTURE.md "Flicker").
+    /// Conversion threshold κ (Thürey: 1e-3 … 1e-2).
     pub kappa: f32,
     /// Also rebuild populations arriving from liquid neighbours on the gas
     /// side of the surface normal (`n · c_ī > 0`, Körner et al. 2005). Off by
@@ -100,7 +96,7 @@ pub struct FreeSurfaceConfig {
 impl Default for FreeSurfaceConfig {
     fn default() -> Self {
         Self {
-            kappa: 5e-2,
+            kappa: 1e-2,
             normal_reconstruction: false,
             smagorinsky: Some(0.1),
         }
