@@ -35,13 +35,13 @@ enum Command {
         out: Option<PathBuf>,
         /// Frames per simulated second written to DIR/run.dfd (default: 25
         /// frames over the run; 0 writes none).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
         /// Worker threads (1 runs on the calling thread).
         #[arg(long, default_value_t = 2, value_parser = thread_count)]
         threads: usize,
         /// Simulated time to stop at, in s (default: the scene's duration).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Cells along each edge of the cavity, across the dam-break column, or
         /// n of the 2n × n × n T-junction (default: 64 for the cavity, 24 for
@@ -49,7 +49,7 @@ enum Command {
         #[arg(long)]
         resolution: Option<usize>,
         /// Reynolds number of the cavity.
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
         reynolds: f64,
         /// Control of scenes with control particles (t_junction): none (no
         /// control particles), off, direct or detail_preserving (default).
@@ -58,7 +58,7 @@ enum Command {
         /// Write a checkpoint frame (the full solver state, synced to disk) every SECONDS of
         /// simulated time, rounded to whole frames, and with the last frame (default: the
         /// scene's `output.checkpoint`, else none).
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         checkpoint: Option<f64>,
         /// Continue the run in --out DIR from the last checkpoint frame of DIR/run.dfd (same
         /// scene and frame rate); later frames are dropped.
@@ -84,10 +84,10 @@ enum Command {
         #[arg(long, default_value_t = 2, value_parser = thread_count)]
         threads: usize,
         /// Simulated time to stop each run at, in s (default: each scene's duration).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Frames per simulated second (default: each scene's; 0 writes none).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
     },
     /// Benchmark kernels against the memory roofline measured in the same run.
@@ -177,7 +177,7 @@ enum Command {
         fov: Option<f32>,
         /// Particles view: sphere radius in the dump's units (cells for tracers, m for SPH;
         /// default: a quarter cell, or half the particles' initial spacing).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         radius: Option<f32>,
         /// Slice view: field to show (vector fields by magnitude).
         #[arg(long, default_value = "density")]

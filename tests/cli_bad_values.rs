@@ -1,0 +1,70 @@
+//! Bad values on the command line reach the check that names them and says what to give,
+//! instead of a parser message or a silent clamp.
+
+use std::process::Command;
+
+fn detailflow(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_detailflow"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+/// `args` fails with a message holding `expected`, and no clap "unexpected argument".
+fn refused_with(args: &[&str], expected: &str) {
+    let out = detailflow(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} ran");
+    assert!(
+        stderr.contains(expected) && !stderr.contains("unexpected argument"),
+        "{args:?}: expected `{expected}`, got: {stderr}"
+    );
+}
+
+#[test]
+fn negative_numbers_are_values_not_flags() {
+    refused_with(
+        &["run", "dam_break", "--until", "-1"],
+        "--until must be a positive time in s, got -1",
+    );
+    refused_with(
+        &["run", "cavity", "--reynolds", "-5"],
+        "--reynolds must be a positive number, got -5",
+    );
+    refused_with(
+        &[
+            "run",
+            "dam_break",
+            "--resolution",
+            "4",
+            "--until",
+            "0.01",
+            "--fps",
+            "-1",
+        ],
+        "--fps must be a non-negative number, got -1",
+    );
+    let dir = std::env::temp_dir().join(format!("detailflow-negative-{}", std::process::id()));
+    refused_with(
+        &[
+            "run",
+            "dam_break",
+            "--resolution",
+            "4",
+            "--until",
+            "0.01",
+            "--out",
+            dir.to_str().unwrap(),
+            "--checkpoint",
+            "-1",
+        ],
+        "--checkpoint must be a positive time in s, got -1",
+    );
+    let batch = std::env::temp_dir().join(format!("detailflow-negative-batch-{}", std::process::id()));
+    refused_with(
+        &["batch", "dam_break", "--out", batch.to_str().unwrap(), "--until", "-1"],
+        "--until must be a positive time in s, got -1",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&batch);
+}
