@@ -188,8 +188,8 @@ enum Command {
         /// Slice view: cell index along the axis (default: the middle).
         #[arg(long)]
         index: Option<usize>,
-        /// Slice view: pixels per cell.
-        #[arg(long, default_value_t = 4)]
+        /// Slice view: pixels per cell (1 or more).
+        #[arg(long, default_value_t = 4, value_parser = pixels_per_cell)]
         scale: usize,
         /// One frame (default: all).
         #[arg(long)]
@@ -197,8 +197,8 @@ enum Command {
         /// One contact sheet of all frames (VIEW_sheet.png; slices on one colour scale) instead of one image per frame.
         #[arg(long)]
         sheet: bool,
-        /// Frames per row of the contact sheet.
-        #[arg(long, default_value_t = 6)]
+        /// Frames per row of the contact sheet (1 or more).
+        #[arg(long, default_value_t = 6, value_parser = sheet_columns)]
         columns: usize,
     },
     /// Compare two LBM dumps of one lattice frame by frame: DIR/compare.csv (RMS and maximum
@@ -220,8 +220,8 @@ enum Command {
         /// Cell index along the axis (default: the middle).
         #[arg(long)]
         index: Option<usize>,
-        /// Pixels per cell.
-        #[arg(long, default_value_t = 4)]
+        /// Pixels per cell (1 or more).
+        #[arg(long, default_value_t = 4, value_parser = pixels_per_cell)]
         scale: usize,
     },
     /// Developer tools (used by the test suite).
@@ -288,6 +288,24 @@ fn thread_count(s: &str) -> Result<usize, String> {
         Ok(0) => Err("0 threads cannot run anything: give 1 (the calling thread) or more".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("{e}: give a whole number of threads, 1 or more")),
+    }
+}
+
+/// `--scale N`: pixels per cell, at least one (0 had been taken as 1 without a word).
+fn pixels_per_cell(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("0 pixels per cell draw nothing: give 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}: give a whole number of pixels per cell, 1 or more")),
+    }
+}
+
+/// `--columns N`: frames per row of a contact sheet, at least one.
+fn sheet_columns(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("a contact sheet needs at least 1 frame per row: give 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}: give a whole number of frames per row, 1 or more")),
     }
 }
 

@@ -68,3 +68,20 @@ fn negative_numbers_are_values_not_flags() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&batch);
 }
+
+#[test]
+fn zero_pixels_per_cell_and_zero_sheet_columns_are_refused() {
+    // the values are checked before the dump is opened, so any path serves
+    refused_with(
+        &["render", "no.dfd", "--out", "unused", "--scale", "0"],
+        "invalid value '0' for '--scale <SCALE>': 0 pixels per cell draw nothing: give 1 or more",
+    );
+    refused_with(
+        &["compare", "a.dfd", "b.dfd", "--out", "unused", "--scale", "0"],
+        "invalid value '0' for '--scale <SCALE>'",
+    );
+    refused_with(
+        &["render", "no.dfd", "--out", "unused", "--sheet", "--columns", "0"],
+        "invalid value '0' for '--columns <COLUMNS>': a contact sheet needs at least 1 frame per row",
+    );
+}
