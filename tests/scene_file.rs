@@ -314,3 +314,16 @@ fn liquid_and_inflow_starts_are_checked_apart() {
     let e = s.solver(&Par::Seq).err().unwrap().to_string();
     assert!(e.contains("the [[inflow]] objects touch no open cell"), "{e}");
 }
+
+#[test]
+fn a_box_with_min_not_below_max_names_its_line() {
+    let flat = BASE.replace("max = [0.1, 0.15, 0.2]", "max = [0.0, 0.15, 0.2]");
+    let e = parse(&flat).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("[[liquid]] entry 1 (line 16): box min") && e.contains("must lie below max"),
+        "{e}"
+    );
+    let nan = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.2, 0.0, 0.0], max = [nan, 0.2, 0.2] }}\n");
+    let e = parse(&nan).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("[[obstacle]] entry 1 (line 19): box min"), "{e}");
+}

@@ -59,12 +59,13 @@ pub(crate) fn read_shape(
         what,
     };
     let v = |p: [f64; 3]| glam::Vec3::new((p[0] / unit) as f32, (p[1] / unit) as f32, (p[2] / unit) as f32);
-    if let Some(b) = &e.cuboid {
-        let b = b.get_ref();
+    if let Some(spanned) = &e.cuboid {
+        let b = spanned.get_ref();
         if (0..3).any(|a| !(b.max[a] > b.min[a])) {
             return Err(build(format!(
-                "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
+                "[[{table}]] entry {} (line {}): box min {:?} must lie below max {:?} on every axis",
                 i + 1,
+                line_of(text, spanned.span().start),
                 b.min,
                 b.max
             )));
