@@ -74,7 +74,7 @@ enum Command {
         scenes: Vec<String>,
         /// A sweep file: `scene = "base.toml"` and `[vary]` lists of values for dotted scene
         /// keys (see data/sweeps/t_junction_modes.toml); each combination's resolved scene is
-        /// written to its run folder as scene.toml.
+        /// written to its run folder as OUT/NN_NAME/NAME.toml (NAME: the base scene's file stem).
         #[arg(long)]
         sweep: Option<PathBuf>,
         /// Output folder.

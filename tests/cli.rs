@@ -558,3 +558,15 @@ fn a_cavity_too_viscous_for_its_lattice_names_its_own_options() {
         assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+/// `batch --help` names the file a sweep writes each resolved scene to, as the batch writes it.
+#[test]
+fn batch_help_names_the_resolved_scene_file() {
+    let out = detailflow(&["batch", "--help"]);
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        help.contains("OUT/NN_NAME/NAME.toml") && !help.contains("as scene.toml"),
+        "{help}"
+    );
+}
