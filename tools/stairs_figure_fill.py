@@ -30,14 +30,38 @@ def within(p, lo, hi):
     return all(lo[a] <= p[a] <= hi[a] for a in range(3))
 
 
+USAGE = "usage: stairs_figure_fill.py DUMP FRAMES (FRAMES: frame numbers separated by commas, e.g. 52,60,87)"
+
+
+def fail(message):
+    """Stop with `message` on stderr and exit status 1 (2 for a wrong command line)."""
+    print(f"stairs_figure_fill.py: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
 def main():
-    dump, frames = sys.argv[1], [int(f) for f in sys.argv[2].split(",")]
+    if len(sys.argv) != 3:
+        print(USAGE, file=sys.stderr)
+        sys.exit(2)
+    dump = sys.argv[1]
+    try:
+        frames = [int(f) for f in sys.argv[2].split(",")]
+    except ValueError:
+        print(f"FRAMES `{sys.argv[2]}` is not a list of frame numbers\n{USAGE}", file=sys.stderr)
+        sys.exit(2)
     exe = os.environ.get("DETAILFLOW", "target/release/detailflow")
     for f in frames:
-        rows = subprocess.run(
-            [exe, "inspect", dump, "--frame", str(f), "--field", "fill", "--csv"],
-            capture_output=True, text=True, check=True,
-        ).stdout.splitlines()[1:]
+        try:
+            done = subprocess.run(
+                [exe, "inspect", dump, "--frame", str(f), "--field", "fill", "--csv"],
+                capture_output=True, text=True,
+            )
+        except OSError as e:
+            fail(f"cannot run the detailflow binary `{exe}` ({e.strerror}): build it with "
+                 "`cargo build --release` or name it with DETAILFLOW=PATH")
+        if done.returncode != 0:
+            fail(f"`{exe} inspect` failed on frame {f}: {done.stderr.strip()}")
+        rows = done.stdout.splitlines()[1:]
         fig = [0.0, 0]
         box = [0.0, 0]
         plat = total = 0.0
@@ -54,6 +78,9 @@ def main():
             elif within(p, *BOUNDS):
                 box[0] += v
                 box[1] += 1
+        if fig[1] == 0 or box[1] == 0 or total == 0.0:
+            fail(f"{dump}: frame {f} has no lattice cell inside the figure or its box, or no liquid: "
+                 "give a dump of data/scenes/stairs_figure.toml (1 cm cells)")
         print(
             f"frame {f}: figure cells {fig[1]}, mean fill {fig[0] / fig[1]:.3f}; rest of its box "
             f"({box[1]} cells) {box[0] / box[1]:.3f}; liquid on the platform {plat / total:.3f}"
