@@ -283,13 +283,36 @@ fn foreign_files_and_newer_versions_are_refused_with_clear_messages() {
         "{missing}"
     );
 
+    // A newer file: its header checksums as written, with its own version.
+    use detailflow::io::dump::format::{header_checksum, FieldDesc, FileHeader, FIELD_DESC_LEN, FILE_HEADER_LEN};
     let path = temp("newer.dfd");
     let mut b = demo(&path, 1, 4);
-    b[8..12].copy_from_slice(&3u32.to_le_bytes());
+    let mut h: FileHeader = bytemuck::pod_read_unaligned(&b[..FILE_HEADER_LEN]);
+    let n = h.field_count as usize;
+    let table: Vec<FieldDesc> = b[FILE_HEADER_LEN..FILE_HEADER_LEN + n * FIELD_DESC_LEN]
+        .chunks_exact(FIELD_DESC_LEN)
+        .map(bytemuck::pod_read_unaligned)
+        .collect();
+    h.version = 3;
+    h.header_checksum = header_checksum(&h, &table);
+    b[..FILE_HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
     std::fs::write(&path, &b).unwrap();
     let msg = FrameReader::open(&path).err().unwrap().to_string();
     assert!(
         msg.contains("newer.dfd") && msg.contains("version 3") && msg.contains("reads versions 1 to 2"),
+        "{msg}"
+    );
+    // A version-2 file whose version field took a flipped bit is damaged, not newer: no
+    // advice to find a newer build.
+    let flipped = temp("version-flip.dfd");
+    let mut b = demo(&flipped, 1, 4);
+    b[10] ^= 0x10;
+    std::fs::write(&flipped, &b).unwrap();
+    let msg = FrameReader::open(&flipped).err().unwrap().to_string();
+    assert!(
+        msg.contains("bad file header: the version field reads 1048578")
+            && msg.contains("matches format version 2: the header is damaged")
+            && !msg.contains("newer"),
         "{msg}"
     );
     // A dump cut inside its header.

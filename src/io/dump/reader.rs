@@ -1,7 +1,8 @@
 //! [`FrameReader`]: maps a dump, validates it, and hands out zero-copy views.
 //!
 //! Opening checks, in order: the magic (a foreign file), the version (a newer
-//! format), the header length, header checksum and field table; then every
+//! format, unless the header checksums as a version this build reads: then a
+//! damaged version field), the header length, header checksum and field table; then every
 //! frame in file order: magic, index, field count, flags, length, that the
 //! length agrees with the frame's count table and the field table, that it lies
 //! inside the file, and its checksum. Nothing is handed out before that.
@@ -392,6 +393,25 @@ fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), DumpError> {
     Ok(())
 }
 
+/// The supported version whose header checksum the header of `map` (at least
+/// [`FILE_HEADER_LEN`] bytes) matches once its version field is set to it, if any.
+fn damaged_version(map: &[u8]) -> Option<u32> {
+    let mut h: FileHeader = bytemuck::pod_read_unaligned(&map[..FILE_HEADER_LEN]);
+    let n = h.field_count as usize;
+    let end = FILE_HEADER_LEN + FIELD_DESC_LEN * n;
+    if n == 0 || n > MAX_FIELDS || map.len() < end {
+        return None;
+    }
+    let table: Vec<FieldDesc> = map[FILE_HEADER_LEN..end]
+        .chunks_exact(FIELD_DESC_LEN)
+        .map(bytemuck::pod_read_unaligned)
+        .collect();
+    (OLDEST_VERSION..=VERSION).find(|&v| {
+        h.version = v;
+        format::header_checksum(&h, &table) == h.header_checksum
+    })
+}
+
 fn read_header(path: &Path, map: &[u8]) -> Result<(FileHeader, DumpSpec), DumpError> {
     check_magic(path, map)?;
     let bad = |reason: String| DumpError::BadHeader {
@@ -401,6 +421,14 @@ fn read_header(path: &Path, map: &[u8]) -> Result<(FileHeader, DumpSpec), DumpEr
     // The version sits at bytes 8..12 in every version, so it is read before anything else.
     let version = u32::from_le_bytes(map[8..12].try_into().expect("4 bytes"));
     if version > VERSION {
+        // A header of a version this build knows, with its version field damaged, still checksums
+        // as that version: say so rather than ask for a newer build.
+        if let Some(v) = damaged_version(map) {
+            return Err(bad(format!(
+                "the version field reads {version}, but the header's checksum matches format version {v}: \
+                 the header is damaged"
+            )));
+        }
         return Err(DumpError::UnsupportedVersion {
             path: path.to_path_buf(),
             found: version,
