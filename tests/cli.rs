@@ -570,3 +570,31 @@ fn batch_help_names_the_resolved_scene_file() {
         "{help}"
     );
 }
+
+/// An SPH scene whose particles leave the domain stops with advice in scene-file keys (the
+/// solver's own message names `SphConfig::on_violation`, which a scene cannot set).
+#[test]
+fn an_sph_particle_leaving_the_domain_is_reported_in_scene_keys() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-left-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("left.toml");
+    std::fs::write(
+        &scene,
+        "solver = \"sph\"\nduration = 0.05\n[domain]\nsize = [0.2, 0.2, 0.1]\nwalls = \"none\"\n\
+         [fluid]\nviscosity = 1e-6\ngravity = [0.0, -9.81, 0.0]\n[sph]\nspacing = 0.02\n\
+         [[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1] }\nvelocity = [1000.0, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let out = detailflow(&["run", scene.to_str().unwrap(), "--fps", "0"]);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out.status.success(), "{text}");
+    assert!(
+        text.contains("left the domain") && text.contains("domain.walls") && !text.contains("on_violation"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

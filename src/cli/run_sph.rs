@@ -36,7 +36,7 @@ use detailflow::io::sph_checkpoint::RunState;
 use detailflow::metrics::Stage;
 use detailflow::par::Par;
 use detailflow::scene::{Pressure, SphScene, SphWorld};
-use detailflow::sph::{core, CubicSpline, Dfsph, PressureSolver, SphSolver, StateEquation};
+use detailflow::sph::{core, CubicSpline, Dfsph, PressureSolver, SphError, SphSolver, StateEquation};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -215,7 +215,7 @@ fn drive<P: PressureSolver>(
                     run.density_error_sum += r.density_error;
                     run.density_error_max = run.density_error_max.max(r.density_error);
                 }
-                Err(e) => return format!("stopped: {e}"),
+                Err(e) => return format!("stopped: {}", in_scene_terms(&e)),
             }
             run.particle_steps += n;
             let t = world.sph.time();
@@ -387,4 +387,24 @@ fn drive<P: PressureSolver>(
         bytes_per_element: per_particle,
         frames: frames_written,
     })
+}
+
+/// A solver error in the scene file's terms: the solver's advice for a particle that left the
+/// domain names the library's `SphConfig::on_violation`, which a scene file cannot set.
+fn in_scene_terms(e: &SphError) -> String {
+    match e {
+        SphError::LeftDomain {
+            step,
+            particle,
+            position: p,
+            lo,
+            hi,
+        } => format!(
+            "particle {particle} at ({:.4}, {:.4}, {:.4}) left the domain {lo:?} .. {hi:?} at step {step}: \
+             enlarge `domain.size`, close the tank with `domain.walls = \"closed\"` (or \"open_top\"), or lower the \
+             liquid's initial `velocity`",
+            p[0], p[1], p[2]
+        ),
+        e => e.to_string(),
+    }
 }
