@@ -327,3 +327,29 @@ fn a_box_with_min_not_below_max_names_its_line() {
     let e = parse(&nan).unwrap().solver(&Par::Seq).err().unwrap().to_string();
     assert!(e.contains("[[obstacle]] entry 1 (line 19): box min"), "{e}");
 }
+
+#[test]
+fn control_timing_is_checked_in_seconds_at_its_line() {
+    let set = |timing: &str| {
+        format!(
+            "{BASE}\n[control]\n[[control.set]]\nname = \"a\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n{timing}\n"
+        )
+    };
+    // the set's keys start at line 19: start/end/fades on lines 23 and 24
+    let e = parse(&set("start = 1.0\nend = 0.5")).unwrap_err();
+    assert!(
+        e.contains("test.toml:24:") && e.contains("end` = 0.5") && e.contains("after `start` = 1 s"),
+        "{e}"
+    );
+    let e = parse(&set("fade_in = -1.0")).unwrap_err();
+    assert!(
+        e.contains("test.toml:23:") && e.contains("fade_in` = -1") && e.contains("(s)"),
+        "{e}"
+    );
+    let e = parse(&set("start = nan")).unwrap_err();
+    assert!(e.contains("test.toml:23:") && e.contains("start` = NaN"), "{e}");
+    let e = parse(&set("end = 1.0\nfade_in = 0.8\nfade_out = 0.8")).unwrap_err();
+    assert!(e.contains("fade_in + fade_out` = 1.6") && e.contains("= 1 s"), "{e}");
+    // an open end is no end
+    parse(&set("end = inf")).unwrap();
+}

@@ -244,14 +244,14 @@ pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par
         w_a: (e.w_a * time * time / len) as f32,
         w_v: (*e.w_v.get_ref() * time) as f32,
         timing: Timing {
-            start: steps(e.start),
-            end: e.end.map_or(f64::INFINITY, steps),
+            start: steps(*e.start.get_ref()),
+            end: e.end.as_ref().map_or(f64::INFINITY, |t| steps(*t.get_ref())),
             // a path's key times count from the set's `start`, unless an offset is given
             offset: e.offset.or(e.path.as_ref().map(|_| 0.0)),
             scale: time * *e.scale.get_ref(),
             reverse: e.reverse,
-            fade_in: steps(e.fade_in),
-            fade_out: steps(e.fade_out),
+            fade_in: steps(*e.fade_in.get_ref()),
+            fade_out: steps(*e.fade_out.get_ref()),
         },
     };
     ControlSet::new(&e.name, motion, params).map_err(|err| SceneError::Build {
@@ -293,6 +293,61 @@ fn along_path(motion: &Motion, path: &PathSource, len: f64) -> Result<Keys, Stri
 pub(crate) type RangeErrorFn<'a> = dyn Fn(std::ops::Range<usize>, &str, String, &str) -> SceneError + 'a;
 
 /// Checks of a `[control]` table shared by LBM and SPH scenes.
+/// A set's `start`, `end`, `fade_in` and `fade_out`, checked in the seconds the scene gives them
+/// (the control layer checks them again in solver units, for callers of the library).
+// `!(x >= 0.0)` also refuses NaN on purpose
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn check_timing(s: &SetEntry, range_error: &RangeErrorFn<'_>) -> Result<(), SceneError> {
+    let key = |k: &str| format!("control.set `{}` {k}", s.name);
+    let start = *s.start.get_ref();
+    if !start.is_finite() {
+        return Err(range_error(
+            s.start.span(),
+            &key("start"),
+            start.to_string(),
+            "must be a finite time in s",
+        ));
+    }
+    if let Some(end) = &s.end {
+        let e = *end.get_ref();
+        if !(e > start) {
+            return Err(range_error(
+                end.span(),
+                &key("end"),
+                e.to_string(),
+                &format!("must be a time after `start` = {start} s (leave `end` out for no end)"),
+            ));
+        }
+    }
+    for (k, f) in [("fade_in", &s.fade_in), ("fade_out", &s.fade_out)] {
+        let v = *f.get_ref();
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(range_error(
+                f.span(),
+                &key(k),
+                v.to_string(),
+                "must be ≥ 0 and finite (s)",
+            ));
+        }
+    }
+    let (fade_in, fade_out) = (*s.fade_in.get_ref(), *s.fade_out.get_ref());
+    if let Some(end) = s.end.as_ref().filter(|e| e.get_ref().is_finite()) {
+        let window = *end.get_ref() - start;
+        if fade_in + fade_out > window {
+            let f = if fade_out > 0.0 { &s.fade_out } else { &s.fade_in };
+            return Err(range_error(
+                f.span(),
+                &key("fade_in + fade_out"),
+                (fade_in + fade_out).to_string(),
+                &format!(
+                    "exceeds the set's window `end` − `start` = {window} s: shorten the fades or widen the window"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &Path) -> Result<(), SceneError> {
     let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
         let v = *s.get_ref();
@@ -423,6 +478,7 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
                 "must be ≥ 0 and finite (1/s)",
             ));
         }
+        check_timing(s, range_error)?;
         if let Some(r) = &s.recording {
             let e = *r.every.get_ref();
             if e < 1 {

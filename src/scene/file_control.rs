@@ -85,18 +85,18 @@ pub struct SetEntry {
     pub w_a: f64,
     #[serde(default = "zero_spanned")]
     pub w_v: Spanned<f64>,
-    #[serde(default)]
-    pub start: f64,
-    pub end: Option<f64>,
+    #[serde(default = "zero_spanned")]
+    pub start: Spanned<f64>,
+    pub end: Option<Spanned<f64>>,
     pub offset: Option<f64>,
     #[serde(default = "unit_spanned")]
     pub scale: Spanned<f64>,
     #[serde(default)]
     pub reverse: bool,
-    #[serde(default)]
-    pub fade_in: f64,
-    #[serde(default)]
-    pub fade_out: f64,
+    #[serde(default = "zero_spanned")]
+    pub fade_in: Spanned<f64>,
+    #[serde(default = "zero_spanned")]
+    pub fade_out: Spanned<f64>,
 }
 
 /// A vertical column of control particles spinning about its axis (paper
