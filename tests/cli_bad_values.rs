@@ -85,3 +85,11 @@ fn zero_pixels_per_cell_and_zero_sheet_columns_are_refused() {
         "invalid value '0' for '--columns <COLUMNS>': a contact sheet needs at least 1 frame per row",
     );
 }
+
+#[test]
+fn a_run_shorter_than_a_time_step_is_refused() {
+    refused_with(
+        &["run", "dam_break", "--resolution", "4", "--until", "1e-9"],
+        "shorter than half a time step",
+    );
+}

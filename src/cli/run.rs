@@ -85,6 +85,14 @@ pub fn run(
     let fps = fps.or(prepared.fps());
     let units = prepared.units().map_err(anyhow::Error::msg)?;
     let steps = prepared.steps().map_err(anyhow::Error::msg)?;
+    if steps == 0 {
+        bail!(
+            "the run is shorter than half a time step (dt = {:.3e} s) and would take no step: give a simulated time \
+             (--until or the scene's `duration`) of at least {:.3e} s",
+            units.dt,
+            units.dt
+        );
+    }
     let par = Par::threads(threads).context("cannot start worker threads")?;
     let mut solver = prepared.solver(&par).map_err(anyhow::Error::msg)?;
     // the folder is made once the lattice is built: a refused scene leaves nothing behind
