@@ -353,3 +353,21 @@ fn control_timing_is_checked_in_seconds_at_its_line() {
     // an open end is no end
     parse(&set("end = inf")).unwrap();
 }
+
+#[test]
+fn shape_entry_errors_name_the_line_of_the_entry() {
+    let two = BASE.replace(
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }",
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\nsphere = { centre = [0.1, 0.1, 0.1], radius = 0.05 }",
+    );
+    let e = parse(&two).unwrap_err();
+    assert!(e.contains("[[liquid]] entry 1 (line 16): give exactly one"), "{e}");
+    let fast = format!(
+        "{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }}\nvelocity = [100.0, 0.0, 0.0]\n"
+    );
+    let e = parse(&fast).unwrap_err();
+    assert!(e.contains("[[inflow]] entry 1 (line 19): `velocity`"), "{e}");
+    let missing = format!("{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }}\n");
+    let e = parse(&missing).unwrap_err();
+    assert!(e.contains("[[inflow]] entry 1 (line 19): `velocity` belongs"), "{e}");
+}

@@ -456,15 +456,13 @@ impl Scene {
             ("outflow", &f.outflow),
         ] {
             for (i, e) in list.iter().enumerate() {
+                let entry = super::read::entry_label(e, table, i, &self.text);
                 let n =
                     usize::from(e.cuboid.is_some()) + usize::from(e.sphere.is_some()) + usize::from(e.mesh.is_some());
                 if n != 1 {
                     return Err(SceneError::Build {
                         file: self.path.display().to_string(),
-                        what: format!(
-                            "[[{table}]] entry {}: give exactly one of `box`, `sphere`, `mesh` (got {n})",
-                            i + 1
-                        ),
+                        what: format!("{entry}: give exactly one of `box`, `sphere`, `mesh` (got {n})"),
                     });
                 }
                 if let Some(s) = &e.sphere {
@@ -473,10 +471,7 @@ impl Scene {
                 if (table == "inflow") != e.velocity.is_some() {
                     return Err(SceneError::Build {
                         file: self.path.display().to_string(),
-                        what: format!(
-                            "[[{table}]] entry {}: `velocity` belongs to [[inflow]] entries (m/s) and is required there",
-                            i + 1
-                        ),
+                        what: format!("{entry}: `velocity` belongs to [[inflow]] entries (m/s) and is required there"),
                     });
                 }
                 // the time step is chosen for `fluid.max_speed`: an inflow must not outrun it
@@ -487,10 +482,9 @@ impl Scene {
                         return Err(SceneError::Build {
                             file: self.path.display().to_string(),
                             what: format!(
-                                "[[inflow]] entry {}: `velocity` = {v:?} ({speed} m/s) is not a speed within \
+                                "{entry}: `velocity` = {v:?} ({speed} m/s) is not a speed within \
                                  `fluid.max_speed` = {max} m/s, the speed the time step is chosen for; lower the \
-                                 inflow or raise `fluid.max_speed`",
-                                i + 1
+                                 inflow or raise `fluid.max_speed`"
                             ),
                         });
                     }

@@ -99,6 +99,18 @@ pub(crate) fn read_shape(
     Ok(Shape::Mesh(std::sync::Arc::new(closed)))
 }
 
+/// `[[table]] entry N`, with the line of its first shape key when it has one, for messages about
+/// entry `i` (0-based) of a shape table in scene text `text`.
+pub(crate) fn entry_label(e: &ShapeEntry, table: &str, i: usize, text: &str) -> String {
+    let at = (e.cuboid.as_ref().map(|s| s.span().start))
+        .or(e.sphere.as_ref().map(|s| s.span().start))
+        .or(e.mesh.as_ref().map(|s| s.span().start));
+    match at {
+        Some(at) => format!("[[{table}]] entry {} (line {})", i + 1, line_of(text, at)),
+        None => format!("[[{table}]] entry {}", i + 1),
+    }
+}
+
 /// The gravity check both solvers' scenes share: what is wrong with `g`, if
 /// anything (each component finite and within ±1000 m/s²).
 pub(crate) fn gravity_problem(g: &[f64; 3]) -> Option<String> {

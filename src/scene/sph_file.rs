@@ -464,12 +464,12 @@ impl SphScene {
         }
         for (table, list) in [("liquid", &f.liquid), ("obstacle", &f.obstacle)] {
             for (i, e) in list.iter().enumerate() {
+                let entry = super::read::entry_label(e, table, i, &self.text);
                 let n =
                     usize::from(e.cuboid.is_some()) + usize::from(e.sphere.is_some()) + usize::from(e.mesh.is_some());
                 if n != 1 {
                     return Err(self.build(format!(
-                        "[[{table}]] entry {}: give exactly one of `box`, `sphere`, `mesh` (got {n})",
-                        i + 1
+                        "{entry}: give exactly one of `box`, `sphere`, `mesh` (got {n})"
                     )));
                 }
                 if let Some(sph) = &e.sphere {
@@ -477,8 +477,7 @@ impl SphScene {
                 }
                 if table == "obstacle" && e.velocity.is_some() {
                     return Err(self.build(format!(
-                        "[[obstacle]] entry {}: `velocity` belongs to [[liquid]] entries (initial velocity, m/s)",
-                        i + 1
+                        "{entry}: `velocity` belongs to [[liquid]] entries (initial velocity, m/s)"
                     )));
                 }
             }
