@@ -35,13 +35,13 @@ enum Command {
         out: Option<PathBuf>,
         /// Frames per simulated second written to DIR/run.dfd (default: 25
         /// frames over the run; 0 writes none).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
         /// Worker threads (1 runs on the calling thread).
         #[arg(long, default_value_t = 2, value_parser = thread_count)]
         threads: usize,
         /// Simulated time to stop at, in s (default: the scene's duration).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Cells along each edge of the cavity, across the dam-break column, or
         /// n of the 2n × n × n T-junction (default: 64 for the cavity, 24 for
@@ -49,7 +49,7 @@ enum Command {
         #[arg(long)]
         resolution: Option<usize>,
         /// Reynolds number of the cavity.
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
         reynolds: f64,
         /// Control of scenes with control particles (t_junction): none (no
         /// control particles), off, direct or detail_preserving (default).
@@ -58,7 +58,7 @@ enum Command {
         /// Write a checkpoint frame (the full solver state, synced to disk) every SECONDS of
         /// simulated time, rounded to whole frames, and with the last frame (default: the
         /// scene's `output.checkpoint`, else none).
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         checkpoint: Option<f64>,
         /// Continue the run in --out DIR from the last checkpoint frame of DIR/run.dfd (same
         /// scene and frame rate); later frames are dropped.
@@ -74,7 +74,7 @@ enum Command {
         scenes: Vec<String>,
         /// A sweep file: `scene = "base.toml"` and `[vary]` lists of values for dotted scene
         /// keys (see data/sweeps/t_junction_modes.toml); each combination's resolved scene is
-        /// written to its run folder as scene.toml.
+        /// written to its run folder as OUT/NN_NAME/NAME.toml (NAME: the base scene's file stem).
         #[arg(long)]
         sweep: Option<PathBuf>,
         /// Output folder.
@@ -84,10 +84,10 @@ enum Command {
         #[arg(long, default_value_t = 2, value_parser = thread_count)]
         threads: usize,
         /// Simulated time to stop each run at, in s (default: each scene's duration).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Frames per simulated second (default: each scene's; 0 writes none).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
     },
     /// Benchmark kernels against the memory roofline measured in the same run.
@@ -177,7 +177,7 @@ enum Command {
         fov: Option<f32>,
         /// Particles view: sphere radius in the dump's units (cells for tracers, m for SPH;
         /// default: a quarter cell, or half the particles' initial spacing).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         radius: Option<f32>,
         /// Slice view: field to show (vector fields by magnitude).
         #[arg(long, default_value = "density")]
@@ -188,8 +188,8 @@ enum Command {
         /// Slice view: cell index along the axis (default: the middle).
         #[arg(long)]
         index: Option<usize>,
-        /// Slice view: pixels per cell.
-        #[arg(long, default_value_t = 4)]
+        /// Slice view: pixels per cell (1 or more).
+        #[arg(long, default_value_t = 4, value_parser = pixels_per_cell)]
         scale: usize,
         /// One frame (default: all).
         #[arg(long)]
@@ -197,8 +197,8 @@ enum Command {
         /// One contact sheet of all frames (VIEW_sheet.png; slices on one colour scale) instead of one image per frame.
         #[arg(long)]
         sheet: bool,
-        /// Frames per row of the contact sheet.
-        #[arg(long, default_value_t = 6)]
+        /// Frames per row of the contact sheet (1 or more).
+        #[arg(long, default_value_t = 6, value_parser = sheet_columns)]
         columns: usize,
     },
     /// Compare two LBM dumps of one lattice frame by frame: DIR/compare.csv (RMS and maximum
@@ -220,8 +220,8 @@ enum Command {
         /// Cell index along the axis (default: the middle).
         #[arg(long)]
         index: Option<usize>,
-        /// Pixels per cell.
-        #[arg(long, default_value_t = 4)]
+        /// Pixels per cell (1 or more).
+        #[arg(long, default_value_t = 4, value_parser = pixels_per_cell)]
         scale: usize,
     },
     /// Developer tools (used by the test suite).
@@ -288,6 +288,24 @@ fn thread_count(s: &str) -> Result<usize, String> {
         Ok(0) => Err("0 threads cannot run anything: give 1 (the calling thread) or more".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("{e}: give a whole number of threads, 1 or more")),
+    }
+}
+
+/// `--scale N`: pixels per cell, at least one (0 had been taken as 1 without a word).
+fn pixels_per_cell(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("0 pixels per cell draw nothing: give 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}: give a whole number of pixels per cell, 1 or more")),
+    }
+}
+
+/// `--columns N`: frames per row of a contact sheet, at least one.
+fn sheet_columns(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("a contact sheet needs at least 1 frame per row: give 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}: give a whole number of frames per row, 1 or more")),
     }
 }
 

@@ -314,3 +314,60 @@ fn liquid_and_inflow_starts_are_checked_apart() {
     let e = s.solver(&Par::Seq).err().unwrap().to_string();
     assert!(e.contains("the [[inflow]] objects touch no open cell"), "{e}");
 }
+
+#[test]
+fn a_box_with_min_not_below_max_names_its_line() {
+    let flat = BASE.replace("max = [0.1, 0.15, 0.2]", "max = [0.0, 0.15, 0.2]");
+    let e = parse(&flat).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.contains("[[liquid]] entry 1 (line 16): box min") && e.contains("must lie below max"),
+        "{e}"
+    );
+    let nan = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.2, 0.0, 0.0], max = [nan, 0.2, 0.2] }}\n");
+    let e = parse(&nan).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(e.contains("[[obstacle]] entry 1 (line 19): box min"), "{e}");
+}
+
+#[test]
+fn control_timing_is_checked_in_seconds_at_its_line() {
+    let set = |timing: &str| {
+        format!(
+            "{BASE}\n[control]\n[[control.set]]\nname = \"a\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n{timing}\n"
+        )
+    };
+    // the set's keys start at line 19: start/end/fades on lines 23 and 24
+    let e = parse(&set("start = 1.0\nend = 0.5")).unwrap_err();
+    assert!(
+        e.contains("test.toml:24:") && e.contains("end` = 0.5") && e.contains("after `start` = 1 s"),
+        "{e}"
+    );
+    let e = parse(&set("fade_in = -1.0")).unwrap_err();
+    assert!(
+        e.contains("test.toml:23:") && e.contains("fade_in` = -1") && e.contains("(s)"),
+        "{e}"
+    );
+    let e = parse(&set("start = nan")).unwrap_err();
+    assert!(e.contains("test.toml:23:") && e.contains("start` = NaN"), "{e}");
+    let e = parse(&set("end = 1.0\nfade_in = 0.8\nfade_out = 0.8")).unwrap_err();
+    assert!(e.contains("fade_in + fade_out` = 1.6") && e.contains("= 1 s"), "{e}");
+    // an open end is no end
+    parse(&set("end = inf")).unwrap();
+}
+
+#[test]
+fn shape_entry_errors_name_the_line_of_the_entry() {
+    let two = BASE.replace(
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }",
+        "box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\nsphere = { centre = [0.1, 0.1, 0.1], radius = 0.05 }",
+    );
+    let e = parse(&two).unwrap_err();
+    assert!(e.contains("[[liquid]] entry 1 (line 16): give exactly one"), "{e}");
+    let fast = format!(
+        "{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }}\nvelocity = [100.0, 0.0, 0.0]\n"
+    );
+    let e = parse(&fast).unwrap_err();
+    assert!(e.contains("[[inflow]] entry 1 (line 19): `velocity`"), "{e}");
+    let missing = format!("{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }}\n");
+    let e = parse(&missing).unwrap_err();
+    assert!(e.contains("[[inflow]] entry 1 (line 19): `velocity` belongs"), "{e}");
+}

@@ -59,12 +59,13 @@ pub(crate) fn read_shape(
         what,
     };
     let v = |p: [f64; 3]| glam::Vec3::new((p[0] / unit) as f32, (p[1] / unit) as f32, (p[2] / unit) as f32);
-    if let Some(b) = &e.cuboid {
-        let b = b.get_ref();
+    if let Some(spanned) = &e.cuboid {
+        let b = spanned.get_ref();
         if (0..3).any(|a| !(b.max[a] > b.min[a])) {
             return Err(build(format!(
-                "[[{table}]] entry {}: box min {:?} must lie below max {:?} on every axis",
+                "[[{table}]] entry {} (line {}): box min {:?} must lie below max {:?} on every axis",
                 i + 1,
+                line_of(text, spanned.span().start),
                 b.min,
                 b.max
             )));
@@ -96,6 +97,18 @@ pub(crate) fn read_shape(
     let mesh = TriMesh::new(pos, tris).map_err(|e| build(e.to_string()))?;
     let closed = ClosedMesh::new(mesh).map_err(|e| build(e.to_string()))?;
     Ok(Shape::Mesh(std::sync::Arc::new(closed)))
+}
+
+/// `[[table]] entry N`, with the line of its first shape key when it has one, for messages about
+/// entry `i` (0-based) of a shape table in scene text `text`.
+pub(crate) fn entry_label(e: &ShapeEntry, table: &str, i: usize, text: &str) -> String {
+    let at = (e.cuboid.as_ref().map(|s| s.span().start))
+        .or(e.sphere.as_ref().map(|s| s.span().start))
+        .or(e.mesh.as_ref().map(|s| s.span().start));
+    match at {
+        Some(at) => format!("[[{table}]] entry {} (line {})", i + 1, line_of(text, at)),
+        None => format!("[[{table}]] entry {}", i + 1),
+    }
 }
 
 /// The gravity check both solvers' scenes share: what is wrong with `g`, if
