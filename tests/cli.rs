@@ -260,6 +260,51 @@ fn batch_reports_a_failed_scene_and_runs_the_others() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A scene that replays a recording which does not exist is refused before the batch's first
+/// run, naming the file, the line and the scene to run first (the batch's own runs write to
+/// `OUT/NN_NAME/`, so no run of the batch could provide it); the other scenes still run.
+#[test]
+fn batch_refuses_a_missing_recording_before_the_first_run() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-batch-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let up = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/stairs_up.toml")).unwrap();
+    let from = "file = \"../../out/stairs_down/run.dfd\"";
+    assert!(up.contains(from), "stairs_up.toml names its recording");
+    let line = 1 + up[..up.find(from).unwrap()].matches('\n').count();
+    let scene = dir.join("up.toml");
+    std::fs::write(&scene, up.replace(from, "file = \"nowhere/run.dfd\"")).unwrap();
+    let out = dir.join("out");
+    let o = detailflow(&[
+        "batch",
+        scene.to_str().unwrap(),
+        "cavity",
+        "--until",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success(), "one scene refused, so the batch reports failure");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (refused, first) = (
+        stderr.find("== batch: 1 of 2 scene(s) refused before any run:"),
+        stderr.find("== batch 2/2: cavity"),
+    );
+    assert!(refused.is_some() && first.is_some() && refused < first, "{stderr}");
+    assert!(
+        !stderr.contains("== batch 1/2"),
+        "the refused scene is not run: {stderr}"
+    );
+    assert!(
+        stderr.contains(&format!("up.toml:{line}: `recording.file` names"))
+            && stderr.contains("nowhere/run.dfd")
+            && stderr.contains("stairs_down.toml --out out/stairs_down"),
+        "{stderr}"
+    );
+    let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
+    assert_eq!(json.matches("\"outcome\":\"completed\"").count(), 1, "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Paper §3.1 from the command line: a scene records tracers (`output.tracers`)
 /// into its dump, and a second scene replays that recording reversed as a
 /// control set (`recording = { file, field = "tracers", scale = dx }`).

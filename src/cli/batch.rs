@@ -240,9 +240,29 @@ pub fn batch(
 
 /// Read an entry's scene (a file, a sweep's resolved text that will go into `dir`, or a
 /// built-in name) and, for a lattice scene, check its units and duration; what `run` would
-/// refuse before allocating anything. Files the scene names (meshes, recordings) are read
-/// when it runs: an earlier run of the batch may write a recording a later one reads.
+/// refuse before allocating anything. Meshes are read when the scene runs; a recording the
+/// scene replays must exist already, since the batch's own runs write into their run folders
+/// (`OUT/NN_NAME/run.dfd`), never to the path a scene names.
 fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
+    let text = match &e.text {
+        Some(t) => Some((t.clone(), e.scene.clone(), dir.to_path_buf())),
+        None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => {
+            let path = Path::new(&e.scene);
+            let folder = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
+            std::fs::read_to_string(path).ok().map(|t| (t, e.scene.clone(), folder))
+        }
+        None => None,
+    };
+    if let Some((text, name, folder)) = text {
+        if let Some((line, missing)) = detailflow::scene::sweep::missing_recordings(&text, &folder).first() {
+            return Err(format!(
+                "{name}:{line}: `recording.file` names {}, which does not exist: run the scene that records it \
+                 first, on its own with that output folder (e.g. `detailflow run data/scenes/stairs_down.toml --out \
+                 out/stairs_down` for the stairs scenes); a batch writes its runs to OUT/NN_NAME/",
+                missing.display()
+            ));
+        }
+    }
     let scene = match &e.text {
         Some(text) => AnyScene::parse(text, &dir.join(format!("{}.toml", e.stem))),
         None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => AnyScene::read(Path::new(&e.scene)),

@@ -434,6 +434,46 @@ fn splice(text: &str, edits: &mut [(std::ops::Range<usize>, String)]) -> String 
     out
 }
 
+/// The `recording.file` values of a scene's text that name no file, resolved against `dir`
+/// (the scene file's folder), with the line of each: `(line, path)`. A batch checks them before
+/// its first run, since its own runs write to their run folders, never to the path a scene reads.
+pub fn missing_recordings(text: &str, dir: &Path) -> Vec<(usize, PathBuf)> {
+    let Ok(doc) = DeTable::parse(text) else {
+        return Vec::new(); // the scene's own parse reports it
+    };
+    let mut refs = Vec::new();
+    collect_recordings(&DeValue::Table(doc.get_ref().clone()), false, &mut refs);
+    refs.into_iter()
+        .filter_map(|(at, file)| {
+            let path = dir.join(file); // an absolute `file` stays as it is
+            let line = 1 + text[..at].matches('\n').count();
+            (!path.exists()).then_some((line, path))
+        })
+        .collect()
+}
+
+/// `(byte offset, value)` of every `file` key inside a `recording` table.
+fn collect_recordings(v: &DeValue<'_>, in_recording: bool, out: &mut Vec<(usize, String)>) {
+    match v {
+        DeValue::Table(t) => {
+            for (k, val) in t.iter() {
+                let name = k.get_ref().as_ref();
+                match val.get_ref().as_str() {
+                    Some(file) if in_recording && name == "file" => out.push((val.span().start, file.to_string())),
+                    _ => collect_recordings(val.get_ref(), name == "recording", out),
+                }
+            }
+        }
+        DeValue::Array(a) => {
+            let a: &[Spanned<DeValue>] = a.as_ref();
+            for e in a {
+                collect_recordings(e.get_ref(), false, out);
+            }
+        }
+        _ => {}
+    }
+}
+
 /// Relative `mesh = "..."` and `recording.file` values made absolute against `dir`.
 fn anchor_files(text: &str, dir: &Path) -> Result<String, String> {
     let doc = DeTable::parse(text).map_err(|e| e.to_string().trim_end().to_string())?;
