@@ -282,10 +282,17 @@ enum DebugTool {
     },
 }
 
-/// `--threads N`: at least one (1 runs on the calling thread).
+/// `--threads N`: at least one (1 runs on the calling thread), at most four per hardware
+/// thread of the machine (a pool of a million threads had started and stalled the machine).
 fn thread_count(s: &str) -> Result<usize, String> {
+    let hardware = std::thread::available_parallelism().map_or(1, usize::from);
+    let most = 4 * hardware;
     match s.parse::<usize>() {
         Ok(0) => Err("0 threads cannot run anything: give 1 (the calling thread) or more".into()),
+        Ok(n) if n > most => Err(format!(
+            "{n} threads on a machine that runs {hardware} at once: more only add start-up and switching \
+             cost; give at most {most} ({hardware} is usually fastest)"
+        )),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("{e}: give a whole number of threads, 1 or more")),
     }

@@ -93,3 +93,33 @@ fn a_run_shorter_than_a_time_step_is_refused() {
         "shorter than half a time step",
     );
 }
+
+/// A thread count far beyond the machine is refused before any pool starts (a million threads
+/// had been started and stalled the machine), naming the most it takes; every command that takes
+/// `--threads` goes through the same check.
+#[test]
+fn thread_counts_beyond_four_per_hardware_thread_are_refused() {
+    let hardware = std::thread::available_parallelism().map_or(1, usize::from);
+    let most = 4 * hardware;
+    let too_many = (most + 1).to_string();
+    let expected = format!("give at most {most}");
+    refused_with(&["run", "dam_break", "--threads", "1000000"], &expected);
+    refused_with(&["run", "dam_break", "--threads", &too_many], &expected);
+    refused_with(&["bench", "--quick", "--threads", &too_many], &expected);
+    refused_with(
+        &["batch", "dam_break", "--out", "unused", "--threads", &too_many],
+        &expected,
+    );
+    // the most it takes still runs
+    let out = detailflow(&[
+        "run",
+        "dam_break",
+        "--resolution",
+        "8",
+        "--until",
+        "0.01",
+        "--threads",
+        &most.to_string(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
