@@ -260,6 +260,55 @@ fn batch_reports_a_failed_scene_and_runs_the_others() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// With inflows or outflows the liquid's mass changes by what they move: `run` calls that a change,
+/// not a drift, and the batch table shows the mass balance's error (marked `b`) and writes it to
+/// `batch.json` beside `mass_drift`; a closed scene keeps its drift.
+#[test]
+fn open_scenes_report_their_mass_balance_not_a_drift() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-batch-open-{}", std::process::id()));
+    let tap = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/tap.toml");
+    let run = detailflow(&["run", tap, "--until", "0.05"]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        stdout.contains("mass change") && !stdout.contains("mass drift") && stdout.contains("mass balance"),
+        "{stdout}"
+    );
+    let out = dir.join("out");
+    let o = detailflow(&[
+        "batch",
+        tap,
+        "dam_break",
+        "--until",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    // the table closes the output (each run prints its own summary before it)
+    let row = |name: &str| {
+        table
+            .lines()
+            .filter(|l| l.starts_with(name) && l.contains("completed"))
+            .last()
+            .expect("a table row")
+    };
+    let (tap_row, dam_row) = (row(tap), row("dam_break"));
+    assert!(
+        tap_row
+            .split_whitespace()
+            .any(|w| w.ends_with('b') && w[..w.len() - 1].parse::<f64>().is_ok()),
+        "{table}"
+    );
+    assert!(!dam_row.split_whitespace().any(|w| w.ends_with('b')), "{table}");
+    assert!(table.contains("(b: a scene with inflows or outflows"), "{table}");
+    let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
+    assert_eq!(json.matches("\"mass_balance_error\"").count(), 1, "{json}");
+    assert_eq!(json.matches("\"mass_drift\"").count(), 2, "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A scene that replays a recording which does not exist is refused before the batch's first
 /// run, naming the file, the line and the scene to run first (the batch's own runs write to
 /// `OUT/NN_NAME/`, so no run of the batch could provide it); the other scenes still run.

@@ -172,7 +172,7 @@ pub fn batch(
         "scene", "outcome", "steps", "wall s", "rate", "control", "mass drift", "frames"
     );
     let mut records = Vec::new();
-    let mut failed = 0;
+    let (mut failed, mut balanced) = (0, false);
     for (e, r) in &rows {
         let mut record = Json::obj().with("scene", e.scene.as_str());
         for (k, v) in keys.iter().zip(&e.values) {
@@ -188,8 +188,16 @@ pub fn batch(
                 failed += usize::from(row.outcome != "completed");
                 // the rate column: MLUPS (LBM) or M particle-steps/s (SPH, "Mps")
                 let unit = if row.solver == "sph" { "Mps" } else { "" };
+                // with inflows or outflows the drift is what they moved: show the balance's error, marked
+                let mass = match row.mass_balance_error {
+                    Some(e) => {
+                        balanced = true;
+                        format!("{e:.2e}b")
+                    }
+                    None => format!("{:.2e}", row.mass_drift),
+                };
                 println!(
-                    "{:<40}{} {:<10} {:>8} {:>9.2} {:>5.1}{unit:<3} {:>8.2}% {:>11.2e} {:>7}",
+                    "{:<40}{} {:<10} {:>8} {:>9.2} {:>5.1}{unit:<3} {:>8.2}% {:>11} {:>7}",
                     e.label,
                     swept(e),
                     short,
@@ -197,7 +205,7 @@ pub fn batch(
                     row.wall,
                     row.rate,
                     100.0 * row.control_share,
-                    row.mass_drift,
+                    mass,
                     row.frames
                 );
                 let mut rec = record
@@ -213,6 +221,9 @@ pub fn batch(
                 }
                 rec.set("control_share", row.control_share);
                 rec.set("mass_drift", row.mass_drift);
+                if let Some(e) = row.mass_balance_error {
+                    rec.set("mass_balance_error", e);
+                }
                 if row.solver == "sph" {
                     rec.set("bytes_per_particle", row.bytes_per_element);
                 } else {
@@ -227,6 +238,9 @@ pub fn batch(
                 records.push(record.with("outcome", format!("failed: {err}").as_str()));
             }
         }
+    }
+    if balanced {
+        println!("(b: a scene with inflows or outflows; its mass column is the mass balance's error, the change not moved through them)");
     }
     let path = out.join("batch.json");
     std::fs::write(&path, format!("{}\n", Json::Arr(records)))

@@ -267,7 +267,12 @@ pub fn run(
         bytes as f64 / 1e6,
         bytes as f64 / lattice_cells as f64
     );
-    println!("mass drift     {mass_drift:.3e} (relative)");
+    if balance.is_some() {
+        // what the inflows and outflows moved, not a drift: the balance below is the conservation error
+        println!("mass change    {mass_drift:.3e} of the initial mass, through inflows and outflows");
+    } else {
+        println!("mass drift     {mass_drift:.3e} (relative)");
+    }
     if let Some((i, o, e)) = balance {
         println!("mass balance   in {i:.4e}, out {o:.4e} through inflows and outflows (lattice units): error {e:.3e} of the initial mass");
     }
@@ -367,6 +372,7 @@ pub fn run(
         rate: mlups,
         control_share: world.timers.share(Stage::Control),
         mass_drift,
+        mass_balance_error: balance.map(|b| b.2),
         bytes_per_element: bytes as f64 / lattice_cells as f64,
         frames: frames_written.unwrap_or(0),
     })
@@ -385,6 +391,9 @@ pub struct RunRow {
     pub control_share: f64,
     /// Relative change of the liquid mass (SPH: of the particle count).
     pub mass_drift: f64,
+    /// With inflows or outflows: the mass balance's error relative to the initial mass (the
+    /// conservation error; `mass_drift` is then mostly what they moved).
+    pub mass_balance_error: Option<f64>,
     /// Bytes allocated per lattice cell (LBM) or per fluid particle (SPH).
     pub bytes_per_element: f64,
     pub frames: u64,

@@ -384,6 +384,7 @@ fn drive<P: PressureSolver>(
         rate: rate / 1e6,
         control_share: share,
         mass_drift,
+        mass_balance_error: None,
         bytes_per_element: per_particle,
         frames: frames_written,
     })
