@@ -123,3 +123,33 @@ fn thread_counts_beyond_four_per_hardware_thread_are_refused() {
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// A batch checks `--until` and `--fps` before it makes any run folder: a built-in scene in the
+/// batch had been refused only at its turn, after its folder existed.
+#[test]
+fn a_batch_refuses_bad_until_and_fps_before_any_run() {
+    let dir = std::env::temp_dir().join(format!("detailflow-bad-batch-{}", std::process::id()));
+    let out = dir.join("out");
+    for (flag, value, expected) in [
+        ("--until", "-1", "--until must be a positive time in s, got -1"),
+        ("--fps", "-2", "--fps must be a non-negative number, got -2"),
+    ] {
+        refused_with(
+            &[
+                "batch",
+                "dam_break",
+                "cavity",
+                "--out",
+                out.to_str().unwrap(),
+                flag,
+                value,
+            ],
+            expected,
+        );
+        assert!(
+            !out.join("01_dam_break").exists(),
+            "{flag} {value}: a run folder was made"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -30,6 +30,17 @@ pub fn batch(
     until: Option<f64>,
     fps: Option<f64>,
 ) -> Result<()> {
+    // flags that apply to every run are checked once, before any folder is made
+    if let Some(t) = until {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--until must be a positive time in s, got {t}");
+        }
+    }
+    if let Some(f) = fps {
+        if !(f.is_finite() && f >= 0.0) {
+            bail!("--fps must be a non-negative number, got {f}");
+        }
+    }
     let (keys, entries) = match sweep {
         Some(_) if !scenes.is_empty() => bail!("batch: give scene files or --sweep FILE, not both"),
         Some(file) => {
