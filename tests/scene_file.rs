@@ -354,6 +354,18 @@ fn control_timing_is_checked_in_seconds_at_its_line() {
     parse(&set("end = inf")).unwrap();
 }
 
+/// Two control sets of one name are refused, naming both (messages and cautions name sets by it).
+#[test]
+fn control_sets_need_distinct_names() {
+    let set = |name: &str| format!("[[control.set]]\nname = \"{name}\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n");
+    let e = parse(&format!("{BASE}\n[control]\n{}{}{}", set("a"), set("b"), set("a"))).unwrap_err();
+    assert!(
+        e.contains("`a` is the name of sets 1 and 3") && e.contains("its own name"),
+        "{e}"
+    );
+    parse(&format!("{BASE}\n[control]\n{}{}", set("a"), set("b"))).unwrap();
+}
+
 #[test]
 fn shape_entry_errors_name_the_line_of_the_entry() {
     let two = BASE.replace(

@@ -394,7 +394,16 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
             ));
         }
     }
-    for s in &c.set {
+    for (k, s) in c.set.iter().enumerate() {
+        if let Some(first) = c.set[..k].iter().position(|t| t.name == s.name) {
+            return Err(build(format!(
+                "[[control.set]] `{}` is the name of sets {} and {}: give each set its own name (the run's \
+                 messages and cautions name sets by it)",
+                s.name,
+                first + 1,
+                k + 1
+            )));
+        }
         let n = usize::from(s.points.is_some())
             + usize::from(s.grid.is_some())
             + usize::from(s.sphere.is_some())
