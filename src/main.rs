@@ -33,8 +33,9 @@ enum Command {
         /// Output folder: DIR/run.dfd (frame dump) and DIR/summary.json.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Frames per simulated second written to DIR/run.dfd (default: 25
-        /// frames over the run; 0 writes none).
+        /// Frames per simulated second written to DIR/run.dfd (default: the
+        /// first frame and at most 25 more over the run, a frame every
+        /// ⌈steps/25⌉ steps; 0 writes none).
         #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
         /// Worker threads (1 runs on the calling thread).

@@ -153,3 +153,28 @@ fn a_batch_refuses_bad_until_and_fps_before_any_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Without `--fps` a run writes its first frame and at most 25 more: a frame every ⌈steps/25⌉
+/// steps (⌊steps/25⌋ had given 31 frames for this run of 120 steps, against the 25 the help says).
+#[test]
+fn the_default_frame_rate_writes_at_most_25_frames_after_the_first() {
+    let dir = std::env::temp_dir().join(format!("detailflow-default-frames-{}", std::process::id()));
+    let out = detailflow(&[
+        "run",
+        "cavity",
+        "--resolution",
+        "24",
+        "--until",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        stdout.contains("steps          120 "),
+        "the run this test sizes: {stdout}"
+    );
+    assert!(stdout.contains("frames         25:"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -120,7 +120,8 @@ pub fn run(
             1.0 / units.dt
         ),
         Some(f) => Some(((1.0 / f) / units.dt).round().max(1.0) as u64),
-        None => Some((steps / 25).max(1)),
+        // 25 frames over the run besides the first (⌊steps/25⌋ had given up to 49 for short runs)
+        None => Some(steps.div_ceil(25).max(1)),
     };
     let mut tracers = prepared
         .tracer_stride()
