@@ -270,11 +270,12 @@ pub fn batch(
 /// (`OUT/NN_NAME/run.dfd`), never to the path a scene names.
 fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
     let text = match &e.text {
-        Some(t) => Some((t.clone(), e.scene.clone(), dir.to_path_buf())),
+        // a sweep's text has its file references made absolute already
+        Some(t) => Some((t.clone(), e.label.clone(), dir.to_path_buf())),
         None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => {
             let path = Path::new(&e.scene);
             let folder = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
-            std::fs::read_to_string(path).ok().map(|t| (t, e.scene.clone(), folder))
+            std::fs::read_to_string(path).ok().map(|t| (t, e.label.clone(), folder))
         }
         None => None,
     };
