@@ -174,6 +174,7 @@ fn cfl_run(quick: bool, seconds: f64, par: &Par) -> anyhow::Result<(f64, f64, u6
 pub const STRICT_TOLERANCE: f64 = 3.5e-4;
 
 /// What a fixed-step run of the dam break measured.
+#[derive(Default)]
 struct FixedRun {
     secs: f64,
     worst_pred: f64,
@@ -185,14 +186,7 @@ struct FixedRun {
 
 /// `steps` steps of `sph`, timed.
 fn fixed_run(sph: &mut SphSolver<CubicSpline, Dfsph>, steps: usize, par: &Par) -> anyhow::Result<FixedRun> {
-    let mut r = FixedRun {
-        secs: 0.0,
-        worst_pred: 0.0,
-        worst_act: 0.0,
-        sum_act: 0.0,
-        iters: 0,
-        div_iters: 0,
-    };
+    let mut r = FixedRun::default();
     let t0 = Instant::now();
     par.install(|| -> anyhow::Result<()> {
         for _ in 0..steps {

@@ -4,7 +4,7 @@
 use super::run::{run, RunRow};
 use anyhow::{bail, Context, Result};
 use detailflow::io::json::Json;
-use detailflow::scene::builtin::Prepared;
+use detailflow::scene::builtin::{check_fps, check_until, Prepared};
 use detailflow::scene::{AnyScene, BuiltinScene, Sweep, SweepValue};
 use std::path::{Path, PathBuf};
 
@@ -31,16 +31,8 @@ pub fn batch(
     fps: Option<f64>,
 ) -> Result<()> {
     // flags that apply to every run are checked once, before any folder is made
-    if let Some(t) = until {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("--until must be a positive time in s, got {t}");
-        }
-    }
-    if let Some(f) = fps {
-        if !(f.is_finite() && f >= 0.0) {
-            bail!("--fps must be a non-negative number, got {f}");
-        }
-    }
+    check_until(until).map_err(anyhow::Error::msg)?;
+    check_fps(fps).map_err(anyhow::Error::msg)?;
     let (keys, entries) = match sweep {
         Some(_) if !scenes.is_empty() => bail!("batch: give scene files or --sweep FILE, not both"),
         Some(file) => {
@@ -269,29 +261,17 @@ pub fn batch(
 /// scene replays must exist already, since the batch's own runs write into their run folders
 /// (`OUT/NN_NAME/run.dfd`), never to the path a scene names.
 fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
-    let text = match &e.text {
-        // a sweep's text has its file references made absolute already
-        Some(t) => Some((t.clone(), e.label.clone(), dir.to_path_buf())),
+    // the scene's text, the path messages name it by, and the folder its file references are relative to
+    // (a sweep's text has them made absolute already)
+    let file_text;
+    let (text, path, folder) = match &e.text {
+        Some(text) => (text, dir.join(format!("{}.toml", e.stem)), dir.to_path_buf()),
         None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => {
-            let path = Path::new(&e.scene);
+            let path = PathBuf::from(&e.scene);
+            file_text = detailflow::scene::read_text(&path).map_err(|err| err.to_string())?;
             let folder = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
-            std::fs::read_to_string(path).ok().map(|t| (t, e.label.clone(), folder))
+            (&file_text, path, folder)
         }
-        None => None,
-    };
-    if let Some((text, name, folder)) = text {
-        if let Some((line, missing)) = detailflow::scene::sweep::missing_recordings(&text, &folder).first() {
-            return Err(format!(
-                "{name}:{line}: `recording.file` names {}, which does not exist: run the scene that records it \
-                 first, on its own with that output folder (e.g. `detailflow run data/scenes/stairs_down.toml --out \
-                 out/stairs_down` for the stairs scenes); a batch writes its runs to OUT/NN_NAME/",
-                missing.display()
-            ));
-        }
-    }
-    let scene = match &e.text {
-        Some(text) => AnyScene::parse(text, &dir.join(format!("{}.toml", e.stem))),
-        None if e.scene.ends_with(".toml") || Path::new(&e.scene).is_file() => AnyScene::read(Path::new(&e.scene)),
         None => {
             return match BuiltinScene::parse(&e.scene) {
                 Some(_) => Ok(()),
@@ -302,8 +282,17 @@ fn preflight(e: &Entry, dir: &Path, until: Option<f64>) -> Result<(), String> {
                 )),
             }
         }
+    };
+    let scene = AnyScene::parse(text, &path).map_err(|err| err.to_string())?;
+    if let Some((line, missing)) = detailflow::scene::sweep::missing_recordings(text, &folder).first() {
+        return Err(format!(
+            "{}:{line}: `recording.file` names {}, which does not exist: run the scene that records it first, on \
+             its own with that output folder (e.g. `detailflow run data/scenes/stairs_down.toml --out \
+             out/stairs_down` for the stairs scenes); a batch writes its runs to OUT/NN_NAME/",
+            e.label,
+            missing.display()
+        ));
     }
-    .map_err(|err| err.to_string())?;
     if let AnyScene::Lbm(scene) = scene {
         let prepared = Prepared::from_scene(*scene, until)?;
         if let Some(e) = super::run::too_many_steps(prepared.steps()?, prepared.units()?.dt) {

@@ -108,8 +108,8 @@ pub fn run(
     if let Some(e) = too_many_steps(steps, units.dt) {
         bail!(e);
     }
+    detailflow::scene::builtin::check_fps(fps).map_err(anyhow::Error::msg)?;
     let frames_every = match fps {
-        Some(f) if !(f.is_finite() && f >= 0.0) => bail!("--fps must be a non-negative number, got {f}"),
         Some(f) if f == 0.0 => None,
         // a frame rate above the step rate would silently give a frame per step
         Some(f) if f * units.dt > 1.5 => bail!(

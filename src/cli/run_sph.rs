@@ -50,10 +50,8 @@ pub fn run_sph(
     until: Option<f64>,
     ck: Checkpointing,
 ) -> Result<RunRow> {
+    detailflow::scene::builtin::check_until(until).map_err(anyhow::Error::msg)?;
     if let Some(t) = until {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("--until must be a positive time in s, got {t}");
-        }
         scene.file.duration = toml::Spanned::new(0..0, t);
     }
     let par = Par::threads(threads).context("cannot start worker threads")?;
@@ -110,9 +108,7 @@ fn drive<P: PressureSolver>(
         ..ck
     };
     let fps = fps.unwrap_or(*scene.file.output.fps.get_ref());
-    if !(fps.is_finite() && fps >= 0.0) {
-        bail!("--fps must be a non-negative number, got {fps}");
-    }
+    detailflow::scene::builtin::check_fps(Some(fps)).map_err(anyhow::Error::msg)?;
     let ck_every = ck.every.or(scene.file.output.checkpoint.as_ref().map(|c| *c.get_ref()));
     if (ck.resume || ck.every.is_some()) && (out.is_none() || fps == 0.0) {
         bail!("--checkpoint and --resume need frames: give --out DIR and a frame rate above 0");

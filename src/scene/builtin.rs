@@ -190,11 +190,7 @@ impl Prepared {
                 return Err(format!("--resolution {r} is too small: use at least 4 cells"));
             }
         }
-        if let Some(t) = until {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(format!("--until must be a positive time in s, got {t}"));
-            }
-        }
+        check_until(until)?;
         if !(reynolds.is_finite() && reynolds > 0.0) {
             return Err(format!("--reynolds must be a positive number, got {reynolds}"));
         }
@@ -271,10 +267,8 @@ impl Prepared {
     /// # Errors
     /// A message for an `until` that is not a positive time.
     pub fn from_scene(mut scene: super::Scene, until: Option<f64>) -> Result<Self, String> {
+        check_until(until)?;
         if let Some(t) = until {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(format!("--until must be a positive time in s, got {t}"));
-            }
             scene.file.duration = toml::Spanned::new(0..0, t);
         }
         Ok(Prepared::File(Box::new(scene)))
@@ -512,5 +506,27 @@ impl Prepared {
                 ]
             }
         }
+    }
+}
+
+/// `--until`: a positive, finite simulated time in s (shared by `run`, its SPH path and `batch`).
+///
+/// # Errors
+/// The message naming the flag and the value.
+pub fn check_until(until: Option<f64>) -> Result<(), String> {
+    match until {
+        Some(t) if !(t.is_finite() && t > 0.0) => Err(format!("--until must be a positive time in s, got {t}")),
+        _ => Ok(()),
+    }
+}
+
+/// `--fps` (or a scene's frame rate): finite and ≥ 0, 0 writing no frames.
+///
+/// # Errors
+/// The message naming the flag and the value.
+pub fn check_fps(fps: Option<f64>) -> Result<(), String> {
+    match fps {
+        Some(f) if !(f.is_finite() && f >= 0.0) => Err(format!("--fps must be a non-negative number, got {f}")),
+        _ => Ok(()),
     }
 }

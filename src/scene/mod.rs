@@ -12,6 +12,7 @@ mod exact;
 pub mod file;
 mod file_control;
 mod read;
+pub use read::read_text;
 pub mod sph_file;
 pub mod sweep;
 pub mod t_junction;

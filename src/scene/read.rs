@@ -120,7 +120,7 @@ pub(crate) fn gravity_problem(g: &[f64; 3]) -> Option<String> {
 }
 
 /// The text of a scene file, or [`SceneError::Read`] naming it.
-pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+pub fn read_text(path: &Path) -> Result<String, SceneError> {
     std::fs::read_to_string(path).map_err(|reason| SceneError::Read {
         file: path.display().to_string(),
         reason,
