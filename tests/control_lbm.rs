@@ -259,6 +259,61 @@ fn blocks_left_behind_return_to_gravity() {
     assert!(worst < 1e-8, "worst {worst:e}");
 }
 
+/// Control mode off with `fade_gravity` asked for: no force but gravity acts,
+/// inside the attraction zone too (gravity faded there would be control).
+#[test]
+fn mode_off_leaves_gravity_unfaded() {
+    let size = [24, 16, 16];
+    let g = [0.0, -1e-5, 0.0];
+    let mut cfg = LbmConfig::periodic(size, 0.6);
+    cfg.force_field = true;
+    cfg.body_force = g;
+    let mut lbm = LbmSolver::new(cfg).unwrap();
+    lbm.initialise(|_, _, _| (1.0, [0.01, 0.0, 0.0]));
+    let par = Par::Seq;
+    for (mode, faded) in [(ControlMode::Off, false), (ControlMode::DetailPreserving, true)] {
+        let target = MovingSphere::new([12.0, 8.0, 8.0], 4.0, [0.0; 3], 2.0).unwrap();
+        let set = ControlSet::new(
+            "target",
+            Motion::Function(Box::new(target)),
+            SetParams {
+                w_a: 1e-3,
+                w_v: 0.1,
+                ..SetParams::default()
+            },
+        )
+        .unwrap();
+        let mut ctl = LbmControl::new(
+            vec![set],
+            ControlConfig {
+                mode,
+                interval: 1,
+                fade_gravity: true,
+                ..ControlConfig::lbm()
+            },
+            &lbm,
+        )
+        .unwrap();
+        ctl.update(&mut lbm, &par);
+        let f = field(&mut lbm);
+        let centre = 12 + size[0] * (8 + size[1] * 8);
+        if faded {
+            assert!(
+                f[1][centre] > g[1],
+                "{mode:?}: gravity not faded at the target's centre: {}",
+                f[1][centre]
+            );
+        } else {
+            for a in 0..3 {
+                assert!(
+                    f[a].iter().all(|&x| x == g[a]),
+                    "{mode:?}: axis {a} holds a force other than gravity"
+                );
+            }
+        }
+    }
+}
+
 /// Periodic 64³ box: a uniform coarse flow U0 plus 2D Taylor–Green vortices
 /// of wavelength 8 cells, far below the control radius h = 10 (control
 /// particles every 4 cells, target velocity V). One force update held over

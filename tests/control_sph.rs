@@ -172,6 +172,60 @@ fn attraction_draws_particles_into_a_target() {
     }
 }
 
+/// Control mode off with `fade_gravity` asked for is the uncontrolled run:
+/// with an attracting target reaching into the water, 60 steps leave every
+/// particle's position and velocity as plain steps leave them, to the bit
+/// (gravity faded inside the target's zone would be control).
+#[test]
+fn mode_off_is_the_uncontrolled_run() {
+    let d = 0.025;
+    let par = Par::threads(2).unwrap();
+    let tank = || {
+        let mut walls = Boundary::new();
+        walls.add_tank([0.0; 3], [0.4, 0.6, 0.4], d, 2, false);
+        let mut cfg = SphConfig::water(d, ([-0.2; 3], [0.6, 0.8, 0.6]));
+        cfg.dt_max = 2e-3;
+        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+        sph.add_fluid(&box_lattice([0.0; 3], [0.4, 0.2, 0.4], d), |_| [0.0; 3])
+            .unwrap();
+        sph
+    };
+    let (mut free, mut off) = (tank(), tank());
+    // the target's kernel zone (radius 0.08 + h) reaches 0.05 m into the water
+    let target = MovingSphere::new([0.2, 0.27, 0.2], 0.08, [0.0; 3], 0.04).unwrap();
+    let set = ControlSet::new(
+        "target",
+        Motion::Function(Box::new(target)),
+        SetParams {
+            w_a: 300.0,
+            w_v: 5.0,
+            ..SetParams::default()
+        },
+    )
+    .unwrap();
+    let config = ControlConfig {
+        mode: ControlMode::Off,
+        fade_gravity: true,
+        ..ControlConfig::sph()
+    };
+    let mut ctl = SphControl::new(vec![set], config, &off).unwrap();
+    for _ in 0..60 {
+        free.step(&par).unwrap();
+        ctl.step(&mut off, &par).unwrap();
+    }
+    assert!(
+        ctl.stats.controlled_elements > 0,
+        "the target's zone reached no particle"
+    );
+    for k in [core::X, core::Y, core::Z, core::VX, core::VY, core::VZ] {
+        let (a, b) = (free.particles().plane(k), off.particles().plane(k));
+        assert!(
+            a.iter().zip(b).all(|(x, y)| x == y),
+            "plane {k} differs from the uncontrolled run"
+        );
+    }
+}
+
 /// Strengths up to 1e6 in both modes run 120 steps without tripping the
 /// SPH stability guard (finite, in the domain, density in band), also with
 /// the change held over 4 steps.

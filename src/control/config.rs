@@ -88,6 +88,12 @@ impl ControlConfig {
         }
     }
 
+    /// Gravity is faded inside attraction zones: asked for, and control on
+    /// (with mode off the run is the uncontrolled one, gravity included).
+    pub fn fades_gravity(&self) -> bool {
+        self.fade_gravity && self.mode != ControlMode::Off
+    }
+
     /// # Errors
     /// [`ControlError::Config`] naming the value and the accepted range.
     pub fn validate(&self) -> Result<(), ControlError> {

@@ -322,7 +322,7 @@ impl SphControl {
             mode: self.config.mode,
             span: sph.dt() * self.config.interval as f32,
             attraction_speed: self.config.attraction_speed,
-            fade: self.config.fade_gravity,
+            fade: self.config.fades_gravity(),
             gravity: sph.config().gravity,
         };
         let (energy, controlled) = match self.method {

@@ -112,7 +112,7 @@ impl LbmControl {
         let mut out = [vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]];
         for c in 0..n {
             let total = comb[c].total();
-            let keep = if self.config.fade_gravity {
+            let keep = if self.config.fades_gravity() {
                 1.0 - chi_att[c].min(1.0)
             } else {
                 1.0

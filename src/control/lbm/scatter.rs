@@ -244,7 +244,8 @@ impl LbmControl {
                                 let cell = &cells[r];
                                 let (rho, fill) = (lane(4, r), lane(3, r));
                                 let u = [lane(0, r), lane(1, r), lane(2, r)];
-                                let e2 = row_force(simd, cell, rho, u, g, per_step, this.config.fade_gravity, &mut f);
+                                let e2 =
+                                    row_force(simd, cell, rho, u, g, per_step, this.config.fades_gravity(), &mut f);
                                 if this.config.measure {
                                     // per lane (a chain of f64 adds per cell was a tenth of the scatter)
                                     for l in 0..nl {
