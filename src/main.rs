@@ -62,7 +62,8 @@ enum Command {
         #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
         checkpoint: Option<f64>,
         /// Continue the run in --out DIR from the last checkpoint frame of DIR/run.dfd (same
-        /// scene and frame rate); later frames are dropped.
+        /// scene and frame rate; in a dump damaged after it, the last intact one); later frames
+        /// are dropped and simulated again.
         #[arg(long, requires = "out")]
         resume: bool,
     },

@@ -5,7 +5,7 @@
 //! counts. Resume refuses dumps it cannot continue, saying why and which frames are intact.
 
 mod resume_common;
-use common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
+use common::{assert_same_frames, checkpoints, damage, run_err, run_ok, scene, Damage};
 use detailflow::io::dump::FrameReader;
 use resume_common as common;
 use std::path::{Path, PathBuf};
@@ -212,6 +212,72 @@ fn a_killed_run_resumes_to_the_frames_of_an_uninterrupted_run() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A dump damaged after its last checkpoint (cut in the middle of a frame, a flipped byte, cut
+/// before a frame the header records) resumes from that checkpoint, saying what was damaged and
+/// what is simulated again, to the frames of an uninterrupted run; damage to the last checkpoint
+/// itself resumes from the one before.
+#[test]
+fn a_dump_damaged_after_a_checkpoint_resumes_to_the_frames_of_an_uninterrupted_run() {
+    let dir = scratch("damaged");
+    let s = scene(&dir, "fs", FREE_SURFACE);
+    let (s, a) = (s.to_str().unwrap(), dir.join("a"));
+    run_ok(&["run", s, "--out", a.to_str().unwrap(), "--checkpoint", "0.1"]);
+    // stopped at 0.25 s: frames 0–12, checkpoints at 0.1 and 0.2 s
+    let stopped = dir.join("stopped");
+    let stopped_s = stopped.to_str().unwrap();
+    run_ok(&["run", s, "--out", stopped_s, "--checkpoint", "0.1", "--until", "0.25"]);
+    let stopped = stopped.join("run.dfd");
+    assert_eq!(checkpoints(&stopped), vec![5, 10]);
+    assert_eq!(FrameReader::open(&stopped).unwrap().frames().len(), 13);
+    for (k, how, damaged, from, dropped) in [
+        (
+            12,
+            Damage::CutMidFrame,
+            "frame 12 is truncated",
+            "frame 10 (step 600",
+            "frame 11 (intact) and the damaged frame 12",
+        ),
+        (
+            12,
+            Damage::FlippedByte,
+            "frame 12 at byte",
+            "frame 10 (step 600",
+            "frame 11 (intact) and the damaged frame 12",
+        ),
+        (
+            12,
+            Damage::CutBeforeFrame,
+            "records 13 frames but only 12",
+            "frame 10 (step 600",
+            "frame 11 (intact) and the damaged frame 12",
+        ),
+        (
+            10,
+            Damage::FlippedByte,
+            "frame 10 at byte",
+            "frame 5 (step 300",
+            "frames 6–9 (intact) and the damaged frame 10",
+        ),
+    ] {
+        let b = dir.join(format!("b-{k}-{how:?}"));
+        std::fs::create_dir_all(&b).unwrap();
+        let dump = b.join("run.dfd");
+        std::fs::copy(&stopped, &dump).unwrap();
+        damage(&dump, k, how);
+        assert!(FrameReader::open(&dump).is_err(), "{how:?} damages the dump");
+        let out = run_ok(&["run", s, "--out", b.to_str().unwrap(), "--resume"]);
+        assert!(
+            out.contains("damaged ")
+                && out.contains(damaged)
+                && out.contains(&format!("from checkpoint {from}"))
+                && out.contains(dropped),
+            "frame {k} {how:?}: {out}"
+        );
+        assert_eq!(assert_same_frames(&a.join("run.dfd"), &dump), 21, "frame {k} {how:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn resume_refuses_what_it_cannot_continue() {
     let dir = scratch("refuse");
@@ -227,20 +293,39 @@ fn resume_refuses_what_it_cannot_continue() {
     let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
     assert!(e.contains("--checkpoint SECONDS"), "{e}");
     // a dump of another scene (here: another scene file)
-    run_ok(&["run", s, "--out", &a_s, "--until", "0.1", "--checkpoint", "0.04"]);
+    run_ok(&["run", s, "--out", &a_s, "--until", "0.05", "--checkpoint", "0.04"]);
     let dump = a.join("run.dfd");
+    assert_eq!(checkpoints(&dump), vec![2], "one checkpoint");
     let before = std::fs::read(&dump).unwrap();
     let e = run_err(&["run", other, "--out", &a_s, "--resume"]);
     assert!(e.contains("another scene"), "{e}");
-    // a damaged dump: a flipped byte in frame 3; the message names the intact frames
-    let r = FrameReader::open(&dump).unwrap();
-    let f3 = r.frame(3).unwrap().offset as usize + 100;
-    drop(r);
+    // its only checkpoint damaged (cut short, a flipped byte): the message names the damage, the
+    // intact frames and that none of them is a checkpoint
+    for (how, says) in [
+        (Damage::CutMidFrame, "frame 2 is truncated"),
+        (Damage::FlippedByte, "checksum mismatch"),
+    ] {
+        std::fs::write(&dump, &before).unwrap();
+        let bad = damage(&dump, 2, how);
+        let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
+        assert!(
+            e.contains(says)
+                && e.contains("frames 0–1 are intact")
+                && e.contains("no intact frame before the damage is a checkpoint")
+                && e.contains("without --resume"),
+            "{how:?}: {e}"
+        );
+        assert_eq!(std::fs::read(&dump).unwrap(), bad, "a refused dump is left as it was");
+    }
+    // a damaged file header (a byte of the scene hash): nothing in the file can be trusted
     let mut bad = before.clone();
-    bad[f3] ^= 0x40;
+    bad[17] ^= 0x01;
     std::fs::write(&dump, &bad).unwrap();
     let e = run_err(&["run", s, "--out", &a_s, "--resume"]);
-    assert!(e.contains("frame 3") && e.contains("frames 0–2 are intact"), "{e}");
+    assert!(
+        e.contains("header checksum mismatch") && e.contains("file header is damaged"),
+        "{e}"
+    );
     assert_eq!(std::fs::read(&dump).unwrap(), bad, "a refused dump is left as it was");
     // not a dump at all
     std::fs::write(&dump, b"hello, world, this is no frame dump").unwrap();

@@ -7,7 +7,8 @@
 //! continue, saying why.
 
 mod resume_common;
-use resume_common::{assert_same_frames, checkpoints, run_err, run_ok, scene};
+use detailflow::io::dump::FrameReader;
+use resume_common::{assert_same_frames, checkpoints, damage, run_err, run_ok, scene, Damage};
 use std::path::PathBuf;
 
 fn scratch(name: &str) -> PathBuf {
@@ -159,6 +160,101 @@ fn sph_resume_refuses_what_it_cannot_continue() {
     // after the refusals the dump still resumes
     let text = run_ok(&["run", path(&s), "--out", path(&out), "--resume", "--until", "0.1"]);
     assert!(text.contains("resuming"), "{text}");
+}
+
+/// A dump damaged after a checkpoint resumes from the last checkpoint before the damage to the
+/// frames of an uninterrupted run: the end checkpoint (between two frame times) cut in the
+/// middle, a flipped byte in the frame of a checkpoint, the file cut before a frame the header
+/// records.
+#[test]
+fn a_damaged_sph_dump_resumes_from_its_last_intact_checkpoint() {
+    let dir = scratch("damaged");
+    let s = scene(&dir, "w", WCSPH);
+    let whole = dir.join("whole");
+    run_ok(&["run", path(&s), "--out", path(&whole), "--checkpoint", "0.08"]);
+    let full = whole.join("run.dfd");
+    // frames at 0, 0.04, …, 0.24 s and the end checkpoint at 0.25 s
+    assert_eq!(checkpoints(&full), vec![2, 4, 6, 7]);
+    for (k, how, damaged, from, dropped) in [
+        (
+            7,
+            Damage::CutMidFrame,
+            "frame 7 is truncated",
+            "frame 6 ",
+            ": the damaged frame 7",
+        ),
+        (
+            6,
+            Damage::FlippedByte,
+            "frame 6 at byte",
+            "frame 4 ",
+            "frame 5 (intact) and the damaged frame 6",
+        ),
+        (
+            5,
+            Damage::CutBeforeFrame,
+            "records 8 frames but only 5",
+            "frame 4 ",
+            ": the damaged frame 5",
+        ),
+    ] {
+        let part = dir.join(format!("part-{k}"));
+        std::fs::create_dir_all(&part).unwrap();
+        let dump = part.join("run.dfd");
+        std::fs::copy(&full, &dump).unwrap();
+        damage(&dump, k, how);
+        assert!(FrameReader::open(&dump).is_err(), "{how:?} damages the dump");
+        let text = run_ok(&["run", path(&s), "--out", path(&part), "--resume", "--threads", "1"]);
+        assert!(
+            text.contains("damaged ")
+                && text.contains(damaged)
+                && text.contains(&format!("from checkpoint {from}"))
+                && text.contains(dropped),
+            "frame {k} {how:?}: {text}"
+        );
+        assert_eq!(assert_same_frames(&full, &dump), 8, "frame {k} {how:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A dump whose only checkpoint is damaged, or whose file header is, is refused with the damage
+/// named and left as it is.
+#[test]
+fn sph_resume_refuses_a_dump_without_an_intact_checkpoint() {
+    let dir = scratch("no-intact");
+    let s = scene(&dir, "w", WCSPH);
+    let out = dir.join("out");
+    run_ok(&[
+        "run",
+        path(&s),
+        "--out",
+        path(&out),
+        "--checkpoint",
+        "0.08",
+        "--until",
+        "0.05",
+    ]);
+    let dump = out.join("run.dfd");
+    // frames at 0 and 0.04 s, the end checkpoint at 0.05 s
+    assert_eq!(checkpoints(&dump), vec![2]);
+    let before = std::fs::read(&dump).unwrap();
+    let bad = damage(&dump, 2, Damage::CutMidFrame);
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--resume"]);
+    assert!(
+        e.contains("frame 2 is truncated")
+            && e.contains("frames 0–1 are intact")
+            && e.contains("no intact frame before the damage is a checkpoint")
+            && e.contains("without --resume"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(&dump).unwrap(), bad, "a refused dump is left as it was");
+    let mut bad = before.clone();
+    bad[40] ^= 0x01;
+    std::fs::write(&dump, &bad).unwrap();
+    let e = run_err(&["run", path(&s), "--out", path(&out), "--resume"]);
+    assert!(e.contains("file header is damaged"), "{e}");
+    assert_eq!(std::fs::read(&dump).unwrap(), bad, "a refused dump is left as it was");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// SIGKILL in the middle of the shipped SPH dam break (after its second checkpoint), then

@@ -6,6 +6,7 @@ pub mod progress;
 pub mod render;
 pub mod replay;
 pub mod resume;
+pub mod resume_dump;
 pub mod resume_sph;
 pub mod run;
 pub mod run_sph;

@@ -1,10 +1,11 @@
 //! `run --checkpoint SECONDS` and `run --resume`: opening the frame dump of an LBM run, fresh
-//! or continued after its last checkpoint frame.
+//! or continued after its last checkpoint frame (of a dump damaged after it, the last intact one:
+//! [`super::resume_dump`]).
 
+use super::resume_dump::{self, Tail};
 use anyhow::{bail, Context, Result};
 use detailflow::control::LbmControl;
 use detailflow::io::checkpoint::{self, RunMeta};
-use detailflow::io::dump::FrameReader;
 use detailflow::io::frames::{FramesLayout, LbmFrames};
 use detailflow::lbm::{LatticeUnits, LbmSolver, Tracers};
 use detailflow::scene::builtin::Prepared;
@@ -57,36 +58,6 @@ pub fn file_hash(describe: &str, path: &Path) -> Result<u64> {
     Ok(detailflow::io::dump::xxh64(&bytes))
 }
 
-/// DIR/run.dfd opened strictly for a resume, when it exists, is intact and was written by the
-/// scene of `hash`.
-///
-/// # Errors
-/// A message saying which of these fails and what to do instead.
-pub fn open_dump(dir: &Path, hash: u64) -> Result<FrameReader> {
-    let path = dir.join("run.dfd");
-    let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
-    if !path.is_file() {
-        return Err(refuse(format!(
-            "there is no dump in {}: run the scene first with `--out {} --checkpoint SECONDS`",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    let reader = FrameReader::open(&path).map_err(|e| {
-        refuse(format!(
-            "{e}; the dump is damaged, so nothing was changed: run the scene again without --resume"
-        ))
-    })?;
-    let found = reader.spec().scene_hash;
-    if found != hash {
-        return Err(refuse(format!(
-            "the dump was written by another scene or another version of the scene file (scene hash {found:016x}, \
-             this scene {hash:016x}); run without --resume or choose another --out folder"
-        )));
-    }
-    Ok(reader)
-}
-
 /// Steps between checkpoints for `seconds`, rounded to whole frames of `every` steps.
 fn checkpoint_steps(seconds: f64, every: u64, dt: f64) -> Result<u64> {
     if !(seconds.is_finite() && seconds > 0.0) {
@@ -132,7 +103,7 @@ pub fn open(
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
-    let reader = open_dump(dir, hash)?;
+    let reader = resume_dump::open_dump(dir, hash)?;
     layout.checkpoints = true;
     let expected = LbmFrames::spec(solver, hash, layout);
     if reader.spec().fields != expected.fields {
@@ -150,14 +121,7 @@ pub fn open(
             names(&expected.fields).join(", ")
         )));
     }
-    let total = reader.frames().len() as u64;
-    let Some(k) = checkpoint::last_checkpoint(&reader) else {
-        return Err(checkpoint::CheckpointError::None {
-            path: path.clone(),
-            frames: total,
-        }
-        .into());
-    };
+    let k = resume_dump::checkpoint(&reader)?;
     let meta: RunMeta = checkpoint::restore(&reader, k, solver, tracers, control)?;
     let every = if ck.default_frames { meta.frame_every } else { every };
     ck_steps = ck.every.map(|s| checkpoint_steps(s, every, units.dt)).transpose()?;
@@ -172,16 +136,14 @@ pub fn open(
     let entry = reader.frame(k)?;
     let end = entry.offset + entry.len;
     let time = entry.time;
+    let tail = Tail::of(&reader);
     drop(reader);
     ck_steps = ck_steps.or((meta.checkpoint_every > 0).then_some(meta.checkpoint_every));
     let frames = LbmFrames::reopen(&path, solver, hash, every, layout, k + 1, end)
         .with_context(|| format!("cannot reopen {} for appending", path.display()))?;
-    let dropped = total - (k + 1);
-    println!(
-        "resuming       {} from checkpoint frame {k} (step {}, t = {time:.4} s); {dropped} later frame(s) dropped",
-        path.display(),
-        meta.step
-    );
+    for line in tail.lines(&path, k, meta.step, time, k + 1) {
+        println!("{line}");
+    }
     Ok(Opened {
         frames,
         first_step: meta.step + 1,

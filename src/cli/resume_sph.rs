@@ -1,6 +1,7 @@
 //! `run SCENE.toml --checkpoint SECONDS` and `run --resume` for SPH scenes: opening the frame
 //! dump of an SPH run, fresh (frame 0) or continued after its last checkpoint frame
-//! ([`detailflow::io::sph_checkpoint`]).
+//! ([`detailflow::io::sph_checkpoint`]; of a dump damaged after it, the last intact one:
+//! [`super::resume_dump`]).
 //!
 //! SPH frames fall on simulated times (the time step adapts), so checkpoints are counted in
 //! frames: every `round(SECONDS · fps)`-th frame, and the last step of the run (a frame written
@@ -8,8 +9,8 @@
 //! the frames of an uninterrupted one).
 
 use super::resume::Checkpointing;
+use super::resume_dump::{self, Tail};
 use anyhow::{bail, Context, Result};
-use detailflow::io::checkpoint::{self, CheckpointError};
 use detailflow::io::sph_checkpoint::{self, RunState};
 use detailflow::io::sph_frames::{SphFrames, SphLayout};
 use detailflow::par::Par;
@@ -76,7 +77,7 @@ pub fn open<P: PressureSolver>(
         });
     }
     let refuse = |why: String| anyhow::anyhow!("cannot resume from {}: {why}", path.display());
-    let reader = super::resume::open_dump(dir, hash)?;
+    let reader = resume_dump::open_dump(dir, hash)?;
     layout.checkpoints = true;
     let expected = SphFrames::spec(&world.sph, hash, layout);
     if reader.spec().fields != expected.fields {
@@ -88,14 +89,7 @@ pub fn open<P: PressureSolver>(
             names(&expected.fields).join(", ")
         )));
     }
-    let total = reader.frames().len() as u64;
-    let Some(k) = checkpoint::last_checkpoint(&reader) else {
-        return Err(CheckpointError::None {
-            path: path.clone(),
-            frames: total,
-        }
-        .into());
-    };
+    let k = resume_dump::checkpoint(&reader)?;
     let mut run = sph_checkpoint::restore(&reader, k, &mut world.sph, world.control.as_mut())?;
     let frame_dt = run.frame_dt;
     let asked = 1.0 / fps;
@@ -117,15 +111,13 @@ pub fn open<P: PressureSolver>(
         (k + 1, entry.offset + entry.len)
     };
     run.between_frames = false;
+    let tail = Tail::of(&reader);
     drop(reader);
     let frames = SphFrames::reopen(&path, expected, &world.sph, layout, keep, end)
         .with_context(|| format!("cannot reopen {} for appending", path.display()))?;
-    let dropped = total - keep;
-    println!(
-        "resuming       {} from checkpoint frame {k} (step {}, t = {time:.4} s); {dropped} later frame(s) dropped",
-        path.display(),
-        world.sph.steps()
-    );
+    for line in tail.lines(&path, k, world.sph.steps(), time, keep) {
+        println!("{line}");
+    }
     Ok(Opened {
         frames,
         run,

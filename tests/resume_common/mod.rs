@@ -117,3 +117,28 @@ pub fn killed_after_checkpoints(args: &[&str], dump: &Path, checkpoints: usize) 
     let killed = FrameReader::open(dump).expect("a killed run's dump opens strictly");
     killed.frames().len()
 }
+
+/// How [`damage`] damages a frame of a dump.
+#[derive(Clone, Copy, Debug)]
+pub enum Damage {
+    /// The file ends in the middle of the frame's payload (a copy cut short, a power loss).
+    CutMidFrame,
+    /// One byte in the middle of the frame's payload flipped: its checksum fails.
+    FlippedByte,
+    /// The file ends where the frame starts, while the header still records the frames written.
+    CutBeforeFrame,
+}
+
+/// Damage frame `k` of `dump` (which must open strictly) as `how` says; returns the bytes left.
+pub fn damage(dump: &Path, k: u64, how: Damage) -> Vec<u8> {
+    let e = FrameReader::open(dump).unwrap().frame(k).unwrap().clone();
+    let mut b = std::fs::read(dump).unwrap();
+    let (off, len) = (e.offset as usize, e.len as usize);
+    match how {
+        Damage::CutMidFrame => b.truncate(off + 64 + (len - 64) / 2),
+        Damage::FlippedByte => b[off + 64 + (len - 64) / 2] ^= 0x10,
+        Damage::CutBeforeFrame => b.truncate(off),
+    }
+    std::fs::write(dump, &b).unwrap();
+    b
+}
