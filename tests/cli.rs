@@ -309,6 +309,143 @@ fn open_scenes_report_their_mass_balance_not_a_drift() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The top-level records of `batch.json` (an array of objects), each as its text.
+fn batch_records(json: &str) -> Vec<String> {
+    let (mut out, mut depth, mut start, mut in_str, mut esc) = (Vec::new(), 0, 0, false, false);
+    for (i, c) in json.char_indices() {
+        match (in_str, esc, c) {
+            (true, true, _) => esc = false,
+            (true, false, '\\') => esc = true,
+            (true, false, '"') => in_str = false,
+            (true, false, _) => {}
+            (false, _, '"') => in_str = true,
+            (false, _, '{') => {
+                if depth == 0 {
+                    start = i;
+                }
+                depth += 1;
+            }
+            (false, _, '}') => {
+                depth -= 1;
+                if depth == 0 {
+                    out.push(json[start..=i].to_string());
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The text of the value of the top-level `key` of the JSON object text `record` (a number, or a
+/// nested object without nested objects), if it has that key.
+fn json_value<'a>(record: &'a str, key: &str) -> Option<&'a str> {
+    let pattern = format!("\"{key}\":");
+    let (mut depth, mut in_str, mut esc) = (0, false, false);
+    for (i, c) in record.char_indices() {
+        match (in_str, esc, c) {
+            (true, true, _) => esc = false,
+            (true, false, '\\') => esc = true,
+            (true, false, '"') => in_str = false,
+            (true, false, _) => {}
+            (false, _, '"') => {
+                if depth == 1 && record[i..].starts_with(&pattern) {
+                    let rest = &record[i + pattern.len()..];
+                    let end = if rest.starts_with('{') {
+                        rest.find('}')? + 1
+                    } else {
+                        rest.find([',', '}'])?
+                    };
+                    return Some(&rest[..end]);
+                }
+                in_str = true;
+            }
+            (false, _, '{') => depth += 1,
+            (false, _, '}') => depth -= 1,
+            _ => {}
+        }
+    }
+    None
+}
+
+/// `batch.json` rows carry the scene's own results as its `summary.json` has them: the
+/// T-junction's left share and its `control` record, the dam break's front; a scene file without
+/// results or control has none of these fields, and every row keeps the fields it had.
+#[test]
+fn batch_rows_carry_the_scenes_own_results() {
+    let dir = std::env::temp_dir().join(format!("detailflow-cli-batch-results-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plain = dir.join("plain.toml");
+    std::fs::write(
+        &plain,
+        "solver = \"lbm\"\nduration = 0.05\n[domain]\nsize = [0.2, 0.1, 0.1]\nresolution = 20\n[fluid]\n\
+         viscosity = 1e-6\ngravity = [0.0, -9.81, 0.0]\nmax_speed = 2.0\nfree_surface = true\n[[liquid]]\n\
+         box = { min = [0.0, 0.0, 0.0], max = [0.05, 0.08, 0.1] }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = detailflow(&[
+        "batch",
+        "t_junction",
+        "dam_break",
+        plain.to_str().unwrap(),
+        "--until",
+        "0.02",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
+    let records = batch_records(&json);
+    assert_eq!(records.len(), 3, "{json}");
+    for r in &records {
+        for key in [
+            "scene",
+            "name",
+            "solver",
+            "outcome",
+            "steps",
+            "wall_seconds",
+            "mlups",
+            "control_share",
+            "mass_drift",
+            "bytes_per_cell",
+            "frames",
+        ] {
+            assert!(r.contains(&format!("\"{key}\":")), "a row lacks `{key}`: {r}");
+        }
+    }
+    let summary = |folder: &str| std::fs::read_to_string(out.join(folder).join("summary.json")).unwrap();
+    // each result equals its summary.json value, to the digit written
+    let (tj, tj_summary) = (&records[0], summary("01_t_junction"));
+    for key in ["liquid_left", "liquid_right", "left_share", "control"] {
+        let v = json_value(tj, key).unwrap_or_else(|| panic!("the T-junction row lacks `{key}`: {tj}"));
+        assert_eq!(Some(v), json_value(&tj_summary, key), "{key}");
+    }
+    assert!(
+        json_value(tj, "control").unwrap().contains("\"covered_share\":"),
+        "{tj}"
+    );
+    let (db, db_summary) = (&records[1], summary("02_dam_break"));
+    for key in ["time_T", "front_Z"] {
+        let v = json_value(db, key).unwrap_or_else(|| panic!("the dam-break row lacks `{key}`: {db}"));
+        assert_eq!(Some(v), json_value(&db_summary, key), "{key}");
+    }
+    let plain_row = &records[2];
+    for (r, absent) in [
+        (db, &["left_share", "control", "coverage"][..]),
+        (
+            plain_row,
+            &["left_share", "front_Z", "time_T", "control", "coverage"][..],
+        ),
+    ] {
+        for key in absent {
+            assert!(json_value(r, key).is_none(), "`{key}` in a row without it: {r}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A scene that replays a recording which does not exist is refused before the batch's first
 /// run, naming the file, the line and the scene to run first (the batch's own runs write to
 /// `OUT/NN_NAME/`, so no run of the batch could provide it); the other scenes still run.
@@ -457,6 +594,18 @@ fn run_and_batch_an_sph_scene() {
     let json = std::fs::read_to_string(b.join("batch.json")).unwrap();
     assert!(
         json.contains("\"solver\":\"sph\"") && json.contains("\"particle_steps_per_s\"") && json.contains("\"mlups\""),
+        "{json}"
+    );
+    // the SPH row carries its coverage and control record as summary.json has them; the cavity its result
+    let records = batch_records(&json);
+    let sph_summary = std::fs::read_to_string(b.join("01_tiny_sph").join("summary.json")).unwrap();
+    for key in ["coverage", "control"] {
+        let v = json_value(&records[0], key).unwrap_or_else(|| panic!("the SPH row lacks `{key}`: {json}"));
+        assert_eq!(Some(v), json_value(&sph_summary, key), "{key}");
+    }
+    assert!(json_value(&records[1], "centre_line_min_u").is_some(), "{json}");
+    assert!(
+        !records[1].contains("\"coverage\"") && !records[1].contains("\"control\""),
         "{json}"
     );
     let _ = std::fs::remove_dir_all(&dir);

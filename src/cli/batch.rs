@@ -233,6 +233,11 @@ pub fn batch(
                     rec.set("bytes_per_cell", row.bytes_per_element);
                 }
                 rec.set("frames", row.frames);
+                // the scene's own results (`left_share`, `front_Z`, `coverage`, the `control` record) as
+                // its summary.json has them; absent for a scene without them
+                for (k, v) in &row.results {
+                    rec.set(k, v.clone());
+                }
                 records.push(rec);
             }
             Err(err) => {

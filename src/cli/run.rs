@@ -321,6 +321,16 @@ pub fn run(
             frame_split[1]
         );
     }
+    // the scene's own results and its control record, for summary.json and a batch's row alike
+    let control = world.control.as_ref().map(|c| {
+        let mut record = summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells");
+        record.set("node_spacing", c.node_spacing());
+        record
+    });
+    let mut scene_results: Vec<(String, Json)> = results.iter().map(|&(k, v)| (k.to_string(), Json::from(v))).collect();
+    if let Some(record) = &control {
+        scene_results.push(("control".to_string(), record.clone()));
+    }
     if let Some(dir) = out {
         let stages = Json::Obj(
             Stage::LBM
@@ -349,17 +359,15 @@ pub fn run(
             .with("frame_dump_seconds", frame_split[1])
             .with("first_step", first_step)
             .with("outcome", outcome.as_str());
-        for (k, v) in results {
-            summary.set(k, v);
+        for (k, v) in &results {
+            summary.set(k, *v);
         }
         if let Some((i, o, e)) = balance {
             summary.set("mass_in", i);
             summary.set("mass_out", o);
             summary.set("mass_balance_error", e);
         }
-        if let Some(c) = &world.control {
-            let mut record = summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_cells");
-            record.set("node_spacing", c.node_spacing());
+        if let Some(record) = control {
             summary.set("control", record);
         }
         summary::write_summary(&dir, &summary)?;
@@ -376,6 +384,7 @@ pub fn run(
         mass_balance_error: balance.map(|b| b.2),
         bytes_per_element: bytes as f64 / lattice_cells as f64,
         frames: frames_written.unwrap_or(0),
+        results: scene_results,
     })
 }
 
@@ -398,6 +407,10 @@ pub struct RunRow {
     /// Bytes allocated per lattice cell (LBM) or per fluid particle (SPH).
     pub bytes_per_element: f64,
     pub frames: u64,
+    /// The scene's own results under their `summary.json` keys (LBM: [`Prepared::report`], e.g.
+    /// `left_share`, `front_Z`; SPH: `coverage`) and, with control, the `control` record; empty
+    /// for a scene without them.
+    pub results: Vec<(String, Json)>,
 }
 
 /// Say which raster the control took, and caution when nodes were asked for

@@ -330,6 +330,21 @@ fn drive<P: PressureSolver>(
             100.0 * frame_seconds / wall
         );
     }
+    // the control results, for summary.json and a batch's row alike
+    let control = world.control.as_ref().map(|c| {
+        let mut record = summary::control_record(&c.config, &c.stats, c.bytes(), "controlled_particles");
+        record.set("coverage", coverage.1);
+        record.set("coverage_start", coverage.0.unwrap_or(0.0));
+        record.set("coverage_max", coverage.2);
+        record
+    });
+    let results = match &control {
+        Some(record) => vec![
+            ("coverage".to_string(), Json::from(coverage.1)),
+            ("control".to_string(), record.clone()),
+        ],
+        None => Vec::new(),
+    };
     if let Some(dir) = out {
         let stages = Json::Obj(
             Stage::SPH
@@ -360,13 +375,8 @@ fn drive<P: PressureSolver>(
             .with("frame_seconds", frame_seconds)
             .with("frame_share", frame_seconds / wall)
             .with("outcome", outcome.as_str());
-        if let Some(c) = &world.control {
-            let st = c.stats;
+        if let Some(record) = control {
             summary.set("coverage", coverage.1);
-            let mut record = summary::control_record(&c.config, &st, c.bytes(), "controlled_particles");
-            record.set("coverage", coverage.1);
-            record.set("coverage_start", coverage.0.unwrap_or(0.0));
-            record.set("coverage_max", coverage.2);
             summary.set("control", record);
         }
         summary::write_summary(&dir, &summary)?;
@@ -383,6 +393,7 @@ fn drive<P: PressureSolver>(
         mass_balance_error: None,
         bytes_per_element: per_particle,
         frames: frames_written,
+        results,
     })
 }
 
