@@ -81,7 +81,12 @@
 //! [`Attr::ControlX`]… (allocated only then; the planes follow the solver's
 //! reorders and removals) and added at this and each following step until
 //! the next update, as the lattice holds its forces (§4). In between, a step
-//! costs one pass over the velocities.
+//! costs one pass over the velocities. Holding suits velocity-driven control (a turning
+//! block deviates by ≤ 0.012 of the control's effect up to N = 32), not
+//! attraction: on `data/scenes/target_shape.toml` N = 1, 4, 8, 16 cover
+//! 0.977, 0.900, 0.778, 0.647 of the target in more steps each (`report
+//! accuracy --case control_interval`, ARCHITECTURE.md), so SPH scenes
+//! update every step unless they ask otherwise.
 //!
 //! Units are SI: positions in metres, velocities in m/s, `w_a` in m/s²,
 //! `w_v` in 1/s. Memory once warm: the bins (8 floats per binned particle),

@@ -13,6 +13,14 @@
 //!   (detail-preserving, w_v = 5/s), as the `control_sph` bench at a smaller
 //!   size; 0.4 s. Observed: the angular momentum of the fluid about the
 //!   block's axis at the end, `s_N`.
+//! * **SPH target** — `data/scenes/target_shape.toml` (paper Fig. 6 on
+//!   particles: water drawn out of a pool into a bar by attraction, eq. 6,
+//!   with gravity faded inside it, then made to follow the bar's bending by
+//!   detail-preserving velocity control), to 1.5 s quick (the bar stands
+//!   still: the fill) or its whole 4 s. Observed: the covered share of the
+//!   target at the end ([`SphWorld::coverage`]), `s_N`; rung 0 runs with
+//!   control mode off. The velocity-only block above cannot show what a
+//!   held attraction does; this scene does.
 //!
 //! Error of rung `N` (set after the ladder, [`finish`]):
 //! `|s_N − s_1| / |s_1 − s_0|`, the deviation from the every-step run as a
@@ -31,7 +39,10 @@ use crate::control::ControlMode;
 use crate::metrics::Stage;
 use crate::par::Par;
 use crate::scene::t_junction::TJunction;
+use crate::scene::{Pressure, SphScene, SphWorld};
+use crate::sph::{Dfsph, PressureSolver, StateEquation};
 use crate::world::World;
+use std::path::PathBuf;
 
 /// The error measure.
 pub const METRIC: &str = "|s_N − s_1| / |s_1 − s_0|: outcome s after N steps between updates, against every step \
@@ -43,16 +54,22 @@ against the every-step run. LBM: the T-junction of Fig. 5 at 2n × n × n cells 
 detail-preserving control particles steering towards the left arm, 0.8 s; s = share of the liquid in the left \
 half at the end. SPH: a DFSPH block of 16³ (quick) or 24³ particles in a tank, control particles at 1.5 spacings \
 filling it and turning about the vertical axis at 2 rad/s (w_v = 5/s), 0.4 s; s = angular momentum of the fluid \
-about that axis at the end. Rung N = 0 runs without control forces (error 1 by definition) and N = 1 is the \
+about that axis at the end. SPH target: data/scenes/target_shape.toml (paper Fig. 6: attraction fills a bar \
+with water from a pool, gravity faded inside it, then the bar bends), to 1.5 s (quick: the fill) or 4 s; s = \
+covered share of the target at the end. Rung N = 0 runs without control forces (error 1 by definition) and N = 1 is the \
 reference (error 0). The `control_share` column is the control stage's share of the run's step time. The \
 T-junction's splash is chaotic: part of its deviation is the flow's sensitivity to any change, not the interval.";
 
 /// Variants: the two scenes, each at its quick and its full size.
-pub const VARIANTS: [&str; 4] = [LBM_QUICK, LBM_FULL, SPH_QUICK, SPH_FULL];
+pub const VARIANTS: [&str; 6] = [LBM_QUICK, LBM_FULL, SPH_QUICK, SPH_FULL, TARGET_QUICK, TARGET_FULL];
 const LBM_QUICK: &str = "LBM T-junction 48×24×24";
 const LBM_FULL: &str = "LBM T-junction 96×48×48";
 const SPH_QUICK: &str = "SPH block 16³";
 const SPH_FULL: &str = "SPH block 24³";
+const TARGET_QUICK: &str = "SPH target 1.5 s";
+const TARGET_FULL: &str = "SPH target 4 s";
+/// The scene of the target variants, relative to the working folder or, failing that, to the crate.
+const TARGET_SCENE: &str = "data/scenes/target_shape.toml";
 
 /// Intervals of the ladder (0: no control forces).
 pub fn ladder(quick: bool) -> Vec<Spec> {
@@ -63,6 +80,10 @@ pub fn ladder(quick: bool) -> Vec<Spec> {
     out.extend(match quick {
         true => Spec::grid(Case::ControlInterval, &[SPH_QUICK], &[0, 1, 4, 16]),
         false => Spec::grid(Case::ControlInterval, &[SPH_FULL], &[0, 1, 2, 4, 8, 16, 32]),
+    });
+    out.extend(match quick {
+        true => Spec::grid(Case::ControlInterval, &[TARGET_QUICK], &[0, 1, 4, 16]),
+        false => Spec::grid(Case::ControlInterval, &[TARGET_FULL], &[0, 1, 2, 4, 8, 16]),
     });
     out
 }
@@ -79,6 +100,8 @@ pub fn measure(spec: &Spec, par: &Par) -> anyhow::Result<Measured> {
         LBM_FULL => lbm(interval, par, 48),
         SPH_QUICK => sph(interval, par, 16),
         SPH_FULL => sph(interval, par, 24),
+        TARGET_QUICK => target(interval, par, 1.5),
+        TARGET_FULL => target(interval, par, 4.0),
         v => anyhow::bail!(
             "control_interval: unknown variant `{v}`; known: {}",
             VARIANTS.join(", ")
@@ -162,6 +185,57 @@ fn sph(interval: u64, par: &Par, side: usize) -> anyhow::Result<Measured> {
         .sum();
     let share = sph.timers.share(Stage::Control);
     Ok(outcome(-ly, share, sph.steps(), sph.bytes()))
+}
+
+/// The target scene's file: [`TARGET_SCENE`] under the working folder, else under the crate's own.
+fn target_scene() -> anyhow::Result<PathBuf> {
+    let here = PathBuf::from(TARGET_SCENE);
+    let crate_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(TARGET_SCENE);
+    [here, crate_dir.clone()]
+        .into_iter()
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+            "control_interval: the SPH target variants need {TARGET_SCENE} (its meshes in data/meshes/bend): not found \
+             under the working folder nor at {}; run the report from the repository's top folder",
+            crate_dir.display()
+        )
+        })
+}
+
+fn target(interval: u64, par: &Par, until: f64) -> anyhow::Result<Measured> {
+    let scene = SphScene::read(&target_scene()?)?;
+    match scene.pressure() {
+        Pressure::Dfsph(c) => target_run(&scene, Dfsph::new(c), interval, par, until),
+        Pressure::Wcsph(t) => target_run(&scene, StateEquation::new(t), interval, par, until),
+        Pressure::Mueller(m) => target_run(&scene, StateEquation::new(m), interval, par, until),
+    }
+}
+
+fn target_run<P: PressureSolver>(
+    scene: &SphScene,
+    solver: P,
+    interval: u64,
+    par: &Par,
+    until: f64,
+) -> anyhow::Result<Measured> {
+    let mut world: SphWorld<P> = scene.world(solver, par)?;
+    let Some(control) = world.control.as_mut() else {
+        anyhow::bail!("control_interval: {TARGET_SCENE} has no control sets");
+    };
+    control.config.interval = interval.max(1);
+    if interval == 0 {
+        // rung 0: the sets are evaluated (the coverage needs them), no forces act
+        control.config.mode = ControlMode::Off;
+    }
+    while world.sph.time() < until {
+        if let Err(e) = world.step(par) {
+            return Ok(Measured::stopped(e.to_string(), world.sph.steps(), world.bytes()));
+        }
+    }
+    let covered = world.coverage().unwrap_or(0.0);
+    let share = world.sph.timers.share(Stage::Control);
+    Ok(outcome(covered, share, world.sph.steps(), world.bytes()))
 }
 
 /// Set each rung's error from the rungs `N = 1` and `N = 0` of its variant
