@@ -383,3 +383,42 @@ fn shape_entry_errors_name_the_line_of_the_entry() {
     let e = parse(&missing).unwrap_err();
     assert!(e.contains("[[inflow]] entry 1 (line 19): `velocity` belongs"), "{e}");
 }
+
+/// Errors about keys that hold no shape name their line too: a gravity out of range, an unknown
+/// control mode, liquid shapes in a scene without a free surface, an entry with no shape at all.
+#[test]
+fn errors_without_a_shape_key_name_their_line() {
+    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, -2e3, 0.0]")).unwrap_err();
+    assert!(
+        e.starts_with("test.toml:11: `fluid.gravity` = [0.0, -2000.0, 0.0]:") && e.contains("±1000 m/s²"),
+        "{e}"
+    );
+    let ctl =
+        format!("{BASE}\n[control]\nmode = \"fast\"\n[[control.set]]\nname = \"a\"\npoints = [[0.1, 0.1, 0.1]]\n");
+    let e = parse(&ctl).unwrap_err();
+    assert!(
+        e.starts_with("test.toml:19: `control.mode` = \"fast\":") && e.contains("\"detail_preserving\""),
+        "{e}"
+    );
+    let e = parse(&BASE.replace("free_surface = true", "free_surface = false")).unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[liquid]] entry 1 (line 16):")
+            && e.contains("`fluid.free_surface = true`")
+            && e.contains("remove the [[liquid]]"),
+        "{e}"
+    );
+    // an entry with no shape: the line of its header
+    let e = parse(&format!("{BASE}\n[[obstacle]]\n")).unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[obstacle]] entry 1 (line 18): give exactly one of `box`, `sphere`, `mesh` (got 0)"),
+        "{e}"
+    );
+    let e = parse(&format!(
+        "{BASE}\n[[obstacle]]\nsphere = {{ centre = [0.1, 0.1, 0.1], radius = 0.05 }}\n\n[[obstacle]]\n# none\n"
+    ))
+    .unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[obstacle]] entry 2 (line 21): give exactly one"),
+        "{e}"
+    );
+}

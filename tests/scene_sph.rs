@@ -367,3 +367,13 @@ fn a_liquid_box_too_fine_for_the_memory_is_refused_from_its_count() {
         "{count} against {whole}: {e}"
     );
 }
+
+/// A gravity out of range names its line, as in lattice scenes.
+#[test]
+fn a_bad_gravity_names_its_line() {
+    let e = parse(&BASE.replace("[0.0, -9.81, 0.0]", "[0.0, nan, 0.0]")).unwrap_err();
+    assert!(
+        e.starts_with("test.toml:10: `fluid.gravity` = [0.0, NaN, 0.0]:") && e.contains("±1000 m/s²"),
+        "{e}"
+    );
+}

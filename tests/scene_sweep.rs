@@ -83,7 +83,7 @@ fn the_product_of_the_lists_in_the_order_written() {
         // each resolved scene is a valid scene with these values
         let scene = Scene::parse(&r.text, &d.join(format!("run{k}.toml"))).unwrap();
         let c = scene.file.control.as_ref().unwrap();
-        assert_eq!(c.mode, modes[k]);
+        assert_eq!(c.mode.get_ref(), modes[k]);
         assert_eq!(*c.set[0].w_v.get_ref(), if k % 2 == 0 { 1.0 } else { 4.0 });
         // untouched keys keep their text, relative files become absolute
         assert!(r.text.contains("interval = 32"));

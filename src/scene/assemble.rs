@@ -53,7 +53,7 @@ impl Scene {
             domain_length: self.file.domain.size.get_ref()[0],
             resolution: *self.file.domain.resolution.get_ref() as usize,
             viscosity: *f.viscosity.get_ref(),
-            gravity: f.gravity,
+            gravity: *f.gravity.get_ref(),
             max_speed: *f.max_speed.get_ref(),
             dt: f.dt.as_ref().map(|d| *d.get_ref()),
             les: self.les(),

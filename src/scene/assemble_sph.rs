@@ -119,7 +119,8 @@ impl SphScene {
 
     /// A speed scale for defaults: the free-fall speed over the domain height.
     fn speed_scale(&self) -> f64 {
-        let g = self.file.fluid.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
+        let g = self.file.fluid.gravity.get_ref();
+        let g = g.iter().map(|g| g * g).sum::<f64>().sqrt();
         (2.0 * g * self.file.domain.size.get_ref()[1]).sqrt().max(1.0)
     }
 
@@ -165,7 +166,7 @@ impl SphScene {
             Walls::OpenTop => ([-wall; 3], [size[0] + wall, 2.0 * size[1] + wall, size[2] + wall]),
         };
         let mut cfg = SphConfig::water(d, domain);
-        cfg.gravity = f.fluid.gravity.map(|g| g as f32);
+        cfg.gravity = f.fluid.gravity.get_ref().map(|g| g as f32);
         cfg.viscosity = *f.fluid.viscosity.get_ref() as f32;
         cfg.rest_density = *f.fluid.density.get_ref() as f32;
         cfg.cfl = *f.sph.cfl.get_ref() as f32;

@@ -69,7 +69,7 @@ pub(crate) fn build_sets(
         .iter()
         .map(|e| build_set(e, u, at, par))
         .collect::<Result<Vec<_>, _>>()?;
-    let mode = match c.mode.as_str() {
+    let mode = match c.mode.get_ref().as_str() {
         "off" => ControlMode::Off,
         "direct" => ControlMode::Direct,
         _ => ControlMode::DetailPreserving,
@@ -366,11 +366,14 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
         file: path.display().to_string(),
         what,
     };
-    if !["off", "direct", "detail_preserving"].contains(&c.mode.as_str()) {
-        return Err(build(format!(
-            "control.mode = {:?}: accepted \"off\", \"direct\", \"detail_preserving\"",
-            c.mode
-        )));
+    let mode = c.mode.get_ref();
+    if !["off", "direct", "detail_preserving"].contains(&mode.as_str()) {
+        return Err(range_error(
+            c.mode.span(),
+            "control.mode",
+            format!("{mode:?}"),
+            "accepted \"off\", \"direct\", \"detail_preserving\"",
+        ));
     }
     if let Some(i) = &c.interval {
         let iv = *i.get_ref();

@@ -217,8 +217,8 @@ pub struct Domain {
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
     pub viscosity: Spanned<f64>,
-    #[serde(default, deserialize_with = "super::exact::xyz")]
-    pub gravity: [f64; 3],
+    #[serde(default = "no_gravity", deserialize_with = "super::exact::spanned_xyz")]
+    pub gravity: Spanned<[f64; 3]>,
     pub max_speed: Spanned<f64>,
     #[serde(default)]
     pub dt: Option<Spanned<f64>>,
@@ -226,6 +226,11 @@ pub struct Fluid {
     pub free_surface: bool,
     #[serde(default)]
     pub les: Option<bool>,
+}
+
+/// `fluid.gravity` left unset: none.
+pub(crate) fn no_gravity() -> Spanned<[f64; 3]> {
+    Spanned::new(0..0, [0.0; 3])
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -443,11 +448,8 @@ impl Scene {
         if let Some(dt) = &f.fluid.dt {
             pos(dt, "fluid.dt")?;
         }
-        if let Some(what) = super::read::gravity_problem(&f.fluid.gravity) {
-            return Err(SceneError::Build {
-                file: self.path.display().to_string(),
-                what,
-            });
+        if let Some(e) = super::read::gravity_error(&self.path, &self.text, &f.fluid.gravity) {
+            return Err(e);
         }
         for (table, list) in [
             ("liquid", &f.liquid),
@@ -491,10 +493,14 @@ impl Scene {
                 }
             }
         }
-        if !f.fluid.free_surface && !f.liquid.is_empty() {
+        if let Some(e) = f.liquid.first().filter(|_| !f.fluid.free_surface) {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
-                what: "[[liquid]] shapes need `fluid.free_surface = true` (without a free surface the whole domain is fluid)".into(),
+                what: format!(
+                    "{}: liquid shapes need `fluid.free_surface = true` (without a free surface the whole domain \
+                     is fluid): set `free_surface = true` in [fluid], or remove the [[liquid]] entries",
+                    super::read::entry_label(e, "liquid", 0, &self.text)
+                ),
             });
         }
         pos(&f.output.fps, "output.fps")?;

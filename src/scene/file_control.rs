@@ -168,8 +168,9 @@ fn unit_spanned() -> Spanned<f64> {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Control {
+    /// `off`, `direct` or `detail_preserving` (the default).
     #[serde(default = "detail")]
-    pub mode: String,
+    pub mode: Spanned<String>,
     /// Steps between force updates (default 32 on the lattice, 1 for SPH).
     pub interval: Option<Spanned<i64>>,
     #[serde(default)]
@@ -180,8 +181,8 @@ pub struct Control {
     pub set: Vec<SetEntry>,
 }
 
-fn detail() -> String {
-    "detail_preserving".into()
+fn detail() -> Spanned<String> {
+    Spanned::new(0..0, "detail_preserving".into())
 }
 
 impl Control {

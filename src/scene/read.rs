@@ -99,24 +99,45 @@ pub(crate) fn read_shape(
     Ok(Shape::Mesh(std::sync::Arc::new(closed)))
 }
 
-/// `[[table]] entry N`, with the line of its first shape key when it has one, for messages about
-/// entry `i` (0-based) of a shape table in scene text `text`.
+/// `[[table]] entry N (line L)` for messages about entry `i` (0-based) of a shape table in scene
+/// text `text`: the line of its shape key, or for an entry without one the line of the entry
+/// itself (its `[[table]]` header; found in a second, span-keeping parse of the text).
 pub(crate) fn entry_label(e: &ShapeEntry, table: &str, i: usize, text: &str) -> String {
     let at = (e.cuboid.as_ref().map(|s| s.span().start))
         .or(e.sphere.as_ref().map(|s| s.span().start))
-        .or(e.mesh.as_ref().map(|s| s.span().start));
+        .or(e.mesh.as_ref().map(|s| s.span().start))
+        .or_else(|| entry_start(text, table, i));
     match at {
         Some(at) => format!("[[{table}]] entry {} (line {})", i + 1, line_of(text, at)),
         None => format!("[[{table}]] entry {}", i + 1),
     }
 }
 
-/// The gravity check both solvers' scenes share: what is wrong with `g`, if
-/// anything (each component finite and within ±1000 m/s²).
-pub(crate) fn gravity_problem(g: &[f64; 3]) -> Option<String> {
-    g.iter()
-        .any(|c| !(c.is_finite() && c.abs() <= 1e3))
-        .then(|| format!("fluid.gravity = {g:?}: every component must be finite and within ±1000 m/s²"))
+/// Byte offset of entry `i` of the array of tables `table` in scene text `text` (its `[[table]]`
+/// header, or its `{ … }` in an inline array).
+fn entry_start(text: &str, table: &str, i: usize) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
+    match doc.get_ref().get(table)?.get_ref() {
+        DeValue::Array(a) => a.get(i).map(|v| v.span().start),
+        _ => None,
+    }
+}
+
+/// The gravity check both solvers' scenes share: each component of `fluid.gravity` finite and
+/// within ±1000 m/s², else a range error at its line in the scene file `path` (text `text`).
+pub(crate) fn gravity_error(path: &Path, text: &str, g: &toml::Spanned<[f64; 3]>) -> Option<SceneError> {
+    let v = g.get_ref();
+    v.iter().any(|c| !(c.is_finite() && c.abs() <= 1e3)).then(|| {
+        range_error_at(
+            path,
+            text,
+            g.span(),
+            "fluid.gravity",
+            format!("{v:?}"),
+            "every component must be finite and within ±1000 m/s² (Earth's: [0.0, -9.81, 0.0])",
+        )
+    })
 }
 
 /// The text of a scene file, or [`SceneError::Read`] naming it.

@@ -57,8 +57,8 @@ pub struct SphDomain {
 pub struct SphFluid {
     #[serde(default = "zero")]
     pub viscosity: Spanned<f64>,
-    #[serde(default, deserialize_with = "super::exact::xyz")]
-    pub gravity: [f64; 3],
+    #[serde(default = "super::file::no_gravity", deserialize_with = "super::exact::spanned_xyz")]
+    pub gravity: Spanned<[f64; 3]>,
     #[serde(default = "water")]
     pub density: Spanned<f64>,
     pub max_speed: Option<Spanned<IgnoredAny>>,
@@ -138,7 +138,7 @@ pub struct SphSceneFile {
 fn still() -> SphFluid {
     SphFluid {
         viscosity: zero(),
-        gravity: [0.0; 3],
+        gravity: super::file::no_gravity(),
         density: water(),
         max_speed: None,
         dt: None,
@@ -359,8 +359,8 @@ impl SphScene {
                 "accepted range 0 ..= 1 m²/s",
             ));
         }
-        if let Some(what) = super::read::gravity_problem(&f.fluid.gravity) {
-            return Err(self.build(what));
+        if let Some(e) = super::read::gravity_error(&self.path, &self.text, &f.fluid.gravity) {
+            return Err(e);
         }
         let rho = *f.fluid.density.get_ref();
         if !(1.0..=1e5).contains(&rho) {
