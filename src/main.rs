@@ -35,7 +35,7 @@ enum Command {
         out: Option<PathBuf>,
         /// Frames per simulated second written to DIR/run.dfd (default: the
         /// first frame and at most 25 more over the run, a frame every
-        /// ⌈steps/25⌉ steps; 0 writes none).
+        /// ⌈steps/25⌉ steps; 0 writes no frame dump, only the summary).
         #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
         /// Worker threads (1 runs on the calling thread).
@@ -87,7 +87,7 @@ enum Command {
         /// Simulated time to stop each run at, in s (default: each scene's duration).
         #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
-        /// Frames per simulated second (default: each scene's; 0 writes none).
+        /// Frames per simulated second (default: each scene's; 0 writes no frame dump).
         #[arg(long, allow_negative_numbers = true)]
         fps: Option<f64>,
     },

@@ -178,3 +178,57 @@ fn the_default_frame_rate_writes_at_most_25_frames_after_the_first() {
     assert!(stdout.contains("frames         25:"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `output.fps = 0` in a scene file means what `--fps 0` means: the run writes no frame dump, only
+/// its summary (LBM and SPH scenes); it had been refused as not positive.
+#[test]
+fn a_scene_frame_rate_of_0_writes_no_dump_like_fps_0() {
+    let dir = std::env::temp_dir().join(format!("detailflow-fps-0-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lbm = "solver = \"lbm\"\nduration = 0.02\n[domain]\nsize = [0.4, 0.2, 0.2]\nresolution = 16\n\
+               [fluid]\nviscosity = 1e-6\ngravity = [0.0, -9.81, 0.0]\nmax_speed = 2.0\nfree_surface = true\n\
+               [[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\n";
+    let sph = "solver = \"sph\"\nduration = 0.01\n[domain]\nsize = [0.2, 0.2, 0.2]\n[fluid]\n\
+               gravity = [0.0, -9.81, 0.0]\n[sph]\nspacing = 0.02\n\
+               [[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }\n";
+    for (name, text) in [("lbm", lbm), ("sph", sph)] {
+        let plain = dir.join(format!("{name}.toml"));
+        std::fs::write(&plain, text).unwrap();
+        let none = dir.join(format!("{name}_fps0.toml"));
+        std::fs::write(&none, format!("{text}[output]\nfps = 0\n")).unwrap();
+        let by_flag = dir.join(format!("{name}_flag"));
+        let by_key = dir.join(format!("{name}_key"));
+        for (scene, out, extra) in [(&plain, &by_flag, &["--fps", "0"][..]), (&none, &by_key, &[][..])] {
+            let mut args = vec!["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()];
+            args.extend(extra);
+            let o = detailflow(&args);
+            assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(!out.join("run.dfd").exists(), "{args:?} wrote a dump");
+            let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+            assert!(summary.contains("\"frames\":0"), "{args:?}: {summary}");
+        }
+        // checkpoints and tracers are frames of the dump: with none they are refused at their line
+        let ck = dir.join(format!("{name}_ck.toml"));
+        std::fs::write(&ck, format!("{text}[output]\nfps = 0\ncheckpoint = 0.01\n")).unwrap();
+        refused_with(
+            &["run", ck.to_str().unwrap()],
+            &format!(
+                "{name}_ck.toml:{}: `output.checkpoint` = 0.01",
+                text.lines().count() + 3
+            ),
+        );
+    }
+    let tracers = dir.join("tracers.toml");
+    std::fs::write(&tracers, format!("{lbm}[output]\nfps = 0\ntracers = 2\n")).unwrap();
+    refused_with(
+        &["run", tracers.to_str().unwrap()],
+        "tracers.toml:15: `output.tracers` = 2",
+    );
+    let negative = dir.join("negative.toml");
+    std::fs::write(&negative, format!("{lbm}[output]\nfps = -1\n")).unwrap();
+    refused_with(
+        &["run", negative.to_str().unwrap()],
+        "negative.toml:14: `output.fps` = -1",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -45,10 +45,14 @@
 //! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
 //!
 //! [output]
-//! fps = 25                  # frames per simulated second in DIR/run.dfd
+//! fps = 25                  # frames per simulated second in DIR/run.dfd; 0: no dump (as `run --fps 0`)
 //! tracers = 2               # optional: a tracer in every 2nd liquid cell per axis, written per frame
 //! checkpoint = 2.0          # optional: a checkpoint frame every 2 s of simulated time (`run --resume`)
 //! ```
+//!
+//! `output.fps = 0` means what `run --fps 0` means: the run writes no frame
+//! dump, only its summary; `output.checkpoint` and `output.tracers`, which
+//! are written into the dump, are then refused at their line.
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
 //! assembly ([`super::assemble`]) converts them to lattice units. Keys of SPH
@@ -117,7 +121,7 @@
 //! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
 //!
 //! [output]
-//! fps = 25                      # frames per simulated second in DIR/run.dfd
+//! fps = 25                      # frames per simulated second in DIR/run.dfd; 0: no dump (as `run --fps 0`)
 //! checkpoint = 0.2              # optional: every round(0.2 × fps)-th frame a checkpoint (`run --resume`)
 //! ```
 //!
@@ -503,10 +507,7 @@ impl Scene {
                 ),
             });
         }
-        pos(&f.output.fps, "output.fps")?;
-        if let Some(c) = &f.output.checkpoint {
-            pos(c, "output.checkpoint")?;
-        }
+        super::read::check_output(&self.path, &self.text, &f.output)?;
         if let Some(t) = &f.output.tracers {
             let v = *t.get_ref();
             if !(1..=64).contains(&v) {

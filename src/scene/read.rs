@@ -140,6 +140,59 @@ pub(crate) fn gravity_error(path: &Path, text: &str, g: &toml::Spanned<[f64; 3]>
     })
 }
 
+/// The `[output]` checks both solvers' scenes share: `fps` finite and ≥ 0, where 0 means what
+/// `run --fps 0` means (no frame dump: the run writes its summary only), so that a
+/// `checkpoint` (checkpoints are frames of the dump) or `tracers` (written with the frames) asks
+/// for what a dump-less run cannot give; `checkpoint` a positive time.
+pub(crate) fn check_output(path: &Path, text: &str, o: &super::file::Output) -> Result<(), SceneError> {
+    let at = |s: std::ops::Range<usize>, key: &str, value: String, what: &str| {
+        range_error_at(path, text, s, key, value, what)
+    };
+    let fps = *o.fps.get_ref();
+    if !(fps >= 0.0 && fps.is_finite()) {
+        return Err(at(
+            o.fps.span(),
+            "output.fps",
+            fps.to_string(),
+            "must be 0 (no frame dump) or a positive finite number of frames per simulated second",
+        ));
+    }
+    if let Some(c) = &o.checkpoint {
+        let v = *c.get_ref();
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(at(
+                c.span(),
+                "output.checkpoint",
+                v.to_string(),
+                "must be a positive finite number (s)",
+            ));
+        }
+    }
+    if fps == 0.0 {
+        let none = format!(
+            "`output.fps = 0` (line {}) writes no frame dump",
+            line_of(text, o.fps.span().start)
+        );
+        if let Some(c) = &o.checkpoint {
+            return Err(at(
+                c.span(),
+                "output.checkpoint",
+                c.get_ref().to_string(),
+                &format!("checkpoints are frames of the dump, and {none}: remove it or give `output.fps` above 0"),
+            ));
+        }
+        if let Some(t) = &o.tracers {
+            return Err(at(
+                t.span(),
+                "output.tracers",
+                t.get_ref().to_string(),
+                &format!("tracers are written with the frames, and {none}: remove it or give `output.fps` above 0"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The text of a scene file, or [`SceneError::Read`] naming it.
 pub fn read_text(path: &Path) -> Result<String, SceneError> {
     std::fs::read_to_string(path).map_err(|reason| SceneError::Read {

@@ -318,9 +318,6 @@ impl SphScene {
             }
         };
         pos(&f.duration, "duration", "s")?;
-        if let Some(c) = &f.output.checkpoint {
-            pos(c, "output.checkpoint", "s")?;
-        }
         let size = f.domain.size.get_ref();
         if size.iter().any(|&c| !(c > 0.0 && c.is_finite())) {
             return Err(self.range_error(
@@ -482,7 +479,7 @@ impl SphScene {
                 }
             }
         }
-        pos(&f.output.fps, "output.fps", "frames per simulated second")?;
+        super::read::check_output(&self.path, &self.text, &f.output)?;
         if let Some(c) = &f.control {
             // before the shared checks, so that no value (in range or not, with
             // sets or without) reads as accepted here
