@@ -300,14 +300,7 @@ pub fn run(
             st.high_pass_energy_mean
         );
     }
-    println!("stage          seconds   share");
-    for (stage, secs, _) in world.timers.rows() {
-        println!(
-            "{:<14} {secs:>8.3} {:>6.1}%",
-            stage.name(),
-            100.0 * world.timers.share(stage)
-        );
-    }
+    println!("{}", world.timers.table());
     let frame_split = frames.as_ref().map_or([0.0; 2], |f| f.seconds());
     let frames_written = match frames {
         Some(f) => Some(f.finish().context("cannot finish the frame dump")?),

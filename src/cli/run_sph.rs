@@ -312,14 +312,7 @@ fn drive<P: PressureSolver>(
             st.mean_coverage
         );
     }
-    println!("stage          seconds   share");
-    for (stage, secs, _) in sph.timers.rows() {
-        println!(
-            "{:<14} {secs:>8.3} {:>6.1}%",
-            stage.name(),
-            100.0 * sph.timers.share(stage)
-        );
-    }
+    println!("{}", sph.timers.table());
     let frames_written = match frames {
         Some(f) => f.finish().context("cannot finish the frame dump")?,
         None => 0,

@@ -139,6 +139,28 @@ impl StageTimers {
     pub fn rows(&self) -> impl Iterator<Item = (Stage, f64, u64)> + '_ {
         self.entries.iter().map(|e| (e.0, e.1.as_secs_f64(), e.2))
     }
+
+    /// The stage table of the run summary: a heading line, then per stage that ran its name,
+    /// seconds and share of the stages' total, in lines without a final newline. Each column is
+    /// as wide as its widest entry, heading included (names left-aligned, numbers right-aligned
+    /// under their headings), two spaces apart.
+    pub fn table(&self) -> String {
+        let mut cells = vec![["stage".to_string(), "seconds".into(), "share".into()]];
+        for (stage, secs, _) in self.rows() {
+            cells.push([
+                stage.name().into(),
+                format!("{secs:.3}"),
+                format!("{:.1}%", 100.0 * self.share(stage)),
+            ]);
+        }
+        let width = |c: usize| cells.iter().map(|r| r[c].len()).max().unwrap_or(0);
+        let (w0, w1, w2) = (width(0), width(1), width(2));
+        let lines: Vec<String> = cells
+            .iter()
+            .map(|[name, secs, share]| format!("{name:<w0$}  {secs:>w1$}  {share:>w2$}"))
+            .collect();
+        lines.join("\n")
+    }
 }
 
 #[cfg(test)]
@@ -154,5 +176,35 @@ mod tests {
         assert!((t.share(Stage::StreamCollide) - 0.9).abs() < 1e-9);
         assert_eq!(t.share(Stage::StabilityCheck), 0.0);
         assert_eq!(t.rows().map(|r| r.2).sum::<u64>(), 3);
+    }
+
+    /// Every column of the stage table lines up for every stage name (`stability_check`, the
+    /// longest, had pushed its row one column right) and for long times: the names left-aligned,
+    /// the seconds and shares right-aligned under their headings.
+    #[test]
+    fn the_stage_table_lines_up() {
+        let mut t = StageTimers::default();
+        for (k, s) in Stage::ALL.into_iter().enumerate() {
+            t.add(s, Duration::from_millis([3, 70_000, 123_456_789][k % 3]));
+        }
+        let table = t.table();
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 1 + Stage::ALL.len(), "{table}");
+        assert!(
+            table.contains("stability_check ") && table.contains("123456.789"),
+            "{table}"
+        );
+        // the byte after each field's last character
+        let ends = |l: &str| -> Vec<usize> {
+            let b = l.as_bytes();
+            (1..=b.len())
+                .filter(|&i| b[i - 1] != b' ' && (i == b.len() || b[i] == b' '))
+                .collect()
+        };
+        let head = ends(lines[0]);
+        for l in &lines {
+            assert!(!l.starts_with(' ') && l.split_whitespace().count() == 3, "{table}");
+            assert_eq!(ends(l)[1..], head[1..], "{table}");
+        }
     }
 }
