@@ -232,3 +232,71 @@ fn a_scene_frame_rate_of_0_writes_no_dump_like_fps_0() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The summary's frames line says what was written: with frame 0 alone (written before the
+/// first step) no time or share of the run, which had read `1: 0.000 s, 0.00 % of the run (fields
+/// 0.006 s, …)`, a whole smaller than its part; with frames in the run their count, time and
+/// split, the split within the time (LBM and SPH).
+#[test]
+fn the_frames_line_says_what_the_run_wrote() {
+    let dir = std::env::temp_dir().join(format!("detailflow-frames-line-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sph = dir.join("sph.toml");
+    std::fs::write(
+        &sph,
+        "solver = \"sph\"\nduration = 0.02\n[domain]\nsize = [0.2, 0.2, 0.2]\n[fluid]\n\
+         gravity = [0.0, -9.81, 0.0]\n[sph]\nspacing = 0.02\n\
+         [[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let frames_line = |scene: &[&str], fps: &str| -> String {
+        let mut args = vec!["run"];
+        args.extend(scene);
+        args.extend(["--until", "0.02", "--fps", fps, "--out", out.to_str().unwrap()]);
+        let o = detailflow(&args);
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+        let _ = std::fs::remove_dir_all(&out);
+        stdout
+            .lines()
+            .find(|l| l.starts_with("frames "))
+            .unwrap_or_default()
+            .to_string()
+    };
+    for scene in [&["dam_break", "--resolution", "16"][..], &[sph.to_str().unwrap()][..]] {
+        let only = frames_line(scene, "1");
+        assert_eq!(
+            only, "frames         1: frame 0, written before the first step; none during the run",
+            "{scene:?}"
+        );
+        let some = frames_line(scene, "100");
+        let count = |at: &str| -> u64 {
+            let rest = some.split(at).nth(1).unwrap_or_default();
+            rest.trim_start()
+                .split([' ', ':'])
+                .next()
+                .unwrap_or_default()
+                .parse()
+                .unwrap_or(0)
+        };
+        let (total, during) = (count("frames"), count(": "));
+        assert!(
+            total >= 2
+                && during == total - 1
+                && some.contains(" during the run, ")
+                && some.ends_with(" and frame 0 before the first step"),
+            "{scene:?}: {some}"
+        );
+        if scene[0] == "dam_break" {
+            // the fields and dump seconds are those of the frames in the run: within their time
+            let number = |key: &str| -> f64 {
+                let rest = some.split(key).nth(1).unwrap_or_default();
+                rest.split(' ').next().unwrap_or_default().parse().unwrap_or(f64::NAN)
+            };
+            let (seconds, fields, dump) = (number("the run, "), number("fields "), number("dump "));
+            assert!(fields + dump <= seconds + 0.0015, "{some}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

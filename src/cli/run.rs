@@ -183,6 +183,8 @@ pub fn run(
     if let Some(f) = frames.as_mut() {
         f.set_par(par.clone());
     }
+    // what the dump held before the loop (frame 0, or the frames a resume kept), and their cost
+    let (frames_before, split_before) = frames.as_ref().map_or((0, [0.0; 2]), |f| (f.frames(), f.seconds()));
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);
@@ -307,11 +309,11 @@ pub fn run(
         None => None,
     };
     if let Some(n) = frames_written {
+        let split = [0, 1].map(|k| frame_split[k] - split_before[k]);
+        let resumed = checkpointing.resume;
         println!(
-            "frames         {n}: {frame_seconds:.3} s, {:.2} % of the run (fields {:.3} s, dump {:.3} s)",
-            100.0 * frame_seconds / wall,
-            frame_split[0],
-            frame_split[1]
+            "{}",
+            summary::frames_line(n, n - frames_before, frame_seconds, wall, Some(split), resumed)
         );
     }
     if let Some(dir) = out {

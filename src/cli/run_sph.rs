@@ -195,6 +195,8 @@ fn drive<P: PressureSolver>(
         }
     }
     let sample_dt = if fps > 0.0 { frame_dt } else { sample_dt };
+    // what the dump held before the loop: frame 0, or the frames a resume kept
+    let frames_before = frames.as_ref().map_or(0, |f| f.frames());
     let n0 = run.particles0 as usize;
     let mut progress = Progress::timed(duration, "M particle-steps/s");
     let t0 = Instant::now();
@@ -318,9 +320,10 @@ fn drive<P: PressureSolver>(
         None => 0,
     };
     if frames_written > 0 {
+        let during = frames_written - frames_before;
         println!(
-            "frames         {frames_written}: {frame_seconds:.3} s, {:.2} % of the run",
-            100.0 * frame_seconds / wall
+            "{}",
+            summary::frames_line(frames_written, during, frame_seconds, wall, None, ck.resume)
         );
     }
     if let Some(dir) = out {
