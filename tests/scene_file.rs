@@ -131,14 +131,14 @@ fn shapes_that_would_do_nothing_are_refused() {
         .replace("min = [0.0, 0.0, 0.0]", "min = [0.5, 0.0, 0.0]");
     let e = parse(&outside).unwrap().solver(&Par::Seq).err().unwrap().to_string();
     assert!(
-        e.contains("[[liquid]] entry 1") && e.contains("no cell centre") && e.contains("32×16×16"),
+        e.contains("[[liquid]] entry 1 (line 16): the shape holds no cell centre") && e.contains("32×16×16"),
         "{e}"
     );
     // an obstacle thinner than a cell between two cell centres
     let thin = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.2, 0.0, 0.0], max = [0.201, 0.2, 0.2] }}\n");
     let e = parse(&thin).unwrap().solver(&Par::Seq).err().unwrap().to_string();
     assert!(
-        e.contains("[[obstacle]] entry 1") && e.contains("one cell thick"),
+        e.contains("[[obstacle]] entry 1 (line 19):") && e.contains("one cell thick"),
         "{e}"
     );
     // liquid entirely inside an obstacle: no liquid cell is left

@@ -377,3 +377,22 @@ fn a_bad_gravity_names_its_line() {
         "{e}"
     );
 }
+
+/// Shapes that hold no particle name their entry's line, as in lattice scenes.
+#[test]
+fn shapes_that_hold_no_particle_name_their_line() {
+    let outside = BASE
+        .replace("max = [0.2, 0.1, 0.2]", "max = [0.9, 0.1, 0.2]")
+        .replace("min = [0.0, 0.0, 0.0]", "min = [0.5, 0.0, 0.0]");
+    let e = parse(&outside).unwrap().liquid().unwrap_err().to_string();
+    assert!(
+        e.contains("[[liquid]] entry 1 (line 16): no particle at spacing"),
+        "{e}"
+    );
+    let thin = format!("{BASE}\n[[obstacle]]\nbox = {{ min = [0.1, 0.0, 0.0], max = [0.1001, 0.2, 0.2] }}\n");
+    let e = parse(&thin).unwrap().boundary().err().unwrap().to_string();
+    assert!(
+        e.contains("[[obstacle]] entry 1 (line 19): the box holds no lattice point"),
+        "{e}"
+    );
+}

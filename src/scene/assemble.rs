@@ -82,10 +82,9 @@ impl Scene {
             let [nx, ny, nz] = self.cells();
             let size = self.file.domain.size.get_ref();
             return Err(self.build_error(format!(
-                "[[{table}]] entry {}: the shape holds no cell centre of the {nx}×{ny}×{nz} lattice (domain \
-                 [0, {}] × [0, {}] × [0, {}] m, dx = {:.4e} m); move it inside the domain or make it at least one \
-                 cell thick",
-                i + 1,
+                "{}: the shape holds no cell centre of the {nx}×{ny}×{nz} lattice (domain [0, {}] × [0, {}] × \
+                 [0, {}] m, dx = {:.4e} m); move it inside the domain or make it at least one cell thick",
+                super::read::entry_label(e, table, i, &self.text),
                 size[0],
                 size[1],
                 size[2],
@@ -127,8 +126,12 @@ impl Scene {
         for (i, e) in f.inflow.iter().enumerate() {
             let m = self.mask(&s, e, "inflow", i, par)?;
             let v = e.velocity.expect("checked").map(|c| u.speed_to_lattice(c) as f32);
-            s.add_inflow(|x, y, z| at(&m, x, y, z), v)
-                .map_err(|err| self.build_error(format!("[[inflow]] entry {}: {err}", i + 1)))?;
+            s.add_inflow(|x, y, z| at(&m, x, y, z), v).map_err(|err| {
+                self.build_error(format!(
+                    "{}: {err}",
+                    super::read::entry_label(e, "inflow", i, &self.text)
+                ))
+            })?;
         }
         for (i, e) in f.outflow.iter().enumerate() {
             let m = self.mask(&s, e, "outflow", i, par)?;

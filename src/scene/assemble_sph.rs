@@ -22,6 +22,7 @@
 
 use super::control_sets::{build_sets, SceneRef, SetUnits};
 use super::file::{read_shape, SceneError, ShapeEntry};
+use super::read::entry_label;
 use super::sph_file::{SphScene, Walls};
 use crate::control::{ControlConfig, SphControl};
 use crate::geometry::{sample_surface, Shape};
@@ -243,8 +244,8 @@ impl SphScene {
                     }
                     if pts.is_empty() {
                         return Err(self.err(format!(
-                            "[[obstacle]] entry {}: the box holds no lattice point at spacing {d} m inside the domain; make it at least one spacing thick",
-                            i + 1
+                            "{}: the box holds no lattice point at spacing {d} m inside the domain; make it at least one spacing thick",
+                            entry_label(e, "obstacle", i, &self.text)
                         )));
                     }
                     b.add_lattice_points(&pts);
@@ -254,7 +255,7 @@ impl SphScene {
                 // too dense, and the pressure solve throws it at the sheet).
                 Shape::Mesh(m) => {
                     b.add_mesh(m.mesh(), d, MeshWall::Obstacle, WALL_LAYERS)
-                        .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
+                        .map_err(|err| self.err(format!("{}: {err}", entry_label(e, "obstacle", i, &self.text))))?;
                 }
                 Shape::Sphere { centre, radius } => {
                     let (mut pts, mut nrm) = (Vec::new(), Vec::new());
@@ -264,7 +265,7 @@ impl SphScene {
                             break;
                         }
                         let s = sample_surface(&Shape::Sphere { centre, radius: r }, d)
-                            .map_err(|err| self.err(format!("[[obstacle]] entry {}: {err}", i + 1)))?;
+                            .map_err(|err| self.err(format!("{}: {err}", entry_label(e, "obstacle", i, &self.text))))?;
                         pts.extend(s.points.iter().map(|p| p.to_array()));
                         nrm.extend(s.normals.iter().map(|p| p.to_array()));
                     }
@@ -364,8 +365,8 @@ impl SphScene {
             }
             if pts.is_empty() {
                 return Err(self.err(format!(
-                    "[[liquid]] entry {}: no particle at spacing {} m lies inside it (and inside the domain, outside obstacles and earlier entries)",
-                    i + 1,
+                    "{}: no particle at spacing {} m lies inside it (and inside the domain, outside obstacles and earlier entries)",
+                    entry_label(e, "liquid", i, &self.text),
                     self.spacing()
                 )));
             }
