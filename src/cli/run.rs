@@ -136,6 +136,11 @@ pub fn run(
         describe_raster(c);
         let d = solver.dims();
         let advice = |v: f64| prepared.step_advice(&units, v);
+        let interval = format!(
+            "{} steps, {:.5} s",
+            c.config.interval,
+            c.config.interval as f64 * units.dt
+        );
         let frame = super::caution::SetFrame {
             len: units.dx,
             time: units.dt,
@@ -144,6 +149,12 @@ pub fn run(
             t0: 0.0,
             t1: steps as f64,
             max_speed: Some((units.max_speed * units.dx / units.dt, &advice)),
+            attraction: super::caution::Attraction {
+                span: c.config.interval as f64,
+                speed: c.config.attraction_speed as f64,
+                interval: &interval,
+                speed_words: &format!("{} cells per step", c.config.attraction_speed),
+            },
         };
         for line in super::caution::sets(c.sets_mut(), &frame) {
             println!("{line}");
@@ -183,6 +194,8 @@ pub fn run(
     if let Some(f) = frames.as_mut() {
         f.set_par(par.clone());
     }
+    // what the dump held before the loop (frame 0, or the frames a resume kept), and their cost
+    let (frames_before, split_before) = frames.as_ref().map_or((0, [0.0; 2]), |f| (f.frames(), f.seconds()));
     let mut world = World::new(solver, par);
     if let Some(c) = control {
         world = world.with_control(c);
@@ -300,25 +313,18 @@ pub fn run(
             st.high_pass_energy_mean
         );
     }
-    println!("stage          seconds   share");
-    for (stage, secs, _) in world.timers.rows() {
-        println!(
-            "{:<14} {secs:>8.3} {:>6.1}%",
-            stage.name(),
-            100.0 * world.timers.share(stage)
-        );
-    }
+    println!("{}", world.timers.table());
     let frame_split = frames.as_ref().map_or([0.0; 2], |f| f.seconds());
     let frames_written = match frames {
         Some(f) => Some(f.finish().context("cannot finish the frame dump")?),
         None => None,
     };
     if let Some(n) = frames_written {
+        let split = [0, 1].map(|k| frame_split[k] - split_before[k]);
+        let resumed = checkpointing.resume;
         println!(
-            "frames         {n}: {frame_seconds:.3} s, {:.2} % of the run (fields {:.3} s, dump {:.3} s)",
-            100.0 * frame_seconds / wall,
-            frame_split[0],
-            frame_split[1]
+            "{}",
+            summary::frames_line(n, n - frames_before, frame_seconds, wall, Some(split), resumed)
         );
     }
     // the scene's own results and its control record, for summary.json and a batch's row alike

@@ -153,6 +153,13 @@ fn drive<P: PressureSolver>(
     }
     if let Some(c) = world.control.as_mut() {
         let (lo, hi) = cfg.domain;
+        // the steps adapt: the longest one holds the largest change
+        let n = c.config.interval;
+        let interval = format!(
+            "{n} step{} of at most `sph.dt_max` = {} s",
+            if n == 1 { "" } else { "s" },
+            cfg.dt_max
+        );
         let frame = super::caution::SetFrame {
             len: 1.0,
             time: 1.0,
@@ -161,6 +168,12 @@ fn drive<P: PressureSolver>(
             t0: 0.0,
             t1: duration,
             max_speed: None,
+            attraction: super::caution::Attraction {
+                span: n as f64 * cfg.dt_max as f64,
+                speed: c.config.attraction_speed as f64,
+                interval: &interval,
+                speed_words: "",
+            },
         };
         for line in super::caution::sets(c.sets_mut(), &frame) {
             println!("{line}");
@@ -195,6 +208,8 @@ fn drive<P: PressureSolver>(
         }
     }
     let sample_dt = if fps > 0.0 { frame_dt } else { sample_dt };
+    // what the dump held before the loop: frame 0, or the frames a resume kept
+    let frames_before = frames.as_ref().map_or(0, |f| f.frames());
     let n0 = run.particles0 as usize;
     let mut progress = Progress::timed(duration, "M particle-steps/s");
     let t0 = Instant::now();
@@ -312,22 +327,16 @@ fn drive<P: PressureSolver>(
             st.mean_coverage
         );
     }
-    println!("stage          seconds   share");
-    for (stage, secs, _) in sph.timers.rows() {
-        println!(
-            "{:<14} {secs:>8.3} {:>6.1}%",
-            stage.name(),
-            100.0 * sph.timers.share(stage)
-        );
-    }
+    println!("{}", sph.timers.table());
     let frames_written = match frames {
         Some(f) => f.finish().context("cannot finish the frame dump")?,
         None => 0,
     };
     if frames_written > 0 {
+        let during = frames_written - frames_before;
         println!(
-            "frames         {frames_written}: {frame_seconds:.3} s, {:.2} % of the run",
-            100.0 * frame_seconds / wall
+            "{}",
+            summary::frames_line(frames_written, during, frame_seconds, wall, None, ck.resume)
         );
     }
     // the control results, for summary.json and a batch's row alike

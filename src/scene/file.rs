@@ -45,10 +45,14 @@
 //! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
 //!
 //! [output]
-//! fps = 25                  # frames per simulated second in DIR/run.dfd
+//! fps = 25                  # frames per simulated second in DIR/run.dfd; 0: no dump (as `run --fps 0`)
 //! tracers = 2               # optional: a tracer in every 2nd liquid cell per axis, written per frame
 //! checkpoint = 2.0          # optional: a checkpoint frame every 2 s of simulated time (`run --resume`)
 //! ```
+//!
+//! `output.fps = 0` means what `run --fps 0` means: the run writes no frame
+//! dump, only its summary; `output.checkpoint` and `output.tracers`, which
+//! are written into the dump, are then refused at their line.
 //!
 //! Lengths are metres, times seconds, velocities m/s throughout; the
 //! assembly ([`super::assemble`]) converts them to lattice units. Keys of SPH
@@ -117,7 +121,7 @@
 //! start = 0.0                   # s; also end, fade_in, fade_out, offset, scale, reverse
 //!
 //! [output]
-//! fps = 25                      # frames per simulated second in DIR/run.dfd
+//! fps = 25                      # frames per simulated second in DIR/run.dfd; 0: no dump (as `run --fps 0`)
 //! checkpoint = 0.2              # optional: every round(0.2 × fps)-th frame a checkpoint (`run --resume`)
 //! ```
 //!
@@ -217,8 +221,8 @@ pub struct Domain {
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
     pub viscosity: Spanned<f64>,
-    #[serde(default, deserialize_with = "super::exact::xyz")]
-    pub gravity: [f64; 3],
+    #[serde(default = "no_gravity", deserialize_with = "super::exact::spanned_xyz")]
+    pub gravity: Spanned<[f64; 3]>,
     pub max_speed: Spanned<f64>,
     #[serde(default)]
     pub dt: Option<Spanned<f64>>,
@@ -226,6 +230,11 @@ pub struct Fluid {
     pub free_surface: bool,
     #[serde(default)]
     pub les: Option<bool>,
+}
+
+/// `fluid.gravity` left unset: none.
+pub(crate) fn no_gravity() -> Spanned<[f64; 3]> {
+    Spanned::new(0..0, [0.0; 3])
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -443,11 +452,8 @@ impl Scene {
         if let Some(dt) = &f.fluid.dt {
             pos(dt, "fluid.dt")?;
         }
-        if let Some(what) = super::read::gravity_problem(&f.fluid.gravity) {
-            return Err(SceneError::Build {
-                file: self.path.display().to_string(),
-                what,
-            });
+        if let Some(e) = super::read::gravity_error(&self.path, &self.text, &f.fluid.gravity) {
+            return Err(e);
         }
         for (table, list) in [
             ("liquid", &f.liquid),
@@ -491,16 +497,17 @@ impl Scene {
                 }
             }
         }
-        if !f.fluid.free_surface && !f.liquid.is_empty() {
+        if let Some(e) = f.liquid.first().filter(|_| !f.fluid.free_surface) {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
-                what: "[[liquid]] shapes need `fluid.free_surface = true` (without a free surface the whole domain is fluid)".into(),
+                what: format!(
+                    "{}: liquid shapes need `fluid.free_surface = true` (without a free surface the whole domain \
+                     is fluid): set `free_surface = true` in [fluid], or remove the [[liquid]] entries",
+                    super::read::entry_label(e, "liquid", 0, &self.text)
+                ),
             });
         }
-        pos(&f.output.fps, "output.fps")?;
-        if let Some(c) = &f.output.checkpoint {
-            pos(c, "output.checkpoint")?;
-        }
+        super::read::check_output(&self.path, &self.text, &f.output)?;
         if let Some(t) = &f.output.tracers {
             let v = *t.get_ref();
             if !(1..=64).contains(&v) {

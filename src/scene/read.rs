@@ -99,24 +99,98 @@ pub(crate) fn read_shape(
     Ok(Shape::Mesh(std::sync::Arc::new(closed)))
 }
 
-/// `[[table]] entry N`, with the line of its first shape key when it has one, for messages about
-/// entry `i` (0-based) of a shape table in scene text `text`.
+/// `[[table]] entry N (line L)` for messages about entry `i` (0-based) of a shape table in scene
+/// text `text`: the line of its shape key, or for an entry without one the line of the entry
+/// itself (its `[[table]]` header; found in a second, span-keeping parse of the text).
 pub(crate) fn entry_label(e: &ShapeEntry, table: &str, i: usize, text: &str) -> String {
     let at = (e.cuboid.as_ref().map(|s| s.span().start))
         .or(e.sphere.as_ref().map(|s| s.span().start))
-        .or(e.mesh.as_ref().map(|s| s.span().start));
+        .or(e.mesh.as_ref().map(|s| s.span().start))
+        .or_else(|| entry_start(text, table, i));
     match at {
         Some(at) => format!("[[{table}]] entry {} (line {})", i + 1, line_of(text, at)),
         None => format!("[[{table}]] entry {}", i + 1),
     }
 }
 
-/// The gravity check both solvers' scenes share: what is wrong with `g`, if
-/// anything (each component finite and within ±1000 m/s²).
-pub(crate) fn gravity_problem(g: &[f64; 3]) -> Option<String> {
-    g.iter()
-        .any(|c| !(c.is_finite() && c.abs() <= 1e3))
-        .then(|| format!("fluid.gravity = {g:?}: every component must be finite and within ±1000 m/s²"))
+/// Byte offset of entry `i` of the array of tables `table` in scene text `text` (its `[[table]]`
+/// header, or its `{ … }` in an inline array).
+fn entry_start(text: &str, table: &str, i: usize) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
+    match doc.get_ref().get(table)?.get_ref() {
+        DeValue::Array(a) => a.get(i).map(|v| v.span().start),
+        _ => None,
+    }
+}
+
+/// The gravity check both solvers' scenes share: each component of `fluid.gravity` finite and
+/// within ±1000 m/s², else a range error at its line in the scene file `path` (text `text`).
+pub(crate) fn gravity_error(path: &Path, text: &str, g: &toml::Spanned<[f64; 3]>) -> Option<SceneError> {
+    let v = g.get_ref();
+    v.iter().any(|c| !(c.is_finite() && c.abs() <= 1e3)).then(|| {
+        range_error_at(
+            path,
+            text,
+            g.span(),
+            "fluid.gravity",
+            format!("{v:?}"),
+            "every component must be finite and within ±1000 m/s² (Earth's: [0.0, -9.81, 0.0])",
+        )
+    })
+}
+
+/// The `[output]` checks both solvers' scenes share: `fps` finite and ≥ 0, where 0 means what
+/// `run --fps 0` means (no frame dump: the run writes its summary only), so that a
+/// `checkpoint` (checkpoints are frames of the dump) or `tracers` (written with the frames) asks
+/// for what a dump-less run cannot give; `checkpoint` a positive time.
+pub(crate) fn check_output(path: &Path, text: &str, o: &super::file::Output) -> Result<(), SceneError> {
+    let at = |s: std::ops::Range<usize>, key: &str, value: String, what: &str| {
+        range_error_at(path, text, s, key, value, what)
+    };
+    let fps = *o.fps.get_ref();
+    if !(fps >= 0.0 && fps.is_finite()) {
+        return Err(at(
+            o.fps.span(),
+            "output.fps",
+            fps.to_string(),
+            "must be 0 (no frame dump) or a positive finite number of frames per simulated second",
+        ));
+    }
+    if let Some(c) = &o.checkpoint {
+        let v = *c.get_ref();
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(at(
+                c.span(),
+                "output.checkpoint",
+                v.to_string(),
+                "must be a positive finite number (s)",
+            ));
+        }
+    }
+    if fps == 0.0 {
+        let none = format!(
+            "`output.fps = 0` (line {}) writes no frame dump",
+            line_of(text, o.fps.span().start)
+        );
+        if let Some(c) = &o.checkpoint {
+            return Err(at(
+                c.span(),
+                "output.checkpoint",
+                c.get_ref().to_string(),
+                &format!("checkpoints are frames of the dump, and {none}: remove it or give `output.fps` above 0"),
+            ));
+        }
+        if let Some(t) = &o.tracers {
+            return Err(at(
+                t.span(),
+                "output.tracers",
+                t.get_ref().to_string(),
+                &format!("tracers are written with the frames, and {none}: remove it or give `output.fps` above 0"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The text of a scene file, or [`SceneError::Read`] naming it.
