@@ -1,7 +1,7 @@
 //! Cautions `run` prints before the first step for set-ups that run but not as
 //! meant: a frame interval longer than the run, control sets that never reach
-//! the domain or are never active, tracks faster than the speed the
-//! lattice's time step is chosen for, and attractions past their terminal speed.
+//! the domain or are never active, and tracks faster than the speed the
+//! lattice's time step is chosen for.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -224,51 +224,4 @@ fn a_kernel_wider_than_the_domain_is_cautioned_and_one_particle_sets_are_refused
         !ok && text.contains("`target`") && text.contains("outside single precision"),
         "{text}"
     );
-}
-
-/// A set whose attraction would change velocities over one force interval by more than the
-/// attraction's terminal speed is cautioned with the set, its `w_a`, the cap and the strength
-/// from which on the cap decides: a quarter of `w_a` × the interval past the terminal speed
-/// (`control::forces::FULLEST_PULL`). lift_into_sphere's lattice (dt 0.5 ms, interval 32 steps,
-/// terminal speed 0.1 cells per step = 2 m/s) caps from 500 m/s²; the SPH dam break's (1 step
-/// of at most `sph.dt_max` = 2 ms, terminal speed 1 m/s) from 2000 m/s². The example's own
-/// 200 m/s² and 1000 m/s² on the SPH tank stay below: no caution.
-#[test]
-fn an_attraction_past_its_terminal_speed_is_cautioned() {
-    let base = scene("lift_into_sphere.toml");
-    let strong = base.replace("w_a = 200.0 ", "w_a = 1e5 ");
-    assert_ne!(strong, base, "the scene's w_a line changed");
-    let text = run_short(&write("strong", &strong), "0.01");
-    let c = cautions(&text);
-    assert!(
-        c.len() == 1
-            && c[0].starts_with("caution        control set `target`: w_a = 100000 m/s² would change the fluid's velocity by up to 400.0 m/s over one force interval (32 steps, 0.01600 s;")
-            && c[0].contains("terminal speed of 2.000 m/s (0.1 cells per step)")
-            && c[0].contains("every |w_a| above 500.0 m/s² pulls alike"),
-        "{text}"
-    );
-    let repelling = base.replace("w_a = 200.0 ", "w_a = -1e4 ");
-    let c = run_short(&write("repelling", &repelling), "0.01");
-    assert!(cautions(&c).len() == 1 && c.contains("w_a = -10000 m/s²"), "{c}");
-    let text = run_short(&write("own", &base), "0.01");
-    assert!(cautions(&text).is_empty(), "{text}");
-    let sph = |w_a: &str| {
-        scene("dam_break_sph.toml")
-            + &format!(
-                "\n[control]\nmode = \"detail_preserving\"\n\n[[control.set]]\nname = \"pull\"\n\
-                 sphere = {{ centre = [0.4, 0.3, 0.1], radius = 0.08 }}\nw_a = {w_a}\n"
-            )
-    };
-    let text = run_short(&write("sph_strong", &sph("1e5")), "0.004");
-    let c = cautions(&text);
-    assert!(
-        c.len() == 1
-            && c[0].contains("control set `pull`: w_a = 100000 m/s²")
-            && c[0].contains("(1 step of at most `sph.dt_max` = 0.002 s;")
-            && c[0].contains("terminal speed of 1.000 m/s")
-            && c[0].contains("every |w_a| above 2000 m/s² pulls alike"),
-        "{text}"
-    );
-    let text = run_short(&write("sph_own", &sph("1000.0")), "0.004");
-    assert!(cautions(&text).is_empty(), "{text}");
 }

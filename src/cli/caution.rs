@@ -2,7 +2,6 @@
 //! their author probably meant. Each line starts with `caution` and names the
 //! setting to change; none of them stops the run.
 
-use detailflow::control::forces::FULLEST_PULL;
 use detailflow::control::ControlSet;
 
 /// Evaluations of a set's track spread over the run (see [`ControlSet::survey`]).
@@ -21,9 +20,9 @@ pub fn frames(frame_interval_s: f64, duration_s: f64) -> Option<String> {
 
 /// Where the solver's units meet the scene's: `len` metres and `time`
 /// seconds per solver unit, the domain box in solver units, the run's
-/// simulated times in solver units, the fastest flow the time step is
+/// simulated times in solver units, and the fastest flow the time step is
 /// chosen for (m/s; `None` for adaptive steps) with what to change for a
-/// faster one (`advice(speed in m/s)`), and the attraction's cap.
+/// faster one (`advice(speed in m/s)`).
 pub struct SetFrame<'a> {
     pub len: f64,
     pub time: f64,
@@ -32,38 +31,12 @@ pub struct SetFrame<'a> {
     pub t0: f64,
     pub t1: f64,
     pub max_speed: Option<(f64, &'a dyn Fn(f64) -> String)>,
-    pub attraction: Attraction<'a>,
-}
-
-/// The attraction's terminal speed against one force interval (`control::forces`): `span`, the
-/// solver time one update's change is held (LBM: the interval in steps; SPH: the interval times
-/// the longest step, `sph.dt_max`), said in words (steps and seconds) by `interval`; `speed`, the
-/// terminal speed in solver units, said by `speed_words` (empty: nothing to add).
-pub struct Attraction<'a> {
-    pub span: f64,
-    pub speed: f64,
-    pub interval: &'a str,
-    pub speed_words: &'a str,
-}
-
-/// `v` with four significant digits (no exponent).
-fn four_digits(v: f64) -> String {
-    let digits = if v == 0.0 || !v.is_finite() {
-        0
-    } else {
-        (3 - v.abs().log10().floor() as i32).max(0) as usize
-    };
-    format!("{v:.digits$}")
 }
 
 /// Cautions for control sets that never act on the run (inactive over it, or
-/// never within their radius of the domain), for tracks that move faster
+/// never within their radius of the domain) and for tracks that move faster
 /// than the speed the time step is chosen for (the velocity force drives the
-/// fluid towards them, so such a run stops at the speed check), and for an
-/// attraction so strong that its terminal speed, not `w_a`, sets the pull: when
-/// `|w_a| · span · FULLEST_PULL` (the change one force interval asks of elements
-/// at the surface of a well-sampled set) exceeds the terminal speed, every
-/// `|w_a|` above `speed / (span · FULLEST_PULL)` pulls those elements alike.
+/// fluid towards them, so such a run stops at the speed check).
 pub fn sets(sets: &mut [ControlSet], f: &SetFrame<'_>) -> Vec<String> {
     let mut out = Vec::new();
     for set in sets {
@@ -89,28 +62,6 @@ pub fn sets(sets: &mut [ControlSet], f: &SetFrame<'_>) -> Vec<String> {
                  ({diag:.3} m across): its weights barely vary over the fluid, so it steers everything at once; \
                  give a smaller `radius` or `spacing`",
                 set.kernel().radius() as f64 * f.len
-            ));
-        }
-        let a = &f.attraction;
-        let w_a = set.params.w_a as f64;
-        // (a set that never reaches the domain has had its caution)
-        if s.reaches && w_a.abs() * a.span * FULLEST_PULL as f64 > a.speed {
-            let si = |v: f64, per_time: i32| v * f.len / f.time.powi(per_time);
-            let speed_words = if a.speed_words.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", a.speed_words)
-            };
-            out.push(format!(
-                "caution        control set `{name}`: w_a = {} m/s² would change the fluid's velocity by up to {} m/s \
-                 over one force interval ({}; a quarter of |w_a| × interval, at the set's surface), past the \
-                 attraction's terminal speed of {:.3} m/s{speed_words}, which caps it: there the cap, not w_a, sets the \
-                 pull, and every |w_a| above {} m/s² pulls alike; give at most that for w_a to decide it",
-                four_digits(si(w_a, 2)),
-                four_digits(si(w_a.abs() * a.span * FULLEST_PULL as f64, 1)),
-                a.interval,
-                si(a.speed, 1),
-                four_digits(si(a.speed / (a.span * FULLEST_PULL as f64), 2)),
             ));
         }
         let speed = s.speed as f64 * f.len / f.time;

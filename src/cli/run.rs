@@ -136,11 +136,6 @@ pub fn run(
         describe_raster(c);
         let d = solver.dims();
         let advice = |v: f64| prepared.step_advice(&units, v);
-        let interval = format!(
-            "{} steps, {:.5} s",
-            c.config.interval,
-            c.config.interval as f64 * units.dt
-        );
         let frame = super::caution::SetFrame {
             len: units.dx,
             time: units.dt,
@@ -149,12 +144,6 @@ pub fn run(
             t0: 0.0,
             t1: steps as f64,
             max_speed: Some((units.max_speed * units.dx / units.dt, &advice)),
-            attraction: super::caution::Attraction {
-                span: c.config.interval as f64,
-                speed: c.config.attraction_speed as f64,
-                interval: &interval,
-                speed_words: &format!("{} cells per step", c.config.attraction_speed),
-            },
         };
         for line in super::caution::sets(c.sets_mut(), &frame) {
             println!("{line}");

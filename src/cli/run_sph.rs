@@ -153,13 +153,6 @@ fn drive<P: PressureSolver>(
     }
     if let Some(c) = world.control.as_mut() {
         let (lo, hi) = cfg.domain;
-        // the steps adapt: the longest one holds the largest change
-        let n = c.config.interval;
-        let interval = format!(
-            "{n} step{} of at most `sph.dt_max` = {} s",
-            if n == 1 { "" } else { "s" },
-            cfg.dt_max
-        );
         let frame = super::caution::SetFrame {
             len: 1.0,
             time: 1.0,
@@ -168,12 +161,6 @@ fn drive<P: PressureSolver>(
             t0: 0.0,
             t1: duration,
             max_speed: None,
-            attraction: super::caution::Attraction {
-                span: n as f64 * cfg.dt_max as f64,
-                speed: c.config.attraction_speed as f64,
-                interval: &interval,
-                speed_words: "",
-            },
         };
         for line in super::caution::sets(c.sets_mut(), &frame) {
             println!("{line}");

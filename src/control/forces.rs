@@ -37,15 +37,6 @@
 //! where their blend factors sum past 1 the velocity changes are scaled so
 //! the result stays a convex blend.
 
-/// The largest share of `|w_a| · span` the attraction asks of an element over one span, for a set
-/// sampled at its own spacing (`V_c` times its particles per volume ≤ 1) with every `α_i` ≤ 1:
-/// `|a| / max(1, χ) ≤ ∫ W cos θ` over the half ball towards the pull, which is 1/4 for any
-/// normalised radial kernel (the flat face of a half-space of control particles, all `α_i` = 1,
-/// attains it). So a set whose `|w_a| · span / 4` exceeds `attraction_speed` asks of elements near
-/// its surface more than the terminal speed lets it give: there the cap, not `w_a`, sets the pull
-/// (`run` cautions about it, `cli/caution.rs`).
-pub const FULLEST_PULL: f32 = 0.25;
-
 /// Which velocity eq. 7 compares the control velocity with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ControlMode {
@@ -239,60 +230,6 @@ mod tests {
         assert_eq!(
             element_change(&s, [0.0; 3], ControlMode::Off, f, 10.0, 1.0),
             Change::default()
-        );
-    }
-
-    /// The largest `|a| / max(1, χ)` of a half-space of control particles on a lattice of
-    /// spacing 1 (`V_c` = 1, all `α_i` = 1) with kernel radius `h`, over elements across its face
-    /// at several offsets to the lattice, and the smallest at the face itself.
-    fn half_space_pull(h: f32) -> (f32, f32) {
-        let k = crate::control::kernel::ControlKernel::new(h);
-        let n = h.ceil() as i32 + 1;
-        let (mut fullest, mut at_face) = (0.0f32, f32::INFINITY);
-        for step in -40..=40 {
-            for off in [[0.0f32, 0.0], [0.5, 0.5], [0.25, 0.7]] {
-                let e = [step as f32 * h / 20.0, off[0], off[1]];
-                let (mut chi, mut a) = (0.0f32, [0.0f32; 3]);
-                // the particles of x > 0: centres at i + ½
-                for i in 0..(2 * n + 4) {
-                    for j in -n - 1..=n + 1 {
-                        for l in -n - 1..=n + 1 {
-                            let d = [i as f32 + 0.5 - e[0], j as f32 - e[1], l as f32 - e[2]];
-                            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                            let w = k.w(d2);
-                            if w > 0.0 && d2 > 0.0 {
-                                chi += w;
-                                for c in 0..3 {
-                                    a[c] += w * d[c] / d2.sqrt();
-                                }
-                            }
-                        }
-                    }
-                }
-                let q = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() / chi.max(1.0);
-                fullest = fullest.max(q);
-                if step == 0 {
-                    at_face = at_face.min(q);
-                }
-            }
-        }
-        (fullest, at_face)
-    }
-
-    /// [`FULLEST_PULL`]: a sampled half-space pulls elements at its face with at least a quarter
-    /// of full weight; at the default radius (h = 2.5 samples) the sample nearest an element adds
-    /// up to a fifth more (0.305 measured), at h = 8 samples the sums are the integral's 1/4.
-    #[test]
-    fn the_fullest_pull_of_a_sampled_set_is_about_a_quarter() {
-        let (fullest, at_face) = half_space_pull(2.5);
-        assert!(
-            at_face >= FULLEST_PULL && fullest <= 1.25 * FULLEST_PULL,
-            "{fullest} {at_face}"
-        );
-        let (fullest, at_face) = half_space_pull(8.0);
-        assert!(
-            (fullest - FULLEST_PULL).abs() < 0.01 && (at_face - FULLEST_PULL).abs() < 0.01,
-            "{fullest} {at_face}"
         );
     }
 
