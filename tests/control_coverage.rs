@@ -128,6 +128,8 @@ fn sph_sphere(
         vec![set],
         ControlConfig {
             fade_gravity: true,
+            // every step, so α_i of the last update describes the state it is compared with
+            interval: 1,
             ..ControlConfig::sph()
         },
         &sph,

@@ -161,8 +161,8 @@ fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize, interval: u6
 /// Attraction (w_a = 300 m/s², gravity faded inside the target) lifts water
 /// into the empty target touching the surface from above: after 200 steps
 /// (≈ 0.4 s) more than 40 particles sit inside it (its volume holds ~137 at
-/// rest spacing), with updates every step and every 4 steps (change held in
-/// between).
+/// rest spacing), with updates every step and every 4 steps (the change over
+/// the four steps applied at once).
 #[test]
 fn attraction_draws_particles_into_a_target() {
     for interval in [1, 4] {
@@ -228,7 +228,7 @@ fn mode_off_is_the_uncontrolled_run() {
 
 /// Strengths up to 1e6 in both modes run 120 steps without tripping the
 /// SPH stability guard (finite, in the domain, density in band), also with
-/// the change held over 4 steps.
+/// updates every 4 steps (the change over four steps at once).
 #[test]
 fn extreme_strengths_on_particles_stay_finite() {
     for (w_a, w_v, mode, interval) in [
@@ -342,7 +342,7 @@ fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcom
 }
 
 /// The binned pair search (the default) against the pairwise reference on a
-/// random configuration, both modes, every step and held over 4 steps: both
+/// random configuration, both modes, every step and every 4 steps: both
 /// visit the same pairs with the same weights and differ only in f32
 /// summation order. Every particle's velocity change agrees within 1e-4 of
 /// the largest change (plus 1e-7 m/s), every α_i and ṽ_i within 1e-4, the

@@ -1,6 +1,6 @@
 //! A controlled SPH step allocates nothing once its buffers have reached
 //! their sizes: the binned pair search (fluid bins, element-sum planes,
-//! tiles) and the held change of `interval > 1` reuse their storage (water
+//! tiles) reuse their storage, also with `interval > 1` (water
 //! pulled into a target above the surface, DFSPH; 1 and 2 threads, stepping
 //! inside `Par::install`). The count starts after 150 warm-up steps.
 

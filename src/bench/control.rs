@@ -355,7 +355,8 @@ fn sph_run(quick: bool, par: &Par, interval: u64, steps: usize) -> anyhow::Resul
 /// `control_share` is the control stage's share of the step time; the
 /// per-update pass times are `bin_ms`, `sort_ms` (control particles into
 /// tiles), `gather_scatter_ms` and `combine_ms` (combine and apply). A second run of the same scene updates every
-/// `held_interval` steps and holds the change in between
+/// `held_interval` steps, each update adding the change over that interval at once, and a third at the
+/// SPH default interval (`default_interval`, `default_control_share`)
 /// (`held_control_share`, `held_control_ms_per_step`); both runs time the
 /// same steps (after one warm-up step, before the block starts to settle).
 ///
@@ -369,6 +370,9 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
         let par = Par::threads(t)?;
         let every = sph_run(quick, &par, 1, steps)?;
         let held = sph_run(quick, &par, HELD_INTERVAL, HELD_INTERVAL as usize)?;
+        // the SPH default interval, over as many steps as the held run (a multiple of it)
+        let default_interval = ControlConfig::sph().interval;
+        let default = sph_run(quick, &par, default_interval, HELD_INTERVAL as usize)?;
         log(&format!(
             "control_sph: {} fluid + {} boundary particles, {control_particles} control particles (h 3.75 \
              spacings), {steps} steps",
@@ -387,11 +391,18 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
             p[0], p[1], p[2], p[3]
         ));
         log(&format!(
-            "  update every {HELD_INTERVAL} steps, change held in between: control {:.1} % of the step time \
+            "  update every {HELD_INTERVAL} steps, the change over them at once: control {:.1} % of the step time \
              ({:.1} ms of {:.1} ms per step)",
             100.0 * held.share,
             held.control_ms,
             held.step_ms
+        ));
+        log(&format!(
+            "  update every {default_interval} steps (the SPH default): control {:.1} % of the step time \
+             ({:.1} ms of {:.1} ms per step)",
+            100.0 * default.share,
+            default.control_ms,
+            default.step_ms
         ));
         out.push(
             Json::obj()
@@ -412,7 +423,9 @@ pub fn sph(quick: bool, threads: &[usize], log: &mut dyn FnMut(&str)) -> anyhow:
                 .with("combine_ms", p[3])
                 .with("held_interval", HELD_INTERVAL)
                 .with("held_control_share", held.share)
-                .with("held_control_ms_per_step", held.control_ms),
+                .with("held_control_ms_per_step", held.control_ms)
+                .with("default_interval", default_interval)
+                .with("default_control_share", default.share),
         );
     }
     Ok(out)

@@ -31,7 +31,10 @@ pub(crate) fn auto_nodes_from_h(w_a: f32) -> f32 {
 pub struct ControlConfig {
     pub mode: ControlMode,
     /// Steps between force updates; forces are held in between (paper §4:
-    /// 32 LBM steps; SPH updates every step by default).
+    /// 32 LBM steps; SPH every 4 steps by default, each update adding the
+    /// change over its interval at once: on `data/scenes/target_shape.toml`
+    /// that covers the target as every step does within 0.5 points in less
+    /// wall time, `report accuracy --case control_interval`).
     pub interval: u64,
     /// Fade gravity by `1 − min(1, χ)` inside attraction zones (as the
     /// paper's authors did), so a target can hold fluid up.
@@ -82,7 +85,7 @@ impl ControlConfig {
     /// Defaults for SPH (SI units).
     pub fn sph() -> Self {
         Self {
-            interval: 1,
+            interval: 4,
             attraction_speed: 1.0,
             ..Self::lbm()
         }

@@ -13,7 +13,7 @@
 //! | `raster.rs` | block-row kernels of the lattice raster (vector body + scalar twin) | §4 |
 //! | `lbm.rs` | [`LbmControl`]: bin to blocks with early reject, sample, gather α_i/ṽ_i, scatter forces | eqs. 4, 8; §4 |
 //! | `bins.rs` | fluid particles binned into padded rows for the SPH passes; SIMD gather and scatter over row runs | §4 |
-//! | `sph.rs` | [`SphControl`]: bin, gather α_i/ṽ_i, scatter element sums, combine; pairwise reference; held change for `interval > 1` | eqs. 4, 9; §4 |
+//! | `sph.rs` | [`SphControl`]: bin, gather α_i/ṽ_i, scatter element sums, combine; pairwise reference; with `interval > 1` the change over the interval at once | eqs. 4, 9; §4 |
 //! | `mvc.rs` | [`mvc::MeanValueCoords`]: mean value coordinates of points against a closed mesh (Ju, Schaefer, Warren 2005) | §3.1 (b) |
 //! | `mesh_target.rs` | [`mesh_target::MeshTarget`]: regular interior samples of a closed mesh moved with an animated mesh through MVC; mesh sequences | §3.1 (b) |
 //! | `recorded.rs` | [`recorded::read_recording`]: SPH particle subsets (by id) or LBM tracers read back from a frame dump | §3.1 (c) |

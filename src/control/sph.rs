@@ -77,16 +77,17 @@
 //! pages. Held over 8 steps (below) the control costs 3–4 % of a step.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
-//! is computed once and its `1/interval` share is held per particle in
-//! [`Attr::ControlX`]… (allocated only then; the planes follow the solver's
-//! reorders and removals) and added at this and each following step until
-//! the next update, as the lattice holds its forces (§4). In between, a step
-//! costs one pass over the velocities. Holding suits velocity-driven control (a turning
-//! block deviates by ≤ 0.012 of the control's effect up to N = 32), not
-//! attraction: on `data/scenes/target_shape.toml` N = 1, 4, 8, 16 cover
-//! 0.977, 0.900, 0.778, 0.647 of the target in more steps each (`report
-//! accuracy --case control_interval`, ARCHITECTURE.md), so SPH scenes
-//! update every step unless they ask otherwise.
+//! is computed at an update and added to the velocities at once; the steps
+//! until the next update get none (an impulse, not a held force). Spreading
+//! the same change over the interval, `1/interval` of it at each step as the
+//! lattice holds its forces, weakened attraction on SPH: on
+//! `data/scenes/target_shape.toml` N = 4, 8, 16 covered 0.900, 0.778, 0.647
+//! of the target against 0.977 every step, in 25–66 % more steps (the water
+//! moved faster), while the impulse covers 0.972, 0.961, 0.869; a turning
+//! block (velocity only) deviates from every step by ≤ 0.0065 of the
+//! control's effect up to N = 16 either way (`report accuracy --case
+//! control_interval`, ARCHITECTURE.md). The impulse also needs no particle
+//! planes and no pass between updates.
 //!
 //! Units are SI: positions in metres, velocities in m/s, `w_a` in m/s²,
 //! `w_v` in 1/s. Memory once warm: the bins (8 floats per binned particle),
@@ -104,7 +105,7 @@ use super::raster::ScatterAcc;
 use super::set::ControlSet;
 use crate::metrics::Stage;
 use crate::par::Par;
-use crate::sph::{core, Attr, Grid, Kernel, PressureSolver, SphError, SphSolver, StepReport};
+use crate::sph::{core, Grid, Kernel, PressureSolver, SphError, SphSolver, StepReport};
 use std::time::Instant;
 
 mod combine;
@@ -128,8 +129,6 @@ pub enum SphMethod {
 
 /// Row cells are this many fluid spacings across in y and z (x: one).
 const ROW_CELL: f32 = 3.0;
-/// The held per-step change (`interval > 1`).
-const HELD: [Attr; 3] = [Attr::ControlX, Attr::ControlY, Attr::ControlZ];
 /// Slots per work item of the final pass.
 const FINISH_CHUNK: usize = 4096;
 
@@ -163,8 +162,7 @@ pub struct SphControl {
     pub stats: ControlStats,
 }
 
-/// What the SPH control layer carries between updates besides the particle
-/// planes (the held change is one), for checkpoints: when the last update
+/// What the SPH control layer carries between updates, for checkpoints: when the last update
 /// was, and the run's statistics. The sets are functions of time, evaluated
 /// again at the last update's time on restore; phase timings are not kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -250,8 +248,7 @@ impl SphControl {
     }
 
     /// One SPH step followed by the control update when due (after the
-    /// first step, then every `interval` steps), or else by the held change
-    /// of the last update (`interval > 1`); charged to the solver's
+    /// first step, then every `interval` steps), charged to the solver's
     /// [`Stage::Control`] timer.
     ///
     /// # Errors
@@ -265,61 +262,20 @@ impl SphControl {
         let due = self
             .last_update
             .is_none_or(|s| sph.steps() < s || sph.steps() - s >= self.config.interval);
-        if due || self.config.interval > 1 {
+        if due {
             let mut timers = std::mem::take(&mut sph.timers);
-            timers.time(Stage::Control, || {
-                if due {
-                    self.update(sph, par)
-                } else {
-                    Self::apply_held(sph, par)
-                }
-            });
+            timers.time(Stage::Control, || self.update(sph, par));
             sph.timers = timers;
         }
         Ok(r)
     }
 
-    /// Add the held per-step change to the fluid velocities (a no-op before
-    /// the first update with `interval > 1`).
-    pub fn apply_held<K: Kernel, P: PressureSolver>(sph: &mut SphSolver<K, P>, par: &Par) {
-        let p = sph.particles_mut();
-        if !p.has(HELD[0]) {
-            return;
-        }
-        let (c, mut extra) = p.split_mut();
-        for (a, k) in [core::VX, core::VY, core::VZ].into_iter().enumerate() {
-            let Some(held) = extra[HELD[a] as usize].as_deref_mut() else {
-                continue;
-            };
-            let held = &*held;
-            par.for_each_chunk_mut(&mut *c[k], 1 << 14, |first, v| {
-                for (v, d) in v.iter_mut().zip(&held[first..]) {
-                    *v += d;
-                }
-            });
-        }
-    }
-
     /// Compute the control change for the current state over
-    /// `span = interval · dt` and add it to the fluid velocities; with
-    /// `interval > 1` its `1/interval` share is held per particle
-    /// ([`Attr::ControlX`]…) and added now and at each [`SphControl::step`]
-    /// until the next update (see the module docs).
+    /// `span = interval · dt` and add it to the fluid velocities at once
+    /// (see "Interval" in the module docs).
     pub fn update<K: Kernel, P: PressureSolver>(&mut self, sph: &mut SphSolver<K, P>, par: &Par) {
         let clock = Instant::now();
         self.last_update = Some(sph.steps());
-        if self.config.interval > 1 {
-            let p = sph.particles_mut();
-            for a in HELD {
-                p.ensure(a);
-            }
-            let (_, mut extra) = p.split_mut();
-            for a in HELD {
-                if let Some(h) = extra[a as usize].as_deref_mut() {
-                    par.for_each_chunk_mut(h, 1 << 16, |_, h| h.fill(0.0));
-                }
-            }
-        }
         let t = sph.time();
         self.last_time = t;
         self.evaluate(t);
@@ -334,11 +290,6 @@ impl SphControl {
             SphMethod::Binned => self.update_binned(sph, par, fin, clock),
             SphMethod::Pairwise => self.update_pairwise(sph, par, fin, clock),
         };
-        if self.config.interval > 1 {
-            let t0 = clock.elapsed().as_secs_f64();
-            Self::apply_held(sph, par);
-            self.stats.phase_seconds[3] += clock.elapsed().as_secs_f64() - t0;
-        }
         let u = self.stats.updates as f64;
         self.stats.high_pass_energy = energy;
         self.stats.high_pass_energy_mean = (self.stats.high_pass_energy_mean * u + energy) / (u + 1.0);
@@ -479,18 +430,9 @@ impl SphControl {
         partials.clear();
         partials.resize(slots.div_ceil(FINISH_CHUNK), (0.0, 0));
         {
-            // the velocities, or with `interval > 1` the held per-step change
-            let share = 1.0 / self.config.interval as f32;
-            let held = self.config.interval > 1;
-            let (mut c, mut extra) = sph.particles_mut().split_mut();
-            let mut out = [core::VX, core::VY, core::VZ].map(|k| SyncPtr(c[k].as_mut_ptr()));
-            if held {
-                for a in 0..3 {
-                    if let Some(h) = extra[HELD[a] as usize].as_deref_mut() {
-                        out[a] = SyncPtr(h.as_mut_ptr());
-                    }
-                }
-            }
+            // the velocities: the change over the whole span at once
+            let (mut c, _) = sph.particles_mut().split_mut();
+            let out = [core::VX, core::VY, core::VZ].map(|k| SyncPtr(c[k].as_mut_ptr()));
             let (bins, acc, forces, active) = (&self.bins, &self.acc, &self.forces[..], &self.active[..]);
             let (data, sums, nplanes) = (bins.data.all(), acc.all(), acc.count());
             par.for_each_chunk_mut(&mut partials, 1, |c, part| {
@@ -535,11 +477,7 @@ impl SphControl {
                                     continue;
                                 }
                                 for a in 0..3 {
-                                    let x = if held {
-                                        ch.d[a][l] * share
-                                    } else {
-                                        v_e[a][l] + ch.d[a][l]
-                                    };
+                                    let x = v_e[a][l] + ch.d[a][l];
                                     // SAFETY: every particle has at most one slot, so
                                     // each index is written by one work item only.
                                     unsafe { *out[a].get().add(ids[l] as usize) = x };

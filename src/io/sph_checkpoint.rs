@@ -251,6 +251,15 @@ pub fn restore<K: Kernel, P: PressureSolver>(
     if snapshot.steps > u64::MAX / 2 || !run.next_frame.is_finite() || !run.next_sample.is_finite() {
         return Err(bad(format!("`{META}` holds values out of range")));
     }
+    // builds that spread a control change over the interval held it in these planes; this build
+    // applies it at once, so continuing such a state would drop the rest of a spread change
+    if snapshot.attrs.contains(&Attr::ControlX.index()) {
+        return Err(bad(
+            "the checkpoint was written by an earlier build, which spread each control change over the \
+             update interval (this build applies it at once): run the scene again without --resume"
+                .into(),
+        ));
+    }
     if control.is_none() && held.updates > 0 {
         return Err(bad(
             "the dump holds control state, this scene has no control sets".into()

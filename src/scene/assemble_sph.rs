@@ -418,7 +418,7 @@ impl SphScene {
         let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {
             mode,
-            interval: c.interval_or(1),
+            interval: c.interval_or(ControlConfig::sph().interval),
             fade_gravity: c.fade_gravity,
             ..ControlConfig::sph()
         };

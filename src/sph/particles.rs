@@ -39,8 +39,9 @@ pub enum Attr {
     /// insertion order by [`Particles::push`]; read it through [`Particles::ids`].
     Id,
     /// Control velocity change applied at every step until the next control
-    /// update, x/y/z (allocated by the SPH control layer only when it updates
-    /// less often than every step).
+    /// update, x/y/z, of builds that spread the change over the interval; no
+    /// longer allocated (the change now acts at once), kept so the numbers of
+    /// the attributes after it stay those checkpoints store.
     ControlX,
     ControlY,
     ControlZ,

@@ -2,7 +2,7 @@
 //! binned path is tested against — per control particle through the SPH
 //! grid, per fluid particle through a cell grid over the control particles.
 
-use super::{take_gathered, Finish, SphControl, HELD};
+use super::{take_gathered, Finish, SphControl};
 use crate::control::bins::volume_ratio;
 use crate::control::forces::Sums;
 use crate::par::Par;
@@ -142,18 +142,10 @@ impl SphControl {
         let p = sph.particles_mut();
         let mut energy = 0.0f64;
         let mut controlled = 0usize;
-        let interval = self.config.interval;
         for (a, plane) in [core::VX, core::VY, core::VZ].into_iter().enumerate() {
-            if interval > 1 {
-                let h = p.attr_mut(HELD[a]);
-                for (h, d) in h.iter_mut().zip(&self.dv) {
-                    *h = d[a] / interval as f32;
-                }
-            } else {
-                let v = p.plane_mut(plane);
-                for (v, d) in v.iter_mut().zip(&self.dv) {
-                    *v += d[a];
-                }
+            let v = p.plane_mut(plane);
+            for (v, d) in v.iter_mut().zip(&self.dv) {
+                *v += d[a];
             }
         }
         for d in &self.dv {
