@@ -370,7 +370,8 @@ fn json_value<'a>(record: &'a str, key: &str) -> Option<&'a str> {
 
 /// `batch.json` rows carry the scene's own results as its `summary.json` has them: the
 /// T-junction's left share and its `control` record, the dam break's front; a scene file without
-/// results or control has none of these fields, and every row keeps the fields it had.
+/// results or control has none of these fields, the same file with `[output] halves = true` has
+/// the left share, and every row keeps the fields it had.
 #[test]
 fn batch_rows_carry_the_scenes_own_results() {
     let dir = std::env::temp_dir().join(format!("detailflow-cli-batch-results-{}", std::process::id()));
@@ -383,12 +384,16 @@ fn batch_rows_carry_the_scenes_own_results() {
          box = { min = [0.0, 0.0, 0.0], max = [0.05, 0.08, 0.1] }\n",
     )
     .unwrap();
+    let halves = dir.join("halves.toml");
+    let text = std::fs::read_to_string(&plain).unwrap() + "[output]\nhalves = true\n";
+    std::fs::write(&halves, text).unwrap();
     let out = dir.join("out");
     let o = detailflow(&[
         "batch",
         "t_junction",
         "dam_break",
         plain.to_str().unwrap(),
+        halves.to_str().unwrap(),
         "--until",
         "0.02",
         "--out",
@@ -397,7 +402,7 @@ fn batch_rows_carry_the_scenes_own_results() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json = std::fs::read_to_string(out.join("batch.json")).unwrap();
     let records = batch_records(&json);
-    assert_eq!(records.len(), 3, "{json}");
+    assert_eq!(records.len(), 4, "{json}");
     for r in &records {
         for key in [
             "scene",
@@ -431,6 +436,14 @@ fn batch_rows_carry_the_scenes_own_results() {
         let v = json_value(db, key).unwrap_or_else(|| panic!("the dam-break row lacks `{key}`: {db}"));
         assert_eq!(Some(v), json_value(&db_summary, key), "{key}");
     }
+    let (hv, hv_summary) = (&records[3], summary("04_halves"));
+    for key in ["liquid_left", "liquid_right", "left_share"] {
+        let v = json_value(hv, key).unwrap_or_else(|| panic!("the halves row lacks `{key}`: {hv}"));
+        assert_eq!(Some(v), json_value(&hv_summary, key), "{key}");
+    }
+    // the column starts in the left quarter: after 0.02 s nearly all of it is still left
+    let share: f64 = json_value(hv, "left_share").unwrap().parse().unwrap();
+    assert!(share > 0.9 && share <= 1.0, "left share {share}: {hv}");
     let plain_row = &records[2];
     for (r, absent) in [
         (db, &["left_share", "control", "coverage"][..]),

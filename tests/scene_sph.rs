@@ -57,7 +57,8 @@ fn example_scenes_parse_and_assemble() {
             let w = s.world(Dfsph::new(c), &par).unwrap();
             let ctl = w.control.as_ref().expect("target_shape has a control set");
             assert!(ctl.sets()[0].len() > 300, "{} samples", ctl.sets()[0].len());
-            assert!(w.sph.particles().has(Attr::ControlX) == (ctl.config.interval > 1));
+            // a control change acts at once: no particle planes carry it between updates
+            assert!(!w.sph.particles().has(Attr::ControlX));
         }
     }
     // the LBM reader names the right one
@@ -107,6 +108,8 @@ fn lbm_only_keys_are_refused_in_sph_scenes() {
     }
     let e = parse(&format!("{BASE}\n[output]\ntracers = 2\n")).unwrap_err();
     assert!(e.contains("`output.tracers`") && e.contains("only to LBM"), "{e}");
+    let e = parse(&format!("{BASE}\n[output]\nhalves = true\n")).unwrap_err();
+    assert!(e.contains("`output.halves`") && e.contains("only to LBM"), "{e}");
     let e = parse(&format!(
         "{BASE}\n[[inflow]]\nbox = {{ min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1] }}\nvelocity = [1.0, 0.0, 0.0]\n"
     ))

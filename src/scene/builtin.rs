@@ -496,17 +496,23 @@ impl Prepared {
                 }
                 v
             }
-            Prepared::File(_) => vec![],
-            Prepared::TJunction(t) => {
-                let (l, r) = t.left_right(s);
-                vec![
-                    ("liquid_left", l),
-                    ("liquid_right", r),
-                    ("left_share", l / (l + r).max(1e-30)),
-                ]
+            Prepared::File(f) if f.file.output.halves.as_ref().is_some_and(|h| *h.get_ref()) => {
+                halves_results(super::t_junction::liquid_halves(s))
             }
+            Prepared::File(_) => vec![],
+            Prepared::TJunction(t) => halves_results(t.left_right(s)),
         }
     }
+}
+
+/// The liquid left and right of the x midplane as results (the T-junction's, and a scene file's
+/// with `[output] halves = true`).
+fn halves_results((l, r): (f64, f64)) -> Vec<(&'static str, f64)> {
+    vec![
+        ("liquid_left", l),
+        ("liquid_right", r),
+        ("left_share", l / (l + r).max(1e-30)),
+    ]
 }
 
 /// `--until`: a positive, finite simulated time in s (shared by `run`, its SPH path and `batch`).

@@ -48,6 +48,7 @@
 //! fps = 25                  # frames per simulated second in DIR/run.dfd; 0: no dump (as `run --fps 0`)
 //! tracers = 2               # optional: a tracer in every 2nd liquid cell per axis, written per frame
 //! checkpoint = 2.0          # optional: a checkpoint frame every 2 s of simulated time (`run --resume`)
+//! halves = true             # optional: report the liquid left and right of the x midplane (`left_share`)
 //! ```
 //!
 //! `output.fps = 0` means what `run --fps 0` means: the run writes no frame
@@ -108,7 +109,7 @@
 //!
 //! [control]                     # as for LBM scenes (paper §3)
 //! mode = "detail_preserving"    # off | direct | detail_preserving
-//! interval = 1                  # steps between force updates (default 1 for SPH)
+//! interval = 4                  # steps between force updates (default 4 for SPH: the change over them at once)
 //! fade_gravity = true           # fade gravity inside attraction zones
 //!
 //! [[control.set]]               # points | grid | sphere | mesh (+ sequence) | recording, as for LBM
@@ -282,6 +283,12 @@ pub struct Output {
     /// from); none by default.
     #[serde(default)]
     pub checkpoint: Option<Spanned<f64>>,
+    /// Report the liquid in the lower and the upper half of the lattice along
+    /// x at the end (`liquid_left`, `liquid_right`, `left_share` in
+    /// `summary.json` and `batch.json`, as the built-in `t_junction` does), so a
+    /// sweep over a T-junction scene file can compare where the liquid went.
+    #[serde(default)]
+    pub halves: Option<Spanned<bool>>,
 }
 
 fn fps() -> Spanned<f64> {
@@ -294,6 +301,7 @@ impl Default for Output {
             fps: fps(),
             tracers: None,
             checkpoint: None,
+            halves: None,
         }
     }
 }

@@ -309,6 +309,13 @@ impl SphScene {
                 "SPH frames hold the particles themselves (positions, velocities, densities)",
             ));
         }
+        if let Some(h) = &f.output.halves {
+            return Err(self.lbm_only(
+                "output.halves",
+                h.span(),
+                "SPH frames hold the particles, so a script can count them per half (`inspect --csv`)",
+            ));
+        }
         let pos = |s: &Spanned<f64>, key: &str, unit: &str| -> Result<(), SceneError> {
             let v = *s.get_ref();
             if v > 0.0 && v.is_finite() {

@@ -198,20 +198,28 @@ impl TJunction {
     /// Liquid volume (sum of fill fractions) left and right of the stem's
     /// centre plane, in cells.
     pub fn left_right(&self, s: &LbmSolver) -> (f64, f64) {
-        let [nx, ny, nz] = s.dims().size();
-        let (mut l, mut r) = (0.0f64, 0.0f64);
-        for z in 0..nz {
-            for y in 0..ny {
-                for x in 0..nx {
-                    let f = s.fill(x, y, z) as f64;
-                    if x < nx / 2 {
-                        l += f;
-                    } else {
-                        r += f;
-                    }
+        liquid_halves(s)
+    }
+}
+
+/// Liquid volume (sum of fill fractions, cells) in the lower and the upper
+/// half of the lattice along x (`x < nx/2` and the rest): the T-junction's
+/// left and right arms, for the built-in scene and for scene files that ask
+/// for it (`[output] halves = true`).
+pub fn liquid_halves(s: &LbmSolver) -> (f64, f64) {
+    let [nx, ny, nz] = s.dims().size();
+    let (mut l, mut r) = (0.0f64, 0.0f64);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let f = s.fill(x, y, z) as f64;
+                if x < nx / 2 {
+                    l += f;
+                } else {
+                    r += f;
                 }
             }
         }
-        (l, r)
     }
+    (l, r)
 }
