@@ -1,6 +1,7 @@
 //! How far a control run strays from updating its forces every step when it
-//! updates them every `N` steps and holds them in between (paper §4: 32 LBM
-//! steps), against what the interval saves. One rung per interval `N`; the
+//! updates them every `N` steps (paper §4: 32 LBM steps; the lattice holds
+//! its forces in between, SPH adds each update's change over the interval at
+//! once), against what the interval saves. One rung per interval `N`; the
 //! rung `N = 0` is the same scene without control forces.
 //!
 //! * **LBM** — the built-in T-junction (paper Fig. 5, `scene::t_junction`,
@@ -49,8 +50,8 @@ pub const METRIC: &str = "|s_N − s_1| / |s_1 − s_0|: outcome s after N steps
 (N = 1) and no control (N = 0)";
 
 /// For `accuracy.md`.
-pub const DESCRIPTION: &str = "The interval N between control-force updates (forces held in between, paper §4) \
-against the every-step run. LBM: the T-junction of Fig. 5 at 2n × n × n cells (n = 24 quick, 48 full), 216 \
+pub const DESCRIPTION: &str = "The interval N between control-force updates (paper §4; LBM: forces held in between; \
+SPH: each update adds the change over its interval at once) against the every-step run. LBM: the T-junction of Fig. 5 at 2n × n × n cells (n = 24 quick, 48 full), 216 \
 detail-preserving control particles steering towards the left arm, 0.8 s; s = share of the liquid in the left \
 half at the end. SPH: a DFSPH block of 16³ (quick) or 24³ particles in a tank, control particles at 1.5 spacings \
 filling it and turning about the vertical axis at 2 rad/s (w_v = 5/s), 0.4 s; s = angular momentum of the fluid \
