@@ -283,8 +283,9 @@ pub fn run(
     if outcome != "completed" {
         println!("results        none: the run stopped before the end");
     }
+    // under one label, so keys of any length keep the value column of the other lines
     for (k, v) in &results {
-        println!("{k:<14} {v:.4}");
+        println!("results        {k} = {v:.4}");
     }
     if let Some(c) = &world.control {
         let st = c.stats;
