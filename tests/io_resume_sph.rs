@@ -16,7 +16,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// 500 particles in a 0.2 m box, DFSPH with wall rows, a sphere of control particles updated
-/// every 3 steps (so checkpoints fall while a change is held); frames every 0.04 s.
+/// every 3 steps (so checkpoints fall between two updates); frames every 0.04 s.
 const CONTROL: &str = r#"
 solver = "sph"
 duration = 0.3
@@ -272,4 +272,58 @@ fn a_killed_sph_run_resumes_to_the_frames_of_an_uninterrupted_run() {
     run_ok(&["run", s, "--out", path(&a), "--checkpoint", "0.08", "--until", "0.4"]);
     assert_eq!(assert_same_frames(&a.join("run.dfd"), &dump), total);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A checkpoint of a build that spread each control change over the update interval holds
+/// `ControlX` planes (the rest of the spread change); this build applies a change at once, so
+/// it refuses such a checkpoint, saying why, and takes the same checkpoint without them.
+#[test]
+fn a_checkpoint_holding_a_spread_control_change_is_refused() {
+    use detailflow::io::sph_checkpoint::{self, RunState};
+    use detailflow::io::sph_frames::{SphFrames, SphLayout};
+    use detailflow::par::Par;
+    use detailflow::sph::{box_lattice, Attr, Boundary, CubicSpline, Dfsph, SphConfig, SphSolver};
+    let par = Par::Seq;
+    let d = 0.05;
+    let solver = || {
+        let mut walls = Boundary::new();
+        walls.add_tank([0.0; 3], [0.4, 0.4, 0.4], d, 2, false);
+        let cfg = SphConfig::water(d, ([-0.2; 3], [0.6, 0.6, 0.6]));
+        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+        sph.add_fluid(&box_lattice([0.0; 3], [0.2, 0.2, 0.2], d), |_| [0.0; 3])
+            .unwrap();
+        sph
+    };
+    let dir = scratch("spread_control_checkpoint");
+    let run = RunState {
+        frame_dt: 0.01,
+        ..RunState::default()
+    };
+    let layout = SphLayout {
+        checkpoints: true,
+        ..SphLayout::default()
+    };
+    for spread in [false, true] {
+        let mut sph = solver();
+        sph.step(&par).unwrap();
+        if spread {
+            sph.particles_mut().ensure(Attr::ControlX);
+        }
+        let path = dir.join(format!("spread_{spread}.dfd"));
+        let mut frames = SphFrames::create_with(&path, &sph, 0, 1, layout).unwrap();
+        frames.write_checkpoint(&sph, None, &run).unwrap();
+        frames.finish().unwrap();
+        let reader = FrameReader::open(&path).unwrap();
+        let restored = sph_checkpoint::restore(&reader, 0, &mut solver(), None);
+        match (spread, restored) {
+            (false, Ok(_)) => {}
+            (true, Err(e)) => assert!(
+                e.to_string()
+                    .contains("earlier build, which spread each control change"),
+                "{e}"
+            ),
+            (s, r) => panic!("spread {s}: {:?}", r.map(|_| ())),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
