@@ -107,19 +107,25 @@ fn eq9_on_particles() {
     assert!(direct_energy <= 0.3 * e0, "direct kept {direct_energy:e} of {e0:e}");
 }
 
-/// Water resting in a 40 cm tank (spacing 2.5 cm, DFSPH) and a target sphere
-/// (radius 8 cm, centre 10 cm above the surface) sampled every 4 cm.
-/// Returns the particles inside the target after `steps`.
-fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize, interval: u64) -> usize {
+/// Water 20 cm deep resting in a 40 cm tank (spacing 2.5 cm, DFSPH, dt ≤ 2 ms).
+fn water_tank(par: &Par) -> SphSolver<CubicSpline, Dfsph> {
     let d = 0.025;
-    let par = Par::threads(2).unwrap();
     let mut walls = Boundary::new();
     walls.add_tank([0.0; 3], [0.4, 0.6, 0.4], d, 2, false);
     let mut cfg = SphConfig::water(d, ([-0.2; 3], [0.6, 0.8, 0.6]));
     cfg.dt_max = 2e-3;
-    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
+    let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, par).unwrap();
     sph.add_fluid(&box_lattice([0.0; 3], [0.4, 0.2, 0.4], d), |_| [0.0; 3])
         .unwrap();
+    sph
+}
+
+/// [`water_tank`] and a target sphere (radius 8 cm, centre 10 cm above the
+/// surface) sampled every 4 cm. Returns the particles inside the target after
+/// `steps`.
+fn tank_target(w_a: f32, w_v: f32, mode: ControlMode, steps: usize, interval: u64) -> usize {
+    let par = Par::threads(2).unwrap();
+    let mut sph = water_tank(&par);
     let c = [0.2f32, 0.3, 0.2];
     let target = MovingSphere::new(c, 0.08, [0.0; 3], 0.04).unwrap();
     let set = ControlSet::new(
@@ -178,19 +184,8 @@ fn attraction_draws_particles_into_a_target() {
 /// (gravity faded inside the target's zone would be control).
 #[test]
 fn mode_off_is_the_uncontrolled_run() {
-    let d = 0.025;
     let par = Par::threads(2).unwrap();
-    let tank = || {
-        let mut walls = Boundary::new();
-        walls.add_tank([0.0; 3], [0.4, 0.6, 0.4], d, 2, false);
-        let mut cfg = SphConfig::water(d, ([-0.2; 3], [0.6, 0.8, 0.6]));
-        cfg.dt_max = 2e-3;
-        let mut sph = SphSolver::<CubicSpline, _>::new(cfg, Dfsph::default(), walls, &par).unwrap();
-        sph.add_fluid(&box_lattice([0.0; 3], [0.4, 0.2, 0.4], d), |_| [0.0; 3])
-            .unwrap();
-        sph
-    };
-    let (mut free, mut off) = (tank(), tank());
+    let (mut free, mut off) = (water_tank(&par), water_tank(&par));
     // the target's kernel zone (radius 0.08 + h) reaches 0.05 m into the water
     let target = MovingSphere::new([0.2, 0.27, 0.2], 0.08, [0.0; 3], 0.04).unwrap();
     let set = ControlSet::new(
