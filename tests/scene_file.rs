@@ -360,7 +360,7 @@ fn control_sets_need_distinct_names() {
     let set = |name: &str| format!("[[control.set]]\nname = \"{name}\"\npoints = [[0.1, 0.1, 0.1]]\nradius = 0.05\n");
     let e = parse(&format!("{BASE}\n[control]\n{}{}{}", set("a"), set("b"), set("a"))).unwrap_err();
     assert!(
-        e.contains("`a` is the name of sets 1 and 3") && e.contains("its own name"),
+        e.contains("`a` is the name of sets 1 (line 19) and 3 (line 27)") && e.contains("its own name"),
         "{e}"
     );
     parse(&format!("{BASE}\n[control]\n{}{}", set("a"), set("b"))).unwrap();
@@ -419,6 +419,107 @@ fn errors_without_a_shape_key_name_their_line() {
     .unwrap_err();
     assert!(
         e.starts_with("test.toml: [[obstacle]] entry 2 (line 21): give exactly one"),
+        "{e}"
+    );
+}
+
+/// Errors about a `[[control.set]]` entry name the entry's line (its header, or its `{ … }` in an
+/// inline array), from the file's checks and from building the set.
+#[test]
+fn control_set_errors_name_the_line_of_the_entry() {
+    let set = |name: &str, body: &str| format!("[[control.set]]\nname = \"{name}\"\n{body}");
+    let ok = set("a", "points = [[0.1, 0.1, 0.1]]\nradius = 0.05\n");
+    // the second entry, at line 23: no source
+    let e = parse(&format!("{BASE}\n[control]\n{ok}{}", set("none", "w_v = 1.0\n"))).unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[control.set]] `none` (line 23): give exactly one source"),
+        "{e}"
+    );
+    let e = parse(&format!(
+        "{BASE}\n[control]\n{}",
+        set("empty", "points = []\nradius = 0.05\n")
+    ))
+    .unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[control.set]] `empty` (line 19): `points = []`"),
+        "{e}"
+    );
+    // a velocity beyond the time step names the set's line and `fluid.max_speed`'s
+    let fast = set(
+        "fast",
+        "points = [[0.1, 0.1, 0.1]]\nradius = 0.05\nvelocity = [1e18, 0.0, 0.0]\n",
+    );
+    let e = parse(&format!("{BASE}\n[control]\n{fast}")).unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[control.set]] `fast` (line 19): `velocity`")
+            && e.contains("`fluid.max_speed` = 2 m/s (line 12)"),
+        "{e}"
+    );
+    // refused while building the set (the recording's scale)
+    let rec = set("rec", "recording = { file = \"r.dfd\", scale = -1.0 }\n");
+    let s = parse(&format!("{BASE}\n[control]\n{ok}{rec}")).unwrap();
+    let lbm = s.solver(&Par::Seq).unwrap();
+    let e = s.control(&lbm, &Par::Seq).err().unwrap().to_string();
+    assert!(e.starts_with("test.toml: [[control.set]] `rec` (line 23): "), "{e}");
+    // an inline array of sets: the line of the entry's `{ … }`
+    let inline = format!(
+        "{BASE}\n[control]\nset = [\n  {{ name = \"a\", points = [[0.1, 0.1, 0.1]] }},\n  {{ name = \"b\" }},\n]\n"
+    );
+    let e = parse(&inline).unwrap_err();
+    assert!(
+        e.starts_with("test.toml: [[control.set]] `b` (line 21): give exactly one source"),
+        "{e}"
+    );
+}
+
+/// A free surface with neither liquid nor inflow says what to add: no single line is at fault.
+#[test]
+fn a_free_surface_without_liquid_says_what_to_add() {
+    let dry = BASE.replace(
+        "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\n",
+        "",
+    );
+    let e = parse(&dry).unwrap().solver(&Par::Seq).err().unwrap().to_string();
+    assert!(
+        e.starts_with("test.toml: a free surface (`fluid.free_surface = true`) needs liquid to start from")
+            && e.contains("add a `[[liquid]]` table with a `box`")
+            && e.contains("or an `[[inflow]]`"),
+        "{e}"
+    );
+}
+
+/// The units check's refusals name the scene key behind them at its line, and the keys to change
+/// by their scene names (dx = 0.4 m / 32 = 0.0125 m; the chosen step 6.25e-4 s).
+#[test]
+fn units_refusals_name_the_line_of_their_key() {
+    let units = |text: String| parse(&text).unwrap().units().unwrap_err().to_string();
+    // too viscous for the lattice: τ = 12.5
+    let e = units(BASE.replace("viscosity = 1e-6", "viscosity = 1.0"));
+    assert!(
+        e.starts_with("test.toml:10: `fluid.viscosity` = 1e0: relaxation time tau = 12.500 exceeds 5")
+            && e.contains("set `fluid.dt` (add it under [fluid]) to at most"),
+        "{e}"
+    );
+    // too little viscosity without LES: τ − ½ = 1.2e-5
+    let e = units(BASE.replace("free_surface = true", "free_surface = true\nles = false"));
+    assert!(
+        e.starts_with("test.toml:10: `fluid.viscosity` = 1e-6: relaxation time tau")
+            && e.contains("set `fluid.les = true`")
+            && e.contains("raise `domain.resolution` (line 7) to at least"),
+        "{e}"
+    );
+    // a given step too long for `fluid.max_speed`
+    let e = units(BASE.replace("max_speed = 2.0", "max_speed = 2.0\ndt = 0.01"));
+    assert!(
+        e.starts_with("test.toml:13: `fluid.dt` = 1e-2: lattice speed 1.600")
+            && e.contains("`fluid.max_speed` = 2 m/s, line 12")
+            && e.contains("set `fluid.dt` to at most 1.250e-3 s"),
+        "{e}"
+    );
+    // a given step too long for the gravity (lattice speed 0.192 passes; force 1.13e-3 does not)
+    let e = units(BASE.replace("max_speed = 2.0", "max_speed = 2.0\ndt = 1.2e-3"));
+    assert!(
+        e.starts_with("test.toml:13: `fluid.dt` = 1.2e-3: `fluid.gravity` (line 11) gives"),
         "{e}"
     );
 }

@@ -399,3 +399,19 @@ fn shapes_that_hold_no_particle_name_their_line() {
         "{e}"
     );
 }
+
+/// A scene without liquid says what to add: no single line is at fault.
+#[test]
+fn a_scene_without_liquid_says_what_to_add() {
+    let dry = BASE.replace(
+        "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] }\n",
+        "",
+    );
+    let e = parse(&dry).unwrap_err();
+    assert!(
+        e.starts_with(
+            "test.toml: an SPH scene needs at least one [[liquid]] shape: add a `[[liquid]]` table with a `box`"
+        ),
+        "{e}"
+    );
+}

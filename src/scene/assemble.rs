@@ -58,7 +58,7 @@ impl Scene {
             dt: f.dt.as_ref().map(|d| *d.get_ref()),
             les: self.les(),
         };
-        LatticeUnits::from_physical(&p, &Limits::default()).map_err(|e| self.build_error(e.to_string()))
+        LatticeUnits::from_physical(&p, &Limits::default()).map_err(|e| self.units_error(e))
     }
 
     /// Steps for the scene's duration.
@@ -146,7 +146,9 @@ impl Scene {
                 .collect::<Result<Vec<_>, _>>()?;
             if masks.is_empty() && f.inflow.is_empty() {
                 return Err(self.build_error(
-                    "a free surface needs liquid to start from: at least one [[liquid]] shape or an [[inflow]]",
+                    "a free surface (`fluid.free_surface = true`) needs liquid to start from: add a `[[liquid]]` \
+                     table with a `box`, `sphere` or `mesh` (e.g. `[[liquid]]` and below it \
+                     `box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.05, 0.1] }`, in metres) or an `[[inflow]]`",
                 ));
             }
             // the cells the shapes make liquid (asked for open cells only), before an inflow's mouth is wetted
@@ -197,6 +199,7 @@ impl Scene {
         let at = SceneRef {
             path: &self.path,
             line: &line,
+            text: &self.text,
         };
         let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {

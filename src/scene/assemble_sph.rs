@@ -414,6 +414,7 @@ impl SphScene {
         let at = SceneRef {
             path: &self.path,
             line: &line,
+            text: &self.text,
         };
         let (sets, mode) = build_sets(c, &units, &at, par)?;
         let config = ControlConfig {

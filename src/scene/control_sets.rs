@@ -12,6 +12,7 @@
 //! `(k − first) / fps` s.
 
 use super::file::{Control, PathSource, SceneError, SetEntry};
+use super::read::{set_label, set_line};
 use crate::control::functions::{path_keys, MovingSphere, RotatingColumn, VortexRing};
 use crate::control::mesh_target::{frame_paths, read_mesh_sequence, MeshTarget};
 use crate::control::recorded::{read_recording, Selection};
@@ -36,6 +37,8 @@ pub(crate) struct SetUnits {
 pub(crate) struct SceneRef<'a> {
     pub path: &'a Path,
     pub line: &'a dyn Fn(usize) -> usize,
+    /// The scene text, for the line of a set's entry.
+    pub text: &'a str,
 }
 
 impl SceneRef<'_> {
@@ -67,7 +70,8 @@ pub(crate) fn build_sets(
     let sets = c
         .set
         .iter()
-        .map(|e| build_set(e, u, at, par))
+        .enumerate()
+        .map(|(i, e)| build_set(e, i, u, at, par))
         .collect::<Result<Vec<_>, _>>()?;
     let mode = match c.mode.get_ref().as_str() {
         "off" => ControlMode::Off,
@@ -80,13 +84,19 @@ pub(crate) fn build_sets(
 /// Most points a `grid` control set may hold.
 pub const MAX_GRID_POINTS: usize = 1 << 24;
 
-/// One control set of a scene file.
-pub(crate) fn build_set(e: &SetEntry, u: &SetUnits, at: &SceneRef<'_>, par: &Par) -> Result<ControlSet, SceneError> {
+/// One control set of a scene file, entry `i` (0-based) of its `[[control.set]]`.
+pub(crate) fn build_set(
+    e: &SetEntry,
+    i: usize,
+    u: &SetUnits,
+    at: &SceneRef<'_>,
+    par: &Par,
+) -> Result<ControlSet, SceneError> {
     let (len, time) = (u.len, u.time);
     let cells = |p: [f64; 3]| p.map(|c| (c / len) as f32);
     let bad = |what: String| SceneError::Build {
         file: at.path.display().to_string(),
-        what: format!("[[control.set]] `{}`: {what}", e.name),
+        what: format!("{}: {what}", set_label(&e.name, i, at.text)),
     };
     let vel = e.velocity.map(|c| (c / len) as f32);
     let spacing_m = e.spacing.as_ref().map_or(u.default_spacing, |s| *s.get_ref());
@@ -348,7 +358,12 @@ fn check_timing(s: &SetEntry, range_error: &RangeErrorFn<'_>) -> Result<(), Scen
     Ok(())
 }
 
-pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &Path) -> Result<(), SceneError> {
+pub(crate) fn check_control(
+    c: &Control,
+    range_error: &RangeErrorFn<'_>,
+    path: &Path,
+    text: &str,
+) -> Result<(), SceneError> {
     let pos = |s: &Spanned<f64>, key: &str| -> Result<(), SceneError> {
         let v = *s.get_ref();
         if v > 0.0 && v.is_finite() {
@@ -399,14 +414,18 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
     }
     for (k, s) in c.set.iter().enumerate() {
         if let Some(first) = c.set[..k].iter().position(|t| t.name == s.name) {
+            let at = |j: usize| set_line(j, text).map_or(String::new(), |l| format!(" (line {l})"));
             return Err(build(format!(
-                "[[control.set]] `{}` is the name of sets {} and {}: give each set its own name (the run's \
+                "[[control.set]] `{}` is the name of sets {}{} and {}{}: give each set its own name (the run's \
                  messages and cautions name sets by it)",
                 s.name,
                 first + 1,
-                k + 1
+                at(first),
+                k + 1,
+                at(k)
             )));
         }
+        let label = set_label(&s.name, k, text);
         let n = usize::from(s.points.is_some())
             + usize::from(s.grid.is_some())
             + usize::from(s.sphere.is_some())
@@ -416,24 +435,24 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
             + usize::from(s.vortex_ring.is_some());
         if n != 1 {
             return Err(build(format!(
-                "[[control.set]] `{}`: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording`, \
+                "{}: give exactly one source of `points`, `grid`, `sphere`, `mesh`, `recording`, \
                  `rotating_column`, `vortex_ring` (got {n})",
-                s.name
+                label
             )));
         }
         let moving =
             s.recording.is_some() || s.sequence.is_some() || s.rotating_column.is_some() || s.vortex_ring.is_some();
         if s.path.is_some() && moving {
             return Err(build(format!(
-                "[[control.set]] `{}`: `path` moves a still cloud (`points`, `grid`, `sphere` or a `mesh` without \
+                "{}: `path` moves a still cloud (`points`, `grid`, `sphere` or a `mesh` without \
                  `sequence`); this source moves by itself: remove `path`",
-                s.name
+                label
             )));
         }
         if s.velocity != [0.0; 3] && (s.path.is_some() || moving || s.mesh.is_some()) {
             return Err(build(format!(
-                "[[control.set]] `{}`: `velocity` applies to still `points`, `grid` and `sphere` sets; {}",
-                s.name,
+                "{}: `velocity` applies to still `points`, `grid` and `sphere` sets; {}",
+                label,
                 if s.path.is_some() {
                     "along a `path` the velocities come from the motion: remove `velocity`"
                 } else {
@@ -443,24 +462,24 @@ pub(crate) fn check_control(c: &Control, range_error: &RangeErrorFn<'_>, path: &
         }
         if s.points.as_ref().is_some_and(Vec::is_empty) {
             return Err(build(format!(
-                "[[control.set]] `{}`: `points = []` holds no control particle; give at least one point or \
+                "{}: `points = []` holds no control particle; give at least one point or \
                  remove the set",
-                s.name
+                label
             )));
         }
         if let Some(q) = &s.sequence {
             let q = q.get_ref();
             if s.mesh.is_none() {
                 return Err(build(format!(
-                    "[[control.set]] `{}`: `sequence` animates a `mesh` set; give `mesh` (its first frame) too",
-                    s.name
+                    "{}: `sequence` animates a `mesh` set; give `mesh` (its first frame) too",
+                    label
                 )));
             }
             if q.frames[1] < q.frames[0] || !(q.fps > 0.0 && q.fps.is_finite()) {
                 return Err(build(format!(
-                            "[[control.set]] `{}`: sequence frames {:?} must be [first, last] with first ≤ last and fps = {} positive",
-                            s.name, q.frames, q.fps
-                        )));
+                    "{}: sequence frames {:?} must be [first, last] with first ≤ last and fps = {} positive",
+                    label, q.frames, q.fps
+                )));
             }
         }
         if let Some(g) = &s.grid {

@@ -528,18 +528,20 @@ impl Scene {
             }
         }
         if let Some(c) = &f.control {
-            super::control_sets::check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
+            super::control_sets::check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path, &self.text)?;
             // a control velocity beyond the speed the time step is chosen for drives the flow past it
             let max = *f.fluid.max_speed.get_ref();
-            for set in &c.set {
+            for (i, set) in c.set.iter().enumerate() {
                 let speed = set.velocity.iter().map(|c| c * c).sum::<f64>().sqrt();
                 if !(speed <= max) {
                     return Err(SceneError::Build {
                         file: self.path.display().to_string(),
                         what: format!(
-                            "[[control.set]] `{}`: `velocity` = {:?} ({speed} m/s) is beyond `fluid.max_speed` = \
-                             {max} m/s, the speed the time step is chosen for; lower it or raise `fluid.max_speed`",
-                            set.name, set.velocity
+                            "{}: `velocity` = {:?} ({speed} m/s) is beyond `fluid.max_speed` = {max} m/s \
+                             (line {}), the speed the time step is chosen for; lower it or raise `fluid.max_speed`",
+                            super::read::set_label(&set.name, i, &self.text),
+                            set.velocity,
+                            self.line(f.fluid.max_speed.span().start)
                         ),
                     });
                 }

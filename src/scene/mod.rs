@@ -11,6 +11,7 @@ pub mod dam_break;
 mod exact;
 pub mod file;
 mod file_control;
+mod file_units;
 mod read;
 pub use read::read_text;
 pub mod sph_file;

@@ -106,21 +106,44 @@ pub(crate) fn entry_label(e: &ShapeEntry, table: &str, i: usize, text: &str) -> 
     let at = (e.cuboid.as_ref().map(|s| s.span().start))
         .or(e.sphere.as_ref().map(|s| s.span().start))
         .or(e.mesh.as_ref().map(|s| s.span().start))
-        .or_else(|| entry_start(text, table, i));
+        .or_else(|| entry_start(text, &[table], i));
     match at {
         Some(at) => format!("[[{table}]] entry {} (line {})", i + 1, line_of(text, at)),
         None => format!("[[{table}]] entry {}", i + 1),
     }
 }
 
-/// Byte offset of entry `i` of the array of tables `table` in scene text `text` (its `[[table]]`
-/// header, or its `{ … }` in an inline array).
-fn entry_start(text: &str, table: &str, i: usize) -> Option<usize> {
+/// Byte offset of entry `i` of the array of tables at the dotted key `table` (e.g. `["control",
+/// "set"]`) in scene text `text` (its `[[…]]` header, or its `{ … }` in an inline array).
+fn entry_start(text: &str, table: &[&str], i: usize) -> Option<usize> {
     use toml::de::{DeTable, DeValue};
     let doc = DeTable::parse(text).ok()?;
-    match doc.get_ref().get(table)?.get_ref() {
+    let (last, outer) = table.split_last()?;
+    let mut t = doc.get_ref();
+    for k in outer {
+        match t.get(*k)?.get_ref() {
+            DeValue::Table(inner) => t = inner,
+            _ => return None,
+        }
+    }
+    match t.get(*last)?.get_ref() {
         DeValue::Array(a) => a.get(i).map(|v| v.span().start),
         _ => None,
+    }
+}
+
+/// Line of entry `i` (0-based) of `[[control.set]]` in scene text `text`: its header's, or its
+/// `{ … }`'s in an inline array.
+pub(crate) fn set_line(i: usize, text: &str) -> Option<usize> {
+    entry_start(text, &["control", "set"], i).map(|at| line_of(text, at))
+}
+
+/// `[[control.set]] `name` (line L)` for messages about entry `i` (0-based) of `[[control.set]]`
+/// in scene text `text` ([`set_line`]).
+pub(crate) fn set_label(name: &str, i: usize, text: &str) -> String {
+    match set_line(i, text) {
+        Some(l) => format!("[[control.set]] `{name}` (line {l})"),
+        None => format!("[[control.set]] `{name}`"),
     }
 }
 

@@ -464,7 +464,12 @@ impl SphScene {
             ));
         }
         if f.liquid.is_empty() {
-            return Err(self.build("an SPH scene needs at least one [[liquid]] shape".into()));
+            return Err(self.build(
+                "an SPH scene needs at least one [[liquid]] shape: add a `[[liquid]]` table with a `box`, \
+                 `sphere` or `mesh` (e.g. `[[liquid]]` and below it \
+                 `box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.05, 0.1] }`, in metres, inside the tank)"
+                    .into(),
+            ));
         }
         for (table, list) in [("liquid", &f.liquid), ("obstacle", &f.obstacle)] {
             for (i, e) in list.iter().enumerate() {
@@ -497,7 +502,7 @@ impl SphScene {
                     "SPH finds its pairs through the neighbour grid: remove it",
                 ));
             }
-            check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path)?;
+            check_control(c, &|s, k, v, w| self.range_error(s, k, v, w), &self.path, &self.text)?;
         }
         Ok(())
     }
