@@ -107,10 +107,13 @@ impl Scene {
                 ),
             ),
             UnitsError::StepTooSmall { dt, margin, cause, .. } => {
+                let visc_line = line(f.viscosity.span());
                 let what = |advice: &str| {
                     format!(
                         "the time step {dt:.3e} s ({cause}) leaves the relaxation time tau − 0.5 = {margin:.1e}, \
-                         which single precision cannot hold (tau rounds to 0.5): {advice}"
+                         which single precision cannot hold (tau rounds to 0.5): {advice}; tau − 0.5 is \
+                         3 ν dt / dx², so a `fluid.viscosity` (line {visc_line}) far below water's 1e-6 m²/s is \
+                         the other cause"
                     )
                 };
                 match &f.dt {
