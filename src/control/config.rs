@@ -30,11 +30,12 @@ pub(crate) fn auto_nodes_from_h(w_a: f32) -> f32 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlConfig {
     pub mode: ControlMode,
-    /// Steps between force updates; forces are held in between (paper §4:
-    /// 32 LBM steps; SPH every 4 steps by default, each update adding the
-    /// change over its interval at once: on `data/scenes/target_shape.toml`
-    /// that covers the target as every step does within 0.5 points in less
-    /// wall time, `report accuracy --case control_interval`).
+    /// Steps between force updates (paper §4: 32 LBM steps, the lattice
+    /// holding its forces in between; SPH every 4 steps by default, each
+    /// update adding the change over its interval at once: on
+    /// `data/scenes/target_shape.toml` that covers the target as every step
+    /// does within 0.5 points in less wall time, `report accuracy --case
+    /// control_interval`).
     pub interval: u64,
     /// Fade gravity by `1 − min(1, χ)` inside attraction zones (as the
     /// paper's authors did), so a target can hold fluid up.

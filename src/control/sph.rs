@@ -74,7 +74,8 @@
 //! (scalar, per row of cells), SIMD arithmetic and element-sum traffic (10
 //! sums read and written per vector); the slot and sum planes are
 //! interleaved in blocks of 16 slots so that traffic stays within few
-//! pages. Held over 8 steps (below) the control costs 3–4 % of a step.
+//! pages. Updated every 4 steps (the default, below) the control costs
+//! about 5.6 % of a step, every 8 steps about 3 %.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed at an update and added to the velocities at once; the steps
