@@ -355,10 +355,10 @@ fn sph_run(quick: bool, par: &Par, interval: u64, steps: usize) -> anyhow::Resul
 /// `control_share` is the control stage's share of the step time; the
 /// per-update pass times are `bin_ms`, `sort_ms` (control particles into
 /// tiles), `gather_scatter_ms` and `combine_ms` (combine and apply). A second run of the same scene updates every
-/// `held_interval` steps, each update adding the change over that interval at once, and a third at the
-/// SPH default interval (`default_interval`, `default_control_share`)
-/// (`held_control_share`, `held_control_ms_per_step`); both runs time the
-/// same steps (after one warm-up step, before the block starts to settle).
+/// `held_interval` steps, each update adding the change over that interval at once (`held_control_share`,
+/// `held_control_ms_per_step`), and a third at the SPH default interval (`default_interval`,
+/// `default_control_share`); the runs time the same steps (after one warm-up step, before the block starts
+/// to settle), but their step costs differ, so their shares compare within a run.
 ///
 /// # Errors
 /// Thread start-up, set-up, or an unstable step.

@@ -86,7 +86,7 @@
 //! of the target against 0.977 every step, in 25–66 % more steps (the water
 //! moved faster), while the impulse covers 0.972, 0.961, 0.869; a turning
 //! block (velocity only) deviates from every step by ≤ 0.0065 of the
-//! control's effect up to N = 16 either way (`report accuracy --case
+//! control's effect up to N = 16 (spread: ≤ 0.0082; `report accuracy --case
 //! control_interval`, ARCHITECTURE.md). The impulse also needs no particle
 //! planes and no pass between updates.
 //!

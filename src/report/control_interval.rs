@@ -20,8 +20,9 @@
 //!   detail-preserving velocity control), to 1.5 s quick (the bar stands
 //!   still: the fill) or its whole 4 s. Observed: the covered share of the
 //!   target at the end ([`SphWorld::coverage`]), `s_N`; rung 0 runs with
-//!   control mode off. The velocity-only block above cannot show what a
-//!   held attraction does; this scene does.
+//!   control mode off. The velocity-only block above barely tells apart
+//!   how an update's change is applied (spread over the interval or at
+//!   once); with attraction this scene does.
 //!
 //! Error of rung `N` (set after the ladder, [`finish`]):
 //! `|s_N − s_1| / |s_1 − s_0|`, the deviation from the every-step run as a
