@@ -285,12 +285,11 @@ impl FluidBins {
             let out = SyncPtr(self.cell_of.as_mut_ptr().cast());
             let this = &*self;
             par.for_each(n.div_ceil(chunk), |c| {
-                for i in c * chunk..((c + 1) * chunk).min(n) {
-                    let l = this.cell_index([pos[0][i], pos[1][i], pos[2][i]]);
-                    // SAFETY: each index i is written by exactly one chunk; no
-                    // one reads `cell_of` until `for_each` returns.
-                    unsafe { *out.get().cast::<u32>().add(i) = l };
-                }
+                let r = c * chunk..((c + 1) * chunk).min(n);
+                // SAFETY: each index i is written by exactly one chunk; no
+                // one reads `cell_of` until `for_each` returns.
+                let out = unsafe { std::slice::from_raw_parts_mut(out.get().cast::<u32>().add(r.start), r.len()) };
+                this.cell_indices([&pos[0][r.clone()], &pos[1][r.clone()], &pos[2][r]], out);
             });
         }
         self.start.clear();
@@ -377,7 +376,33 @@ impl FluidBins {
         true
     }
 
+    /// [`FluidBins::cell_index`] of each point, without branches (the loop
+    /// vectorises; one point at a time it was 1 ms of a 4 ms bin at 2
+    /// threads on 262k particles, `bench --case control_sph`).
+    fn cell_indices(&self, pos: [&[f32]; 3], out: &mut [u32]) {
+        let dims = self.dims.map(|d| d as f32);
+        let top = self.dims.map(|d| (d - 1) as f32);
+        let (lo, inv) = (self.lo, self.inv);
+        let (row, plane) = ((self.dims[0] + 1) as i32, ((self.dims[0] + 1) * self.dims[1]) as i32);
+        let n = out.len();
+        let (x, y, z) = (&pos[0][..n], &pos[1][..n], &pos[2][..n]);
+        for i in 0..n {
+            let f = [
+                (x[i] - lo[0]) * inv[0],
+                (y[i] - lo[1]) * inv[1],
+                (z[i] - lo[2]) * inv[2],
+            ];
+            // `f >= 0 && f < dims` is false for NaN too; `max` takes 0 for NaN.
+            let inside = (0..3).all(|a| f[a] >= 0.0 && f[a] < dims[a]);
+            // SAFETY: the clamped value lies in `[0, dims − 1]`, finite and within i32.
+            let c = [0, 1, 2].map(|a| unsafe { f[a].max(0.0).min(top[a]).to_int_unchecked::<i32>() });
+            let l = (c[2] * plane + c[1] * row + c[0]) as u32;
+            out[i] = if inside { l } else { NONE };
+        }
+    }
+
     /// Cell number of a point, [`NONE`] outside the box.
+    #[cfg(test)]
     #[inline(always)]
     fn cell_index(&self, p: [f32; 3]) -> u32 {
         let mut c = [0usize; 3];

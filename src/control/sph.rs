@@ -113,6 +113,7 @@ mod combine;
 mod finish;
 mod pairwise;
 mod tile;
+mod tiling;
 
 use finish::{take_gathered, Finish};
 
@@ -146,9 +147,8 @@ pub struct SphControl {
     bins: FluidBins,
     /// Per set: [`PLANES`] planes of element sums in slot order.
     acc: Planes,
-    keys: Vec<u32>,
-    order: Vec<u32>,
-    tile_start: Vec<u32>,
+    /// Per set: its tile order and the positions it was sorted from.
+    tilings: Vec<tiling::Tiling>,
     partials: Vec<(f64, usize)>,
     // pairwise
     /// Per set: a grid over the domain grown by `h`, cell `h` (built on first use).
@@ -196,13 +196,11 @@ impl SphControl {
             inside: sets.iter().map(|_| Vec::new()).collect(),
             active: vec![false; sets.len()],
             forces: vec![SetForce { w_a: 0.0, w_v: 0.0 }; sets.len()],
+            tilings: sets.iter().map(|_| tiling::Tiling::default()).collect(),
             sets,
             gathered: Vec::new(),
             bins: FluidBins::default(),
             acc: Planes::default(),
-            keys: Vec::new(),
-            order: Vec::new(),
-            tile_start: Vec::new(),
             partials: Vec::new(),
             grids: Vec::new(),
             scratch: Default::default(),
@@ -241,7 +239,7 @@ impl SphControl {
         self.sets.iter().map(ControlSet::bytes).sum::<usize>()
             + self.bins.bytes()
             + self.acc.bytes()
-            + 4 * (self.keys.capacity() + self.order.capacity() + self.tile_start.capacity())
+            + self.tilings.iter().map(tiling::Tiling::bytes).sum::<usize>()
             + self.grids.iter().map(Grid::bytes).sum::<usize>()
             + self.inside.iter().map(|v| v.capacity() * 4).sum::<usize>()
             + self.scratch.iter().map(|v| v.capacity() * 4).sum::<usize>()
@@ -376,11 +374,11 @@ impl SphControl {
                 continue;
             }
             let h = set.kernel().radius() + margin;
-            for (a, c) in [&set.x, &set.y, &set.z].into_iter().enumerate() {
-                for &c in c.iter() {
-                    lo[a] = lo[a].min(c - h);
-                    hi[a] = hi[a].max(c + h);
-                }
+            let tiling = &mut self.tilings[s];
+            tiling.track(set);
+            for a in 0..3 {
+                lo[a] = lo[a].min(tiling.lo[a] - h);
+                hi[a] = hi[a].max(tiling.hi[a] + h);
             }
         }
         let (dlo, dhi) = sph.config().domain;
@@ -507,8 +505,7 @@ impl SphControl {
     /// Gather and scatter set `s` (into `gathered` and its element-sum
     /// planes, zeroed before); returns the seconds spent sorting into tiles.
     ///
-    /// Control particles are counting-sorted into tiles of edge
-    /// `T ≥ 2 reach + 2 c_yz` in (y, z), coloured by tile parity; the tiles
+    /// Control particles go in tile order ([`tiling::Tiling`]); the tiles
     /// of one colour run in parallel. Two tiles of one colour are at least
     /// one tile apart in y or z, so the rows of cells their particles reach
     /// (within `reach + c_yz` of the tile) are disjoint, and so are the slots
@@ -530,71 +527,15 @@ impl SphControl {
         let k = *set.kernel();
         let reach = k.radius() + margin;
         let attract = self.forces[s].w_a != 0.0;
-        // Tiles (at least 2 reach + 2 c_yz) and bricks inside them (about h,
-        // x fastest), both grown until the buckets number at most
-        // 4 len + 4096.
-        let cap = 4 * set.len() + 4096;
-        let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
-        let mut tile = 2.0 * reach + 2.0 * ROW_CELL * spacing;
-        let count = |e: f32, c: f32| ((e / c).ceil().max(1.0) as usize).min(1 << 16);
-        while count(extent[1], tile).saturating_mul(4 * count(extent[2], tile)) > cap {
-            tile *= 1.5;
-        }
-        let nt = [count(extent[1], tile), count(extent[2], tile)];
-        let ntiles = nt[0] * nt[1];
-        let mut brick = reach;
-        let bricks = |b: f32| [count(extent[0], b), count(tile, b), count(tile, b)];
-        while bricks(brick).iter().fold(4 * ntiles, |p, &n| p.saturating_mul(n)) > cap {
-            brick *= 1.5;
-        }
-        let nb = bricks(brick);
-        let per_tile = nb[0] * nb[1] * nb[2];
-        self.keys.clear();
-        self.tile_start.clear();
-        self.tile_start.resize(4 * ntiles * per_tile + 1, 0);
-        // The bucket of a coordinate `f` (in cells) is `⌊f⌋` clamped to `[0, n − 1]`: for `f ≥ 0` the
-        // cast truncates to `⌊f⌋`, and `f < 0` (NaN too) gives 0, so no `floor` is needed (outside the
-        // SIMD kernels it is a library call).
-        let clamp = |f: f32, n: usize| if f >= 0.0 { f.min((n - 1) as f32) as usize } else { 0 };
-        for i in 0..set.len() {
-            let c = [set.x[i], set.y[i], set.z[i]];
-            let t = [1, 2].map(|a| clamp((c[a] - lo[a]) / tile, nt[a - 1]));
-            let colour = (t[0] & 1) + 2 * (t[1] & 1);
-            let tile_key = colour * ntiles + t[0] + nt[0] * t[1];
-            let bx = clamp((c[0] - lo[0]) / brick, nb[0]);
-            let b = [1, 2].map(|a| {
-                let origin = lo[a] + t[a - 1] as f32 * tile;
-                clamp((c[a] - origin) / brick, nb[a])
-            });
-            let key = tile_key * per_tile + bx + nb[0] * (b[0] + nb[1] * b[1]);
-            self.keys.push(key as u32);
-            self.tile_start[key + 1] += 1;
-        }
-        let mut acc = 0u32;
-        for v in self.tile_start.iter_mut() {
-            acc += *v;
-            *v = acc;
-        }
-        self.order.clear();
-        self.order.resize(set.len(), 0);
-        for (i, &key) in self.keys.iter().enumerate() {
-            let slot = &mut self.tile_start[key as usize];
-            self.order[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        // tile_start[key] now holds the end of bucket `key`: shift back.
-        for key in (1..self.tile_start.len()).rev() {
-            self.tile_start[key] = self.tile_start[key - 1];
-        }
-        self.tile_start[0] = 0;
+        let tiling = &mut self.tilings[s];
+        tiling.sort(set, (lo, hi), (reach, ROW_CELL * spacing), par);
         let sorted = clock.elapsed().as_secs_f64();
         let planes = SumPlanes::of(&mut self.acc, s * PLANES);
         let gathered = SyncPtr(self.gathered.as_mut_ptr().cast());
-        let (bins, order, starts) = (&self.bins, &self.order[..], &self.tile_start[..]);
+        let (bins, tiling) = (&self.bins, &self.tilings[s]);
         for colour in 0..4 {
-            par.for_each(ntiles, |t| {
-                let key = (colour * ntiles + t) * per_tile;
-                let ids = &order[starts[key] as usize..starts[key + per_tile] as usize];
+            par.for_each(tiling.ntiles, |t| {
+                let ids = tiling.tile(colour, t);
                 if !ids.is_empty() {
                     pulp::Arch::new().dispatch(tile::GroupTileOp::<{ tile::GROUP }> {
                         bins,

@@ -346,3 +346,47 @@ fn runs_visit_exactly_the_pairs_within_h() {
         }
     }
 }
+
+/// The branch-free cell numbers of a build equal the one-point-at-a-time
+/// [`FluidBins::cell_index`], inside, outside, on the box's faces and for NaN.
+#[test]
+fn cell_indices_agree_with_cell_index() {
+    let mut rng = Rng(17);
+    let n = 3000;
+    let mut pos: [Vec<f32>; 3] = Default::default();
+    for i in 0..n {
+        for (a, p) in pos.iter_mut().enumerate() {
+            let v = match i % 50 {
+                0 => f32::NAN,
+                1 => [0.0, -0.5, 1.0][a],
+                2 => [2.0, 1.5, 3.0][a],
+                3 => f32::INFINITY,
+                _ => [0.0, -0.5, 1.0][a] - 0.1 + 2.2 * rng.f(),
+            };
+            p.push(v);
+        }
+    }
+    let vel: [Vec<f32>; 3] = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let rho = vec![1000.0; n];
+    let mut b = FluidBins::default();
+    let pos_ref = [&pos[0][..], &pos[1][..], &pos[2][..]];
+    let vel_ref = [&vel[0][..], &vel[1][..], &vel[2][..]];
+    assert!(b.build(
+        [0.0, -0.5, 1.0],
+        [2.0, 1.5, 3.0],
+        [0.1, 0.3, 0.3],
+        pos_ref,
+        vel_ref,
+        (&rho, 1000.0),
+        &Par::Seq
+    ));
+    let mut got = vec![0u32; n];
+    b.cell_indices(pos_ref, &mut got);
+    let mut inside = 0;
+    for i in 0..n {
+        let want = b.cell_index([pos[0][i], pos[1][i], pos[2][i]]);
+        assert_eq!(got[i], want, "point {i}: {:?}", [pos[0][i], pos[1][i], pos[2][i]]);
+        inside += usize::from(want != NONE);
+    }
+    assert!(inside > n / 3 && inside < n, "{inside} of {n} inside");
+}
