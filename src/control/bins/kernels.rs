@@ -282,15 +282,24 @@ impl<S: Simd, const G: usize> GroupGathering<S, G> {
                 S::as_simd_f32s(&all[i..i + lanes]).0[0]
             };
             let x = [load(0), load(1), load(2)];
-            let v = [load(3), load(4), load(5)];
-            let vol = load(VOL);
             let mut any = self.zero;
+            let mut ts = [self.zero; G];
             for g in 0..G {
                 let dx = simd.sub_f32s(x[0], self.p[g][0]);
                 let dy = simd.sub_f32s(x[1], self.p[g][1]);
                 let dz = simd.sub_f32s(x[2], self.p[g][2]);
                 let d2 = simd.mul_add_f32s(dz, dz, simd.mul_add_f32s(dy, dy, simd.mul_f32s(dx, dx)));
-                let t = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+                ts[g] = simd.max_f32s(simd.sub_f32s(self.h2, d2), self.zero);
+                any = simd.max_f32s(any, ts[g]);
+            }
+            if simd.first_true_m32s(simd.greater_than_f32s(any, self.zero)) >= lanes {
+                // no lane within `h` of any member: every weight is 0, nothing to add or keep
+                continue;
+            }
+            let v = [load(3), load(4), load(5)];
+            let vol = load(VOL);
+            for g in 0..G {
+                let t = ts[g];
                 let w = simd.mul_f32s(simd.mul_f32s(t, t), t);
                 // the gather weighs by the volume ratio, the scatter (below) by t³ alone
                 let wv = simd.mul_f32s(w, vol);
@@ -299,15 +308,14 @@ impl<S: Simd, const G: usize> GroupGathering<S, G> {
                 for a in 0..3 {
                     acc[1 + a] = simd.mul_add_f32s(wv, v[a], acc[1 + a]);
                 }
-                // written always, kept when a lane is live (kept ≤ j: in place)
+                // kept ≤ j: in place
                 t3[kept * G + g] = w;
-                any = simd.max_f32s(any, t);
                 let n = live.len[g];
                 live.list[g][n] = kept as u16;
                 live.len[g] = n + usize::from(simd.first_true_m32s(simd.greater_than_f32s(t, self.zero)) < lanes);
             }
             offsets[kept] = k;
-            kept += usize::from(simd.first_true_m32s(simd.greater_than_f32s(any, self.zero)) < lanes);
+            kept += 1;
         }
         kept
     }
