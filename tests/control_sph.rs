@@ -256,8 +256,10 @@ type Outcome = (Vec<[f32; 3]>, Vec<Vec<[f32; 4]>>, usize, f64);
 /// corner of the fluid is out of reach), with
 /// random velocities, influences and two kernel radii (two sets, one
 /// repelling), built afresh per call. Returns what one update with
-/// `method` did.
-fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcome {
+/// `method` did; with `warm`, after an earlier update and three steps, the
+/// first set moving (the fluid rebinned, the moved set sorted again, the
+/// still one not).
+fn random_changes(method: SphMethod, mode: ControlMode, interval: u64, warm: bool) -> Outcome {
     let d = 0.02f32;
     let par = Par::threads(2).unwrap();
     let mut rng = Rng(2024);
@@ -288,9 +290,17 @@ fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcom
     for (name, n, h, w_a) in [("a", 2000usize, 0.07f32, 30.0f32), ("b", 1000, 0.11, -10.0)] {
         let cp: Vec<[f32; 3]> = (0..n).map(|_| [0; 3].map(|_: i32| 0.15 + 0.6 * rng.f())).collect();
         let cv: Vec<[f32; 3]> = (0..n).map(|_| [0; 3].map(|_: i32| rng.f() - 0.5)).collect();
+        let keys = if name == "a" {
+            let moved: Vec<[f32; 3]> = cp.iter().map(|p| [p[0] + 0.3, p[1] - 0.1, p[2]]).collect();
+            Keys::new(vec![0.0, 1.0], vec![cp, moved])
+                .unwrap()
+                .with_velocities(vec![cv.clone(), cv])
+        } else {
+            Keys::fixed(&cp).unwrap().with_velocities(vec![cv])
+        };
         let mut set = ControlSet::new(
             name,
-            Motion::Keys(Keys::fixed(&cp).unwrap().with_velocities(vec![cv]).unwrap()),
+            Motion::Keys(keys.unwrap()),
             SetParams {
                 radius: Some(h),
                 spacing: Some(0.03),
@@ -312,6 +322,12 @@ fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcom
         ..ControlConfig::sph()
     };
     let mut ctl = SphControl::with_method(sets, config, &sph, method).unwrap();
+    if warm {
+        ctl.update(&mut sph, &par);
+        for _ in 0..3 {
+            sph.step(&par).unwrap();
+        }
+    }
     let before: Vec<[f32; 3]> = (0..sph.particles().len())
         .map(|i| sph.particles().velocity(i))
         .collect();
@@ -337,20 +353,22 @@ fn random_changes(method: SphMethod, mode: ControlMode, interval: u64) -> Outcom
 }
 
 /// The binned pair search (the default) against the pairwise reference on a
-/// random configuration, both modes, every step and every 4 steps: both
+/// random configuration, both modes, every step and every 4 steps, and a
+/// second update after the fluid and one set moved: both
 /// visit the same pairs with the same weights and differ only in f32
 /// summation order. Every particle's velocity change agrees within 1e-4 of
 /// the largest change (plus 1e-7 m/s), every α_i and ṽ_i within 1e-4, the
 /// controlled count within 0.1 % and the high-pass energy within 1e-3.
 #[test]
 fn binned_matches_pairwise_on_a_random_configuration() {
-    for (mode, interval) in [
-        (ControlMode::DetailPreserving, 1),
-        (ControlMode::Direct, 1),
-        (ControlMode::DetailPreserving, 4),
+    for (mode, interval, warm) in [
+        (ControlMode::DetailPreserving, 1, false),
+        (ControlMode::Direct, 1, false),
+        (ControlMode::DetailPreserving, 4, false),
+        (ControlMode::DetailPreserving, 1, true),
     ] {
-        let (fast, fast_sets, fast_n, fast_e) = random_changes(SphMethod::Binned, mode, interval);
-        let (exact, exact_sets, exact_n, exact_e) = random_changes(SphMethod::Pairwise, mode, interval);
+        let (fast, fast_sets, fast_n, fast_e) = random_changes(SphMethod::Binned, mode, interval, warm);
+        let (exact, exact_sets, exact_n, exact_e) = random_changes(SphMethod::Pairwise, mode, interval, warm);
         let norm = |v: &[f32; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let largest = exact.iter().map(norm).fold(0.0f32, f32::max);
         let worst = fast
@@ -360,7 +378,7 @@ fn binned_matches_pairwise_on_a_random_configuration() {
             .fold(0.0f32, f32::max);
         let moved = exact.iter().filter(|v| norm(v) > 0.0).count();
         eprintln!(
-            "{mode:?} interval {interval}: {moved} of {} particles changed, largest change {largest:.3e} m/s, worst \
+            "{mode:?} interval {interval} warm {warm}: {moved} of {} particles changed, largest change {largest:.3e} m/s, worst \
              deviation {worst:.3e} ({:.2e} of it); controlled {fast_n} vs {exact_n}; energy {fast_e:.5e} vs {exact_e:.5e}",
             exact.len(),
             worst / largest

@@ -83,7 +83,8 @@ pub struct Planes {
 }
 
 impl Planes {
-    /// Resize to `count` planes of at least `len` slots; contents are unspecified.
+    /// Resize to `count` planes of at least `len` slots: the contents are kept
+    /// while the buffer holds them, and zero when it grows.
     pub fn resize(&mut self, count: usize, len: usize) {
         let len = round_to_line(len);
         let need = count * len;
