@@ -12,7 +12,9 @@
 //!    `d` the fluid spacing). Particles outside the box are rejected there;
 //! 3. **sort** the control particles into tiles of `≥ 2h + 4d` in (y, z),
 //!    and inside a tile into bricks of ~`h`. Tiles of one of four colours
-//!    (tile parity) reach disjoint rows of cells and run in parallel;
+//!    (tile parity) reach disjoint rows of cells and run in parallel. A set
+//!    whose positions did not move since the last update keeps its order
+//!    and bounding box (`tiling.rs`);
 //! 4. **gather, then scatter** per control particle, over the fluid within
 //!    `h` taken as a few contiguous runs of the rows its kernel ball
 //!    reaches, listed as one array of aligned SIMD vectors
@@ -74,8 +76,11 @@
 //! (scalar, per row of cells), SIMD arithmetic and element-sum traffic (10
 //! sums read and written per vector); the slot and sum planes are
 //! interleaved in blocks of 16 slots so that traffic stays within few
-//! pages. Updated every 4 steps (the default, below) the control costs
-//! about 5.6 % of a step, every 8 steps about 3 %.
+//! pages. Per update at 2 threads on 2026-12-14 (ARCHITECTURE.md, "Where
+//! an update's time went"): bin 2.5 ms, tile sort 0 (a still set; 1 ms
+//! when it moved), gather + scatter 22–25, combine 1.5. Updated every 4
+//! steps (the default, below) the control costs about 5–6 % of a step,
+//! every 8 steps about 3 %.
 //!
 //! **Interval.** With `interval > 1` the change over `span = interval · dt`
 //! is computed at an update and added to the velocities at once; the steps
