@@ -472,17 +472,20 @@ fn control_set_errors_name_the_line_of_the_entry() {
     );
 }
 
-/// A free surface with neither liquid nor inflow says what to add: no single line is at fault.
+/// A free surface with neither liquid nor inflow says what to add, and names the line that asks
+/// for the free surface.
 #[test]
 fn a_free_surface_without_liquid_says_what_to_add() {
     let dry = BASE.replace(
         "[[liquid]]\nbox = { min = [0.0, 0.0, 0.0], max = [0.1, 0.15, 0.2] }\n",
         "",
     );
+    let line = 1 + dry[..dry.find("free_surface = true").unwrap()].matches('\n').count();
     let e = parse(&dry).unwrap().solver(&Par::Seq).err().unwrap().to_string();
     assert!(
-        e.starts_with("test.toml: a free surface (`fluid.free_surface = true`) needs liquid to start from")
-            && e.contains("add a `[[liquid]]` table with a `box`")
+        e.starts_with(&format!(
+            "test.toml: a free surface (`fluid.free_surface = true`, line {line}) needs liquid to start from"
+        )) && e.contains("add a `[[liquid]]` table with a `box`")
             && e.contains("or an `[[inflow]]`"),
         "{e}"
     );

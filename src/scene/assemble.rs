@@ -40,7 +40,7 @@ impl Scene {
     }
 
     fn les(&self) -> bool {
-        self.file.fluid.les.unwrap_or(self.file.fluid.free_surface)
+        self.file.fluid.les.unwrap_or(*self.file.fluid.free_surface.get_ref())
     }
 
     /// Lattice units, or the units check's refusal with the file named.
@@ -137,7 +137,7 @@ impl Scene {
             let m = self.mask(&s, e, "outflow", i, par)?;
             s.add_outflow(|x, y, z| at(&m, x, y, z));
         }
-        if f.fluid.free_surface {
+        if *f.fluid.free_surface.get_ref() {
             let masks = f
                 .liquid
                 .iter()
@@ -145,11 +145,12 @@ impl Scene {
                 .map(|(i, e)| self.mask(&s, e, "liquid", i, par))
                 .collect::<Result<Vec<_>, _>>()?;
             if masks.is_empty() && f.inflow.is_empty() {
-                return Err(self.build_error(
-                    "a free surface (`fluid.free_surface = true`) needs liquid to start from: add a `[[liquid]]` \
-                     table with a `box`, `sphere` or `mesh` (e.g. `[[liquid]]` and below it \
-                     `box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.05, 0.1] }`, in metres) or an `[[inflow]]`",
-                ));
+                return Err(self.build_error(format!(
+                    "a free surface (`fluid.free_surface = true`, line {}) needs liquid to start from: add a \
+                     `[[liquid]]` table with a `box`, `sphere` or `mesh` (e.g. `[[liquid]]` and below it \
+                     `box = {{ min = [0.0, 0.0, 0.0], max = [0.1, 0.05, 0.1] }}`, in metres) or an `[[inflow]]`",
+                    super::read::line_of(&self.text, f.fluid.free_surface.span().start)
+                )));
             }
             // the cells the shapes make liquid (asked for open cells only), before an inflow's mouth is wetted
             let shaped = std::cell::Cell::new(0usize);

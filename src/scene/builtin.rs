@@ -454,7 +454,7 @@ impl Prepared {
                     f.path.display(),
                     units.dx,
                     units.tau,
-                    if f.file.fluid.free_surface {
+                    if *f.file.fluid.free_surface.get_ref() {
                         ", free surface"
                     } else {
                         ""

@@ -227,10 +227,15 @@ pub struct Fluid {
     pub max_speed: Spanned<f64>,
     #[serde(default)]
     pub dt: Option<Spanned<f64>>,
-    #[serde(default)]
-    pub free_surface: bool,
+    #[serde(default = "no_free_surface")]
+    pub free_surface: Spanned<bool>,
     #[serde(default)]
     pub les: Option<bool>,
+}
+
+/// `fluid.free_surface` left unset: none.
+pub(crate) fn no_free_surface() -> Spanned<bool> {
+    Spanned::new(0..0, false)
 }
 
 /// `fluid.gravity` left unset: none.
@@ -505,7 +510,7 @@ impl Scene {
                 }
             }
         }
-        if let Some(e) = f.liquid.first().filter(|_| !f.fluid.free_surface) {
+        if let Some(e) = f.liquid.first().filter(|_| !*f.fluid.free_surface.get_ref()) {
             return Err(SceneError::Build {
                 file: self.path.display().to_string(),
                 what: format!(
