@@ -199,12 +199,27 @@ fn sample_swept_line(
                     // (not liquid by the flags; rare) back to u = 0 (their fill is 0, ρ 1)
                     let (n, i0) = (b - a, a - run.x0);
                     let at = |p: usize| sample_at(p, r) + a - o;
-                    for p in 0..3 {
-                        slot[at(p)..][..n].copy_from_slice(&run.u[p][i0..i0 + n]);
-                    }
-                    slot[at(3)..][..n].copy_from_slice(&fill[..n]);
-                    for (k, rho) in slot[at(4)..][..n].iter_mut().enumerate() {
-                        *rho = if fill[k] > 0.0 { run.rho[i0 + k] } else { 1.0 };
+                    if n == BLOCK {
+                        // the whole block row (most rows inside a run): fixed-size copies, no
+                        // library calls
+                        let row = |v: &[f32]| -> [f32; BLOCK] { v[i0..i0 + BLOCK].try_into().unwrap() };
+                        for p in 0..3 {
+                            slot[at(p)..][..BLOCK].copy_from_slice(&row(run.u[p]));
+                        }
+                        slot[at(3)..][..BLOCK].copy_from_slice(&fill);
+                        let rho = row(run.rho);
+                        let out: &mut [f32; BLOCK] = (&mut slot[at(4)..][..BLOCK]).try_into().unwrap();
+                        for k in 0..BLOCK {
+                            out[k] = if fill[k] > 0.0 { rho[k] } else { 1.0 };
+                        }
+                    } else {
+                        for p in 0..3 {
+                            slot[at(p)..][..n].copy_from_slice(&run.u[p][i0..i0 + n]);
+                        }
+                        slot[at(3)..][..n].copy_from_slice(&fill[..n]);
+                        for (k, rho) in slot[at(4)..][..n].iter_mut().enumerate() {
+                            *rho = if fill[k] > 0.0 { run.rho[i0 + k] } else { 1.0 };
+                        }
                     }
                     let mut dry = !liquid & ((1u32 << n) - 1);
                     while dry != 0 {
