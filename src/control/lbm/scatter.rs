@@ -259,7 +259,12 @@ impl LbmControl {
                                 // SAFETY: idx0..idx0 + nl are interior cells of this block's row;
                                 // each block's cells are written by this block's item only.
                                 let out = unsafe { std::slice::from_raw_parts_mut(fp[a].get().add(idx0), nl) };
-                                out.copy_from_slice(&fa[..nl]);
+                                match <&mut [f32; BLOCK]>::try_from(&mut *out) {
+                                    // a whole row (all but the blocks cut by the far x face): a
+                                    // fixed-size store rather than a library call
+                                    Ok(row) => *row = *fa,
+                                    Err(_) => out.copy_from_slice(&fa[..nl]),
+                                }
                             }
                         }
                     }
