@@ -377,7 +377,8 @@ impl FluidBins {
         true
     }
 
-    /// [`FluidBins::cell_index`] of each point, without branches (the loop
+    /// The cell number of each point (`cell_index`, kept as the unit test's
+    /// twin, one point at a time), without branches (the loop
     /// vectorises; one point at a time it was 1 ms of a 4 ms bin at 2
     /// threads on 262k particles, `bench --case control_sph`).
     fn cell_indices(&self, pos: [&[f32]; 3], out: &mut [u32]) {

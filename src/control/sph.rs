@@ -97,8 +97,10 @@
 //!
 //! Units are SI: positions in metres, velocities in m/s, `w_a` in m/s²,
 //! `w_v` in 1/s. Memory once warm: the bins (8 floats per binned particle),
-//! [`PLANES`] floats per binned particle and set, and nothing allocated per
-//! step.
+//! [`PLANES`] floats per binned particle and set, per set the tile order
+//! with its keys and buckets and a copy of the positions it was sorted from
+//! (up to 9 integers per control particle, plus 4096), and nothing allocated
+//! per step.
 
 // Negated comparisons (`!(x > 0.0)`) reject NaN on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
