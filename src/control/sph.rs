@@ -8,7 +8,7 @@
 //! 1. **evaluate** each set's time track at the solver's time;
 //! 2. **bin** the fluid particles within reach of the sets (their bounding
 //!    box grown by `h`) into padded rows of cells along x, positions and
-//!    velocities copied in row order ([`super::bins`]; cells `d × 3d × 3d`,
+//!    velocities copied in row order ([`super::bins`]; cells `d/2 × 3d × 3d`,
 //!    `d` the fluid spacing). Particles outside the box are rejected there;
 //! 3. **sort** the control particles into tiles of `≥ 2h + 4d` in (y, z),
 //!    and inside a tile into bricks of ~`h`. Tiles of one of four colours
@@ -136,8 +136,14 @@ pub enum SphMethod {
     Pairwise,
 }
 
-/// Row cells are this many fluid spacings across in y and z (x: one).
+/// Row cells are this many fluid spacings across in y and z (x: [`X_CELL`]).
 const ROW_CELL: f32 = 3.0;
+/// Edge along x of the bins' cells, in fluid spacings: finer than the rows'
+/// `ROW_CELL`, so the chord of a ball over a row starts and ends nearer its
+/// true ends (`bench --case control_sph --threads 1`, 2026-12-14, five runs
+/// alternated by a switch: gather + scatter 0.5–3 % faster than with cells of
+/// one spacing, not resolvable at 2 threads; 1/3 no better).
+const X_CELL: f32 = 0.5;
 /// Slots per work item of the final pass.
 const FINISH_CHUNK: usize = 4096;
 
@@ -396,7 +402,7 @@ impl SphControl {
         let built = {
             let p = sph.particles();
             let vel = [p.plane(core::VX), p.plane(core::VY), p.plane(core::VZ)];
-            let cell = [spacing, ROW_CELL * spacing, ROW_CELL * spacing];
+            let cell = [X_CELL * spacing, ROW_CELL * spacing, ROW_CELL * spacing];
             let rho = (p.plane(core::RHO), sph.config().rest_density);
             self.bins.build(lo, hi, cell, p.positions(), vel, rho, par)
         };
