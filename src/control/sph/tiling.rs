@@ -21,15 +21,13 @@ use crate::par::Par;
 pub(super) struct Tiling {
     /// The positions (bits) of the last sort, per axis.
     pos: [Vec<u32>; 3],
-    /// Whether `pos` holds the set's positions of the last two calls of
-    /// [`Tiling::track`] (false before the first).
-    still: bool,
+    /// Whether [`Tiling::track`] has seen the set.
     tracked: bool,
     /// Bounding box of `pos`.
     pub(super) lo: [f32; 3],
     pub(super) hi: [f32; 3],
     /// The box, reach and row cell (bits) the order was sorted for; `None`
-    /// before the first sort.
+    /// before the first sort and once the positions moved.
     sorted_for: Option<[u32; 8]>,
     /// Tiles in (y, z), per tile bricks, particle order, bucket starts.
     pub(super) ntiles: usize,
@@ -52,9 +50,9 @@ impl Tiling {
     /// the new ones and their bounding box. Returns whether they were the same.
     pub(super) fn track(&mut self, set: &ControlSet) -> bool {
         let now = [&set.x[..], &set.y[..], &set.z[..]];
-        self.still = self.tracked && (0..3).all(|a| bytemuck::cast_slice::<f32, u32>(now[a]) == &self.pos[a][..]);
+        let still = self.tracked && (0..3).all(|a| bytemuck::cast_slice::<f32, u32>(now[a]) == &self.pos[a][..]);
         self.tracked = true;
-        if !self.still {
+        if !still {
             for a in 0..3 {
                 self.pos[a].clear();
                 self.pos[a].extend_from_slice(bytemuck::cast_slice(now[a]));
@@ -63,11 +61,12 @@ impl Tiling {
             }
             self.sorted_for = None;
         }
-        self.still
+        still
     }
 
-    /// Sort the set into tiles for the fluid box `lo ..= hi`, unless the
-    /// last sort was for the same positions and inputs. Returns whether it sorted.
+    /// Sort the set (its positions as last [`Tiling::track`]ed) into tiles for
+    /// the fluid box `lo ..= hi`, unless the last sort was for the same
+    /// positions and inputs. Returns whether it sorted.
     ///
     /// Tiles (at least `2 reach + 2 row_cell`) and bricks inside them (about
     /// `reach`, x fastest) are both grown until the buckets number at most
@@ -80,7 +79,7 @@ impl Tiling {
         par: &Par,
     ) -> bool {
         let inputs = [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], reach, row_cell].map(f32::to_bits);
-        if self.still && self.sorted_for == Some(inputs) {
+        if self.sorted_for == Some(inputs) {
             return false;
         }
         let cap = 4 * set.len() + 4096;
